@@ -1179,6 +1179,13 @@ concept law_computes_contact = law_has_types<L> &&
           -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
     };
 
+/// Optional promise of a law: its results never carry a pure moment (`pair_force::moment` is
+/// always zero), declared as `static constexpr bool moment_free = true;`. The engine then
+/// skips adding the moment to the torques. A law without the declaration is treated as one
+/// that may apply moments.
+template <class L>
+concept moment_free = requires { requires L::moment_free; };
+
 /// The law reports its stiffness for the critical time-step estimate.
 template <class L>
 concept law_reports_stiffness = law_has_types<L> &&
@@ -1429,6 +1436,8 @@ class basic_linear_law {
   using contact_state = detail::linear_state<Space, Rolling>;
   /// True when the law carries a rolling spring.
   static constexpr bool has_rolling = Rolling;
+  /// Without the rolling spring the law applies no pure moment (contact/concepts.hpp).
+  static constexpr bool moment_free = !Rolling;
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
@@ -1445,10 +1454,12 @@ class basic_linear_law {
     m_mu = static_cast<scalar>(p.friction);
     m_zn = static_cast<scalar>(p.normal_damping);
     m_zs = static_cast<scalar>(p.tangential_damping);
+    m_damped = m_zn > 0 || m_zs > 0;
     if constexpr (Rolling) {
       check::non_negative(n + ".rolling_coefficient", p.rolling_coefficient);
       m_beta = static_cast<scalar>(p.rolling_coefficient);
       m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
+      m_kr_per_r2 = m_kn * m_beta * m_beta * inertia_factor() * m_angle_factor;
     }
   }
 
@@ -1466,8 +1477,9 @@ class basic_linear_law {
   scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept
     requires Rolling
   {
-    const scalar b = contact_width(g);
-    return m_kn * b * b * inertia_factor() * m_angle_factor;
+    // k_n B^2 I/A (x the angle factor) with B = beta r_common; the factor of r_common^2 is
+    // kept from the constructor.
+    return m_kr_per_r2 * g.radius_common * g.radius_common;
   }
 
   /// Rolling moment limit M* for a normal force fn (N m).
@@ -1496,11 +1508,16 @@ class basic_linear_law {
     const vec& n = g.normal;
     const scalar vn = k.v_rel.dot(n);
     const scalar fn_el = m_kn * g.overlap;
-    const scalar cn = m_zn > 0 ? scalar(2) * m_zn * std::sqrt(g.mass_eff * m_kn) : scalar(0);
-    scalar fn = fn_el - cn * vn;
-    if (!m_params.dashpot_tension && fn < scalar(0)) fn = scalar(0);
-    const scalar fd_n = fn - fn_el;
-    r.dashpot_work = -fd_n * vn * dt;
+    // Undamped contacts (the usual choice beside local damping) skip the dashpot arithmetic;
+    // the results are those of a zero dashpot.
+    scalar cn = 0;
+    scalar fn = fn_el;
+    if (LITHODEM_UNLIKELY(m_damped) && m_zn > 0) {
+      cn = scalar(2) * m_zn * std::sqrt(g.mass_eff * m_kn);
+      fn = fn_el - cn * vn;
+      if (!m_params.dashpot_tension && fn < scalar(0)) fn = scalar(0);
+      r.dashpot_work = -(fn - fn_el) * vn * dt;
+    }
 
     // Tangential spring (history in the co-rotating frame).
     using shear_t = decltype(prev.shear);
@@ -1515,7 +1532,8 @@ class basic_linear_law {
       spring_prev = detail::rotate_rescale(prev.shear, n);
     }
     shear_t spring = spring_prev - m_ks * dt * vs;
-    const scalar cs = m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks) : scalar(0);
+    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
+                                                              : scalar(0);
     // A tensile normal force (dashpot_tension) gives no friction capacity: the limit is
     // mu max(F_n, 0), never negative (a negative limit would reverse the friction force).
     const scalar fn_pos = std::max(fn, scalar(0));
@@ -1532,9 +1550,13 @@ class basic_linear_law {
       // Sticking: spring and dashpot in parallel, the dashpot cut back where it would carry
       // the total past mu F_n. The spring keeps only its own elastic force: storing the
       // capped total in it (dashpot force included) would create elastic energy from nothing.
-      const shear_t fd = detail::limited_dashpot(spring, shear_t(-cs * vs), limit);
-      ft = spring + fd;
-      r.dashpot_work -= detail::dotp(fd, vs) * dt;
+      if (cs > 0) {
+        const shear_t fd = detail::limited_dashpot(spring, shear_t(-cs * vs), limit);
+        ft = spring + fd;
+        r.dashpot_work -= detail::dotp(fd, vs) * dt;
+      } else {
+        ft = spring;
+      }
     }
     // Energy absorbed by the spring-slider over the step (trapezoid rule; zero in the
     // elastic range) minus the change of stored energy = sliding dissipation.
@@ -1567,7 +1589,7 @@ class basic_linear_law {
       }
       angvel m_roll = m_prev - kr * dt * w_roll;
       // Rolling dashpot of the distributed normal dashpots: c_r = c_n B^2/12 (2D).
-      const scalar cr = cn * b * b * inertia_factor() * m_angle_factor;
+      const scalar cr = LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
       const scalar mlim = fn_pos * b * limit_factor();
       angvel m_tot;
       const scalar m_mag = detail::mag(m_roll);
@@ -1576,9 +1598,13 @@ class basic_linear_law {
         m_roll = m_mag > scalar(0) ? angvel(m_roll * (mlim / m_mag)) : angvel(m_roll * scalar(0));
         m_tot = m_roll;
       } else {
-        const angvel md = detail::limited_dashpot(m_roll, angvel(-cr * w_roll), mlim);
-        m_tot = m_roll + md;
-        r.dashpot_work -= detail::dotp(md, w_roll) * dt;
+        if (cr > 0) {
+          const angvel md = detail::limited_dashpot(m_roll, angvel(-cr * w_roll), mlim);
+          m_tot = m_roll + md;
+          r.dashpot_work -= detail::dotp(md, w_roll) * dt;
+        } else {
+          m_tot = m_roll;
+        }
       }
       if (kr > 0) {
         const scalar absorbed = -scalar(0.5) * detail::dotp(angvel(m_prev + m_roll), w_roll) * dt;
@@ -1633,7 +1659,9 @@ class basic_linear_law {
 
   params_type m_params;
   scalar m_kn = 0, m_ks = 0, m_mu = 0, m_zn = 0, m_zs = 0;
+  bool m_damped = false;  // a dashpot is on: the undamped contact skips their arithmetic
   scalar m_beta = 0, m_angle_factor = 1;
+  scalar m_kr_per_r2 = 0;  // rolling stiffness / r_common^2 (rolling law only)
 };
 
 /// Policy: linear spring-dashpot with Coulomb friction, no rolling resistance.
@@ -2150,6 +2178,7 @@ consteval bool diagnose_damping() {
 
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -2177,39 +2206,49 @@ struct local_damping {
   /// left as the constraint reaction); returns the damping power (W, <= 0).
   template <class Space>
   typename Space::scalar apply(particle_store<Space>& p) const noexcept {
+    return apply(p, 0, p.size());
+  }
+
+  /// The same on the particle slots [begin, end) (the engine splits the particles over its
+  /// threads; each slot is damped independently of the others).
+  template <class Space>
+  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
     using S = typename Space::scalar;
     const S a = static_cast<S>(alpha);
     if (a == S(0)) return S(0);
-    auto& f = p.forces();
-    auto& t = p.torques();
-    const auto& v = p.velocities();
-    const auto& w = p.omegas();
-    const auto& fx = p.fixities();
-    S power = 0;
-    const std::size_t n = p.size();
-    for (std::size_t s = 0; s < n; ++s) {
+    auto* const f = p.forces().data();
+    auto* const t = p.torques().data();
+    const auto* const v = p.velocities().data();
+    const auto* const w = p.omegas().data();
+    const std::uint8_t* const fx = p.fixities().data();
+    // One power accumulator per component: independent addition chains (the sum over
+    // particles is otherwise one long chain of dependent additions).
+    S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
+    for (std::size_t s = begin; s < end; ++s) {
       if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power);
+        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
         continue;
       }
       for (int d = 0; d < Space::dim; ++d) {
-        const S fd = -a * std::abs(f[s][d]) * sign(v[s][d]);
+        const S fd = damping_force(a, f[s][d], v[s][d]);
         f[s][d] += fd;
-        power += fd * v[s][d];
+        power[d] += fd * v[s][d];
       }
       if constexpr (Space::dim == 2) {
-        const S td = -a * std::abs(t[s]) * sign(w[s]);
+        const S td = damping_force(a, t[s], w[s]);
         t[s] += td;
-        power += td * w[s];
+        power[2] += td * w[s];
       } else {
         for (int d = 0; d < 3; ++d) {
-          const S td = -a * std::abs(t[s][d]) * sign(w[s][d]);
+          const S td = damping_force(a, t[s][d], w[s][d]);
           t[s][d] += td;
-          power += td * w[s][d];
+          power[3 + d] += td * w[s][d];
         }
       }
     }
-    return power;
+    S total = 0;
+    for (const S q : power) total += q;
+    return total;
   }
 
  private:
@@ -2238,6 +2277,12 @@ struct local_damping {
   template <class S>
   static S sign(S v) noexcept {
     return static_cast<S>((v > S(0)) - (v < S(0)));
+  }
+  // -alpha |f| sign(v): the magnitude with the sign of -v, zero for v == 0 (bit operations
+  // instead of the integer conversions of sign()).
+  template <class S>
+  LITHODEM_ALWAYS_INLINE static S damping_force(S a, S f, S v) noexcept {
+    return v != S(0) ? std::copysign(a * std::abs(f), -v) : S(0);
   }
 };
 
@@ -2713,8 +2758,9 @@ class simulation {
     m_particles.set_mass_scale(factor);
     m_forces_valid = false;
   }
-  /// Number of threads of the force loop (1 unless compiled with OpenMP). Results are
-  /// bit-identical between runs with the same thread count.
+  /// Number of threads of the force loop and of the per-particle passes (integration,
+  /// force initialisation; 1 unless compiled with OpenMP). Results are bit-identical between
+  /// runs with the same thread count.
   void set_threads(int n) {
 #if LITHODEM_HAS_OPENMP
     if (n < 1) throw invalid_parameter("threads", n, ">= 1");
@@ -2723,7 +2769,7 @@ class simulation {
 #endif
     m_threads = n;
   }
-  /// Number of threads of the force loop.
+  /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
   /// Instability guard: a particle moving more than displacement_ratio x the smallest radius
   /// in one step, or an overlap above overlap_ratio x the smaller radius, stops the run.
@@ -2926,17 +2972,11 @@ class simulation {
     const scalar* const im = m_particles.inverse_inertial_masses().data();
     const scalar* const ii = m_particles.inverse_inertial_inertias().data();
     const std::uint8_t* const fx = m_particles.fixities().data();
-    const std::size_t n = m_particles.size();
-    for (std::size_t s = 0; s < n; ++s) {
-      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        for (int d = 0; d < dim; ++d)
-          if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
-        if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
-        continue;
-      }
-      v[s] += (h * im[s]) * f[s];
-      w[s] += (h * ii[s]) * t[s];
+    if (!parallel_pass()) {
+      kick_block(v, w, f, t, im, ii, fx, h, 0, m_particles.size());
+      return;
     }
+    for_particles([=](int, std::size_t begin, std::size_t end) { kick_block(v, w, f, t, im, ii, fx, h, begin, end); });
   }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
   /// schedules a detection rebuild when needed.
@@ -2949,19 +2989,15 @@ class simulation {
     const std::size_t n = m_particles.size();
     // vmax2: fastest translation; spin2: fastest surface speed of a rotation (omega r)^2;
     // sum: a NaN or infinity anywhere poisons it (std::max would silently drop a NaN).
+    // One partial per thread, combined in thread order (max is exact; the sum only feeds
+    // the finiteness test).
+    motion_partial* const part = motion_partials();
+    for_particles([=](int t, std::size_t begin, std::size_t end) { part[t] = drift_block(x, q, v, w, r, h, begin, end); });
     scalar vmax2 = 0, spin2 = 0, sum = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      x[s] += h * v[s];
-      if constexpr (dim == 2) {
-        q[s] += h * w[s];
-      } else {
-        const scalar a = w[s].norm() * h;
-        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
-      }
-      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-      vmax2 = std::max(vmax2, v2);
-      spin2 = std::max(spin2, w2 * r[s] * r[s]);
-      sum += v2 + w2;
+    for (int t = 0; t < m_particle_team; ++t) {
+      vmax2 = std::max(vmax2, part[t].vmax2);
+      spin2 = std::max(spin2, part[t].spin2);
+      sum += part[t].sum;
     }
     if (m_track) {
       const auto& m = m_particles.masses();
@@ -3244,8 +3280,16 @@ class simulation {
       const contact::pair_geometry<Space>& g) {
     contact::pair_kinematics<Space> k;
     // Contact point of i at +lever_i n, of j at -lever_j n.
-    k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
-              (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
+    if constexpr (dim == 2) {
+      // w x (l n) = w l t with t = z x n = (-n_y, n_x): both rotations move the contact
+      // points along t only, so v_rel = (v_j - v_i) - (w_i l_i + w_j l_j) t (the same sum,
+      // in fewer operations).
+      const scalar spin = wi * g.lever_i + wj * g.lever_j;
+      k.v_rel = vec(vj[0] - vi[0] + spin * g.normal[1], vj[1] - vi[1] - spin * g.normal[0]);
+    } else {
+      k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
+                (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
+    }
     k.omega_rel = wj - wi;
     return k;
   }
@@ -3278,8 +3322,15 @@ class simulation {
     F[j] += f.force;
     F[i] -= f.force;
     const angvel c = geom::cross<Space>(g.normal, f.force);
-    T[i] -= g.lever_i * c + f.moment;
-    T[j] += f.moment - g.lever_j * c;
+    if constexpr (contact::moment_free<law_type>) {
+      // The law never applies a pure moment: skip the additions of zero (which IEEE
+      // arithmetic does not let the compiler drop).
+      T[i] -= g.lever_i * c;
+      T[j] -= g.lever_j * c;
+    } else {
+      T[i] -= g.lever_i * c + f.moment;
+      T[j] += f.moment - g.lever_j * c;
+    }
   }
 
   template <bool Commit, bool Track>
@@ -3485,6 +3536,109 @@ class simulation {
     }
   }
 
+  // Per-thread partial results of drift().
+  struct motion_partial {
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+  };
+
+  // The blocks of the per-particle passes take every array as an argument: locals, which
+  // Eigen's stores cannot alias (captured pointers would be reloaded after every store).
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im, const scalar* ii,
+                         const std::uint8_t* fx, scalar h, std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+        for (int d = 0; d < dim; ++d)
+          if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
+        if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
+        continue;
+      }
+      v[s] += (h * im[s]) * f[s];
+      w[s] += (h * ii[s]) * t[s];
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r, scalar h,
+                                    std::size_t begin, std::size_t end) {
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+    for (std::size_t s = begin; s < end; ++s) {
+      x[s] += h * v[s];
+      if constexpr (dim == 2) {
+        q[s] += h * w[s];
+      } else {
+        const scalar a = w[s].norm() * h;
+        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
+      }
+      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+      vmax2 = std::max(vmax2, v2);
+      spin2 = std::max(spin2, w2 * r[s] * r[s]);
+      sum += v2 + w2;
+    }
+    return {vmax2, spin2, sum};
+  }
+  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      f[s] = m[s] * g;
+      t[s] = geom::zero_angvel<Space>();
+    }
+  }
+  motion_partial* motion_partials() {
+    const std::size_t nt = static_cast<std::size_t>(m_threads);
+    if (m_motion_part.size() < nt) m_motion_part.resize(nt);
+    return m_motion_part.data();
+  }
+
+  // Below this many particles a per-particle pass runs on one thread: the fork and join of
+  // a parallel region (a few microseconds) would cost more than the split saves.
+  static constexpr std::size_t parallel_pass_min = 4096;
+
+  // Runs body(thread, begin, end) over the particle slots, split in contiguous blocks over
+  // the threads in slot order (static: the same split for the same team, so results are
+  // reproducible), or as one block on the calling thread. m_particle_team: the number of
+  // blocks of the last pass.
+  bool parallel_pass() const noexcept {
+    return LITHODEM_HAS_OPENMP && m_threads > 1 && m_particles.size() >= parallel_pass_min;
+  }
+  template <class Body>
+  void for_particles(Body&& body) {
+    const std::size_t n = m_particles.size();
+#if LITHODEM_HAS_OPENMP
+    if (parallel_pass()) {
+      int team = m_threads;
+#pragma omp parallel num_threads(m_threads)
+      {
+        const int nteam = omp_get_num_threads();
+        const int t = omp_get_thread_num();
+        if (t == 0) team = nteam;
+        const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
+        const std::size_t ut = static_cast<std::size_t>(t);
+        body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
+      }
+      m_particle_team = team;
+      return;
+    }
+#endif
+    body(0, std::size_t(0), n);
+    m_particle_team = 1;
+  }
+
+  // The damping policy on every particle: split over the threads when the policy can damp a
+  // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
+  scalar apply_damping() {
+    if constexpr (requires(particle_store<Space>& p) {
+                    { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+                  }) {
+      if (parallel_pass()) {
+        motion_partial* const part = motion_partials();
+        for_particles([&](int t, std::size_t begin, std::size_t end) {
+          part[t].sum = static_cast<scalar>(m_damping.apply(m_particles, begin, end));
+        });
+        scalar power = 0;
+        for (int t = 0; t < m_particle_team; ++t) power += part[t].sum;
+        return power;
+      }
+    }
+    return static_cast<scalar>(m_damping.apply(m_particles));
+  }
+
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
     if (static_cast<int>(m_tforce.size()) < nt) {
@@ -3510,10 +3664,7 @@ class simulation {
       angvel* const t = T.data();
       const scalar* const m = m_particles.masses().data();
       const vec g = m_gravity;
-      for (std::size_t s = 0; s < n; ++s) {
-        f[s] = m[s] * g;
-        t[s] = geom::zero_angvel<Space>();
-      }
+      for_particles([=](int, std::size_t begin, std::size_t end) { init_force_block(f, t, m, g, begin, end); });
     }
     for (const auto& l : m_loads) {
       const slot_index s = m_particles.slot_of(l.id);
@@ -3577,7 +3728,7 @@ class simulation {
     }
     double wall_power = 0;
     wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
-    const scalar damping_power = m_damping.apply(m_particles);
+    const scalar damping_power = apply_damping();
     if (acc.bad_overlap != npos32) report_overlap(acc, dt > 0);
     if constexpr (Commit) {
       m_touching = acc.touching;
@@ -4052,6 +4203,8 @@ class simulation {
   std::size_t m_touching = 0;
   std::uint64_t m_rebuilds = 0;
   int m_threads = 1;
+  int m_particle_team = 1;  // blocks of the last per-particle pass (for_particles)
+  std::vector<motion_partial> m_motion_part;
   bool m_track = false;
   energy_ledger m_acc;
   scalar m_guard_disp = scalar(0.5);
@@ -4138,6 +4291,14 @@ struct logarithmic {
     if (!(x > S(0)) || !(fn < rc)) return S(0);
     return x * (w - x) / w;
   }
+  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
+  /// other factors).
+  template <class S>
+  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x);
+  }
 };
 
 /// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
@@ -4170,6 +4331,11 @@ struct separate {
   static S utilisation(S a, S b) noexcept {
     return std::max(a, b);
   }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    return std::max(a, b) < u * l;
+  }
 };
 
 /// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
@@ -4180,6 +4346,12 @@ struct elliptical {
   template <class S>
   static S utilisation(S a, S b) noexcept {
     return std::sqrt(a * a + b * b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    const S ul = u * l;
+    return a * a + b * b < ul * ul;
   }
 };
 
@@ -4243,6 +4415,8 @@ class bond_envelope {
     m_rc = static_cast<S>(p.compressive);
     m_mu = static_cast<S>(p.shear);
     m_beta = static_cast<S>(p.rolling);
+    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
+    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
   }
 
   /// The strengths as given.
@@ -4292,7 +4466,21 @@ class bond_envelope {
   /// interaction policies grow with either ratio); below 0.999, which leaves room for the
   /// rounding of both computations, the bond is inside and the exact check is skipped.
   failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
-    if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
+    if constexpr (requires {
+                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
+                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
+                  }) {
+      // The same test without division, logarithm or root: with L = W S_lb (the shape's
+      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
+      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
+      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
+      if (fn > -m_rt && fn < m_rc) {
+        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
+        if (l > S(0) &&
+            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+          return failure_mode::none;
+      }
+    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
       if (fn > -m_rt && fn < m_rc) {
         const S lb = Shape::lower_bound(fn, m_rt, m_rc);
         if (lb > S(0)) {
@@ -4312,6 +4500,7 @@ class bond_envelope {
 
   bond_strength m_params;
   S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
+  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
 };
 
 }  // namespace lithodem::contact
@@ -4448,6 +4637,7 @@ class jiang_bond_law {
     m_ks_b = static_cast<scalar>(p.bond_shear_stiffness_ratio * p.ks);
     m_lambda = static_cast<scalar>(p.bond_width_ratio);
     m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
+    m_kr_b_per_r2 = m_kn_b * m_lambda * m_lambda / scalar(12) * m_angle_factor;
     m_total = p.envelope_input == envelope_force::total;
   }
 
@@ -4466,8 +4656,9 @@ class jiang_bond_law {
   scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
   scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
-    const scalar b = bond_width(g);
-    return m_kn_b * b * b / scalar(12) * m_angle_factor;
+    // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
+    // factor of r_common^2 is kept from the constructor (no division per bond).
+    return m_kr_b_per_r2 * g.radius_common * g.radius_common;
   }
 
   // ------------------------------------------------------------------ contact_law
@@ -4601,6 +4792,7 @@ class jiang_bond_law {
   contact_law_type m_contact;
   envelope_type m_envelope;
   scalar m_kn_b = 0, m_ks_b = 0, m_lambda = 0, m_angle_factor = 1;
+  scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
   bool m_total = false;
 };
 

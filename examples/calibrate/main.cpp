@@ -71,7 +71,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (quick) {
     if (app.count("--particles") == 0) particles = 100;
-    ratios = {0.4, 0.7, 1.0};
+    // ks/kn up to 0.7 only: at 100 discs a ks/kn = 1 sample may fail inside the E window
+    // (E 10 GPa, nu 3 in one realisation) and spoil the three-point fit of Eq. (5).
+    ratios = {0.4, 0.55, 0.7};
     rt_factors = {0.5, 1.0};
     strength_ratios = {0.03, 0.1};
     sc_ratios = {0.7};

@@ -75,11 +75,12 @@ elseif(MODE STREQUAL "run")
   _expect_between(strain_at_peak ${strain} 0 0.01)
   _expect_between(broken_bonds.total ${total} 0 100000)
   # The strain applied while a wave crosses the small sample at 5 /s: about 1e-5 to 2e-5,
-  # a small fraction of the strain at the peak.
+  # a small fraction of the strain at the peak (3-6 % for different realisations of the
+  # 150-disc sample: the preparation is chaotic, a change of rounding gives another packing).
   _json(crossing out/summary.json quasi_static wave_crossing_strain)
   _json(crossing_fraction out/summary.json quasi_static wave_crossing_over_strain_at_peak)
   _expect_between(quasi_static.wave_crossing_strain ${crossing} 1e-7 1e-4)
-  _expect_between(quasi_static.wave_crossing_over_strain_at_peak ${crossing_fraction} 0 0.05)
+  _expect_between(quasi_static.wave_crossing_over_strain_at_peak ${crossing_fraction} 0 0.1)
   if(NOT reason STREQUAL "post_peak_drop")
     message(FATAL_ERROR "${NAME} stopped by ${reason}, not after the post-peak drop:\n${_out}")
   endif()

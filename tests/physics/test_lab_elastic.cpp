@@ -82,8 +82,11 @@ lab::test_summary pull(double rate) {
 }  // namespace
 
 TEST_CASE("linear-elastic bonded sample: E from compression equals E from tension within 5 %") {
-  const lab::test_summary c = compress(5.0);
-  const lab::test_summary t = pull(5.0);
+  // 2.5 /s: at 5 /s the end-force imbalance of some sample realisations (the preparation is
+  // chaotic: a change of rounding anywhere gives another packing) reaches 0.096 and bends the
+  // stress-strain line to r^2 = 0.99983; at 2.5 /s the same sample gives 0.018 and 0.99998.
+  const lab::test_summary c = compress(2.5);
+  const lab::test_summary t = pull(2.5);
   REQUIRE(c.elastic_ok);
   REQUIRE(t.elastic_ok);
   MESSAGE("compression: E_gauge " << c.elastic.E_gauge / 1e9 << " GPa, E_platen " << c.elastic.E / 1e9

@@ -67,6 +67,14 @@ struct logarithmic {
     if (!(x > S(0)) || !(fn < rc)) return S(0);
     return x * (w - x) / w;
   }
+  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
+  /// other factors).
+  template <class S>
+  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x);
+  }
 };
 
 /// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
@@ -99,6 +107,11 @@ struct separate {
   static S utilisation(S a, S b) noexcept {
     return std::max(a, b);
   }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    return std::max(a, b) < u * l;
+  }
 };
 
 /// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
@@ -109,6 +122,12 @@ struct elliptical {
   template <class S>
   static S utilisation(S a, S b) noexcept {
     return std::sqrt(a * a + b * b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    const S ul = u * l;
+    return a * a + b * b < ul * ul;
   }
 };
 
@@ -172,6 +191,8 @@ class bond_envelope {
     m_rc = static_cast<S>(p.compressive);
     m_mu = static_cast<S>(p.shear);
     m_beta = static_cast<S>(p.rolling);
+    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
+    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
   }
 
   /// The strengths as given.
@@ -221,7 +242,21 @@ class bond_envelope {
   /// interaction policies grow with either ratio); below 0.999, which leaves room for the
   /// rounding of both computations, the bond is inside and the exact check is skipped.
   failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
-    if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
+    if constexpr (requires {
+                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
+                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
+                  }) {
+      // The same test without division, logarithm or root: with L = W S_lb (the shape's
+      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
+      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
+      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
+      if (fn > -m_rt && fn < m_rc) {
+        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
+        if (l > S(0) &&
+            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+          return failure_mode::none;
+      }
+    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
       if (fn > -m_rt && fn < m_rc) {
         const S lb = Shape::lower_bound(fn, m_rt, m_rc);
         if (lb > S(0)) {
@@ -241,6 +276,7 @@ class bond_envelope {
 
   bond_strength m_params;
   S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
+  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
 };
 
 }  // namespace lithodem::contact

@@ -54,6 +54,13 @@ concept law_computes_contact = law_has_types<L> &&
           -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
     };
 
+/// Optional promise of a law: its results never carry a pure moment (`pair_force::moment` is
+/// always zero), declared as `static constexpr bool moment_free = true;`. The engine then
+/// skips adding the moment to the torques. A law without the declaration is treated as one
+/// that may apply moments.
+template <class L>
+concept moment_free = requires { requires L::moment_free; };
+
 /// The law reports its stiffness for the critical time-step estimate.
 template <class L>
 concept law_reports_stiffness = law_has_types<L> &&

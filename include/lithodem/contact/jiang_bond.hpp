@@ -132,6 +132,7 @@ class jiang_bond_law {
     m_ks_b = static_cast<scalar>(p.bond_shear_stiffness_ratio * p.ks);
     m_lambda = static_cast<scalar>(p.bond_width_ratio);
     m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
+    m_kr_b_per_r2 = m_kn_b * m_lambda * m_lambda / scalar(12) * m_angle_factor;
     m_total = p.envelope_input == envelope_force::total;
   }
 
@@ -150,8 +151,9 @@ class jiang_bond_law {
   scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
   scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
-    const scalar b = bond_width(g);
-    return m_kn_b * b * b / scalar(12) * m_angle_factor;
+    // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
+    // factor of r_common^2 is kept from the constructor (no division per bond).
+    return m_kr_b_per_r2 * g.radius_common * g.radius_common;
   }
 
   // ------------------------------------------------------------------ contact_law
@@ -285,6 +287,7 @@ class jiang_bond_law {
   contact_law_type m_contact;
   envelope_type m_envelope;
   scalar m_kn_b = 0, m_ks_b = 0, m_lambda = 0, m_angle_factor = 1;
+  scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
   bool m_total = false;
 };
 

@@ -158,6 +158,8 @@ class basic_linear_law {
   using contact_state = detail::linear_state<Space, Rolling>;
   /// True when the law carries a rolling spring.
   static constexpr bool has_rolling = Rolling;
+  /// Without the rolling spring the law applies no pure moment (contact/concepts.hpp).
+  static constexpr bool moment_free = !Rolling;
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
@@ -174,10 +176,12 @@ class basic_linear_law {
     m_mu = static_cast<scalar>(p.friction);
     m_zn = static_cast<scalar>(p.normal_damping);
     m_zs = static_cast<scalar>(p.tangential_damping);
+    m_damped = m_zn > 0 || m_zs > 0;
     if constexpr (Rolling) {
       check::non_negative(n + ".rolling_coefficient", p.rolling_coefficient);
       m_beta = static_cast<scalar>(p.rolling_coefficient);
       m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
+      m_kr_per_r2 = m_kn * m_beta * m_beta * inertia_factor() * m_angle_factor;
     }
   }
 
@@ -195,8 +199,9 @@ class basic_linear_law {
   scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept
     requires Rolling
   {
-    const scalar b = contact_width(g);
-    return m_kn * b * b * inertia_factor() * m_angle_factor;
+    // k_n B^2 I/A (x the angle factor) with B = beta r_common; the factor of r_common^2 is
+    // kept from the constructor.
+    return m_kr_per_r2 * g.radius_common * g.radius_common;
   }
 
   /// Rolling moment limit M* for a normal force fn (N m).
@@ -225,11 +230,16 @@ class basic_linear_law {
     const vec& n = g.normal;
     const scalar vn = k.v_rel.dot(n);
     const scalar fn_el = m_kn * g.overlap;
-    const scalar cn = m_zn > 0 ? scalar(2) * m_zn * std::sqrt(g.mass_eff * m_kn) : scalar(0);
-    scalar fn = fn_el - cn * vn;
-    if (!m_params.dashpot_tension && fn < scalar(0)) fn = scalar(0);
-    const scalar fd_n = fn - fn_el;
-    r.dashpot_work = -fd_n * vn * dt;
+    // Undamped contacts (the usual choice beside local damping) skip the dashpot arithmetic;
+    // the results are those of a zero dashpot.
+    scalar cn = 0;
+    scalar fn = fn_el;
+    if (LITHODEM_UNLIKELY(m_damped) && m_zn > 0) {
+      cn = scalar(2) * m_zn * std::sqrt(g.mass_eff * m_kn);
+      fn = fn_el - cn * vn;
+      if (!m_params.dashpot_tension && fn < scalar(0)) fn = scalar(0);
+      r.dashpot_work = -(fn - fn_el) * vn * dt;
+    }
 
     // Tangential spring (history in the co-rotating frame).
     using shear_t = decltype(prev.shear);
@@ -244,7 +254,8 @@ class basic_linear_law {
       spring_prev = detail::rotate_rescale(prev.shear, n);
     }
     shear_t spring = spring_prev - m_ks * dt * vs;
-    const scalar cs = m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks) : scalar(0);
+    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
+                                                              : scalar(0);
     // A tensile normal force (dashpot_tension) gives no friction capacity: the limit is
     // mu max(F_n, 0), never negative (a negative limit would reverse the friction force).
     const scalar fn_pos = std::max(fn, scalar(0));
@@ -261,9 +272,13 @@ class basic_linear_law {
       // Sticking: spring and dashpot in parallel, the dashpot cut back where it would carry
       // the total past mu F_n. The spring keeps only its own elastic force: storing the
       // capped total in it (dashpot force included) would create elastic energy from nothing.
-      const shear_t fd = detail::limited_dashpot(spring, shear_t(-cs * vs), limit);
-      ft = spring + fd;
-      r.dashpot_work -= detail::dotp(fd, vs) * dt;
+      if (cs > 0) {
+        const shear_t fd = detail::limited_dashpot(spring, shear_t(-cs * vs), limit);
+        ft = spring + fd;
+        r.dashpot_work -= detail::dotp(fd, vs) * dt;
+      } else {
+        ft = spring;
+      }
     }
     // Energy absorbed by the spring-slider over the step (trapezoid rule; zero in the
     // elastic range) minus the change of stored energy = sliding dissipation.
@@ -296,7 +311,7 @@ class basic_linear_law {
       }
       angvel m_roll = m_prev - kr * dt * w_roll;
       // Rolling dashpot of the distributed normal dashpots: c_r = c_n B^2/12 (2D).
-      const scalar cr = cn * b * b * inertia_factor() * m_angle_factor;
+      const scalar cr = LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
       const scalar mlim = fn_pos * b * limit_factor();
       angvel m_tot;
       const scalar m_mag = detail::mag(m_roll);
@@ -305,9 +320,13 @@ class basic_linear_law {
         m_roll = m_mag > scalar(0) ? angvel(m_roll * (mlim / m_mag)) : angvel(m_roll * scalar(0));
         m_tot = m_roll;
       } else {
-        const angvel md = detail::limited_dashpot(m_roll, angvel(-cr * w_roll), mlim);
-        m_tot = m_roll + md;
-        r.dashpot_work -= detail::dotp(md, w_roll) * dt;
+        if (cr > 0) {
+          const angvel md = detail::limited_dashpot(m_roll, angvel(-cr * w_roll), mlim);
+          m_tot = m_roll + md;
+          r.dashpot_work -= detail::dotp(md, w_roll) * dt;
+        } else {
+          m_tot = m_roll;
+        }
       }
       if (kr > 0) {
         const scalar absorbed = -scalar(0.5) * detail::dotp(angvel(m_prev + m_roll), w_roll) * dt;
@@ -362,7 +381,9 @@ class basic_linear_law {
 
   params_type m_params;
   scalar m_kn = 0, m_ks = 0, m_mu = 0, m_zn = 0, m_zs = 0;
+  bool m_damped = false;  // a dashpot is on: the undamped contact skips their arithmetic
   scalar m_beta = 0, m_angle_factor = 1;
+  scalar m_kr_per_r2 = 0;  // rolling stiffness / r_common^2 (rolling law only)
 };
 
 /// Policy: linear spring-dashpot with Coulomb friction, no rolling resistance.

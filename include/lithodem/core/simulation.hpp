@@ -464,8 +464,9 @@ class simulation {
     m_particles.set_mass_scale(factor);
     m_forces_valid = false;
   }
-  /// Number of threads of the force loop (1 unless compiled with OpenMP). Results are
-  /// bit-identical between runs with the same thread count.
+  /// Number of threads of the force loop and of the per-particle passes (integration,
+  /// force initialisation; 1 unless compiled with OpenMP). Results are bit-identical between
+  /// runs with the same thread count.
   void set_threads(int n) {
 #if LITHODEM_HAS_OPENMP
     if (n < 1) throw invalid_parameter("threads", n, ">= 1");
@@ -474,7 +475,7 @@ class simulation {
 #endif
     m_threads = n;
   }
-  /// Number of threads of the force loop.
+  /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
   /// Instability guard: a particle moving more than displacement_ratio x the smallest radius
   /// in one step, or an overlap above overlap_ratio x the smaller radius, stops the run.
@@ -677,17 +678,11 @@ class simulation {
     const scalar* const im = m_particles.inverse_inertial_masses().data();
     const scalar* const ii = m_particles.inverse_inertial_inertias().data();
     const std::uint8_t* const fx = m_particles.fixities().data();
-    const std::size_t n = m_particles.size();
-    for (std::size_t s = 0; s < n; ++s) {
-      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        for (int d = 0; d < dim; ++d)
-          if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
-        if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
-        continue;
-      }
-      v[s] += (h * im[s]) * f[s];
-      w[s] += (h * ii[s]) * t[s];
+    if (!parallel_pass()) {
+      kick_block(v, w, f, t, im, ii, fx, h, 0, m_particles.size());
+      return;
     }
+    for_particles([=](int, std::size_t begin, std::size_t end) { kick_block(v, w, f, t, im, ii, fx, h, begin, end); });
   }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
   /// schedules a detection rebuild when needed.
@@ -700,19 +695,15 @@ class simulation {
     const std::size_t n = m_particles.size();
     // vmax2: fastest translation; spin2: fastest surface speed of a rotation (omega r)^2;
     // sum: a NaN or infinity anywhere poisons it (std::max would silently drop a NaN).
+    // One partial per thread, combined in thread order (max is exact; the sum only feeds
+    // the finiteness test).
+    motion_partial* const part = motion_partials();
+    for_particles([=](int t, std::size_t begin, std::size_t end) { part[t] = drift_block(x, q, v, w, r, h, begin, end); });
     scalar vmax2 = 0, spin2 = 0, sum = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      x[s] += h * v[s];
-      if constexpr (dim == 2) {
-        q[s] += h * w[s];
-      } else {
-        const scalar a = w[s].norm() * h;
-        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
-      }
-      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-      vmax2 = std::max(vmax2, v2);
-      spin2 = std::max(spin2, w2 * r[s] * r[s]);
-      sum += v2 + w2;
+    for (int t = 0; t < m_particle_team; ++t) {
+      vmax2 = std::max(vmax2, part[t].vmax2);
+      spin2 = std::max(spin2, part[t].spin2);
+      sum += part[t].sum;
     }
     if (m_track) {
       const auto& m = m_particles.masses();
@@ -995,8 +986,16 @@ class simulation {
       const contact::pair_geometry<Space>& g) {
     contact::pair_kinematics<Space> k;
     // Contact point of i at +lever_i n, of j at -lever_j n.
-    k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
-              (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
+    if constexpr (dim == 2) {
+      // w x (l n) = w l t with t = z x n = (-n_y, n_x): both rotations move the contact
+      // points along t only, so v_rel = (v_j - v_i) - (w_i l_i + w_j l_j) t (the same sum,
+      // in fewer operations).
+      const scalar spin = wi * g.lever_i + wj * g.lever_j;
+      k.v_rel = vec(vj[0] - vi[0] + spin * g.normal[1], vj[1] - vi[1] - spin * g.normal[0]);
+    } else {
+      k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
+                (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
+    }
     k.omega_rel = wj - wi;
     return k;
   }
@@ -1029,8 +1028,15 @@ class simulation {
     F[j] += f.force;
     F[i] -= f.force;
     const angvel c = geom::cross<Space>(g.normal, f.force);
-    T[i] -= g.lever_i * c + f.moment;
-    T[j] += f.moment - g.lever_j * c;
+    if constexpr (contact::moment_free<law_type>) {
+      // The law never applies a pure moment: skip the additions of zero (which IEEE
+      // arithmetic does not let the compiler drop).
+      T[i] -= g.lever_i * c;
+      T[j] -= g.lever_j * c;
+    } else {
+      T[i] -= g.lever_i * c + f.moment;
+      T[j] += f.moment - g.lever_j * c;
+    }
   }
 
   template <bool Commit, bool Track>
@@ -1236,6 +1242,109 @@ class simulation {
     }
   }
 
+  // Per-thread partial results of drift().
+  struct motion_partial {
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+  };
+
+  // The blocks of the per-particle passes take every array as an argument: locals, which
+  // Eigen's stores cannot alias (captured pointers would be reloaded after every store).
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im, const scalar* ii,
+                         const std::uint8_t* fx, scalar h, std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+        for (int d = 0; d < dim; ++d)
+          if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
+        if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
+        continue;
+      }
+      v[s] += (h * im[s]) * f[s];
+      w[s] += (h * ii[s]) * t[s];
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r, scalar h,
+                                    std::size_t begin, std::size_t end) {
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+    for (std::size_t s = begin; s < end; ++s) {
+      x[s] += h * v[s];
+      if constexpr (dim == 2) {
+        q[s] += h * w[s];
+      } else {
+        const scalar a = w[s].norm() * h;
+        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
+      }
+      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+      vmax2 = std::max(vmax2, v2);
+      spin2 = std::max(spin2, w2 * r[s] * r[s]);
+      sum += v2 + w2;
+    }
+    return {vmax2, spin2, sum};
+  }
+  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      f[s] = m[s] * g;
+      t[s] = geom::zero_angvel<Space>();
+    }
+  }
+  motion_partial* motion_partials() {
+    const std::size_t nt = static_cast<std::size_t>(m_threads);
+    if (m_motion_part.size() < nt) m_motion_part.resize(nt);
+    return m_motion_part.data();
+  }
+
+  // Below this many particles a per-particle pass runs on one thread: the fork and join of
+  // a parallel region (a few microseconds) would cost more than the split saves.
+  static constexpr std::size_t parallel_pass_min = 4096;
+
+  // Runs body(thread, begin, end) over the particle slots, split in contiguous blocks over
+  // the threads in slot order (static: the same split for the same team, so results are
+  // reproducible), or as one block on the calling thread. m_particle_team: the number of
+  // blocks of the last pass.
+  bool parallel_pass() const noexcept {
+    return LITHODEM_HAS_OPENMP && m_threads > 1 && m_particles.size() >= parallel_pass_min;
+  }
+  template <class Body>
+  void for_particles(Body&& body) {
+    const std::size_t n = m_particles.size();
+#if LITHODEM_HAS_OPENMP
+    if (parallel_pass()) {
+      int team = m_threads;
+#pragma omp parallel num_threads(m_threads)
+      {
+        const int nteam = omp_get_num_threads();
+        const int t = omp_get_thread_num();
+        if (t == 0) team = nteam;
+        const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
+        const std::size_t ut = static_cast<std::size_t>(t);
+        body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
+      }
+      m_particle_team = team;
+      return;
+    }
+#endif
+    body(0, std::size_t(0), n);
+    m_particle_team = 1;
+  }
+
+  // The damping policy on every particle: split over the threads when the policy can damp a
+  // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
+  scalar apply_damping() {
+    if constexpr (requires(particle_store<Space>& p) {
+                    { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+                  }) {
+      if (parallel_pass()) {
+        motion_partial* const part = motion_partials();
+        for_particles([&](int t, std::size_t begin, std::size_t end) {
+          part[t].sum = static_cast<scalar>(m_damping.apply(m_particles, begin, end));
+        });
+        scalar power = 0;
+        for (int t = 0; t < m_particle_team; ++t) power += part[t].sum;
+        return power;
+      }
+    }
+    return static_cast<scalar>(m_damping.apply(m_particles));
+  }
+
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
     if (static_cast<int>(m_tforce.size()) < nt) {
@@ -1261,10 +1370,7 @@ class simulation {
       angvel* const t = T.data();
       const scalar* const m = m_particles.masses().data();
       const vec g = m_gravity;
-      for (std::size_t s = 0; s < n; ++s) {
-        f[s] = m[s] * g;
-        t[s] = geom::zero_angvel<Space>();
-      }
+      for_particles([=](int, std::size_t begin, std::size_t end) { init_force_block(f, t, m, g, begin, end); });
     }
     for (const auto& l : m_loads) {
       const slot_index s = m_particles.slot_of(l.id);
@@ -1328,7 +1434,7 @@ class simulation {
     }
     double wall_power = 0;
     wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
-    const scalar damping_power = m_damping.apply(m_particles);
+    const scalar damping_power = apply_damping();
     if (acc.bad_overlap != npos32) report_overlap(acc, dt > 0);
     if constexpr (Commit) {
       m_touching = acc.touching;
@@ -1803,6 +1909,8 @@ class simulation {
   std::size_t m_touching = 0;
   std::uint64_t m_rebuilds = 0;
   int m_threads = 1;
+  int m_particle_team = 1;  // blocks of the last per-particle pass (for_particles)
+  std::vector<motion_partial> m_motion_part;
   bool m_track = false;
   energy_ledger m_acc;
   scalar m_guard_disp = scalar(0.5);

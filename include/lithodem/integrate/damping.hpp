@@ -17,6 +17,7 @@
 #include <lithodem/core/particle_store.hpp>
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -44,39 +45,49 @@ struct local_damping {
   /// left as the constraint reaction); returns the damping power (W, <= 0).
   template <class Space>
   typename Space::scalar apply(particle_store<Space>& p) const noexcept {
+    return apply(p, 0, p.size());
+  }
+
+  /// The same on the particle slots [begin, end) (the engine splits the particles over its
+  /// threads; each slot is damped independently of the others).
+  template <class Space>
+  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
     using S = typename Space::scalar;
     const S a = static_cast<S>(alpha);
     if (a == S(0)) return S(0);
-    auto& f = p.forces();
-    auto& t = p.torques();
-    const auto& v = p.velocities();
-    const auto& w = p.omegas();
-    const auto& fx = p.fixities();
-    S power = 0;
-    const std::size_t n = p.size();
-    for (std::size_t s = 0; s < n; ++s) {
+    auto* const f = p.forces().data();
+    auto* const t = p.torques().data();
+    const auto* const v = p.velocities().data();
+    const auto* const w = p.omegas().data();
+    const std::uint8_t* const fx = p.fixities().data();
+    // One power accumulator per component: independent addition chains (the sum over
+    // particles is otherwise one long chain of dependent additions).
+    S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
+    for (std::size_t s = begin; s < end; ++s) {
       if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power);
+        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
         continue;
       }
       for (int d = 0; d < Space::dim; ++d) {
-        const S fd = -a * std::abs(f[s][d]) * sign(v[s][d]);
+        const S fd = damping_force(a, f[s][d], v[s][d]);
         f[s][d] += fd;
-        power += fd * v[s][d];
+        power[d] += fd * v[s][d];
       }
       if constexpr (Space::dim == 2) {
-        const S td = -a * std::abs(t[s]) * sign(w[s]);
+        const S td = damping_force(a, t[s], w[s]);
         t[s] += td;
-        power += td * w[s];
+        power[2] += td * w[s];
       } else {
         for (int d = 0; d < 3; ++d) {
-          const S td = -a * std::abs(t[s][d]) * sign(w[s][d]);
+          const S td = damping_force(a, t[s][d], w[s][d]);
           t[s][d] += td;
-          power += td * w[s][d];
+          power[3 + d] += td * w[s][d];
         }
       }
     }
-    return power;
+    S total = 0;
+    for (const S q : power) total += q;
+    return total;
   }
 
  private:
@@ -105,6 +116,12 @@ struct local_damping {
   template <class S>
   static S sign(S v) noexcept {
     return static_cast<S>((v > S(0)) - (v < S(0)));
+  }
+  // -alpha |f| sign(v): the magnitude with the sign of -v, zero for v == 0 (bit operations
+  // instead of the integer conversions of sign()).
+  template <class S>
+  LITHODEM_ALWAYS_INLINE static S damping_force(S a, S f, S v) noexcept {
+    return v != S(0) ? std::copysign(a * std::abs(f), -v) : S(0);
   }
 };
 
