@@ -2320,8 +2320,14 @@ struct velocity_verlet {
   void step(System& sys) const {
     const auto dt = sys.time_step();
     sys.begin_step();
-    sys.kick(dt / 2);
-    sys.drift(dt);
+    // One pass for the first half kick and the drift where the system offers it (the same
+    // result as kick then drift).
+    if constexpr (requires { sys.kick_drift(dt / 2, dt); }) {
+      sys.kick_drift(dt / 2, dt);
+    } else {
+      sys.kick(dt / 2);
+      sys.drift(dt);
+    }
     sys.evaluate_forces();
     sys.kick(dt / 2);
     sys.end_step();
@@ -2986,13 +2992,42 @@ class simulation {
     const vec* const v = m_particles.velocities().data();
     const angvel* const w = m_particles.omegas().data();
     const scalar* const r = m_particles.radii().data();
-    const std::size_t n = m_particles.size();
     // vmax2: fastest translation; spin2: fastest surface speed of a rotation (omega r)^2;
     // sum: a NaN or infinity anywhere poisons it (std::max would silently drop a NaN).
     // One partial per thread, combined in thread order (max is exact; the sum only feeds
     // the finiteness test).
     motion_partial* const part = motion_partials();
     for_particles([=](int t, std::size_t begin, std::size_t end) { part[t] = drift_block(x, q, v, w, r, h, begin, end); });
+    finish_drift(h);
+  }
+  /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
+  /// each particle in the same order, so the same bits; velocity Verlet's first half-step).
+  void kick_drift(scalar hk, scalar hd) {
+    vec* const x = m_particles.positions().data();
+    orientation* const q = m_particles.rotations().data();
+    vec* const v = m_particles.velocities().data();
+    angvel* const w = m_particles.omegas().data();
+    const vec* const f = m_particles.forces().data();
+    const angvel* const t = m_particles.torques().data();
+    const scalar* const im = m_particles.inverse_inertial_masses().data();
+    const scalar* const ii = m_particles.inverse_inertial_inertias().data();
+    const std::uint8_t* const fx = m_particles.fixities().data();
+    const scalar* const r = m_particles.radii().data();
+    motion_partial* const part = motion_partials();
+    for_particles([=](int k, std::size_t begin, std::size_t end) {
+      part[k] = kick_drift_block(x, q, v, w, f, t, im, ii, fx, r, hk, hd, begin, end);
+    });
+    finish_drift(hd);
+  }
+
+ private:
+  // The bookkeeping of a drift over h after the particle pass: reduction of the thread
+  // partials, body-force work, instability guard, walls, rebuild schedule.
+  void finish_drift(scalar h) {
+    const motion_partial* const part = m_motion_part.data();
+    const vec* const v = m_particles.velocities().data();
+    const angvel* const w = m_particles.omegas().data();
+    const std::size_t n = m_particles.size();
     scalar vmax2 = 0, spin2 = 0, sum = 0;
     for (int t = 0; t < m_particle_team; ++t) {
       vmax2 = std::max(vmax2, part[t].vmax2);
@@ -3021,6 +3056,8 @@ class simulation {
     m_last_vmax = vmax;
     note_displacement(vmax * h);
   }
+
+ public:
   /// Forces at the current state; contact states are committed (the step's evaluation).
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
@@ -3574,6 +3611,34 @@ class simulation {
     }
     return {vmax2, spin2, sum};
   }
+  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(vec* x, orientation* q, vec* v, angvel* w, const vec* f,
+                                                              const angvel* t, const scalar* im, const scalar* ii,
+                                                              const std::uint8_t* fx, const scalar* r, scalar hk,
+                                                              scalar hd, std::size_t begin, std::size_t end) {
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+    for (std::size_t s = begin; s < end; ++s) {
+      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+        for (int d = 0; d < dim; ++d)
+          if (!(fx[s] & (1u << d))) v[s][d] += hk * im[s] * f[s][d];
+        if (!(fx[s] & fix_rotation)) w[s] += (hk * ii[s]) * t[s];
+      } else {
+        v[s] += (hk * im[s]) * f[s];
+        w[s] += (hk * ii[s]) * t[s];
+      }
+      x[s] += hd * v[s];
+      if constexpr (dim == 2) {
+        q[s] += hd * w[s];
+      } else {
+        const scalar a = w[s].norm() * hd;
+        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
+      }
+      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+      vmax2 = std::max(vmax2, v2);
+      spin2 = std::max(spin2, w2 * r[s] * r[s]);
+      sum += v2 + w2;
+    }
+    return {vmax2, spin2, sum};
+  }
   LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) {
       f[s] = m[s] * g;
@@ -3696,6 +3761,9 @@ class simulation {
           std::fill(m_tforce[t].begin(), m_tforce[t].end(), vec::Zero());
           std::fill(m_ttorque[t].begin(), m_ttorque[t].end(), geom::zero_angvel<Space>());
         }
+        // One contiguous range of pairs per thread. (Blocks of 1024 pairs dealt round-robin
+        // balanced the work better but ran 1.3x slower on two threads: each thread then
+        // writes all over its force buffer.)
         const std::size_t nteam = static_cast<std::size_t>(team);
         const std::size_t cc = (nc + nteam - 1) / nteam, bc = (nb + nteam - 1) / nteam;
         const std::size_t ut = static_cast<std::size_t>(t);
@@ -3726,6 +3794,7 @@ class simulation {
       }
       acc.breaks.insert(acc.breaks.end(), m_acc_t[t].breaks.begin(), m_acc_t[t].breaks.end());
     }
+
     double wall_power = 0;
     wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
     const scalar damping_power = apply_damping();

@@ -24,6 +24,8 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
+#include <stdexcept>
 
 namespace {
 
@@ -159,6 +161,16 @@ int main(int argc, char** argv) {
     std::vector<double> ra, ea, na, rtb, stb, lnc, kc;
     for (const run& r : runs) {
       if (r.study == "ratio") {
+        // A 2D Poisson's ratio outside (0, 1), or E <= 0, is no elastic measurement: the
+        // sample failed inside the E window (seen with 100 discs at ks/kn 0.9-1). Fitting it
+        // would give garbage coefficients; say which run and what to change instead.
+        if (!(r.nu > 0 && r.nu < 1) || !(r.E > 0)) {
+          std::ostringstream os;
+          os << "the ks/kn study run at ks/kn = " << r.m.ks_over_kn() << " gave E = " << units::to_GPa(r.E)
+             << " GPa, nu = " << r.nu << ": not an elastic measurement (a 2D nu lies in (0, 1)); the sample "
+             << "failed inside the E window. Use more particles, a lower --ratios maximum or a lower strain rate";
+          throw std::domain_error(os.str());
+        }
         ra.push_back(r.m.ks_over_kn());
         ea.push_back(r.E / r.m.kn);
         na.push_back(r.nu);

@@ -20,8 +20,14 @@ struct velocity_verlet {
   void step(System& sys) const {
     const auto dt = sys.time_step();
     sys.begin_step();
-    sys.kick(dt / 2);
-    sys.drift(dt);
+    // One pass for the first half kick and the drift where the system offers it (the same
+    // result as kick then drift).
+    if constexpr (requires { sys.kick_drift(dt / 2, dt); }) {
+      sys.kick_drift(dt / 2, dt);
+    } else {
+      sys.kick(dt / 2);
+      sys.drift(dt);
+    }
     sys.evaluate_forces();
     sys.kick(dt / 2);
     sys.end_step();
