@@ -678,10 +678,6 @@ class simulation {
     const scalar* const im = m_particles.inverse_inertial_masses().data();
     const scalar* const ii = m_particles.inverse_inertial_inertias().data();
     const std::uint8_t* const fx = m_particles.fixities().data();
-    if (!parallel_pass()) {
-      kick_block(v, w, f, t, im, ii, fx, h, 0, m_particles.size());
-      return;
-    }
     for_particles([=](int, std::size_t begin, std::size_t end) { kick_block(v, w, f, t, im, ii, fx, h, begin, end); });
   }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
@@ -697,7 +693,7 @@ class simulation {
     // One partial per thread, combined in thread order (max is exact; the sum only feeds
     // the finiteness test).
     motion_partial* const part = motion_partials();
-    for_particles([=](int t, std::size_t begin, std::size_t end) { part[t] = drift_block(x, q, v, w, r, h, begin, end); });
+    for_particles([=](int k, std::size_t begin, std::size_t end) { part[k] = drift_block(x, q, v, w, r, h, begin, end); });
     finish_drift(h);
   }
   /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
@@ -1278,66 +1274,55 @@ class simulation {
     scalar vmax2 = 0, spin2 = 0, sum = 0;
   };
 
-  // The blocks of the per-particle passes take every array as an argument: locals, which
-  // Eigen's stores cannot alias (captured pointers would be reloaded after every store).
-  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im, const scalar* ii,
-                         const std::uint8_t* fx, scalar h, std::size_t begin, std::size_t end) {
-    for (std::size_t s = begin; s < end; ++s) {
-      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        for (int d = 0; d < dim; ++d)
-          if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
-        if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
-        continue;
-      }
-      v[s] += (h * im[s]) * f[s];
-      w[s] += (h * ii[s]) * t[s];
+  // The per-particle steps and the blocks that loop over them take every array as an
+  // argument: locals, which Eigen's stores cannot alias (pointers captured by the lambdas of
+  // for_particles would be reloaded after every store).
+  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
+                                              const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t s) {
+    if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+      for (int d = 0; d < dim; ++d)
+        if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
+      if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
+      return;
     }
+    v[s] += (h * im[s]) * f[s];
+    w[s] += (h * ii[s]) * t[s];
   }
-  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r, scalar h,
-                                    std::size_t begin, std::size_t end) {
-    scalar vmax2 = 0, spin2 = 0, sum = 0;
-    for (std::size_t s = begin; s < end; ++s) {
-      x[s] += h * v[s];
-      if constexpr (dim == 2) {
-        q[s] += h * w[s];
-      } else {
-        const scalar a = w[s].norm() * h;
-        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
-      }
-      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-      vmax2 = std::max(vmax2, v2);
-      spin2 = std::max(spin2, w2 * r[s] * r[s]);
-      sum += v2 + w2;
+  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r,
+                                               scalar h, std::size_t s, motion_partial& m) {
+    x[s] += h * v[s];
+    if constexpr (dim == 2) {
+      q[s] += h * w[s];
+    } else {
+      const scalar a = w[s].norm() * h;
+      if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
     }
-    return {vmax2, spin2, sum};
+    const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+    m.vmax2 = std::max(m.vmax2, v2);
+    m.spin2 = std::max(m.spin2, w2 * r[s] * r[s]);
+    m.sum += v2 + w2;
+  }
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
+                                                const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t begin,
+                                                std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) kick_one(v, w, f, t, im, ii, fx, h, s);
+  }
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w,
+                                                           const scalar* r, scalar h, std::size_t begin, std::size_t end) {
+    motion_partial m;
+    for (std::size_t s = begin; s < end; ++s) drift_one(x, q, v, w, r, h, s, m);
+    return m;
   }
   LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(vec* x, orientation* q, vec* v, angvel* w, const vec* f,
-                                                              const angvel* t, const scalar* im, const scalar* ii,
-                                                              const std::uint8_t* fx, const scalar* r, scalar hk,
-                                                              scalar hd, std::size_t begin, std::size_t end) {
-    scalar vmax2 = 0, spin2 = 0, sum = 0;
+                                                                const angvel* t, const scalar* im, const scalar* ii,
+                                                                const std::uint8_t* fx, const scalar* r, scalar hk,
+                                                                scalar hd, std::size_t begin, std::size_t end) {
+    motion_partial m;
     for (std::size_t s = begin; s < end; ++s) {
-      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        for (int d = 0; d < dim; ++d)
-          if (!(fx[s] & (1u << d))) v[s][d] += hk * im[s] * f[s][d];
-        if (!(fx[s] & fix_rotation)) w[s] += (hk * ii[s]) * t[s];
-      } else {
-        v[s] += (hk * im[s]) * f[s];
-        w[s] += (hk * ii[s]) * t[s];
-      }
-      x[s] += hd * v[s];
-      if constexpr (dim == 2) {
-        q[s] += hd * w[s];
-      } else {
-        const scalar a = w[s].norm() * hd;
-        if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
-      }
-      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-      vmax2 = std::max(vmax2, v2);
-      spin2 = std::max(spin2, w2 * r[s] * r[s]);
-      sum += v2 + w2;
+      kick_one(v, w, f, t, im, ii, fx, hk, s);
+      drift_one(x, q, v, w, r, hd, s, m);
     }
-    return {vmax2, spin2, sum};
+    return m;
   }
   LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) {
