@@ -11,7 +11,16 @@
 //       (the paper's Figs. 9 and 10);
 //   (b) Rt varied at fixed Rt/Rc (direct tension): sigma_t against Rt, Eq. (7) (Fig. 11);
 //   (c) Rt/Rc varied for several ks/kn and Rt (uniaxial compression): sigma_c d50^2/Rt against
-//       ln(Rt/Rc), Eqs. (8)-(10) (Fig. 12).
+//       ln(Rt/Rc), Eqs. (8)-(10) (Fig. 12);
+//   (d) optional (--path-times): Rt/Rc varied around the weathering chain's micro-parameters
+//       at the given times, with (5)-(7) from (a) and (b) and a prior (9) (--path-prior, or
+//       the fit of (c)), or the whole prior set (--path-chain prior): Eq. (9) fitted where
+//       the series uses it. Without an explicit --strength-ratios, (d) replaces the grid (c).
+//       --path-tension adds a direct tension test per time, first, and fits Eq. (7) to those
+//       alone; the compression runs then use the Rt of that fit.
+// --from-study FILE,... adds the runs of earlier studies (study.csv, or a weathering_series
+// series_details.csv) to the fits; the grid studies then run only where their lists are given.
+// --jobs N runs N tests side by side (one thread each); the results do not depend on it.
 // Writes into DIR: study.csv (every run), coefficients.txt (the fitted set, key = value),
 // fit_report.json (coefficients, fit quality, the chain's supported range with the set) and
 // calibration.svg (each fit beside the paper's curve, four panels).
@@ -24,6 +33,9 @@
 
 #include <cstdio>
 #include <iostream>
+#include <limits>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -33,11 +45,68 @@ using namespace weathering_dem;
 
 /// One run of the study.
 struct run {
-  std::string study;  // "ratio", "tensile", "compressive"
+  std::string study;  // "ratio", "tensile", "compressive", "path", "path-tensile"
   weathering::jiang_micro_parameters m;
   double E = 0, nu = 0, sigma_c = 0, sigma_t = 0, seconds = 0;
   bool quasi_static = false;
 };
+
+/// Columns of a CSV header by name.
+std::map<std::string, std::size_t> columns_of(const std::string& header) {
+  std::map<std::string, std::size_t> c;
+  std::istringstream is(header);
+  std::string name;
+  for (std::size_t k = 0; std::getline(is, name, ','); ++k) c[name] = k;
+  return c;
+}
+
+/// The runs of an earlier study, read from its study.csv (examples/calibrate) or from the
+/// series_details.csv of weathering_series (one compression and one tension run along the
+/// chain per time: studies "path" and "path-tensile"). \throws io_error naming the file.
+std::vector<run> read_runs(const std::string& file, const weathering::jiang_micro_parameters& base) {
+  std::ifstream in(file);
+  if (!in) throw io_error("cannot read --from-study file '" + file + "'");
+  std::string line;
+  std::getline(in, line);
+  const auto col = columns_of(line);
+  auto need = [&](const char* name) {
+    const auto it = col.find(name);
+    if (it == col.end())
+      throw io_error("--from-study file '" + file + "': no column '" + name +
+                     "' (expected calibrate's study.csv or weathering_series' series_details.csv)");
+    return it->second;
+  };
+  const bool series = col.count("time_ka") > 0;
+  std::vector<run> runs;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::istringstream is(line);
+    for (std::string x; std::getline(is, x, ',');) f.push_back(x);
+    auto num = [&](const char* name) {
+      const std::size_t k = need(name);
+      if (k >= f.size()) throw io_error("--from-study file '" + file + "': short line '" + line + "'");
+      return std::stod(f[k]);
+    };
+    weathering::jiang_micro_parameters m = base;
+    m.kn = num("kn_N_per_m");
+    m.ks = num("ks_over_kn") * m.kn;
+    m.rt = num("Rt_N");
+    m.rc = num("Rc_N");
+    if (series) {
+      run u{"path", m, num("E_dem_Pa"), num("nu_dem"), num("sigma_c_dem_Pa"), 0, num("ucs_s"), num("ucs_quasi_static") != 0};
+      run d{"path-tensile", m, num("E_tension_dem_Pa"), 0, 0, num("sigma_t_dem_Pa"), num("tension_s"),
+            num("tension_quasi_static") != 0};
+      runs.push_back(u);
+      runs.push_back(d);
+    } else {
+      run r{f.at(need("study")), m, num("E_Pa"), num("nu"), num("sigma_c_Pa"), num("sigma_t_Pa"), num("seconds"),
+            num("quasi_static") != 0};
+      runs.push_back(r);
+    }
+  }
+  return runs;
+}
 
 }  // namespace
 
@@ -55,6 +124,16 @@ int main(int argc, char** argv) {
   std::vector<double> strength_ratios{0.0001, 0.0003, 0.001, 0.003, 0.01, 0.1};
   std::vector<double> sc_ratios{0.5, 0.7};
   std::vector<double> sc_rt_factors{0.6, 1.0};
+  std::vector<double> path_times;
+  std::vector<double> path_rho_factors{0.5, 1.0, 2.0};
+  std::string path_prior;
+  std::string path_rock = "basalt";
+  std::string path_chain = "fitted";
+  bool path_tension = false;
+  std::vector<std::string> from_study;
+  int jobs = 1;
+  lab::compression_params cp;
+  lab::tension_params tp;
   CLI::App app{"calibrate: parametric DEM study and fit of the macro-micro relations, Eqs. (5)-(10) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("-n,--particles", particles, "discs of the study's sample")
@@ -70,6 +149,30 @@ int main(int argc, char** argv) {
   app.add_option("--strength-ratios", strength_ratios, "Rt/Rc of study (c)")->delimiter(',')->capture_default_str();
   app.add_option("--sc-ratios", sc_ratios, "ks/kn of study (c)")->delimiter(',')->capture_default_str();
   app.add_option("--sc-rt-factors", sc_rt_factors, "Rt / Rt0 of study (c)")->delimiter(',')->capture_default_str();
+  app.add_option("--path-times", path_times,
+                 "study (d): compression at the chain's micro-parameters at these times (ka), with the fitted "
+                 "(5)-(7) and the (9) of --path-prior")->delimiter(',');
+  app.add_option("--path-rho-factors", path_rho_factors, "study (d): Rt/Rc of the chain times each factor")
+      ->delimiter(',')->capture_default_str();
+  app.add_option("--path-prior", path_prior,
+                 "study (d): coefficient set (paper or FILE) whose k_0, k_1 place Rt/Rc (default: the fit of study (c))");
+  app.add_option("--path-chain", path_chain,
+                 "study (d): 'fitted' ((5)-(7) of this study, (9) of --path-prior) or 'prior' (the whole --path-prior set)")
+      ->check(CLI::IsMember({"fitted", "prior"}))->capture_default_str();
+  app.add_flag("--path-tension", path_tension,
+               "study (d): also a direct tension test at each time; Eq. (7) is then fitted to these alone");
+  app.add_option("--from-study", from_study,
+                 "runs of earlier studies (study.csv of calibrate, series_details.csv of weathering_series) "
+                 "added to the fits; the grid studies (a)-(c) then run only where their lists are given")
+      ->delimiter(',')->check(CLI::ExistingFile);
+  app.add_option("--path-rock", path_rock, "study (d): basalt or rhyolite")
+      ->check(CLI::IsMember({"basalt", "rhyolite"}))->capture_default_str();
+  app.add_option("--strain-rate-ucs", cp.strain_rate, "axial strain rate of the compression tests (1/s)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--strain-rate-tension", tp.strain_rate, "axial strain rate of the tension tests (1/s)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("-j,--jobs", jobs, "runs side by side, one thread each (results do not depend on it)")
+      ->check(CLI::Range(1, 256))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (quick) {
     if (app.count("--particles") == 0) particles = 100;
@@ -89,13 +192,37 @@ int main(int argc, char** argv) {
       if (v.size() < n) throw invalid_parameter(std::string(flag) + ": number of values", double(v.size()), ">= " + std::to_string(n));
       for (double x : v) check::positive(flag, x);
     };
-    require(ratios, 3, "--ratios");
-    require(rt_factors, 1, "--rt-factors");
-    require(strength_ratios, 2, "--strength-ratios");
-    require(sc_ratios, 1, "--sc-ratios");
-    require(sc_rt_factors, 1, "--sc-rt-factors");
-    for (double x : strength_ratios)
-      if (x >= 1) throw invalid_parameter("--strength-ratios (Rt/Rc)", x, "< 1 (the Jiang bond needs Rc > Rt)");
+    // Study (d) replaces the grid of study (c) unless --strength-ratios is given as well;
+    // with --from-study each grid study runs only if its list is given.
+    const bool path = !path_times.empty();
+    const bool from = !from_study.empty();
+    const bool run_a = !from || app.count("--ratios") > 0;
+    const bool run_b = !from || app.count("--rt-factors") > 0;
+    const bool grid_c = (!path && !from) || app.count("--strength-ratios") > 0;
+    if (run_a) require(ratios, 3, "--ratios");
+    if (run_b) require(rt_factors, 1, "--rt-factors");
+    if (path_chain == "prior" && path_prior.empty())
+      throw invalid_parameter("--path-prior", std::numeric_limits<double>::quiet_NaN(),
+                              "a coefficient set (paper or FILE): --path-chain prior follows its chain");
+    if (grid_c) {
+      require(strength_ratios, 2, "--strength-ratios");
+      require(sc_ratios, 1, "--sc-ratios");
+      require(sc_rt_factors, 1, "--sc-rt-factors");
+      for (double x : strength_ratios)
+        if (x >= 1) throw invalid_parameter("--strength-ratios (Rt/Rc)", x, "< 1 (the Jiang bond needs Rc > Rt)");
+    }
+    if (path) {
+      require(path_rho_factors, 1, "--path-rho-factors");
+      for (double t : path_times)
+        if (!(t >= 0)) throw invalid_parameter("--path-times (ka)", t, ">= 0");
+      if (!grid_c && !from && path_prior.empty())
+        throw invalid_parameter("--path-prior", std::numeric_limits<double>::quiet_NaN(),
+                                "a coefficient set (paper or FILE): study (c) does not run, so its fit cannot "
+                                "place Rt/Rc along the chain");
+      if (!grid_c && !from && path_times.size() * path_rho_factors.size() < 2)
+        throw invalid_parameter("--path-times x --path-rho-factors: number of runs",
+                                double(path_times.size() * path_rho_factors.size()), ">= 2 (Eq. (9) has two coefficients)");
+    }
     fs::create_directories(out);
     const weathering::macro_micro_coefficients paper = weathering::paper::coefficients();
     const double d50 = paper.d50;  // the study's sample has the paper's PSD (lab::paper_sample)
@@ -103,62 +230,104 @@ int main(int argc, char** argv) {
     std::printf("calibration study around the paper's basalt at t = 0: kn = %.4g N/m, ks/kn = %.4f, Rt = %.4g N, "
                 "Rt/Rc = %.4g\n",
                 base.kn, base.ks_over_kn(), base.rt, base.rt_over_rc());
+    std::vector<run> runs;
+    for (const std::string& f : from_study) {
+      const std::vector<run> r = read_runs(f, base);
+      std::printf("--from-study %s: %zu runs\n", f.c_str(), r.size());
+      runs.insert(runs.end(), r.begin(), r.end());
+    }
     fs::path sample = load_sample;
     double prep_s = 0;
-    if (sample.empty()) {
+    if (sample.empty() && (run_a || run_b || grid_c || path)) {
       sample = fs::path(out) / "sample.ckpt";
       prep_s = prepare_sample(particles, seed, base, sample, false);
     }
-    const std::size_t total =
-        ratios.size() + rt_factors.size() + strength_ratios.size() * sc_ratios.size() * sc_rt_factors.size();
-    std::vector<run> runs;
+    const std::size_t total = runs.size() + (run_a ? ratios.size() : 0) + (run_b ? rt_factors.size() : 0) +
+                              (grid_c ? strength_ratios.size() * sc_ratios.size() * sc_rt_factors.size() : 0) +
+                              path_times.size() * (path_rho_factors.size() + (path_tension ? 1 : 0));
+    std::size_t done = runs.size();
+    std::mutex print_mutex;
     auto report = [&](const run& r) {
-      std::printf("[%zu/%zu] %-11s ks/kn = %.3f, Rt = %.4g N, Rt/Rc = %.4g: ", runs.size(), total, r.study.c_str(),
+      std::printf("[%zu/%zu] %-12s ks/kn = %.3f, Rt = %.4g N, Rt/Rc = %.4g: ", done, total, r.study.c_str(),
                   r.m.ks_over_kn(), r.m.rt, r.m.rt_over_rc());
-      if (r.study == "tensile")
+      if (r.study == "tensile" || r.study == "path-tensile")
         std::printf("sigma_t = %.4g MPa", units::to_MPa(r.sigma_t));
       else
         std::printf("E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa", units::to_GPa(r.E), r.nu, units::to_MPa(r.sigma_c));
       std::printf(" (%.1f s%s)\n", r.seconds, r.quasi_static ? "" : ", not quasi-static");
       std::fflush(stdout);
     };
-    auto compression = [&](const std::string& study, const weathering::jiang_micro_parameters& m) {
-      const test_outcome o = run_compression(sample, m);
-      run r{study, m, o.summary.elastic.E, o.summary.elastic.nu, o.summary.peak.stress, 0, o.seconds,
-            o.summary.quasi_static && o.summary.elastic_ok};
-      runs.push_back(r);
-      report(r);
-    };
-    // (a) ks/kn
-    for (double r : ratios) {
-      weathering::jiang_micro_parameters m = base;
-      m.ks = r * m.kn;
-      compression("ratio", m);
-    }
-    // (b) Rt at fixed Rt/Rc
-    for (double f : rt_factors) {
-      weathering::jiang_micro_parameters m = base;
-      m.rt = f * base.rt;
-      m.rc = f * base.rc;
-      const test_outcome o = run_tension(sample, m);
-      run r{"tensile", m, o.summary.elastic.E, o.summary.elastic.nu, 0, o.summary.peak.stress, o.seconds,
-            o.summary.quasi_static};
-      runs.push_back(r);
-      report(r);
-    }
-    // (c) Rt/Rc for several ks/kn and Rt
-    for (double r : sc_ratios)
-      for (double f : sc_rt_factors)
-        for (double rho : strength_ratios) {
-          weathering::jiang_micro_parameters m = base;
-          m.ks = r * m.kn;
-          m.rt = f * base.rt;
-          m.rc = m.rt / rho;
-          compression("compressive", m);
+    // Runs a list of tests (--jobs side by side) and appends them to runs in list order, so
+    // that study.csv and the fits do not depend on --jobs.
+    auto execute = [&](const std::vector<run>& list) {
+      std::vector<run> result = list;
+      run_tasks(list.size(), jobs, [&](std::size_t i) {
+        run& r = result[i];
+        if (r.study == "tensile" || r.study == "path-tensile") {
+          const test_outcome o = run_tension(sample, r.m, tp);
+          r.E = o.summary.elastic.E;
+          r.nu = o.summary.elastic.nu;
+          r.sigma_t = o.summary.peak.stress;
+          r.seconds = o.seconds;
+          r.quasi_static = o.summary.quasi_static;
+        } else {
+          const test_outcome o = run_compression(sample, r.m, cp);
+          r.E = o.summary.elastic.E;
+          r.nu = o.summary.elastic.nu;
+          r.sigma_c = o.summary.peak.stress;
+          r.seconds = o.seconds;
+          r.quasi_static = o.summary.quasi_static && o.summary.elastic_ok;
         }
+        std::lock_guard<std::mutex> lock(print_mutex);
+        ++done;
+        report(r);
+      });
+      runs.insert(runs.end(), result.begin(), result.end());
+    };
+    {
+      std::vector<run> list;
+      // (a) ks/kn
+      for (double r : run_a ? ratios : std::vector<double>{}) {
+        weathering::jiang_micro_parameters m = base;
+        m.ks = r * m.kn;
+        list.push_back({"ratio", m});
+      }
+      // (b) Rt at fixed Rt/Rc
+      for (double f : run_b ? rt_factors : std::vector<double>{}) {
+        weathering::jiang_micro_parameters m = base;
+        m.rt = f * base.rt;
+        m.rc = f * base.rc;
+        list.push_back({"tensile", m});
+      }
+      // (c) Rt/Rc for several ks/kn and Rt
+      if (grid_c)
+        for (double r : sc_ratios)
+          for (double f : sc_rt_factors)
+            for (double rho : strength_ratios) {
+              weathering::jiang_micro_parameters m = base;
+              m.ks = r * m.kn;
+              m.rt = f * base.rt;
+              m.rc = m.rt / rho;
+              list.push_back({"compressive", m});
+            }
+      execute(list);
+    }
 
-    // Fits.
-    std::vector<double> ra, ea, na, rtb, stb, lnc, kc;
+    // Fits of (5)-(7). Eq. (7) is fitted to the tension runs along the chain where there are
+    // any (study (d) with --path-tension, or a series read with --from-study): sigma_t/Rt
+    // depends on the other micro-parameters too (Rt/Rc, ks/kn), and the chain's are not
+    // study (b)'s base state (docs/weathering.md, section 10).
+    std::vector<double> ra, ea, na, rtb, stb;
+    auto tensile_points = [&] {
+      const bool along = std::any_of(runs.begin(), runs.end(), [](const run& r) { return r.study == "path-tensile"; });
+      rtb.clear();
+      stb.clear();
+      for (const run& r : runs)
+        if (r.study == (along ? "path-tensile" : "tensile")) {
+          rtb.push_back(r.m.rt);
+          stb.push_back(r.sigma_t);
+        }
+    };
     for (const run& r : runs) {
       if (r.study == "ratio") {
         // A 2D Poisson's ratio outside (0, 1), or E <= 0, is no elastic measurement: the
@@ -174,33 +343,110 @@ int main(int argc, char** argv) {
         ra.push_back(r.m.ks_over_kn());
         ea.push_back(r.E / r.m.kn);
         na.push_back(r.nu);
-      } else if (r.study == "tensile") {
-        rtb.push_back(r.m.rt);
-        stb.push_back(r.sigma_t);
-      } else {
-        lnc.push_back(std::log(r.m.rt_over_rc()));
-        kc.push_back(r.sigma_c * d50 * d50 / r.m.rt);
       }
     }
+    tensile_points();
     const relation_fits::modulus_fit fe = relation_fits::fit_modulus(ra, ea, d50);
     const relation_fits::poisson_fit fn = relation_fits::fit_poisson(ra, na);
-    const relation_fits::tensile_fit ft = relation_fits::fit_tensile(rtb, stb, d50);
+    relation_fits::tensile_fit ft = relation_fits::fit_tensile(rtb, stb, d50);
+    auto compressive_points = [&](std::vector<double>& lnc, std::vector<double>& kc) {
+      lnc.clear();
+      kc.clear();
+      for (const run& r : runs)
+        if (r.study == "compressive" || r.study == "path") {
+          lnc.push_back(std::log(r.m.rt_over_rc()));
+          kc.push_back(r.sigma_c * d50 * d50 / r.m.rt);
+        }
+    };
+    auto with_fits = [&](double k0, double k1, const std::string& set_name) {
+      weathering::macro_micro_coefficients s;
+      s.name = set_name;
+      s.d50 = d50;
+      s.modulus_c = fe.c;
+      s.modulus_q = fe.q;
+      s.modulus_p = fe.p;
+      s.poisson_a = fn.a;
+      s.poisson_b = fn.b;
+      s.poisson_c = fn.c;
+      s.tensile_c = ft.c;
+      s.compressive_k0 = k0;
+      s.compressive_k1 = k1;
+      // The calibration range of ks/kn: the span of the ks/kn study's runs.
+      s.ratio_min = *std::min_element(ra.begin(), ra.end());
+      s.ratio_max = *std::max_element(ra.begin(), ra.end());
+      s.validate();
+      return s;
+    };
+    std::vector<double> lnc, kc;
+    // (d) Rt/Rc around the chain: the micro-parameters the weathering chain asks for at each
+    // time with the (5)-(7) just fitted, which set kn, ks/kn and Rt, and a prior (9), which
+    // places Rt/Rc; Rt/Rc is then varied by the factors around it. (9) is fitted where the
+    // series will use it: along the chain, Rt/Rc, ks/kn and Rt move together (docs/weathering.md,
+    // section 10), which a grid over them covers only coarsely.
+    std::string prior_name;
+    if (path) {
+      double k0 = 0, k1 = 0;
+      weathering::macro_micro_coefficients pr;
+      if (!path_prior.empty()) {
+        pr = load_coefficient_set(path_prior);
+        k0 = pr.compressive_k0;
+        k1 = pr.compressive_k1;
+        prior_name = pr.name;
+      } else {
+        compressive_points(lnc, kc);
+        const relation_fits::compressive_fit f0 = relation_fits::fit_compressive(lnc, kc);
+        k0 = f0.k0;
+        k1 = f0.k1;
+        prior_name = "study (c)";
+      }
+      const bool whole_prior = path_chain == "prior";
+      // The chain of study (d); Eq. (7) from `tensile` (the fit of study (b), or of the tension
+      // runs along the chain once they are done).
+      auto chain_with = [&](const relation_fits::tensile_fit& tensile) {
+        weathering::macro_micro_coefficients s = whole_prior ? pr : with_fits(k0, k1, name + "-prior");
+        s.tensile_c = tensile.c;
+        return weathering::weathering_chain(weathering::paper::macro_laws(), weathering::macro_micro_relations(s),
+                                            rock_by_name(path_rock));
+      };
+      if (whole_prior)
+        std::printf("study (d): %s chain of the set %s\n", path_rock.c_str(), prior_name.c_str());
+      else
+        std::printf("study (d): %s chain with the (5)-(7) fitted here and k_0 = %.5g, k_1 = %.5g of %s\n",
+                    path_rock.c_str(), k0, k1, prior_name.c_str());
+      if (path_tension) {
+        // First the tension runs at the chain's micro-parameters, and Eq. (7) refitted to them
+        // alone; the compression runs then use the Rt of that Eq. (7), which is the Rt the
+        // fitted set will ask for (Eq. (9) is fitted where the series will use it).
+        const weathering::weathering_chain chain =
+            chain_with(whole_prior ? relation_fits::tensile_fit{pr.tensile_c, d50, {}} : ft);
+        std::vector<run> list;
+        for (double t : path_times) list.push_back({"path-tensile", chain.micro(units::from_ka(t))});
+        fflush(stdout);
+        execute(list);
+        tensile_points();
+        ft = relation_fits::fit_tensile(rtb, stb, d50);
+        std::printf("study (d): Eq. (7) refitted to the tension runs along the chain: c_t = %.5g\n", ft.c);
+      }
+      const weathering::weathering_chain chain =
+          chain_with(whole_prior && !path_tension ? relation_fits::tensile_fit{pr.tensile_c, d50, {}} : ft);
+      std::vector<run> list;
+      for (double t : path_times) {
+        const weathering::jiang_micro_parameters at = chain.micro(units::from_ka(t));
+        for (double f : path_rho_factors) {
+          weathering::jiang_micro_parameters m = at;
+          m.rc = m.rt / (at.rt_over_rc() * f);
+          if (!(m.rc > m.rt))
+            throw invalid_parameter("--path-rho-factors (Rt/Rc of the chain at " + std::to_string(t) + " ka times it)",
+                                    at.rt_over_rc() * f, "< 1 (the Jiang bond needs Rc > Rt)");
+          list.push_back({"path", m});
+        }
+      }
+      fflush(stdout);
+      execute(list);
+    }
+    compressive_points(lnc, kc);
     const relation_fits::compressive_fit fc = relation_fits::fit_compressive(lnc, kc);
-    weathering::macro_micro_coefficients c;
-    c.name = name;
-    c.d50 = d50;
-    c.modulus_c = fe.c;
-    c.modulus_q = fe.q;
-    c.modulus_p = fe.p;
-    c.poisson_a = fn.a;
-    c.poisson_b = fn.b;
-    c.poisson_c = fn.c;
-    c.tensile_c = ft.c;
-    c.compressive_k0 = fc.k0;
-    c.compressive_k1 = fc.k1;
-    c.ratio_min = *std::min_element(ratios.begin(), ratios.end());
-    c.ratio_max = *std::max_element(ratios.begin(), ratios.end());
-    c.validate();
+    const weathering::macro_micro_coefficients c = with_fits(fc.k0, fc.k1, name);
     {
       std::ofstream f(fs::path(out) / "coefficients.txt");
       f << "# fitted by examples/calibrate: " << particles << " discs, seed " << seed << ", " << runs.size()
@@ -210,7 +456,7 @@ int main(int argc, char** argv) {
     {
       std::ofstream f(fs::path(out) / "study.csv");
       f << "study,ks_over_kn,kn_N_per_m,Rt_N,Rc_N,Rt_over_Rc,E_Pa,nu,sigma_c_Pa,sigma_t_Pa,quasi_static,seconds\n";
-      f.precision(10);
+      f.precision(17);  // every bit: --from-study refits exactly
       for (const run& r : runs)
         f << r.study << ',' << r.m.ks_over_kn() << ',' << r.m.kn << ',' << r.m.rt << ',' << r.m.rc << ','
           << r.m.rt_over_rc() << ',' << r.E << ',' << r.nu << ',' << r.sigma_c << ',' << r.sigma_t << ','
@@ -230,6 +476,11 @@ int main(int argc, char** argv) {
                           {"c_at_search_bound", fn.c_at_search_bound}, {"quality_nu", qj(fn.fit)}};
     rep["eq7_tensile"] = {{"tensile_c", ft.c}, {"quality_sigma_t_Pa", qj(ft.fit)}};
     rep["eq9_compressive"] = {{"compressive_k0", fc.k0}, {"compressive_k1", fc.k1}, {"quality_k_d50sq", qj(fc.fit)}};
+    rep["strain_rate"] = {{"compression", cp.strain_rate}, {"tension", tp.strain_rate}};
+    if (path)
+      rep["path_study"] = {{"rock", path_rock}, {"times_ka", path_times}, {"rho_factors", path_rho_factors},
+                           {"prior", prior_name}, {"chain", path_chain}, {"tension", path_tension}, {"grid_c", grid_c}};
+    if (from) rep["from_study"] = from_study;
     std::printf("\nfitted coefficient set '%s' (paper's in brackets):\n", name.c_str());
     std::printf("  Eq. (5) c_E = %.4g [%.4g], q_E = %.4g [%.4g], p_E = %.4g [%.4g]; rms %.2f %% of E/kn, R^2 = %.4f%s\n",
                 fe.c, paper.modulus_c, fe.q, paper.modulus_q, fe.p, paper.modulus_p, 100 * fe.fit.rms_relative,
@@ -294,7 +545,7 @@ int main(int argc, char** argv) {
     const double llo = *std::min_element(lnc.begin(), lnc.end()), lhi = *std::max_element(lnc.begin(), lnc.end());
     std::vector<plot_series> pc;
     std::size_t k = 0;
-    for (double r : sc_ratios)
+    for (double r : grid_c ? sc_ratios : std::vector<double>{})
       for (double f : sc_rt_factors) {
         plot_series s;
         for (const run& x : runs)
@@ -310,6 +561,19 @@ int main(int argc, char** argv) {
         s.markers = true;
         pc.push_back(s);
       }
+    {
+      plot_series s;
+      for (const run& x : runs)
+        if (x.study == "path") {
+          s.x.push_back(std::log(x.m.rt_over_rc()));
+          s.y.push_back(x.sigma_c * d50 * d50 / x.m.rt * 1e3);
+        }
+      s.label = "along the chain (d)";
+      s.color = "#000000";
+      s.line = false;
+      s.markers = true;
+      if (!s.x.empty()) pc.push_back(s);
+    }
     pc.push_back(curve(llo, lhi, [&](double x) { return 1e3 * fc(x); }, "fit", "#d62728", false));
     pc.push_back(curve(llo, lhi, [&](double x) { return 1e3 * (paper.compressive_k0 - paper.compressive_k1 * x); },
                        "paper's Eq. (9)", "#1f77b4", true));

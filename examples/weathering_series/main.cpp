@@ -6,7 +6,7 @@
 // them, and the measured E, nu, sigma_c, sigma_t are compared with Eqs. (1)-(4).
 //
 //     weathering_series --rock basalt [--coefficients paper|FILE] [--particles N] [--out DIR]
-//                       [--times 0,0.1,...] [--E0 GPa] [--seed S] [--load-sample FILE]
+//                       [--times 0,0.1,...] [--E0 GPa] [--seed S] [--load-sample FILE] [--jobs N]
 //
 // FILE is a coefficient set in the key = value format (weathering/coefficient_file.hpp), e.g.
 // the one examples/calibrate writes. Writes into DIR:
@@ -28,6 +28,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <mutex>
 #include <set>
 
 namespace {
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
   double E0_GPa = 0;
   lab::compression_params cp;
   lab::tension_params tp;
+  int jobs = 1;
   CLI::App app{"weathering_series: DEM series of a weathered rock against Eqs. (1)-(4) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("--rock", rock_name, "basalt (Table 2) or rhyolite (Table 1)")
@@ -82,6 +84,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--strain-rate-tension", tp.strain_rate, "axial strain rate of the tension tests (1/s)")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("-j,--jobs", jobs, "tests run side by side, one thread each (results do not depend on it)")
+      ->check(CLI::Range(1, 256))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -108,38 +112,60 @@ int main(int argc, char** argv) {
     }
 
     const std::set<double> fig15_times{0, 2, 5, 10, 12};
-    std::vector<row> rows;
-    std::vector<plot_series> f15_stress, f15_rate;
-    std::size_t sample_discs = 0;
-    for (std::size_t k = 0; k < times.size(); ++k) {
-      row r;
+    const std::size_t n = times.size();
+    std::vector<row> rows(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      row& r = rows[k];
       r.t_ka = times[k];
       const double t = units::from_ka(r.t_ka);
       r.micro = chain.micro(t);
       r.analytic = chain.macro(t);
-      std::printf("[%zu/%zu] t = %g ka: kn = %.4g N/m, ks/kn = %.4f, Rt = %.4g N, Rc = %.4g N\n", k + 1, times.size(),
-                  r.t_ka, r.micro.kn, r.micro.ks_over_kn(), r.micro.rt, r.micro.rc);
+      std::printf("[%zu/%zu] t = %g ka: kn = %.4g N/m, ks/kn = %.4f, Rt = %.4g N, Rc = %.4g N\n", k + 1, n, r.t_ka,
+                  r.micro.kn, r.micro.ks_over_kn(), r.micro.rt, r.micro.rc);
+    }
+    std::fflush(stdout);
+    // Task 2k: compression at times[k]; 2k + 1: direct tension. The scenes after the first and
+    // the last time's tests are drawn (Fig. 16) inside the task and then released, so that at
+    // most --jobs scenes are alive at once; the curves are kept for the files and Fig. 15.
+    std::vector<test_outcome> ucs_out(n), dt_out(n);
+    std::mutex print_mutex;
+    run_tasks(2 * n, jobs, [&](std::size_t i) {
+      const std::size_t k = i / 2;
+      const bool compression = i % 2 == 0;
+      const row& r = rows[k];
+      test_outcome o = compression ? run_compression(sample, r.micro, cp) : run_tension(sample, r.micro, tp);
+      const std::string tag = time_tag(r.t_ka);
+      if (k == 0 || k + 1 == n) {
+        const std::string who = k == 0 ? "first_" : "last_";
+        lab::write_failure_figure_svg(*o.sim, fs::path(out) / "fig16" / (who + (compression ? "ucs_" : "tension_") + tag + ".svg"),
+                                      o.first_event);
+      }
+      o.sim.reset();
+      std::lock_guard<std::mutex> lock(print_mutex);
+      if (compression)
+        std::printf("  t = %g ka, UCS: E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa (%.1f s)\n", r.t_ka,
+                    units::to_GPa(o.summary.elastic.E), o.summary.elastic.nu, units::to_MPa(o.summary.peak.stress),
+                    o.seconds);
+      else
+        std::printf("  t = %g ka, direct tension: sigma_t = %.4g MPa (%.1f s)\n", r.t_ka,
+                    units::to_MPa(o.summary.peak.stress), o.seconds);
       std::fflush(stdout);
-      test_outcome u = run_compression(sample, r.micro, cp);
+      (compression ? ucs_out : dt_out)[k] = std::move(o);
+    });
+    std::vector<plot_series> f15_stress, f15_rate;
+    std::size_t sample_discs = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      row& r = rows[k];
+      const test_outcome& u = ucs_out[k];
+      const test_outcome& d = dt_out[k];
       r.ucs = u.summary;
-      sample_discs = u.particles;
       r.ucs_s = u.seconds;
-      std::printf("        UCS: E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa (%.1f s)\n", units::to_GPa(r.ucs.elastic.E),
-                  r.ucs.elastic.nu, units::to_MPa(r.ucs.peak.stress), u.seconds);
-      std::fflush(stdout);
-      test_outcome d = run_tension(sample, r.micro, tp);
       r.dt = d.summary;
       r.dt_s = d.seconds;
-      std::printf("        direct tension: sigma_t = %.4g MPa (%.1f s)\n", units::to_MPa(r.dt.peak.stress), d.seconds);
-      std::fflush(stdout);
+      sample_discs = u.particles;
       const std::string tag = time_tag(r.t_ka);
       lab::write_records_csv(fs::path(out) / "curves" / ("ucs_" + tag + ".csv"), u.records, u.summary.bonds_at_start);
       lab::write_records_csv(fs::path(out) / "curves" / ("tension_" + tag + ".csv"), d.records, d.summary.bonds_at_start);
-      if (k == 0 || k + 1 == times.size()) {
-        const std::string who = k == 0 ? "first_" : "last_";
-        lab::write_failure_figure_svg(*u.sim, fs::path(out) / "fig16" / (who + "ucs_" + tag + ".svg"), u.first_event);
-        lab::write_failure_figure_svg(*d.sim, fs::path(out) / "fig16" / (who + "tension_" + tag + ".svg"), d.first_event);
-      }
       if (fig15_times.count(r.t_ka)) {
         plot_series s, ft, fs_;
         const double b0 = std::max<double>(1.0, static_cast<double>(u.summary.bonds_at_start));
@@ -161,7 +187,6 @@ int main(int argc, char** argv) {
         f15_rate.push_back(ft);
         f15_rate.push_back(fs_);
       }
-      rows.push_back(std::move(r));
     }
 
     // Tables and files.
@@ -178,7 +203,7 @@ int main(int argc, char** argv) {
       det << "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,E_gauge_dem_Pa,nu_dem,sigma_c_dem_Pa,sigma_t_dem_Pa,"
              "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_force_imbalance,ucs_broken_tension,"
              "ucs_broken_shear_rolling,ucs_bonds_at_start,ucs_s,tension_s\n";
-      det.precision(10);
+      det.precision(17);  // every bit: calibrate --from-study reads it
       for (const auto& r : rows)
         det << r.t_ka << ',' << r.micro.kn << ',' << r.micro.ks_over_kn() << ',' << r.micro.rt << ',' << r.micro.rc
             << ',' << r.ucs.elastic.E << ',' << r.ucs.elastic.E_gauge << ',' << r.ucs.elastic.nu << ','
