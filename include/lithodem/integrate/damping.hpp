@@ -20,6 +20,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace lithodem::integrate {
 
@@ -63,6 +66,45 @@ struct local_damping {
     // One power accumulator per component: independent addition chains (the sum over
     // particles is otherwise one long chain of dependent additions).
     S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<S, double> && Space::dim == 2) {
+      // The force of a 2D double particle is two adjacent doubles: one SSE2 register. The
+      // same operations as damping_force, lane by lane (|f| by clearing the sign bit, the
+      // sign of -v by flipping and keeping v's, zero where v == 0 by the compare mask), and
+      // the x and y power sums as the two lanes of one accumulator: the same bits as the
+      // scalar loop below, in about half the instructions (docs/performance.md).
+      const __m128d sign_bit = _mm_set1_pd(-0.0);
+      const __m128d av = _mm_set1_pd(a);
+      const __m128d zero = _mm_setzero_pd();
+      __m128d pf = zero;
+      for (std::size_t s = begin; s < end; ++s) {
+        if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+          alignas(16) double lanes[2];
+          _mm_store_pd(lanes, pf);
+          apply_partial(f[s], t[s], v[s], w[s], fx[s], a, lanes[0]);
+          pf = _mm_load_pd(lanes);
+          continue;
+        }
+        const __m128d vv = _mm_loadu_pd(v[s].data());
+        const __m128d ff = _mm_loadu_pd(f[s].data());
+        __m128d fd = _mm_or_pd(_mm_mul_pd(av, _mm_andnot_pd(sign_bit, ff)),
+                               _mm_and_pd(sign_bit, _mm_xor_pd(vv, sign_bit)));
+        fd = _mm_and_pd(fd, _mm_cmpneq_pd(vv, zero));
+        _mm_storeu_pd(f[s].data(), _mm_add_pd(ff, fd));
+        pf = _mm_add_pd(pf, _mm_mul_pd(fd, vv));
+        const S td = damping_force(a, t[s], w[s]);
+        t[s] += td;
+        power[2] += td * w[s];
+      }
+      alignas(16) double lanes[2];
+      _mm_store_pd(lanes, pf);
+      power[0] = lanes[0];
+      power[1] = lanes[1];
+      S total = 0;
+      for (const S q : power) total += q;
+      return total;
+    }
+#endif
     for (std::size_t s = begin; s < end; ++s) {
       if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
         apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
