@@ -2181,6 +2181,9 @@ consteval bool diagnose_damping() {
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace lithodem::integrate {
 
@@ -2224,6 +2227,45 @@ struct local_damping {
     // One power accumulator per component: independent addition chains (the sum over
     // particles is otherwise one long chain of dependent additions).
     S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<S, double> && Space::dim == 2) {
+      // The force of a 2D double particle is two adjacent doubles: one SSE2 register. The
+      // same operations as damping_force, lane by lane (|f| by clearing the sign bit, the
+      // sign of -v by flipping and keeping v's, zero where v == 0 by the compare mask), and
+      // the x and y power sums as the two lanes of one accumulator: the same bits as the
+      // scalar loop below, in about half the instructions (docs/performance.md).
+      const __m128d sign_bit = _mm_set1_pd(-0.0);
+      const __m128d av = _mm_set1_pd(a);
+      const __m128d zero = _mm_setzero_pd();
+      __m128d pf = zero;
+      for (std::size_t s = begin; s < end; ++s) {
+        if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+          alignas(16) double lanes[2];
+          _mm_store_pd(lanes, pf);
+          apply_partial(f[s], t[s], v[s], w[s], fx[s], a, lanes[0]);
+          pf = _mm_load_pd(lanes);
+          continue;
+        }
+        const __m128d vv = _mm_loadu_pd(v[s].data());
+        const __m128d ff = _mm_loadu_pd(f[s].data());
+        __m128d fd = _mm_or_pd(_mm_mul_pd(av, _mm_andnot_pd(sign_bit, ff)),
+                               _mm_and_pd(sign_bit, _mm_xor_pd(vv, sign_bit)));
+        fd = _mm_and_pd(fd, _mm_cmpneq_pd(vv, zero));
+        _mm_storeu_pd(f[s].data(), _mm_add_pd(ff, fd));
+        pf = _mm_add_pd(pf, _mm_mul_pd(fd, vv));
+        const S td = damping_force(a, t[s], w[s]);
+        t[s] += td;
+        power[2] += td * w[s];
+      }
+      alignas(16) double lanes[2];
+      _mm_store_pd(lanes, pf);
+      power[0] = lanes[0];
+      power[1] = lanes[1];
+      S total = 0;
+      for (const S q : power) total += q;
+      return total;
+    }
+#endif
     for (std::size_t s = begin; s < end; ++s) {
       if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
         apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
@@ -6220,6 +6262,24 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
   return pos;
 }
 
+// The order in which the discs of a layer get their ids (and slots): rows of height `row`
+// from y0 upwards, left to right within a row. The engine visits contacts and bonds in
+// id order, so ids that follow space keep the particles a pair reads close in memory
+// (docs/performance.md, "Particle order"); the random order of place_loose would scatter
+// them over the whole layer.
+inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0, double row) {
+  std::vector<std::size_t> order(pos.size());
+  std::vector<long long> band(pos.size());
+  for (std::size_t k = 0; k < pos.size(); ++k) {
+    order[k] = k;
+    band[k] = static_cast<long long>(std::floor((pos[k][1] - y0) / row));
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return band[a] != band[b] ? band[a] < band[b] : pos[a][0] < pos[b][0];
+  });
+  return order;
+}
+
 }  // namespace detail
 
 /// Builds a uniform rectangular 2D sample by the multilayer under-compaction method.
@@ -6267,7 +6327,7 @@ inline undercompaction_result multilayer_undercompaction(
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
     const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
-    for (std::size_t k = 0; k < radii.size(); ++k) sim.add_particle(pos[k], radii[k], p.density);
+    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max)) sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
     auto& pl = sim.wall(platen);
     pl.point = vec(0, std::max(top + h, target) + 0.5 * r_min);

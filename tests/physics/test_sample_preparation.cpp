@@ -65,6 +65,33 @@ TEST_CASE("under-compaction fills the sample uniformly and jammed") {
   CHECK(2.0 * static_cast<double>(contacts) / 600.0 > 3.0);
 }
 
+TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not in placement order") {
+  // The engine visits pairs in id order: ids that follow space keep a pair's two particles
+  // close in memory (docs/performance.md, "Particle order"). Measured on this 600-disc sample
+  // (width 8.5 d_max): a mean step between consecutive ids of 1.17 d_max and a mean id
+  // distance of 14.9 between touching discs (0.025 N); the random placement order gave 3.40 d_max
+  // and 48.1 (0.080 N). The bounds sit between the two.
+  const auto p = small_sample(600);
+  const auto& r = shared_sample();
+  const auto& x = r.sample.positions;
+  double step = 0;
+  for (std::size_t k = 1; k < x.size(); ++k) step += (x[k] - x[k - 1]).norm();
+  step /= static_cast<double>(x.size() - 1);
+  double id_distance = 0;
+  std::size_t touching = 0;
+  for (std::size_t a = 0; a < x.size(); ++a)
+    for (std::size_t b = a + 1; b < x.size(); ++b)
+      if ((x[a] - x[b]).norm() < r.sample.radii[a] + r.sample.radii[b]) {
+        id_distance += static_cast<double>(b - a);
+        ++touching;
+      }
+  id_distance /= static_cast<double>(touching);
+  const double d_max = p.size_distribution.d_max();
+  MESSAGE("mean step " << step / d_max << " d_max, mean id distance of touching discs " << id_distance);
+  CHECK(step < 2 * d_max);
+  CHECK(id_distance < 0.05 * static_cast<double>(x.size()));
+}
+
 TEST_CASE("consolidation reaches 529 kPa within 1 % and keeps the contact network") {
   using scene = simulation<dim2, detect::cell_grid, contact::linear_rolling,
                            integrate::velocity_verlet, damping::local>;

@@ -3,9 +3,12 @@
 #   weathering_series.smoke   150 discs, t = 0 and 10 ka, the calibrated coefficient set:
 #                             series.csv has the documented columns; E, sigma_c and sigma_t
 #                             fall with t and nu rises, as Eqs. (1)-(4) say; E and sigma_t
-#                             fall by 0.75-1.25 x the analytic fall, sigma_c by 0.5-1.5 x
+#                             fall by 0.75-1.25 x the analytic fall, sigma_c by 0.25-1.75 x;
+#                             --jobs 2 writes the same files
 #   calibrate.smoke           calibrate --quick (100 discs, 7 runs) writes a coefficient file that
-#                             weathering_params accepts (round trip to machine precision)
+#                             weathering_params accepts (round trip to machine precision);
+#                             --jobs 2 fits the same set; study (d) (--path-times, --path-tension)
+#                             adds its runs; --from-study refits the same set from study.csv
 if(NOT TARGET weathering_series OR NOT TARGET calibrate OR NOT TARGET weathering_params)
   return()
 endif()
@@ -17,5 +20,6 @@ add_test(NAME weathering_series.smoke
 add_test(NAME calibrate.smoke
   COMMAND ${CMAKE_COMMAND} -DCASE=calibrate -DCALIBRATE=$<TARGET_FILE:calibrate>
           -DPARAMS=$<TARGET_FILE:weathering_params>
+          -DCOEFFICIENTS=${PROJECT_SOURCE_DIR}/examples/calibrate/lithodem_coefficients.txt
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/calibrate_smoke -P ${_dem_script})
 set_tests_properties(weathering_series.smoke calibrate.smoke PROPERTIES LABELS weathering TIMEOUT 300)

@@ -174,6 +174,24 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
   return pos;
 }
 
+// The order in which the discs of a layer get their ids (and slots): rows of height `row`
+// from y0 upwards, left to right within a row. The engine visits contacts and bonds in
+// id order, so ids that follow space keep the particles a pair reads close in memory
+// (docs/performance.md, "Particle order"); the random order of place_loose would scatter
+// them over the whole layer.
+inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0, double row) {
+  std::vector<std::size_t> order(pos.size());
+  std::vector<long long> band(pos.size());
+  for (std::size_t k = 0; k < pos.size(); ++k) {
+    order[k] = k;
+    band[k] = static_cast<long long>(std::floor((pos[k][1] - y0) / row));
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return band[a] != band[b] ? band[a] < band[b] : pos[a][0] < pos[b][0];
+  });
+  return order;
+}
+
 }  // namespace detail
 
 /// Builds a uniform rectangular 2D sample by the multilayer under-compaction method.
@@ -221,7 +239,7 @@ inline undercompaction_result multilayer_undercompaction(
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
     const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
-    for (std::size_t k = 0; k < radii.size(); ++k) sim.add_particle(pos[k], radii[k], p.density);
+    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max)) sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
     auto& pl = sim.wall(platen);
     pl.point = vec(0, std::max(top + h, target) + 0.5 * r_min);
