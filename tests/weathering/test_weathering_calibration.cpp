@@ -1,7 +1,8 @@
 // The calibration side of the weathering module (examples/calibrate; docs/weathering.md,
 // section 10): the fits of the functional forms of Eqs. (5)-(10) recover known coefficients
 // from exact data, and the weathering chain built on the calibrated coefficient set shipped
-// with the examples (examples/calibrate/lithodem_coefficients.txt) supports [0, 12] ka and
+// with the examples (examples/calibrate/lithodem_coefficients.txt, 2000 discs, and
+// lithodem_coefficients_10000.txt, the paper's 10,000 discs) supports [0, 12] ka and
 // returns the macro laws (1)-(4) to machine precision at every t there (the round trip).
 #include <doctest/doctest.h>
 #include <lithodem/lithodem.hpp>
@@ -20,6 +21,9 @@ namespace lw = lithodem::weathering;
 constexpr double eps = std::numeric_limits<double>::epsilon();
 
 const std::string calibrated_file = std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients.txt";
+// The set calibrated at the paper's size (docs/weathering.md, section 10).
+const std::string calibrated_file_10k =
+    std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients_10000.txt";
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
@@ -84,29 +88,32 @@ TEST_CASE("calibration fits: noisy data give the least-squares optimum, bad inpu
   CHECK_THROWS_AS(relation_fits::fit_compressive({-3.0, -3.0}, {1e-3, 2e-3}), std::invalid_argument);
 }
 
-TEST_CASE("calibrated coefficient set: file loads, chain supports [0, 12] ka, round trip to machine precision") {
-  const lw::macro_micro_coefficients c = lw::load_coefficients(calibrated_file);
-  CHECK(c.name.rfind("lithodem-", 0) == 0);
-  // A set fitted on lithodem's DEM differs from the paper's: the E/kn relation is about 2.5 x
-  // the paper's at ks/kn = 0.7 (docs/weathering.md, section 10).
-  const lw::macro_micro_relations rc(c), rp(lw::paper::coefficients());
-  CHECK(rc.elastic_modulus(1.0, 0.7) > 1.5 * rp.elastic_modulus(1.0, 0.7));
-  for (const lw::unweathered_rock& rock : {lw::basalt_unweathered(), lw::rhyolite_unweathered()}) {
-    const lw::weathering_chain chain(lw::paper::macro_laws(), rc, rock);
-    CHECK(chain.supported_range().lo == 0.0);
-    CHECK(units::to_ka(chain.supported_range().hi) == doctest::Approx(12.0).epsilon(1e-15));
-    double worst = 0;
-    const double t_hi = chain.supported_range().hi;
-    for (int i = 0; i <= 2400; ++i) {
-      const double t = t_hi * i / 2400.0;
-      const lw::jiang_micro_parameters m = chain.micro(t);
-      REQUIRE(m.kn > 0);
-      REQUIRE(m.ks > 0);
-      REQUIRE(m.rc > m.rt);
-      const lw::macro_properties a = chain.macro(t), b = chain.macro_from_micro(m);
-      worst = std::max({worst, rel(b.E, a.E), rel(b.nu, a.nu), rel(b.sigma_c, a.sigma_c), rel(b.sigma_t, a.sigma_t)});
+TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, round trip to machine precision") {
+  for (const std::string& file : {calibrated_file, calibrated_file_10k}) {
+    CAPTURE(file);
+    const lw::macro_micro_coefficients c = lw::load_coefficients(file);
+    CHECK(c.name.rfind("lithodem-", 0) == 0);
+    // A set fitted on lithodem's DEM differs from the paper's: the E/kn relation is about 2.5 x
+    // the paper's at ks/kn = 0.7 (docs/weathering.md, section 10).
+    const lw::macro_micro_relations rc(c), rp(lw::paper::coefficients());
+    CHECK(rc.elastic_modulus(1.0, 0.7) > 1.5 * rp.elastic_modulus(1.0, 0.7));
+    for (const lw::unweathered_rock& rock : {lw::basalt_unweathered(), lw::rhyolite_unweathered()}) {
+      const lw::weathering_chain chain(lw::paper::macro_laws(), rc, rock);
+      CHECK(chain.supported_range().lo == 0.0);
+      CHECK(units::to_ka(chain.supported_range().hi) == doctest::Approx(12.0).epsilon(1e-15));
+      double worst = 0;
+      const double t_hi = chain.supported_range().hi;
+      for (int i = 0; i <= 2400; ++i) {
+        const double t = t_hi * i / 2400.0;
+        const lw::jiang_micro_parameters m = chain.micro(t);
+        REQUIRE(m.kn > 0);
+        REQUIRE(m.ks > 0);
+        REQUIRE(m.rc > m.rt);
+        const lw::macro_properties a = chain.macro(t), b = chain.macro_from_micro(m);
+        worst = std::max({worst, rel(b.E, a.E), rel(b.nu, a.nu), rel(b.sigma_c, a.sigma_c), rel(b.sigma_t, a.sigma_t)});
+      }
+      CHECK(worst <= 8 * eps);
+      CHECK_THROWS_AS(chain.micro(units::from_ka(12.5)), lw::out_of_range_error);
     }
-    CHECK(worst <= 8 * eps);
-    CHECK_THROWS_AS(chain.micro(units::from_ka(12.5)), lw::out_of_range_error);
   }
 }
