@@ -3748,7 +3748,7 @@ class simulation {
   template <bool Commit>
   void compute_forces(scalar dt, scalar offset) {
     if (m_needs_rebuild) rebuild();
-    const std::size_t n = m_particles.size();
+    [[maybe_unused]] const std::size_t n = m_particles.size();  // the threads' reduction below (OpenMP only)
     auto& F = m_particles.forces();
     auto& T = m_particles.torques();
     {
