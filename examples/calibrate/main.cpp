@@ -400,11 +400,12 @@ int main(int argc, char** argv) {
         prior_name = "study (c)";
       }
       const bool whole_prior = path_chain == "prior";
-      // The chain of study (d); Eq. (7) from `tensile` (the fit of study (b), or of the tension
-      // runs along the chain once they are done).
-      auto chain_with = [&](const relation_fits::tensile_fit& tensile) {
+      // The chain of study (d) with c_t of Eq. (7): the prior's or study (b)'s, then that of the
+      // tension runs along the chain once they are done.
+      double c_t = whole_prior ? pr.tensile_c : ft.c;
+      auto chain_with = [&] {
         weathering::macro_micro_coefficients s = whole_prior ? pr : with_fits(k0, k1, name + "-prior");
-        s.tensile_c = tensile.c;
+        s.tensile_c = c_t;
         return weathering::weathering_chain(weathering::paper::macro_laws(), weathering::macro_micro_relations(s),
                                             rock_by_name(path_rock));
       };
@@ -417,18 +418,17 @@ int main(int argc, char** argv) {
         // First the tension runs at the chain's micro-parameters, and Eq. (7) refitted to them
         // alone; the compression runs then use the Rt of that Eq. (7), which is the Rt the
         // fitted set will ask for (Eq. (9) is fitted where the series will use it).
-        const weathering::weathering_chain chain =
-            chain_with(whole_prior ? relation_fits::tensile_fit{pr.tensile_c, d50, {}} : ft);
+        const weathering::weathering_chain chain = chain_with();
         std::vector<run> list;
         for (double t : path_times) list.push_back({"path-tensile", chain.micro(units::from_ka(t))});
-        fflush(stdout);
+        std::fflush(stdout);
         execute(list);
         tensile_points();
         ft = relation_fits::fit_tensile(rtb, stb, d50);
+        c_t = ft.c;
         std::printf("study (d): Eq. (7) refitted to the tension runs along the chain: c_t = %.5g\n", ft.c);
       }
-      const weathering::weathering_chain chain =
-          chain_with(whole_prior && !path_tension ? relation_fits::tensile_fit{pr.tensile_c, d50, {}} : ft);
+      const weathering::weathering_chain chain = chain_with();
       std::vector<run> list;
       for (double t : path_times) {
         const weathering::jiang_micro_parameters at = chain.micro(units::from_ka(t));
@@ -441,7 +441,7 @@ int main(int argc, char** argv) {
           list.push_back({"path", m});
         }
       }
-      fflush(stdout);
+      std::fflush(stdout);
       execute(list);
     }
     compressive_points(lnc, kc);

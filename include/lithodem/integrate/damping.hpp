@@ -72,7 +72,7 @@ struct local_damping {
       // same operations as damping_force, lane by lane (|f| by clearing the sign bit, the
       // sign of -v by flipping and keeping v's, zero where v == 0 by the compare mask), and
       // the x and y power sums as the two lanes of one accumulator: the same bits as the
-      // scalar loop below, in about half the instructions (docs/performance.md).
+      // scalar loop below, 19 fewer instructions per particle (docs/performance.md).
       const __m128d sign_bit = _mm_set1_pd(-0.0);
       const __m128d av = _mm_set1_pd(a);
       const __m128d zero = _mm_setzero_pd();
