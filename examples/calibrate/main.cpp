@@ -20,6 +20,8 @@
 //       alone; the compression runs then use the Rt of that fit.
 // --from-study FILE,... adds the runs of earlier studies (study.csv, or a weathering_series
 // series_details.csv) to the fits; the grid studies then run only where their lists are given.
+// --compressive-runs series fits Eq. (9) to the series' compression runs alone (the chain's own
+// Rt/Rc at each time: a further pass after a series), not to the grid or the path's factors.
 // --jobs N runs N tests side by side (one thread each); the results do not depend on it.
 // Writes into DIR: study.csv (every run), coefficients.txt (the fitted set, key = value),
 // fit_report.json (coefficients, fit quality, the chain's supported range with the set) and
@@ -45,7 +47,7 @@ using namespace weathering_dem;
 
 /// One run of the study.
 struct run {
-  std::string study;  // "ratio", "tensile", "compressive", "path", "path-tensile"
+  std::string study;  // "ratio", "tensile", "compressive", "path", "path-tensile", "series", "series-tensile"
   weathering::jiang_micro_parameters m;
   double E = 0, nu = 0, sigma_c = 0, sigma_t = 0, seconds = 0;
   bool quasi_static = false;
@@ -62,7 +64,8 @@ std::map<std::string, std::size_t> columns_of(const std::string& header) {
 
 /// The runs of an earlier study, read from its study.csv (examples/calibrate) or from the
 /// series_details.csv of weathering_series (one compression and one tension run along the
-/// chain per time: studies "path" and "path-tensile"). \throws io_error naming the file.
+/// chain per time: studies "series" and "series-tensile", which the fits treat as study (d)'s
+/// "path" and "path-tensile"). \throws io_error naming the file.
 std::vector<run> read_runs(const std::string& file, const weathering::jiang_micro_parameters& base) {
   std::ifstream in(file);
   if (!in) throw io_error("cannot read --from-study file '" + file + "'");
@@ -94,8 +97,8 @@ std::vector<run> read_runs(const std::string& file, const weathering::jiang_micr
     m.rt = num("Rt_N");
     m.rc = num("Rc_N");
     if (series) {
-      run u{"path", m, num("E_dem_Pa"), num("nu_dem"), num("sigma_c_dem_Pa"), 0, num("ucs_s"), num("ucs_quasi_static") != 0};
-      run d{"path-tensile", m, num("E_tension_dem_Pa"), 0, 0, num("sigma_t_dem_Pa"), num("tension_s"),
+      run u{"series", m, num("E_dem_Pa"), num("nu_dem"), num("sigma_c_dem_Pa"), 0, num("ucs_s"), num("ucs_quasi_static") != 0};
+      run d{"series-tensile", m, num("E_tension_dem_Pa"), 0, 0, num("sigma_t_dem_Pa"), num("tension_s"),
             num("tension_quasi_static") != 0};
       runs.push_back(u);
       runs.push_back(d);
@@ -107,6 +110,12 @@ std::vector<run> read_runs(const std::string& file, const weathering::jiang_micr
   }
   return runs;
 }
+
+/// Tension runs: study (b) and those along the chain.
+bool is_tension(const run& r) { return r.study == "tensile" || r.study == "path-tensile" || r.study == "series-tensile"; }
+
+/// Tension runs along the chain (study (d) with --path-tension, or a series).
+bool is_tension_along_chain(const run& r) { return r.study == "path-tensile" || r.study == "series-tensile"; }
 
 }  // namespace
 
@@ -130,6 +139,7 @@ int main(int argc, char** argv) {
   std::string path_rock = "basalt";
   std::string path_chain = "fitted";
   bool path_tension = false;
+  std::string compressive_runs = "all";
   std::vector<std::string> from_study;
   int jobs = 1;
   lab::compression_params cp;
@@ -165,6 +175,10 @@ int main(int argc, char** argv) {
                  "runs of earlier studies (study.csv of calibrate, series_details.csv of weathering_series) "
                  "added to the fits; the grid studies (a)-(c) then run only where their lists are given")
       ->delimiter(',')->check(CLI::ExistingFile);
+  app.add_option("--compressive-runs", compressive_runs,
+                 "runs Eq. (9) is fitted to: 'all' (studies (c), (d) and series read with --from-study) or "
+                 "'series' (only the compression runs of series_details.csv files: the chain's own Rt/Rc)")
+      ->check(CLI::IsMember({"all", "series"}))->capture_default_str();
   app.add_option("--path-rock", path_rock, "study (d): basalt or rhyolite")
       ->check(CLI::IsMember({"basalt", "rhyolite"}))->capture_default_str();
   app.add_option("--strain-rate-ucs", cp.strain_rate, "axial strain rate of the compression tests (1/s)")
@@ -250,7 +264,7 @@ int main(int argc, char** argv) {
     auto report = [&](const run& r) {
       std::printf("[%zu/%zu] %-12s ks/kn = %.3f, Rt = %.4g N, Rt/Rc = %.4g: ", done, total, r.study.c_str(),
                   r.m.ks_over_kn(), r.m.rt, r.m.rt_over_rc());
-      if (r.study == "tensile" || r.study == "path-tensile")
+      if (is_tension(r))
         std::printf("sigma_t = %.4g MPa", units::to_MPa(r.sigma_t));
       else
         std::printf("E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa", units::to_GPa(r.E), r.nu, units::to_MPa(r.sigma_c));
@@ -263,7 +277,7 @@ int main(int argc, char** argv) {
       std::vector<run> result = list;
       run_tasks(list.size(), jobs, [&](std::size_t i) {
         run& r = result[i];
-        if (r.study == "tensile" || r.study == "path-tensile") {
+        if (is_tension(r)) {
           const test_outcome o = run_tension(sample, r.m, tp);
           r.E = o.summary.elastic.E;
           r.nu = o.summary.elastic.nu;
@@ -319,11 +333,11 @@ int main(int argc, char** argv) {
     // study (b)'s base state (docs/weathering.md, section 10).
     std::vector<double> ra, ea, na, rtb, stb;
     auto tensile_points = [&] {
-      const bool along = std::any_of(runs.begin(), runs.end(), [](const run& r) { return r.study == "path-tensile"; });
+      const bool along = std::any_of(runs.begin(), runs.end(), is_tension_along_chain);
       rtb.clear();
       stb.clear();
       for (const run& r : runs)
-        if (r.study == (along ? "path-tensile" : "tensile")) {
+        if (along ? is_tension_along_chain(r) : r.study == "tensile") {
           rtb.push_back(r.m.rt);
           stb.push_back(r.sigma_t);
         }
@@ -353,7 +367,8 @@ int main(int argc, char** argv) {
       lnc.clear();
       kc.clear();
       for (const run& r : runs)
-        if (r.study == "compressive" || r.study == "path") {
+        if (compressive_runs == "series" ? r.study == "series"
+                                         : r.study == "compressive" || r.study == "path" || r.study == "series") {
           lnc.push_back(std::log(r.m.rt_over_rc()));
           kc.push_back(r.sigma_c * d50 * d50 / r.m.rt);
         }
@@ -445,6 +460,12 @@ int main(int argc, char** argv) {
       execute(list);
     }
     compressive_points(lnc, kc);
+    if (lnc.size() < 2)
+      throw invalid_parameter("--compressive-runs " + compressive_runs + ": compression runs for Eq. (9)",
+                              double(lnc.size()),
+                              compressive_runs == "series"
+                                  ? ">= 2 (give a series_details.csv of weathering_series with --from-study)"
+                                  : ">= 2 (Eq. (9) has two coefficients)");
     const relation_fits::compressive_fit fc = relation_fits::fit_compressive(lnc, kc);
     const weathering::macro_micro_coefficients c = with_fits(fc.k0, fc.k1, name);
     {
@@ -475,7 +496,8 @@ int main(int argc, char** argv) {
     rep["eq6_poisson"] = {{"poisson_a", fn.a}, {"poisson_b", fn.b}, {"poisson_c", fn.c},
                           {"c_at_search_bound", fn.c_at_search_bound}, {"quality_nu", qj(fn.fit)}};
     rep["eq7_tensile"] = {{"tensile_c", ft.c}, {"quality_sigma_t_Pa", qj(ft.fit)}};
-    rep["eq9_compressive"] = {{"compressive_k0", fc.k0}, {"compressive_k1", fc.k1}, {"quality_k_d50sq", qj(fc.fit)}};
+    rep["eq9_compressive"] = {{"compressive_k0", fc.k0}, {"compressive_k1", fc.k1}, {"quality_k_d50sq", qj(fc.fit)},
+                              {"runs", compressive_runs}};
     rep["strain_rate"] = {{"compression", cp.strain_rate}, {"tension", tp.strain_rate}};
     if (path)
       rep["path_study"] = {{"rock", path_rock}, {"times_ka", path_times}, {"rho_factors", path_rho_factors},
@@ -564,7 +586,7 @@ int main(int argc, char** argv) {
     {
       plot_series s;
       for (const run& x : runs)
-        if (x.study == "path") {
+        if (x.study == "path" || x.study == "series") {
           s.x.push_back(std::log(x.m.rt_over_rc()));
           s.y.push_back(x.sigma_c * d50 * d50 / x.m.rt * 1e3);
         }

@@ -154,8 +154,53 @@ elseif(CASE STREQUAL "calibrate")
   if(NOT _diff4 EQUAL 0)
     message(FATAL_ERROR "calibrate --from-study c/study.csv fitted another set than the study itself:\n${_out4}")
   endif()
+  # --compressive-runs series: Eq. (9) fitted to the compression runs of a series_details.csv
+  # alone, and Eq. (7) to its tension runs (along the chain). The three rows lie on
+  # sigma_c d50^2/Rt = 2e-3 - 3e-4 ln(Rt/Rc) and sigma_t = Rt/(1600 d50^2) (d50 = 1.3 mm; the
+  # values were computed from these lines to 17 digits), so the fits must return those lines.
+  file(WRITE "${WORK_DIR}/synthetic_series_details.csv"
+       "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,nu_dem,sigma_c_dem_Pa,sigma_t_dem_Pa,"
+       "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_s,tension_s\n"
+       "0,3e10,0.7,70000,23333333.333333332,4e10,0.2,155024853.72579563,25887573.964497045,3e10,1,1,100,10\n"
+       "5,3e10,0.7,50000,50000000,4e10,0.2,120483035.0205515,18491124.26035503,3e10,1,1,100,10\n"
+       "12,3e10,0.7,35000,350000000,4e10,0.2,98644126.57144965,12943786.982248522,3e10,1,1,100,10\n")
+  run_ok(_out5 ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv,${WORK_DIR}/synthetic_series_details.csv
+         --compressive-runs series --out c5)
+  file(READ "${WORK_DIR}/c5/fit_report.json" _report5)
+  string(JSON _pts5 GET "${_report5}" eq9_compressive quality_k_d50sq points)
+  string(JSON _k0 GET "${_report5}" eq9_compressive compressive_k0)
+  string(JSON _k1 GET "${_report5}" eq9_compressive compressive_k1)
+  string(JSON _ct GET "${_report5}" eq7_tensile tensile_c)
+  string(JSON _pts7 GET "${_report5}" eq7_tensile quality_sigma_t_Pa points)
+  if(NOT _pts5 EQUAL 3 OR NOT _pts7 EQUAL 3)
+    message(FATAL_ERROR "--compressive-runs series: Eqs. (9) and (7) fitted to ${_pts5} and ${_pts7} points, expected the series' 3 and 3")
+  endif()
+  foreach(_c "k0;${_k0};1.99999999e-3;2.00000001e-3" "k1;${_k1};2.9999999e-4;3.0000001e-4" "c_t;${_ct};1599.99999;1600.00001")
+    list(GET _c 0 _n)
+    list(GET _c 1 _v)
+    list(GET _c 2 _lo)
+    list(GET _c 3 _hi)
+    expect_less("--compressive-runs series: ${_n} of the synthetic series (lower bound)" "${_lo}" "${_v}")
+    expect_less("--compressive-runs series: ${_n} of the synthetic series (upper bound)" "${_v}" "${_hi}")
+  endforeach()
+  # The default (all) adds the quick study's compression runs to the same three.
+  run_ok(_out6 ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv,${WORK_DIR}/synthetic_series_details.csv --out c6)
+  file(READ "${WORK_DIR}/c6/fit_report.json" _report6)
+  string(JSON _pts6 GET "${_report6}" eq9_compressive quality_k_d50sq points)
+  file(STRINGS "${WORK_DIR}/c/study.csv" _c_rows REGEX "^compressive,")
+  list(LENGTH _c_rows _nc)
+  math(EXPR _expect6 "${_nc} + 3")
+  if(NOT _pts6 EQUAL _expect6)
+    message(FATAL_ERROR "--compressive-runs all: Eq. (9) fitted to ${_pts6} points, expected ${_expect6}")
+  endif()
+  # Without a series file there is nothing to fit: an error naming the option.
+  execute_process(COMMAND ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv --compressive-runs series --out c7
+                  WORKING_DIRECTORY "${WORK_DIR}" RESULT_VARIABLE _rc7 ERROR_VARIABLE _err7 OUTPUT_QUIET)
+  if(_rc7 EQUAL 0 OR NOT _err7 MATCHES "--compressive-runs series.*series_details")
+    message(FATAL_ERROR "--compressive-runs series without a series: exit ${_rc7}, '${_err7}'")
+  endif()
   message(STATUS "calibrate --quick: ${_what}; --jobs 2 gives the same; study (d) and --path-tension run; "
-                 "--from-study refits exactly")
+                 "--from-study refits exactly; --compressive-runs series fits the series' runs alone")
 else()
   message(FATAL_ERROR "run_dem_programs.cmake: unknown CASE '${CASE}'")
 endif()
