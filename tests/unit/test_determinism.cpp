@@ -6,8 +6,13 @@
 // order (each thread accumulates its static share of the contact list, then the shares are
 // added in thread order), so they agree only to rounding, which chaos then amplifies: the
 // difference is reported, and bounded after one step, where it is pure rounding.
+// The thread split writes a thread's pairs straight into the forces where no lower thread
+// touches the same particles and the rest through a per-thread buffer: with ids that follow
+// space the buffers cover a thin band, with ids scattered over space nearly every slot; both
+// give the same forces to rounding, for contacts and for bonds.
 #include <doctest/doctest.h>
 
+#include <lithodem/contact/jiang_bond.hpp>
 #include <lithodem/core/simulation.hpp>
 #include <lithodem/detect/cell_grid.hpp>
 
@@ -26,7 +31,9 @@ using vec = dim2::vec;
 
 constexpr int per_row = 60;  // 60 x 60 = 3600 particles
 
-scene make_scene() {
+// shuffled: the same discs added in a random order, so that ids (and slots) are scattered
+// over space instead of following the rows.
+scene make_scene(bool shuffled = false) {
   contact::linear_params p;
   p.kn = 1e7;
   p.ks = 5e6;
@@ -38,12 +45,21 @@ scene make_scene() {
   // Overlaps of up to 8 % of r at the start: the box stays under pressure and every
   // particle keeps contacts throughout.
   const double pitch = 1.92e-3, side = per_row * pitch;
+  struct disc {
+    vec x;
+    double r;
+    vec v;
+    double w;
+  };
+  std::vector<disc> discs;
   for (int iy = 0; iy < per_row; ++iy)
     for (int ix = 0; ix < per_row; ++ix) {
       const double r = rr(gen);
-      s.add_particle(vec((ix + 0.5) * pitch, (iy + 0.5) * pitch), r, 2650,
-                     vec(0.3 * u(gen), 0.3 * u(gen)), 100.0 * u(gen));
+      const vec v(0.3 * u(gen), 0.3 * u(gen));
+      discs.push_back({vec((ix + 0.5) * pitch, (iy + 0.5) * pitch), r, v, 100.0 * u(gen)});
     }
+  if (shuffled) std::shuffle(discs.begin(), discs.end(), std::mt19937(7));
+  for (const disc& d : discs) s.add_particle(d.x, d.r, 2650, d.v, d.w);
   s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(0, 1)));
   s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(1, 0)));
   s.add_wall(boundary::wall<dim2>::plane(vec(side, 0), vec(-1, 0)));
@@ -63,8 +79,8 @@ struct snapshot {
   std::size_t touching = 0;
 };
 
-snapshot run(int threads, std::uint64_t steps) {
-  scene s = make_scene();
+snapshot run(int threads, std::uint64_t steps, bool shuffled = false, std::size_t* buffered = nullptr) {
+  scene s = make_scene(shuffled);
   s.set_threads(threads);
   s.run(steps);
   snapshot out;
@@ -79,6 +95,7 @@ snapshot run(int threads, std::uint64_t steps) {
   for (const auto& st : s.wall_contacts().states()) out.wall_shear.push_back(st.shear);
   out.rebuilds = s.rebuild_count();
   out.touching = s.touching_contacts();
+  if (buffered) *buffered = s.buffered_force_slots();
   return out;
 }
 
@@ -141,5 +158,91 @@ TEST_CASE("repeated two-thread runs are bit-identical, one vs two threads differ
                                           << " resultant forces differ, by at most " << df / fmax
                                           << " of the largest");
   CHECK(df <= 1e-14 * fmax);
+}
+#endif
+
+#if LITHODEM_HAS_OPENMP
+namespace {
+
+// Largest difference of the resultant forces of two snapshots, relative to the largest force.
+double max_force_difference(const snapshot& a, const snapshot& b) {
+  double df = 0, fmax = 0;
+  for (std::size_t k = 0; k < a.f.size(); ++k) {
+    df = std::max(df, (a.f[k] - b.f[k]).norm());
+    fmax = std::max(fmax, a.f[k].norm());
+  }
+  return df / fmax;
+}
+
+}  // namespace
+
+TEST_CASE("two threads: a thin buffer band when ids follow space, every slot when they do not") {
+  std::size_t band_rows = 0, band_shuffled = 0;
+  const auto rows = run(2, 1, false, &band_rows);
+  const auto shuffled = run(2, 1, true, &band_shuffled);
+  const std::size_t n = rows.x.size();
+  MESSAGE("slots summed through the thread buffers: " << band_rows << " (ids along rows), " << band_shuffled
+                                                      << " (shuffled ids) of " << n);
+  // Rows of 60: the pairs of the second thread's first rows reach one row below its first id.
+  CHECK(band_rows > 0);
+  CHECK(band_rows < n / 10);
+  CHECK(band_shuffled > n / 2);
+  // Either way the same forces as one thread, to rounding.
+  CHECK(max_force_difference(run(1, 1, false), rows) <= 1e-14);
+  CHECK(max_force_difference(run(1, 1, true), shuffled) <= 1e-14);
+  // And repeated runs with scattered ids are bit-identical.
+  check_identical(run(2, steps, true), run(2, steps, true));
+}
+
+namespace {
+
+using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
+                                damping::local, boundary::no_walls>;
+
+struct bonded_snapshot {
+  std::vector<vec> x, f;
+  std::size_t bonds = 0, events = 0;
+};
+
+// A bonded hexagonal block of 80 x 40 touching discs with random velocities: bonds break
+// during the run, so the bond store (and with it the thread split) changes.
+bonded_snapshot run_bonded(int threads, int steps) {
+  contact::jiang_bond_params p;
+  p.kn = 1.0e8;
+  p.ks = 4.0e7;
+  p.tensile_strength = 1.0e3;
+  p.compressive_strength = 1.0e4;
+  bonded_scene s(p, damping::local{0.0});
+  constexpr double r = 1e-3;
+  constexpr int nx = 80, ny = 40;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) s.add_particle(vec((2 * i + (j % 2)) * r, j * std::sqrt(3.0) * r), r, 2700.0);
+  REQUIRE(s.install_bonds(0.0) > std::size_t(2 * nx * ny));
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& v : s.particles().velocities()) v = vec(1.5 * u(gen), 1.5 * u(gen));
+  s.set_threads(threads);
+  s.set_time_step_from_critical(0.5);
+  s.run(static_cast<std::uint64_t>(steps));
+  return {s.particles().positions(), s.particles().forces(), s.bond_count(), s.events().events().size()};
+}
+
+}  // namespace
+
+TEST_CASE("two threads on a bonded block whose bonds break: repeatable, and one thread's forces to rounding") {
+  const auto one = run_bonded(1, 1), two = run_bonded(2, 1);
+  double df = 0, fmax = 0;
+  for (std::size_t k = 0; k < one.f.size(); ++k) {
+    df = std::max(df, (one.f[k] - two.f[k]).norm());
+    fmax = std::max(fmax, one.f[k].norm());
+  }
+  CHECK(df <= 1e-14 * fmax);
+  const auto a = run_bonded(2, 300), b = run_bonded(2, 300);
+  MESSAGE("bonded block, 300 steps on two threads: " << a.events << " bonds broke, " << a.bonds << " left");
+  CHECK(a.events > 100);
+  CHECK(a.bonds > 0);
+  CHECK(a.x == b.x);
+  CHECK(a.f == b.f);
+  CHECK(a.events == b.events);
 }
 #endif

@@ -586,6 +586,17 @@ class simulation {
   std::size_t touching_contacts() const noexcept { return m_touching; }
   /// Number of detection rebuilds so far.
   std::uint64_t rebuild_count() const noexcept { return m_rebuilds; }
+  /// Particle slots that the last multi-thread force pass summed through per-thread buffers
+  /// (0 after a one-thread pass). A diagnostic of particle order: the pairs of a thread that
+  /// cannot share a particle with a lower thread add straight into the forces, so with ids
+  /// that follow space (as sample preparation numbers them) this is a band of a few rows at
+  /// each thread boundary; with ids scattered over space it approaches every particle.
+  std::size_t buffered_force_slots() const noexcept {
+    if (m_split_team <= 1) return 0;
+    std::size_t k = 0;
+    for (const force_split& sp : m_split) k += sp.hi - sp.lo;
+    return k;
+  }
   /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts, from
   /// the current state (the laws are evaluated without advancing their history).
   double mean_contact_force() {
@@ -942,6 +953,7 @@ class simulation {
     v.value("guard_disp", m_guard_disp);
     v.value("guard_overlap", m_guard_overlap);
     m_particles.restore_after_read(next_id, mass_scale);
+    ++m_topology;  // the stores may have been read
   }
 
  private:
@@ -1389,6 +1401,80 @@ class simulation {
     return static_cast<scalar>(m_damping.apply(m_particles));
   }
 
+  // How the force pass splits over a team: thread t evaluates contacts [c0, c1) and bonds
+  // [b0, b1), one contiguous range of each (blocks of 1024 pairs dealt round-robin balanced
+  // the work better but ran 1.3x slower on two threads: each thread then writes all over its
+  // buffer). Pairs [c0, cm) and [b0, bm) may share a particle with a lower thread and add
+  // into the thread's own buffer, whose slot range [lo, hi) is summed into F after the pass;
+  // pairs [cm, c1) and [bm, b1) touch only slots above every slot of the lower threads and
+  // add straight into F. Thread 0 writes everything straight. Since slots follow ids and the
+  // stores are sorted by (lower id, higher id), a thread's direct suffix is most of its range
+  // when ids follow space (sample preparation numbers discs row by row): the buffers then
+  // cover a band of a few hundred slots at each boundary instead of every particle.
+  struct force_split {
+    std::size_t c0 = 0, cm = 0, c1 = 0, b0 = 0, bm = 0, b1 = 0;
+    std::size_t lo = 0, hi = 0;  // slots of the buffered pairs
+  };
+  // The plan for this team and the current stores; recomputed when either changed
+  // (m_topology counts rebuilds, relinks and state loads; the sizes guard the rest).
+  void plan_force_split(int team) {
+    const std::size_t nc = m_contacts.size(), nb = bond_count();
+    if (m_split_team == team && m_split_topology == m_topology && m_split_nc == nc && m_split_nb == nb) return;
+    const std::size_t nteam = static_cast<std::size_t>(team);
+    m_split.assign(nteam, force_split{});
+    const slot_index* const csi = m_contacts.slots_i().data();
+    const slot_index* const csj = m_contacts.slots_j().data();
+    const slot_index* bsi = nullptr;
+    const slot_index* bsj = nullptr;
+    if constexpr (has_bonds) {
+      bsi = m_bonds.slots_i().data();
+      bsj = m_bonds.slots_j().data();
+    }
+    const std::size_t cc = (nc + nteam - 1) / nteam, bc = (nb + nteam - 1) / nteam;
+    std::size_t covered = 0;  // one past the highest slot any lower thread touches
+    m_split_lo = std::numeric_limits<std::size_t>::max();
+    m_split_hi = 0;
+    for (std::size_t t = 0; t < nteam; ++t) {
+      force_split& sp = m_split[t];
+      sp.c0 = std::min(nc, cc * t);
+      sp.c1 = std::min(nc, cc * (t + 1));
+      sp.b0 = std::min(nb, bc * t);
+      sp.b1 = std::min(nb, bc * (t + 1));
+      // The longest suffix whose pairs lie wholly at or above `covered` (all of it for t = 0).
+      auto suffix = [covered](const slot_index* a, const slot_index* b, std::size_t lo, std::size_t hi) {
+        while (hi > lo && std::min(a[hi - 1], b[hi - 1]) >= covered) --hi;
+        return hi;
+      };
+      sp.cm = suffix(csi, csj, sp.c0, sp.c1);
+      sp.bm = nb > 0 ? suffix(bsi, bsj, sp.b0, sp.b1) : sp.b0;
+      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0, top = covered;
+      auto span = [&](const slot_index* a, const slot_index* b, std::size_t from, std::size_t mid, std::size_t to) {
+        for (std::size_t k = from; k < to; ++k) {
+          const std::size_t l = std::min(a[k], b[k]), h = std::size_t(std::max(a[k], b[k])) + 1;
+          if (k < mid) {
+            lo = std::min(lo, l);
+            hi = std::max(hi, h);
+          }
+          top = std::max(top, h);
+        }
+      };
+      span(csi, csj, sp.c0, sp.cm, sp.c1);
+      if (nb > 0) span(bsi, bsj, sp.b0, sp.bm, sp.b1);
+      if (hi > 0) {
+        sp.lo = lo;
+        sp.hi = hi;
+        m_split_lo = std::min(m_split_lo, lo);
+        m_split_hi = std::max(m_split_hi, hi);
+      }
+      covered = top;
+    }
+    if (m_split_hi == 0) m_split_lo = 0;
+    m_split_team = team;
+    m_split_topology = m_topology;
+    m_split_nc = nc;
+    m_split_nb = nb;
+  }
+
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
     if (static_cast<int>(m_tforce.size()) < nt) {
@@ -1406,7 +1492,6 @@ class simulation {
   template <bool Commit>
   void compute_forces(scalar dt, scalar offset) {
     if (m_needs_rebuild) rebuild();
-    [[maybe_unused]] const std::size_t n = m_particles.size();  // the threads' reduction below (OpenMP only)
     auto& F = m_particles.forces();
     auto& T = m_particles.torques();
     {
@@ -1428,6 +1513,7 @@ class simulation {
     const std::size_t nc = m_contacts.size();
     const std::size_t nb = bond_count();
     if (nt == 1) {
+      m_split_team = 1;  // no buffers (buffered_force_slots); a team plans afresh
       contacts_of<Commit>(0, nc, F.data(), T.data(), m_acc_t[0], dt);
       bond_range<Commit>(0, nb, F.data(), T.data(), m_acc_t[0], dt);
     } else {
@@ -1437,30 +1523,41 @@ class simulation {
       int team = nt;
 #pragma omp parallel num_threads(nt)
       {
+        // The single's closing barrier publishes the plan to the team.
 #pragma omp single
-        team = omp_get_num_threads();
-        const int t = omp_get_thread_num();
-        vec* Ft = t == 0 ? F.data() : m_tforce[t].data();
-        angvel* Tt = t == 0 ? T.data() : m_ttorque[t].data();
-        if (t != 0) {
-          std::fill(m_tforce[t].begin(), m_tforce[t].end(), vec::Zero());
-          std::fill(m_ttorque[t].begin(), m_ttorque[t].end(), geom::zero_angvel<Space>());
+        {
+          team = omp_get_num_threads();
+          plan_force_split(team);
         }
-        // One contiguous range of pairs per thread. (Blocks of 1024 pairs dealt round-robin
-        // balanced the work better but ran 1.3x slower on two threads: each thread then
-        // writes all over its force buffer.)
-        const std::size_t nteam = static_cast<std::size_t>(team);
-        const std::size_t cc = (nc + nteam - 1) / nteam, bc = (nb + nteam - 1) / nteam;
-        const std::size_t ut = static_cast<std::size_t>(t);
-        contacts_of<Commit>(std::min(nc, cc * ut), std::min(nc, cc * (ut + 1)), Ft, Tt, m_acc_t[t], dt);
-        bond_range<Commit>(std::min(nb, bc * ut), std::min(nb, bc * (ut + 1)), Ft, Tt, m_acc_t[t], dt);
+        const int t = omp_get_thread_num();
+        const force_split& sp = m_split[static_cast<std::size_t>(t)];
+        vec* const Fd = F.data();
+        angvel* const Td = T.data();
+        vec* const Fb = t == 0 ? Fd : m_tforce[t].data();
+        angvel* const Tb = t == 0 ? Td : m_ttorque[t].data();
+        if (t != 0) {
+          std::fill(Fb + sp.lo, Fb + sp.hi, vec::Zero());
+          std::fill(Tb + sp.lo, Tb + sp.hi, geom::zero_angvel<Space>());
+        }
+        // Each thread's pairs: first those that may share a particle with a lower thread,
+        // into its buffer, then the rest straight into F (plan_force_split).
+        contacts_of<Commit>(sp.c0, sp.cm, Fb, Tb, m_acc_t[t], dt);
+        contacts_of<Commit>(sp.cm, sp.c1, Fd, Td, m_acc_t[t], dt);
+        bond_range<Commit>(sp.b0, sp.bm, Fb, Tb, m_acc_t[t], dt);
+        bond_range<Commit>(sp.bm, sp.b1, Fd, Td, m_acc_t[t], dt);
 #pragma omp barrier
-        // nowait: the end of the parallel region is the barrier that follows the sums.
+        // The buffers' slot ranges, summed in thread order. nowait: the end of the parallel
+        // region is the barrier that follows the sums.
+        const std::ptrdiff_t ulo = static_cast<std::ptrdiff_t>(m_split_lo), uhi = static_cast<std::ptrdiff_t>(m_split_hi);
 #pragma omp for schedule(static) nowait
-        for (std::ptrdiff_t s = 0; s < static_cast<std::ptrdiff_t>(n); ++s) {
+        for (std::ptrdiff_t s = ulo; s < uhi; ++s) {
+          const std::size_t us = static_cast<std::size_t>(s);
           for (int u = 1; u < team; ++u) {
-            F[s] += m_tforce[u][s];
-            T[s] += m_ttorque[u][s];
+            const force_split& su = m_split[static_cast<std::size_t>(u)];
+            if (us >= su.lo && us < su.hi) {
+              F[us] += m_tforce[u][us];
+              T[us] += m_ttorque[u][us];
+            }
           }
         }
       }
@@ -1808,9 +1905,11 @@ class simulation {
     m_wall_disp_accum = 0;
     m_needs_rebuild = false;
     ++m_rebuilds;
+    ++m_topology;
   }
 
   void relink_bonds() {
+    ++m_topology;
     if constexpr (has_bonds) {
       m_bond_contact.assign(m_bonds.size(), npos32);
       m_contact_bond.assign(m_contacts.size(), npos32);
@@ -1970,6 +2069,11 @@ class simulation {
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
   std::vector<std::vector<vec>> m_tforce;
   std::vector<std::vector<angvel>> m_ttorque;
+  std::vector<force_split> m_split;  // plan_force_split
+  int m_split_team = 0;
+  std::uint64_t m_split_topology = ~std::uint64_t(0);
+  std::size_t m_split_nc = 0, m_split_nb = 0, m_split_lo = 0, m_split_hi = 0;
+  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (plan_force_split)
 };
 
 }  // namespace lithodem
