@@ -2204,6 +2204,9 @@ struct local_damping {
 
   /// Throws invalid_parameter if alpha is outside [0, 1).
   void validate() const { check::in_half_open("local_damping.alpha", alpha, 0.0, 1.0); }
+  /// False for alpha = 0: the engine then skips the pass (on several threads it would still
+  /// fork a team for nothing).
+  bool active() const noexcept { return alpha != 0; }
 
   /// Adds -alpha |F_k| sign(v_k) to the free force and torque components (fixed ones are
   /// left as the constraint reaction); returns the damping power (W, <= 0).
@@ -3727,6 +3730,12 @@ class simulation {
   // The damping policy on every particle: split over the threads when the policy can damp a
   // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
   scalar apply_damping() {
+    // A policy may say it does nothing this time (local damping with alpha = 0).
+    if constexpr (requires(const damping_type& d) {
+                    { d.active() } -> std::convertible_to<bool>;
+                  }) {
+      if (!m_damping.active()) return scalar(0);
+    }
     if constexpr (requires(particle_store<Space>& p) {
                     { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
                   }) {
@@ -12622,7 +12631,10 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     if (end == std::string::npos) throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
     const std::string_view el(text.data() + pos, end - pos);
     auto attr = [&](std::string_view name) -> std::optional<std::string> {
-      const std::string key = " " + std::string(name) + "=\"";
+      // Appended piecewise: GCC 12 warns about "..." + std::string (a false
+      // -Wstringop-overflow in the inlined operator+).
+      std::string key(1, ' ');
+      key.append(name).append("=\"");
       const std::size_t a = el.find(key);
       if (a == std::string_view::npos) return std::nullopt;
       const std::size_t b = el.find('"', a + key.size());

@@ -1385,6 +1385,12 @@ class simulation {
   // The damping policy on every particle: split over the threads when the policy can damp a
   // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
   scalar apply_damping() {
+    // A policy may say it does nothing this time (local damping with alpha = 0).
+    if constexpr (requires(const damping_type& d) {
+                    { d.active() } -> std::convertible_to<bool>;
+                  }) {
+      if (!m_damping.active()) return scalar(0);
+    }
     if constexpr (requires(particle_store<Space>& p) {
                     { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
                   }) {

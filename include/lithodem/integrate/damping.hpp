@@ -43,6 +43,9 @@ struct local_damping {
 
   /// Throws invalid_parameter if alpha is outside [0, 1).
   void validate() const { check::in_half_open("local_damping.alpha", alpha, 0.0, 1.0); }
+  /// False for alpha = 0: the engine then skips the pass (on several threads it would still
+  /// fork a team for nothing).
+  bool active() const noexcept { return alpha != 0; }
 
   /// Adds -alpha |F_k| sign(v_k) to the free force and torque components (fixed ones are
   /// left as the constraint reaction); returns the damping power (W, <= 0).

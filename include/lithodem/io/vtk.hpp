@@ -681,7 +681,10 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     if (end == std::string::npos) throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
     const std::string_view el(text.data() + pos, end - pos);
     auto attr = [&](std::string_view name) -> std::optional<std::string> {
-      const std::string key = " " + std::string(name) + "=\"";
+      // Appended piecewise: GCC 12 warns about "..." + std::string (a false
+      // -Wstringop-overflow in the inlined operator+).
+      std::string key(1, ' ');
+      key.append(name).append("=\"");
       const std::size_t a = el.find(key);
       if (a == std::string_view::npos) return std::nullopt;
       const std::size_t b = el.find('"', a + key.size());
