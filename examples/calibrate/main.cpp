@@ -22,6 +22,8 @@
 // series_details.csv) to the fits; the grid studies then run only where their lists are given.
 // --compressive-runs series fits Eq. (9) to the series' compression runs alone (the chain's own
 // Rt/Rc at each time: a further pass after a series), not to the grid or the path's factors.
+// --elastic-runs chain|all fits Eqs. (5)-(6) to the compression runs along the chain (study
+// (d), series) instead of, or as well as, study (a)'s.
 // --jobs N runs N tests side by side (one thread each); the results do not depend on it.
 // Writes into DIR: study.csv (every run), coefficients.txt (the fitted set, key = value),
 // fit_report.json (coefficients, fit quality, the chain's supported range with the set) and
@@ -140,6 +142,7 @@ int main(int argc, char** argv) {
   std::string path_chain = "fitted";
   bool path_tension = false;
   std::string compressive_runs = "all";
+  std::string elastic_runs = "ratio";
   std::vector<std::string> from_study;
   int jobs = 1;
   lab::compression_params cp;
@@ -179,6 +182,10 @@ int main(int argc, char** argv) {
                  "runs Eq. (9) is fitted to: 'all' (studies (c), (d) and series read with --from-study) or "
                  "'series' (only the compression runs of series_details.csv files: the chain's own Rt/Rc)")
       ->check(CLI::IsMember({"all", "series"}))->capture_default_str();
+  app.add_option("--elastic-runs", elastic_runs,
+                 "runs Eqs. (5)-(6) are fitted to: 'ratio' (study (a)), 'chain' (the compression runs along "
+                 "the chain: study (d) and series read with --from-study) or 'all'")
+      ->check(CLI::IsMember({"ratio", "chain", "all"}))->capture_default_str();
   app.add_option("--path-rock", path_rock, "study (d): basalt or rhyolite")
       ->check(CLI::IsMember({"basalt", "rhyolite"}))->capture_default_str();
   app.add_option("--strain-rate-ucs", cp.strain_rate, "axial strain rate of the compression tests (1/s)")
@@ -342,14 +349,22 @@ int main(int argc, char** argv) {
           stb.push_back(r.sigma_t);
         }
     };
-    for (const run& r : runs) {
-      if (r.study == "ratio") {
+    auto elastic_point = [&](const run& r) {
+      const bool along = r.study == "path" || r.study == "series";
+      return elastic_runs == "ratio" ? r.study == "ratio" : elastic_runs == "chain" ? along : r.study == "ratio" || along;
+    };
+    auto elastic_points = [&] {
+      ra.clear();
+      ea.clear();
+      na.clear();
+      for (const run& r : runs) {
+        if (!elastic_point(r)) continue;
         // A 2D Poisson's ratio outside (0, 1), or E <= 0, is no elastic measurement: the
         // sample failed inside the E window (seen with 100 discs at ks/kn 0.9-1). Fitting it
         // would give garbage coefficients; say which run and what to change instead.
         if (!(r.nu > 0 && r.nu < 1) || !(r.E > 0)) {
           std::ostringstream os;
-          os << "the ks/kn study run at ks/kn = " << r.m.ks_over_kn() << " gave E = " << units::to_GPa(r.E)
+          os << "the " << r.study << " run at ks/kn = " << r.m.ks_over_kn() << " gave E = " << units::to_GPa(r.E)
              << " GPa, nu = " << r.nu << ": not an elastic measurement (a 2D nu lies in (0, 1)); the sample "
              << "failed inside the E window. Use more particles, a lower --ratios maximum or a lower strain rate";
           throw std::domain_error(os.str());
@@ -358,11 +373,18 @@ int main(int argc, char** argv) {
         ea.push_back(r.E / r.m.kn);
         na.push_back(r.nu);
       }
-    }
+    };
+    elastic_points();
     tensile_points();
-    const relation_fits::modulus_fit fe = relation_fits::fit_modulus(ra, ea, d50);
-    const relation_fits::poisson_fit fn = relation_fits::fit_poisson(ra, na);
-    relation_fits::tensile_fit ft = relation_fits::fit_tensile(rtb, stb, d50);
+    // With --elastic-runs chain, (5)-(6) are fitted after study (d) (below); before it they
+    // are needed only where (d) follows the chain of this study's own fits.
+    const bool deferred_elastic = elastic_runs == "chain" && path && path_chain == "prior" && ra.size() < 3;
+    relation_fits::modulus_fit fe = deferred_elastic ? relation_fits::modulus_fit{} : relation_fits::fit_modulus(ra, ea, d50);
+    relation_fits::poisson_fit fn = deferred_elastic ? relation_fits::poisson_fit{} : relation_fits::fit_poisson(ra, na);
+    // Without tension runs yet, (7) can wait for study (d)'s own (--path-tension) when the
+    // chain is the prior's (--path-chain prior); otherwise the fit names what is missing.
+    const bool deferred_tension = rtb.empty() && path && path_tension && path_chain == "prior";
+    relation_fits::tensile_fit ft = deferred_tension ? relation_fits::tensile_fit{} : relation_fits::fit_tensile(rtb, stb, d50);
     auto compressive_points = [&](std::vector<double>& lnc, std::vector<double>& kc) {
       lnc.clear();
       kc.clear();
@@ -459,6 +481,11 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       execute(list);
     }
+    if (elastic_runs != "ratio" && path) {
+      elastic_points();
+      fe = relation_fits::fit_modulus(ra, ea, d50);
+      fn = relation_fits::fit_poisson(ra, na);
+    }
     compressive_points(lnc, kc);
     if (lnc.size() < 2)
       throw invalid_parameter("--compressive-runs " + compressive_runs + ": compression runs for Eq. (9)",
@@ -492,7 +519,8 @@ int main(int argc, char** argv) {
     rep["seed"] = seed;
     rep["runs"] = runs.size();
     rep["eq5_modulus"] = {{"modulus_c", fe.c}, {"modulus_q", fe.q}, {"modulus_p", fe.p},
-                          {"p_at_search_bound", fe.p_at_search_bound}, {"quality_E_over_kn", qj(fe.fit)}};
+                          {"p_at_search_bound", fe.p_at_search_bound}, {"quality_E_over_kn", qj(fe.fit)},
+                          {"runs", elastic_runs}};
     rep["eq6_poisson"] = {{"poisson_a", fn.a}, {"poisson_b", fn.b}, {"poisson_c", fn.c},
                           {"c_at_search_bound", fn.c_at_search_bound}, {"quality_nu", qj(fn.fit)}};
     rep["eq7_tensile"] = {{"tensile_c", ft.c}, {"quality_sigma_t_Pa", qj(ft.fit)}};

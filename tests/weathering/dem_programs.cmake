@@ -9,6 +9,7 @@
 #                             weathering_params accepts (round trip to machine precision);
 #                             --jobs 2 fits the same set; study (d) (--path-times, --path-tension)
 #                             adds its runs; --from-study refits the same set from study.csv;
+#                             (d) after ks/kn rows alone fits (7) to its tension run;
 #                             --compressive-runs series recovers the lines of a synthetic
 #                             series_details.csv (Eqs. (7), (9)) and errs without one
 if(NOT TARGET weathering_series OR NOT TARGET calibrate OR NOT TARGET weathering_params)

@@ -154,16 +154,32 @@ elseif(CASE STREQUAL "calibrate")
   if(NOT _diff4 EQUAL 0)
     message(FATAL_ERROR "calibrate --from-study c/study.csv fitted another set than the study itself:\n${_out4}")
   endif()
+  # Study (d) with --path-chain prior --path-tension needs no tension run beforehand: with only
+  # the ks/kn rows of an earlier study, Eq. (7) waits for (d)'s own tension run.
+  file(STRINGS "${WORK_DIR}/c/study.csv" _ratio_rows REGEX "^ratio,")
+  file(STRINGS "${WORK_DIR}/c/study.csv" _study_header LIMIT_COUNT 1)
+  list(JOIN _ratio_rows "\n" _ratio_text)
+  file(WRITE "${WORK_DIR}/ratio_rows.csv" "${_study_header}\n${_ratio_text}\n")
+  run_ok(_out8 ${CALIBRATE} --quick --load-sample c/sample.ckpt --from-study ${WORK_DIR}/ratio_rows.csv
+         --out c8 --path-times 12 --path-rho-factors 0.5,2 --path-prior ${COEFFICIENTS} --path-chain prior
+         --path-tension)
+  file(READ "${WORK_DIR}/c8/fit_report.json" _report8)
+  string(JSON _t8 GET "${_report8}" eq7_tensile quality_sigma_t_Pa points)
+  if(NOT _t8 EQUAL 1)
+    message(FATAL_ERROR "calibrate --from-study (ks/kn rows only) --path-tension: Eq. (7) fitted to ${_t8} points, expected 1")
+  endif()
   # --compressive-runs series: Eq. (9) fitted to the compression runs of a series_details.csv
   # alone, and Eq. (7) to its tension runs (along the chain). The three rows lie on
-  # sigma_c d50^2/Rt = 2e-3 - 3e-4 ln(Rt/Rc) and sigma_t = Rt/(1600 d50^2) (d50 = 1.3 mm; the
-  # values were computed from these lines to 17 digits), so the fits must return those lines.
+  # sigma_c d50^2/Rt = 2e-3 - 3e-4 ln(Rt/Rc), sigma_t = Rt/(1600 d50^2), and (for
+  # --elastic-runs below) E/kn = (2.5e-3/d50)(r + 0.17)/(r + 0.53) and
+  # nu = (0.67 - 0.1 r)/(1 + 2.5 r) at r = ks/kn = 0.85, 0.7, 0.55 (d50 = 1.3 mm; the values
+  # were computed from these laws to 17 digits), so the fits must return those coefficients.
   file(WRITE "${WORK_DIR}/synthetic_series_details.csv"
        "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,nu_dem,sigma_c_dem_Pa,sigma_t_dem_Pa,"
        "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_s,tension_s\n"
-       "0,3e10,0.7,70000,23333333.333333332,4e10,0.2,155024853.72579563,25887573.964497045,3e10,1,1,100,10\n"
-       "5,3e10,0.7,50000,50000000,4e10,0.2,120483035.0205515,18491124.26035503,3e10,1,1,100,10\n"
-       "12,3e10,0.7,35000,350000000,4e10,0.2,98644126.57144965,12943786.982248522,3e10,1,1,100,10\n")
+       "0,3e10,0.85,70000,23333333.333333332,42642140468.22743,0.18720000000000003,155024853.72579563,25887573.964497045,3e10,1,1,100,10\n"
+       "5,3e10,0.7,50000,50000000,40806754221.38837,0.21818181818181823,120483035.0205515,18491124.26035503,3e10,1,1,100,10\n"
+       "12,3e10,0.55,35000,350000000,38461538461.53847,0.25894736842105265,98644126.57144965,12943786.982248522,3e10,1,1,100,10\n")
   run_ok(_out5 ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv,${WORK_DIR}/synthetic_series_details.csv
          --compressive-runs series --out c5)
   file(READ "${WORK_DIR}/c5/fit_report.json" _report5)
@@ -182,6 +198,26 @@ elseif(CASE STREQUAL "calibrate")
     list(GET _c 3 _hi)
     expect_less("--compressive-runs series: ${_n} of the synthetic series (lower bound)" "${_lo}" "${_v}")
     expect_less("--compressive-runs series: ${_n} of the synthetic series (upper bound)" "${_v}" "${_hi}")
+  endforeach()
+  # --elastic-runs chain: Eqs. (5) and (6) fitted to the same three rows (the chain's runs),
+  # not to the quick study's ks/kn runs: the generating coefficients come back.
+  run_ok(_out9 ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv,${WORK_DIR}/synthetic_series_details.csv
+         --elastic-runs chain --out c9)
+  file(READ "${WORK_DIR}/c9/fit_report.json" _report9)
+  string(JSON _pts9 GET "${_report9}" eq5_modulus quality_E_over_kn points)
+  if(NOT _pts9 EQUAL 3)
+    message(FATAL_ERROR "--elastic-runs chain: Eq. (5) fitted to ${_pts9} points, expected the series' 3")
+  endif()
+  foreach(_c "modulus_c;eq5_modulus;2.4999e-3;2.5001e-3" "modulus_q;eq5_modulus;-0.17001;-0.16999"
+             "modulus_p;eq5_modulus;-0.53001;-0.52999" "poisson_a;eq6_poisson;0.66999;0.67001"
+             "poisson_b;eq6_poisson;0.099999;0.100001" "poisson_c;eq6_poisson;2.49999;2.50001")
+    list(GET _c 0 _n)
+    list(GET _c 1 _eq)
+    list(GET _c 2 _lo)
+    list(GET _c 3 _hi)
+    string(JSON _v GET "${_report9}" ${_eq} ${_n})
+    expect_less("--elastic-runs chain: ${_n} of the synthetic series (lower bound)" "${_lo}" "${_v}")
+    expect_less("--elastic-runs chain: ${_n} of the synthetic series (upper bound)" "${_v}" "${_hi}")
   endforeach()
   # The default (all) adds the quick study's compression runs to the same three.
   run_ok(_out6 ${CALIBRATE} --quick --from-study ${WORK_DIR}/c/study.csv,${WORK_DIR}/synthetic_series_details.csv --out c6)
