@@ -2,7 +2,8 @@
 // section 10): the fits of the functional forms of Eqs. (5)-(10) recover known coefficients
 // from exact data, and the weathering chain built on the calibrated coefficient set shipped
 // with the examples (examples/calibrate/lithodem_coefficients.txt, 2000 discs, and
-// lithodem_coefficients_10000.txt, the paper's 10,000 discs) supports [0, 12] ka and
+// lithodem_coefficients_10000.txt, the paper's 10,000 discs, calibrated along the basalt
+// chain, and lithodem_coefficients_10000_rhyolite.txt along the rhyolite's) supports [0, 12] ka and
 // returns the macro laws (1)-(4) to machine precision at every t there (the round trip).
 #include <doctest/doctest.h>
 #include <lithodem/lithodem.hpp>
@@ -24,6 +25,8 @@ const std::string calibrated_file = std::string(LITHODEM_SOURCE_DIR) + "/example
 // The set calibrated at the paper's size (docs/weathering.md, section 10).
 const std::string calibrated_file_10k =
     std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients_10000.txt";
+const std::string calibrated_file_10k_rhyolite =
+    std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients_10000_rhyolite.txt";
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
@@ -89,7 +92,7 @@ TEST_CASE("calibration fits: noisy data give the least-squares optimum, bad inpu
 }
 
 TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, round trip to machine precision") {
-  for (const std::string& file : {calibrated_file, calibrated_file_10k}) {
+  for (const std::string& file : {calibrated_file, calibrated_file_10k, calibrated_file_10k_rhyolite}) {
     CAPTURE(file);
     const lw::macro_micro_coefficients c = lw::load_coefficients(file);
     CHECK(c.name.rfind("lithodem-", 0) == 0);
