@@ -119,6 +119,9 @@ bool is_tension(const run& r) { return r.study == "tensile" || r.study == "path-
 /// Tension runs along the chain (study (d) with --path-tension, or a series).
 bool is_tension_along_chain(const run& r) { return r.study == "path-tensile" || r.study == "series-tensile"; }
 
+/// Compression runs along the chain (study (d), or a series).
+bool is_compression_along_chain(const run& r) { return r.study == "path" || r.study == "series"; }
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -350,8 +353,9 @@ int main(int argc, char** argv) {
         }
     };
     auto elastic_point = [&](const run& r) {
-      const bool along = r.study == "path" || r.study == "series";
-      return elastic_runs == "ratio" ? r.study == "ratio" : elastic_runs == "chain" ? along : r.study == "ratio" || along;
+      const bool ratio = r.study == "ratio";
+      if (elastic_runs == "ratio") return ratio;
+      return is_compression_along_chain(r) || (elastic_runs == "all" && ratio);
     };
     auto elastic_points = [&] {
       ra.clear();
@@ -390,7 +394,7 @@ int main(int argc, char** argv) {
       kc.clear();
       for (const run& r : runs)
         if (compressive_runs == "series" ? r.study == "series"
-                                         : r.study == "compressive" || r.study == "path" || r.study == "series") {
+                                         : r.study == "compressive" || is_compression_along_chain(r)) {
           lnc.push_back(std::log(r.m.rt_over_rc()));
           kc.push_back(r.sigma_c * d50 * d50 / r.m.rt);
         }
@@ -614,7 +618,7 @@ int main(int argc, char** argv) {
     {
       plot_series s;
       for (const run& x : runs)
-        if (x.study == "path" || x.study == "series") {
+        if (is_compression_along_chain(x)) {
           s.x.push_back(std::log(x.m.rt_over_rc()));
           s.y.push_back(x.sigma_c * d50 * d50 / x.m.rt * 1e3);
         }
