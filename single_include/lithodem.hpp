@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 62 headers.
+// 63 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -1465,6 +1465,8 @@ class basic_linear_law {
 
   /// The parameters as given.
   const params_type& params() const noexcept { return m_params; }
+  /// True when a dashpot is on (normal_damping or tangential_damping > 0).
+  bool damped() const noexcept { return m_damped; }
 
   /// Contact width B = beta r_common (m) (rolling law only).
   scalar contact_width(const pair_geometry<Space>& g) const noexcept
@@ -1681,6 +1683,186 @@ struct linear_rolling {
 
 #endif
 // ---- end include/lithodem/contact/linear.hpp
+// ---- begin include/lithodem/contact/linear_simd.hpp
+/// \file linear_simd.hpp
+/// \brief The 2D linear law without dashpots on two pairs at a time (SSE2), for the engine's
+/// contact loop.
+///
+/// The same arithmetic as basic_linear_law<space<2, double>, false>::contact() followed by the
+/// engine's pair geometry, kinematics and force accumulation (core/simulation.hpp), done in the
+/// two lanes of an SSE2 register, one pair per lane. Every lane operation is the IEEE operation
+/// of the scalar path, in the same order, so the results are the same bits wherever the
+/// compiler does not contract a x b + c into a fused multiply-add (generic x86-64 builds; with
+/// -march=native and FMA both paths still agree to rounding). The forces are added pair by pair
+/// in list order, as in the scalar loop: pairs that share a particle see the same sums.
+///
+/// Only the common case is vectorised: a group of two pairs that holds a touching pair at zero
+/// distance, with no overlap left after the square root, or with an overlap above the guard
+/// is handed back to the scalar path (which reports the guard), as is the last pair of an odd
+/// range. Sign conventions are the law's: the normal n points from i to j, the force is the
+/// force on j, the tangential spring is a scalar along t = (-n_y, n_x).
+#ifndef LITHODEM_CONTACT_LINEAR_SIMD_HPP
+#define LITHODEM_CONTACT_LINEAR_SIMD_HPP
+
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+
+#if defined(__SSE2__) || defined(_M_X64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
+#include <emmintrin.h>
+#define LITHODEM_HAS_SSE2 1
+#else
+#define LITHODEM_HAS_SSE2 0
+#endif
+
+namespace lithodem::contact::simd {
+
+/// True where the two-pair kernel is compiled (x86-64 and any target with SSE2).
+inline constexpr bool has_linear_pairs_2d = LITHODEM_HAS_SSE2 != 0;
+
+/// The arrays the kernel reads and writes, indexed by particle slot (x, v, w, r, F, T) and by
+/// pair (si, sj: slots of the lower and the higher id; shear: the tangential spring, N).
+struct linear_pairs_2d_view {
+  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
+  const double* w = nullptr;           ///< angular velocities (rad/s)
+  const double* r = nullptr;           ///< radii (m)
+  const std::uint32_t* si = nullptr;   ///< slot of each pair's lower id
+  const std::uint32_t* sj = nullptr;   ///< slot of each pair's higher id
+  double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
+  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  double* T = nullptr;                 ///< torque accumulators (N m)
+};
+
+/// The law's parameters for one step.
+struct linear_pairs_2d_params {
+  double kn = 0;     ///< normal stiffness (N/m)
+  double ks_dt = 0;  ///< tangential stiffness x time step, k_s dt (N s/m), as the law forms it
+  double mu = 0;     ///< friction coefficient (-)
+  double guard = 0;  ///< overlap guard: overlap / smaller radius above it goes to the scalar path
+};
+
+#if LITHODEM_HAS_SSE2
+
+/// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
+/// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
+/// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
+/// pair of an odd range.
+template <class ScalarPair>
+inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
+                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d half = _mm_set1_pd(0.5);
+  const __m128d kn = _mm_set1_pd(p.kn);
+  const __m128d ks_dt = _mm_set1_pd(p.ks_dt);
+  const __m128d mu = _mm_set1_pd(p.mu);
+  const __m128d guard = _mm_set1_pd(p.guard);
+  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const Eigen::Vector2d* const x = a.x;
+  const Eigen::Vector2d* const v = a.v;
+  const double* const w = a.w;
+  const double* const r = a.r;
+  double* const shear = a.shear;
+  Eigen::Vector2d* const F = a.F;
+  double* const T = a.T;
+  std::size_t touching = 0;
+  std::size_t c = begin;
+  for (; c + 2 <= end; c += 2) {
+    const std::uint32_t i0 = a.si[c], i1 = a.si[c + 1];
+    const std::uint32_t j0 = a.sj[c], j1 = a.sj[c + 1];
+    // Lane k holds pair c + k; DX, DY: the components of x_j - x_i.
+    const __m128d dx0 = _mm_sub_pd(_mm_loadu_pd(x[j0].data()), _mm_loadu_pd(x[i0].data()));
+    const __m128d dx1 = _mm_sub_pd(_mm_loadu_pd(x[j1].data()), _mm_loadu_pd(x[i1].data()));
+    const __m128d DX = _mm_unpacklo_pd(dx0, dx1);
+    const __m128d DY = _mm_unpackhi_pd(dx0, dx1);
+    const __m128d D2 = _mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY));
+    const __m128d RI = _mm_set_pd(r[i1], r[i0]);
+    const __m128d RJ = _mm_set_pd(r[j1], r[j0]);
+    const __m128d RS = _mm_add_pd(RI, RJ);
+    // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
+    const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
+    const int tmask = _mm_movemask_pd(touch);
+    if (tmask == 0) {
+      // Both open: the history is reset (the law's default state).
+      _mm_storeu_pd(shear + c, zero);
+      continue;
+    }
+    const __m128d D = _mm_sqrt_pd(D2);
+    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d
+    // Lanes left to the scalar path: d not > 0 (normal undefined), overlap not > 0 (the law's
+    // open branch), overlap > guard x min(r_i, r_j) (reported there).
+    const __m128d odd = _mm_or_pd(_mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpngt_pd(OV, zero)),
+                                  _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    if (LITHODEM_UNLIKELY(_mm_movemask_pd(_mm_and_pd(odd, touch)) != 0)) {
+      touching += static_cast<std::size_t>(scalar_pair(c));
+      touching += static_cast<std::size_t>(scalar_pair(c + 1));
+      continue;
+    }
+    const __m128d NX = _mm_div_pd(DX, D);
+    const __m128d NY = _mm_div_pd(DY, D);
+    const __m128d H = _mm_mul_pd(half, OV);
+    const __m128d LI = _mm_sub_pd(RI, H);  // lever of i: r_i - overlap / 2
+    const __m128d LJ = _mm_sub_pd(RJ, H);
+    // Relative velocity of the contact points, (v_j - v_i) - (w_i l_i + w_j l_j) t.
+    const __m128d dv0 = _mm_sub_pd(_mm_loadu_pd(v[j0].data()), _mm_loadu_pd(v[i0].data()));
+    const __m128d dv1 = _mm_sub_pd(_mm_loadu_pd(v[j1].data()), _mm_loadu_pd(v[i1].data()));
+    const __m128d WI = _mm_set_pd(w[i1], w[i0]);
+    const __m128d WJ = _mm_set_pd(w[j1], w[j0]);
+    const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
+    const __m128d VX = _mm_add_pd(_mm_unpacklo_pd(dv0, dv1), _mm_mul_pd(SPIN, NY));
+    const __m128d VY = _mm_sub_pd(_mm_unpackhi_pd(dv0, dv1), _mm_mul_pd(SPIN, NX));
+    // v_rel . t = v_x (-n_y) + v_y n_x, written as a difference (the same IEEE result).
+    const __m128d VS = _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));
+    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 here: max(F_n, 0) is F_n
+    __m128d S = _mm_sub_pd(_mm_loadu_pd(shear + c), _mm_mul_pd(ks_dt, VS));
+    const __m128d LIM = _mm_mul_pd(mu, FN);
+    const __m128d MAG = _mm_and_pd(S, abs_mask);
+    const __m128d slip = _mm_cmpgt_pd(MAG, LIM);
+    if (_mm_movemask_pd(_mm_and_pd(slip, touch)) != 0) {
+      // Sliding lanes: the spring sits on the Coulomb limit, s (mu F_n / |s|) (|s| > 0 there).
+      const __m128d SL = _mm_mul_pd(S, _mm_div_pd(LIM, MAG));
+      S = _mm_or_pd(_mm_and_pd(slip, SL), _mm_andnot_pd(slip, S));
+    }
+    // The next history: the spring of a touching lane, the default (0) of an open one.
+    _mm_storeu_pd(shear + c, _mm_and_pd(touch, S));
+    // Force on j: F_n n + F_s t, t = (-n_y, n_x).
+    const __m128d FX = _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY));
+    const __m128d FY = _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX));
+    // Torque lever x force: n x F (scalar z component), times each lever.
+    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));
+    alignas(16) double ti[2], tj[2];
+    _mm_store_pd(ti, _mm_mul_pd(LI, C));
+    _mm_store_pd(tj, _mm_mul_pd(LJ, C));
+    // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
+    if (tmask & 1) {
+      const __m128d f = _mm_unpacklo_pd(FX, FY);
+      _mm_storeu_pd(F[j0].data(), _mm_add_pd(_mm_loadu_pd(F[j0].data()), f));
+      _mm_storeu_pd(F[i0].data(), _mm_sub_pd(_mm_loadu_pd(F[i0].data()), f));
+      T[i0] -= ti[0];
+      T[j0] -= tj[0];
+      ++touching;
+    }
+    if (tmask & 2) {
+      const __m128d f = _mm_unpackhi_pd(FX, FY);
+      _mm_storeu_pd(F[j1].data(), _mm_add_pd(_mm_loadu_pd(F[j1].data()), f));
+      _mm_storeu_pd(F[i1].data(), _mm_sub_pd(_mm_loadu_pd(F[i1].data()), f));
+      T[i1] -= ti[1];
+      T[j1] -= tj[1];
+      ++touching;
+    }
+  }
+  if (c < end) touching += static_cast<std::size_t>(scalar_pair(c));
+  return touching;
+}
+
+#endif  // LITHODEM_HAS_SSE2
+
+}  // namespace lithodem::contact::simd
+
+#endif
+// ---- end include/lithodem/contact/linear_simd.hpp
 // ---- begin include/lithodem/core/bond_store.hpp
 /// \file bond_store.hpp
 /// \brief Persistent store of bonds, independent of the detection range.
@@ -2500,6 +2682,12 @@ class simulation {
   /// True when the scene has walls.
   static constexpr bool has_walls = detail::walls_enabled<WallPolicy, s_walls_ok>::value;
   using bond_state = typename detail::bond_state_of<law_type, has_bonds>::type;
+  /// True when the contact loop can use the two-pair SSE2 kernel (contact/linear_simd.hpp):
+  /// 2D, double, contact::linear, no bonds, compiled for a target with SSE2. At run time it is
+  /// used while vectorised() is on, the law has no dashpot and the energy ledger is off.
+  static constexpr bool has_pair_kernel =
+      contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
+      std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -2822,6 +3010,13 @@ class simulation {
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
+  /// Lets the contact loop use the two-pair SSE2 kernel where it applies (has_pair_kernel;
+  /// on by default). The kernel computes the scalar path's IEEE operations in the same order:
+  /// switching it off changes no bit of the trajectory (in builds that do not contract
+  /// a x b + c into fused multiply-adds), only the speed.
+  void set_vectorised(bool on) noexcept { m_vectorised = on; }
+  /// True when the two-pair kernel may be used (see set_vectorised()).
+  bool vectorised() const noexcept { return m_vectorised; }
   /// Instability guard: a particle moving more than displacement_ratio x the smallest radius
   /// in one step, or an overlap above overlap_ratio x the smaller radius, stops the run.
   void set_guard(scalar displacement_ratio, scalar overlap_ratio) {
@@ -3451,10 +3646,10 @@ class simulation {
       }
     };
     const scalar guard = m_guard_overlap;
-    std::size_t touching = 0;
-    for (std::size_t c = begin; c < end; ++c) {
+    // One pair on the scalar path; 1 when it touches.
+    auto one = [&](std::size_t c) -> int {
       if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;  // evaluated with its bond
+        if (m_contact_bond[c] != npos32) return 0;  // evaluated with its bond
       }
       const slot_index i = si[c], j = sj[c];
       const vec dx = x[j] - x[i];
@@ -3471,7 +3666,7 @@ class simulation {
           }
           states[c] = contact_state{};
         }
-        continue;
+        return 0;
       }
       const scalar d = std::sqrt(d2);
       const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
@@ -3484,8 +3679,35 @@ class simulation {
         acc.friction += static_cast<double>(res.friction_work);
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
-      ++touching;
+      return 1;
+    };
+    std::size_t touching = 0;
+    if constexpr (Commit && !Track && has_pair_kernel) {
+      // The two-pair SSE2 kernel (contact/linear_simd.hpp): the same arithmetic, fewer
+      // instructions; dashpots stay on the scalar path.
+      if (m_vectorised && !law.damped()) {
+        contact::simd::linear_pairs_2d_view a;
+        a.x = x;
+        a.v = v;
+        a.w = w;
+        a.r = r;
+        a.si = si;
+        a.sj = sj;
+        // The state is one double, the tangential spring (standard layout).
+        static_assert(sizeof(contact_state) == sizeof(double) && std::is_standard_layout_v<contact_state>);
+        a.shear = reinterpret_cast<double*>(states);
+        a.F = F;
+        a.T = T;
+        contact::simd::linear_pairs_2d_params p;
+        p.kn = law.params().kn;
+        p.ks_dt = law.params().ks * dt;  // the law forms k_s dt v_s as (k_s dt) v_s
+        p.mu = law.params().friction;
+        p.guard = guard;
+        acc.touching += contact::simd::linear_pairs_2d(a, p, begin, end, one);
+        return;
+      }
     }
+    for (std::size_t c = begin; c < end; ++c) touching += static_cast<std::size_t>(one(c));
     acc.touching += touching;
   }
 
@@ -4407,6 +4629,7 @@ class simulation {
   std::size_t m_touching = 0;
   std::uint64_t m_rebuilds = 0;
   int m_threads = 1;
+  bool m_vectorised = true;
   int m_particle_team = 1;  // blocks of the last per-particle pass (for_particles)
   std::vector<motion_partial> m_motion_part;
   bool m_track = false;

@@ -29,6 +29,9 @@
 #   -y        waiting threads yield the core (OMP_WAIT_POLICY=passive for lithodem,
 #             --mca mpi_yield_when_idle 1 for Open MPI): for a machine shared with other work
 #   -c N      trajectory check every N steps (default 200; 0: no check run)
+#   -a CPUS   pin both codes to these CPUs (taskset -c CPUS), e.g. -a 1 -t 1: on a virtual
+#             machine whose CPUs run at different speeds, an unpinned one-thread run lands on
+#             either, and the two codes may not get the same one
 #
 # The check: one more run of each code with the kinetic energy (translational + rotational)
 # and the contacts per particle ((touching pairs + touching wall contacts) / particles)
@@ -52,6 +55,7 @@ threads="1 2"
 kn=1000
 yield=0
 check_every=200
+pin=()
 width=0.12
 density=2700
 friction=0.5
@@ -59,7 +63,7 @@ gravity=9.81
 dt_factor=0.2
 
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit "${1:-1}"; }
-while getopts "b:p:w:r:s:t:k:yc:h" opt; do
+while getopts "b:p:w:r:s:t:k:yc:a:h" opt; do
   case $opt in
     b) bin=$OPTARG ;;
     p) packing=$OPTARG ;;
@@ -70,6 +74,7 @@ while getopts "b:p:w:r:s:t:k:yc:h" opt; do
     k) kn=$OPTARG ;;
     y) yield=1 ;;
     c) check_every=$OPTARG ;;
+    a) pin=(taskset -c "$OPTARG") ;;
     h) usage 0 ;;
     *) usage ;;
   esac
@@ -120,19 +125,19 @@ lammps() {  # lammps <ranks> <steps> <thermo every> <log>
   local cmd=(lmp -in "$here/in.dense_discs.lmp" -log "$4" -screen none
     -var data "$data" -var kn "$kn" -var kt "$kt" -var mu "$friction" -var dt "$dt" -var skin "$skin"
     -var width "$width" -var gravity "$gravity" -var warmup "$warmup" -var steps "$2" -var every "$3")
-  if ((np == 1)); then "${cmd[@]}"; else "${mpi[@]}" -np "$np" "${cmd[@]}"; fi
+  if ((np == 1)); then ${pin[@]+"${pin[@]}"} "${cmd[@]}"; else ${pin[@]+"${pin[@]}"} "${mpi[@]}" -np "$np" "${cmd[@]}"; fi
 }
 lithodem() {  # lithodem <threads> <steps> [extra options]
   local nt=$1 s=$2
   shift 2
   if ((yield)); then export OMP_WAIT_POLICY=passive; fi
-  "$bin" --packing "$packing" --mass-convention sphere --kn "$kn" --width "$width" --density "$density" \
+  ${pin[@]+"${pin[@]}"} "$bin" --packing "$packing" --mass-convention sphere --kn "$kn" --width "$width" --density "$density" \
     --dt-factor "$dt_factor" --warmup "$warmup" --steps "$s" --threads "$nt" "$@"
 }
 
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'), $(nproc) CPUs; load average $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'), $(nproc) CPUs; load average $(cut -d' ' -f1-3 /proc/loadavg)${pin[@]+; pinned: ${pin[*]}}"
 echo "scene: $particles discs from $packing, kn $kn N/m, kt $kt N/m, friction $friction, dt $dt s, skin $skin m, $warmup warm-up + $steps timed steps, $runs runs per code, alternating"
 echo "LAMMPS: $(sed -n "s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //p" <<<"$lmp_help" | head -1) (Debian package $(dpkg-query -W -f "\${Version}" lammps 2>/dev/null || echo "version unknown"))"
 

@@ -187,6 +187,8 @@ class basic_linear_law {
 
   /// The parameters as given.
   const params_type& params() const noexcept { return m_params; }
+  /// True when a dashpot is on (normal_damping or tangential_damping > 0).
+  bool damped() const noexcept { return m_damped; }
 
   /// Contact width B = beta r_common (m) (rolling law only).
   scalar contact_width(const pair_geometry<Space>& g) const noexcept

@@ -22,6 +22,7 @@
 #include <lithodem/boundary/wall.hpp>
 #include <lithodem/contact/concepts.hpp>
 #include <lithodem/contact/linear.hpp>
+#include <lithodem/contact/linear_simd.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/bond_store.hpp>
 #include <lithodem/core/box.hpp>
@@ -155,6 +156,12 @@ class simulation {
   /// True when the scene has walls.
   static constexpr bool has_walls = detail::walls_enabled<WallPolicy, s_walls_ok>::value;
   using bond_state = typename detail::bond_state_of<law_type, has_bonds>::type;
+  /// True when the contact loop can use the two-pair SSE2 kernel (contact/linear_simd.hpp):
+  /// 2D, double, contact::linear, no bonds, compiled for a target with SSE2. At run time it is
+  /// used while vectorised() is on, the law has no dashpot and the energy ledger is off.
+  static constexpr bool has_pair_kernel =
+      contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
+      std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -477,6 +484,13 @@ class simulation {
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
+  /// Lets the contact loop use the two-pair SSE2 kernel where it applies (has_pair_kernel;
+  /// on by default). The kernel computes the scalar path's IEEE operations in the same order:
+  /// switching it off changes no bit of the trajectory (in builds that do not contract
+  /// a x b + c into fused multiply-adds), only the speed.
+  void set_vectorised(bool on) noexcept { m_vectorised = on; }
+  /// True when the two-pair kernel may be used (see set_vectorised()).
+  bool vectorised() const noexcept { return m_vectorised; }
   /// Instability guard: a particle moving more than displacement_ratio x the smallest radius
   /// in one step, or an overlap above overlap_ratio x the smaller radius, stops the run.
   void set_guard(scalar displacement_ratio, scalar overlap_ratio) {
@@ -1106,10 +1120,10 @@ class simulation {
       }
     };
     const scalar guard = m_guard_overlap;
-    std::size_t touching = 0;
-    for (std::size_t c = begin; c < end; ++c) {
+    // One pair on the scalar path; 1 when it touches.
+    auto one = [&](std::size_t c) -> int {
       if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;  // evaluated with its bond
+        if (m_contact_bond[c] != npos32) return 0;  // evaluated with its bond
       }
       const slot_index i = si[c], j = sj[c];
       const vec dx = x[j] - x[i];
@@ -1126,7 +1140,7 @@ class simulation {
           }
           states[c] = contact_state{};
         }
-        continue;
+        return 0;
       }
       const scalar d = std::sqrt(d2);
       const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
@@ -1139,8 +1153,35 @@ class simulation {
         acc.friction += static_cast<double>(res.friction_work);
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
-      ++touching;
+      return 1;
+    };
+    std::size_t touching = 0;
+    if constexpr (Commit && !Track && has_pair_kernel) {
+      // The two-pair SSE2 kernel (contact/linear_simd.hpp): the same arithmetic, fewer
+      // instructions; dashpots stay on the scalar path.
+      if (m_vectorised && !law.damped()) {
+        contact::simd::linear_pairs_2d_view a;
+        a.x = x;
+        a.v = v;
+        a.w = w;
+        a.r = r;
+        a.si = si;
+        a.sj = sj;
+        // The state is one double, the tangential spring (standard layout).
+        static_assert(sizeof(contact_state) == sizeof(double) && std::is_standard_layout_v<contact_state>);
+        a.shear = reinterpret_cast<double*>(states);
+        a.F = F;
+        a.T = T;
+        contact::simd::linear_pairs_2d_params p;
+        p.kn = law.params().kn;
+        p.ks_dt = law.params().ks * dt;  // the law forms k_s dt v_s as (k_s dt) v_s
+        p.mu = law.params().friction;
+        p.guard = guard;
+        acc.touching += contact::simd::linear_pairs_2d(a, p, begin, end, one);
+        return;
+      }
     }
+    for (std::size_t c = begin; c < end; ++c) touching += static_cast<std::size_t>(one(c));
     acc.touching += touching;
   }
 
@@ -2062,6 +2103,7 @@ class simulation {
   std::size_t m_touching = 0;
   std::uint64_t m_rebuilds = 0;
   int m_threads = 1;
+  bool m_vectorised = true;
   int m_particle_team = 1;  // blocks of the last per-particle pass (for_particles)
   std::vector<motion_partial> m_motion_part;
   bool m_track = false;
