@@ -80,6 +80,7 @@ struct settings {
   double settle_ke_ratio = 1e-6;
   std::uint64_t trace_every = 0;  // 0: no trace lines
   bool quiet = false;
+  bool scalar_loop = false;  // --scalar-loop: the scalar contact loop instead of the SSE2 kernel
 };
 
 double seconds_since(clock_type::time_point t0) {
@@ -318,6 +319,7 @@ timed_run run_dense(const settings& cfg, const std::vector<io::packing_record>& 
   add_box(sim, cfg.width);
   sim.set_gravity(vec(0, -cfg.gravity));
   sim.set_threads(cfg.threads);
+  sim.set_vectorised(!cfg.scalar_loop);
   if (cfg.skin > 0) sim.set_skin(cfg.skin);
   out.dt = cfg.dt_factor * std::sqrt(min_mass(sim) / cfg.kn);
   out.critical = sim.critical_time_step();  // also the first detection rebuild
@@ -428,6 +430,9 @@ int main(int argc, char** argv) {
                  "print the kinetic energy and contacts per particle every K steps of the first timed run (0: never)")
       ->capture_default_str();
   app.add_flag("--quiet", cfg.quiet, "no progress lines while generating");
+  app.add_flag("--scalar-loop", cfg.scalar_loop,
+               "timed phase: the scalar contact loop instead of the two-pair SSE2 kernel (the same bits; a baseline "
+               "for the kernel in the same build)");
   CLI11_PARSE(app, argc, argv);
   cfg.mass = convention == "sphere" ? io::packing_mass::lammps_sphere : io::packing_mass::disc;
 
@@ -469,10 +474,11 @@ int main(int argc, char** argv) {
       r_hi = std::max(r_hi, r.radius);
     }
     std::printf("scene: %zu discs, diameters %.3f-%.3f mm, %.0f kg/m^3 (%s masses), box %.4g m wide, gravity %.4g m/s^2, "
-                "kn %.4g N/m, ks %.4g N/m, friction %.3g, no damping, threads %d\n",
+                "kn %.4g N/m, ks %.4g N/m, friction %.3g, no damping, threads %d, contact loop %s\n",
                 recs.size(), 2e3 * r_lo, 2e3 * r_hi, cfg.density,
                 cfg.mass == io::packing_mass::disc ? "disc" : "sphere", cfg.width, cfg.gravity, cfg.kn,
-                cfg.ks_ratio * cfg.kn, cfg.friction, cfg.threads);
+                cfg.ks_ratio * cfg.kn, cfg.friction, cfg.threads,
+                cfg.scalar_loop || !scene::has_pair_kernel ? "scalar" : "SSE2 two-pair kernel");
 
     std::vector<double> rates, cpu_rates, cpps;
     timed_run first;
