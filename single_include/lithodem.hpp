@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 63 headers.
+// 64 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -1484,6 +1484,16 @@ class basic_linear_law {
     return m_kr_per_r2 * g.radius_common * g.radius_common;
   }
 
+  /// Rolling stiffness / r_common^2 (N m/rad/m^2) (rolling law only): rolling_stiffness(g) is
+  /// this x r_common x r_common (the two-pair kernels form it the same way).
+  scalar rolling_stiffness_per_r2() const noexcept
+    requires Rolling
+  {
+    return m_kr_per_r2;
+  }
+  /// M* / (F_n B) of the rolling limit: 1/6 in 2D, 1/8 in 3D.
+  static constexpr scalar rolling_limit_factor() noexcept { return limit_factor(); }
+
   /// Rolling moment limit M* for a normal force fn (N m).
   scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept
     requires Rolling
@@ -1683,6 +1693,314 @@ struct linear_rolling {
 
 #endif
 // ---- end include/lithodem/contact/linear.hpp
+// ---- begin include/lithodem/contact/jiang_bond_simd.hpp
+/// \file jiang_bond_simd.hpp
+/// \brief The Jiang bond (2D, double, contact part without dashpots) on two bonds at a time
+/// (SSE2), for the engine's bond loop.
+///
+/// The same arithmetic as jiang_bond_law<space<2, double>, ...>::bonded() (its unbonded
+/// contact part, basic_linear_law<space<2, double>, true>::contact(), included) followed by
+/// the engine's pair geometry, kinematics, commit and force accumulation
+/// (core/simulation.hpp), done in the two lanes of an SSE2 register, one bond per lane. As in
+/// contact/linear_simd.hpp every lane operation is the scalar path's IEEE operation in the same
+/// order (note the two orders of the tangential increments: (k_s dt) v_s for the contact part,
+/// (k_s^b v_s) dt for the bond, as the laws write them), so the results are the same bits
+/// where the compiler forms no fused multiply-add. The envelope check runs per lane on the
+/// law's own envelope (bond_envelope::mode_of), so every shape and interaction policy is
+/// served.
+///
+/// Only intact bonds that stay intact are vectorised: a group of two bonds where one breaks
+/// this step, sits at zero distance or exceeds the overlap guard is handed back, untouched, to
+/// the scalar path (which records the break or reports the guard), as is the last bond of an
+/// odd range. Sign conventions are the laws': n from i to j, forces and moments on j,
+/// tangential quantities along t = (-n_y, n_x), bond normal force compression positive.
+#ifndef LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
+#define LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
+
+// ---- begin include/lithodem/contact/bond_envelope.hpp
+/// \file bond_envelope.hpp
+/// \brief Peak strength envelope of a Jiang bond: the shape policies (logarithmic, parabolic),
+/// the shear-rolling interaction policies (separate, elliptical) and the envelope that
+/// combines them with the tension and compression cut-offs.
+///
+/// The envelope lives in the space (F_n, F_s, M) of a bond's normal force (compression
+/// positive), shear force and rolling moment (2D, per unit thickness). Sources and
+/// reconstruction status (shared/reference/bond-models.md section 3.5; docs/contact-laws.md):
+/// - Tension cut-off at F_n = -R_t and compression cut-off at F_n = R_c: Jiang et al. (2015),
+///   IJRMMS 78, as summarised by the weathering paper (Jiang et al., "DEM investigation of
+///   weathered rocks using a novel bond contact model", section 3.1 and Fig. 6).
+/// - Between the cut-offs the peak shear strength R_s and peak rolling strength R_r "increase
+///   with the normal force at first, and then decrease" (Jiang, Sun, Li & Zhu 2012, Mech.
+///   Mater., abstract). Both are written R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n) / 6
+///   with one shape function S (N):
+///   * logarithmic (default), bond-models.md 3.5 item 3 [reconstructed]:
+///       S(F_n) = (F_n + R_t) ln[(R_c + R_t) / (F_n + R_t)],
+///     peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e. At F_n = 0 it gives
+///     S = R_t ln(1 + R_c/R_t) ~ -R_t ln(R_t/R_c) for R_c >> R_t: the ln(R_t/R_c) dependence
+///     of the unconfined strength in Eqs. (8)-(10) of the weathering paper.
+///   * parabolic, bond-models.md 3.5 item 3 [reconstructed]:
+///       S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n) / (R_c + R_t)^2,  S_max = (R_c + R_t)/e,
+///     i.e. the same peak value as the logarithmic form (so mu_b and beta_b keep their
+///     meaning when the shape is swapped), reached at the mid-point (R_c - R_t)/2.
+///   The rolling strength carries the same 1/6 as the residual rolling limit of the Jiang
+///   contact (M* = F_n beta_p r_common / 6, contact/linear.hpp), so beta_b is a width ratio
+///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed].
+/// - Shear-rolling interaction: either separate checks (|F_s| >= R_s or |M| >= R_r) or the
+///   elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1 which, with a curved S, makes the
+///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract). bond-models.md 3.5
+///   item 4 [reconstructed]. The failure mode on the peak section is tension when the bond
+///   normal force is tensile, otherwise the larger of the two ratios (shear or rolling).
+#ifndef LITHODEM_CONTACT_BOND_ENVELOPE_HPP
+#define LITHODEM_CONTACT_BOND_ENVELOPE_HPP
+
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <numbers>
+#include <string>
+
+namespace lithodem::contact {
+
+/// Shape policies of the peak strength between the tension and compression cut-offs.
+namespace envelope {
+
+/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (bond-models.md 3.5, reconstructed).
+struct logarithmic {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "logarithmic";
+  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
+  template <class S>
+  static S strength(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * std::log((rc + rt) / x);
+  }
+  /// A lower bound of strength() without a logarithm: ln y >= 1 - 1/y with y = W / x,
+  /// W = R_c + R_t, gives S >= x (W - x) / W. Lets mode_of() skip the logarithm for a bond
+  /// far inside the envelope (most bonds at most steps).
+  template <class S>
+  static S lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x) / w;
+  }
+  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
+  /// other factors).
+  template <class S>
+  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x);
+  }
+};
+
+/// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
+/// peak of the logarithmic form (bond-models.md 3.5, reconstructed).
+struct parabolic {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "parabolic";
+  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
+  template <class S>
+  static S strength(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, y = rc - fn;
+    if (!(x > S(0)) || !(y > S(0))) return S(0);
+    const S w = rc + rt;
+    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
+  }
+};
+
+}  // namespace envelope
+
+/// Policies for the interaction of shear and rolling in the peak envelope.
+namespace interaction {
+
+/// Shear and rolling are checked separately: utilisation max(a, b).
+struct separate {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "separate";
+  /// Utilisation from the shear ratio a = |F_s|/R_s and rolling ratio b = |M|/R_r (>= 1:
+  /// broken).
+  template <class S>
+  static S utilisation(S a, S b) noexcept {
+    return std::max(a, b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    return std::max(a, b) < u * l;
+  }
+};
+
+/// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
+struct elliptical {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "elliptical";
+  /// Utilisation from the shear and rolling ratios (>= 1: broken).
+  template <class S>
+  static S utilisation(S a, S b) noexcept {
+    return std::sqrt(a * a + b * b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    const S ul = u * l;
+    return a * a + b * b < ul * ul;
+  }
+};
+
+}  // namespace interaction
+
+/// An envelope shape policy: `static S strength(S fn, S rt, S rc)` and a name.
+template <class P>
+concept envelope_shape = requires(double fn) {
+  { P::strength(fn, fn, fn) } -> std::same_as<double>;
+  { P::name } -> std::convertible_to<const char*>;
+};
+
+/// A shear-rolling interaction policy: `static S utilisation(S a, S b)` and a name.
+template <class P>
+concept shear_rolling_interaction = requires(double a) {
+  { P::utilisation(a, a) } -> std::same_as<double>;
+  { P::name } -> std::convertible_to<const char*>;
+};
+
+/// Strength parameters of a Jiang bond envelope (SI; 2D per unit thickness).
+struct bond_strength {
+  double tensile = 1.0e4;      ///< tensile cut-off R_t (N), > 0
+  double compressive = 1.0e5;  ///< compressive cut-off R_c (N), > R_t
+  double shear = 0.5;          ///< shear coefficient mu_b (-), > 0
+  double rolling = 0.5;        ///< rolling coefficient beta_b (-), > 0
+};
+
+/// Result of an envelope check.
+template <class S>
+struct envelope_check {
+  failure_mode mode = failure_mode::none;  ///< none while inside the envelope
+  S utilisation = 0;  ///< >= 1 on or outside the envelope; the larger cut-off ratio otherwise
+};
+
+/// The full peak envelope: tension and compression cut-offs and the curved shear-rolling
+/// section in between.
+/// \tparam Shape       envelope::logarithmic or envelope::parabolic
+/// \tparam Interaction interaction::separate or interaction::elliptical
+/// \tparam S           scalar type
+template <class Shape, class Interaction, class S = double>
+class bond_envelope {
+  static_assert(envelope_shape<Shape>,
+                "bond_envelope: Shape needs 'static S strength(S fn, S rt, S rc)' and a name "
+                "(use envelope::logarithmic or envelope::parabolic)");
+  static_assert(shear_rolling_interaction<Interaction>,
+                "bond_envelope: Interaction needs 'static S utilisation(S a, S b)' and a name "
+                "(use interaction::separate or interaction::elliptical)");
+
+ public:
+  /// Validates and stores the strengths; \p prefix names the law in error messages.
+  /// \throws invalid_parameter for non-positive strengths or R_t >= R_c.
+  explicit bond_envelope(const bond_strength& p = {}, const std::string& prefix = "bond_envelope")
+      : m_params(p) {
+    check::positive(prefix + ".tensile_strength", p.tensile);
+    check::positive(prefix + ".compressive_strength", p.compressive);
+    check::less_than(prefix + ".tensile_strength", p.tensile, prefix + ".compressive_strength",
+                     p.compressive);
+    check::positive(prefix + ".bond_friction", p.shear);
+    check::positive(prefix + ".bond_rolling_coefficient", p.rolling);
+    m_rt = static_cast<S>(p.tensile);
+    m_rc = static_cast<S>(p.compressive);
+    m_mu = static_cast<S>(p.shear);
+    m_beta = static_cast<S>(p.rolling);
+    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
+    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
+  }
+
+  /// The strengths as given.
+  const bond_strength& params() const noexcept { return m_params; }
+
+  /// Shape function S(F_n) (N).
+  S shape(S fn) const noexcept { return Shape::strength(fn, m_rt, m_rc); }
+  /// Peak shear strength R_s = mu_b S(F_n) (N).
+  S shear_strength(S fn) const noexcept { return m_mu * shape(fn); }
+  /// Peak rolling strength R_r = beta_b r_common S(F_n) / 6 (N m).
+  S rolling_strength(S fn, S r_common) const noexcept {
+    return m_beta * r_common * shape(fn) / S(6);
+  }
+
+  /// Checks the action (fn, fs, m) of a bond between discs of common radius r_common.
+  envelope_check<S> check(S fn, S fs, S m, S r_common) const noexcept {
+    envelope_check<S> c;
+    if (fn <= -m_rt) {
+      c.mode = failure_mode::tension;
+      c.utilisation = -fn / m_rt;
+      return c;
+    }
+    if (fn >= m_rc) {
+      c.mode = failure_mode::compression;
+      c.utilisation = fn / m_rc;
+      return c;
+    }
+    const S rs = shear_strength(fn), rr = rolling_strength(fn, r_common);
+    // Inside (-R_t, R_c) S > 0 up to rounding at the very ends; a vanishing strength with a
+    // non-zero action is a failure.
+    const S a = ratio(std::abs(fs), rs), b = ratio(std::abs(m), rr);
+    c.utilisation = Interaction::utilisation(a, b);
+    // Mode label on the peak section: a bond that fails while pulled apart (F_n < 0) is a
+    // tension failure, one that fails while pressed a shear or rolling failure (the larger
+    // ratio). The paper counts "tension" against "shear-rolling" failures (Fig. 15b); since
+    // both peak strengths vanish at -R_t, labelling by the larger ratio alone would call
+    // almost every tensile failure a shear failure [reconstructed, docs/contact-laws.md].
+    if (c.utilisation >= S(1))
+      c.mode = fn < S(0) ? failure_mode::tension
+                         : (a >= b ? failure_mode::shear : failure_mode::rolling);
+    return c;
+  }
+
+  /// The failure mode of the action (fn, fs, m): always check(fn, fs, m, r_common).mode, but
+  /// cheaper. With a shape's lower bound of the strength (Shape::lower_bound, where it has
+  /// one) the utilisation computed from the bound is an upper bound of the true one (both
+  /// interaction policies grow with either ratio); below 0.999, which leaves room for the
+  /// rounding of both computations, the bond is inside and the exact check is skipped.
+  failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
+    if constexpr (requires {
+                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
+                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
+                  }) {
+      // The same test without division, logarithm or root: with L = W S_lb (the shape's
+      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
+      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
+      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
+      if (fn > -m_rt && fn < m_rc) {
+        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
+        if (l > S(0) &&
+            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+          return failure_mode::none;
+      }
+    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
+      if (fn > -m_rt && fn < m_rc) {
+        const S lb = Shape::lower_bound(fn, m_rt, m_rc);
+        if (lb > S(0)) {
+          const S a = std::abs(fs) / (m_mu * lb), b = std::abs(m) * S(6) / (m_beta * r_common * lb);
+          if (Interaction::utilisation(a, b) < S(0.999)) return failure_mode::none;
+        }
+      }
+    }
+    return check(fn, fs, m, r_common).mode;
+  }
+
+ private:
+  static S ratio(S v, S cap) noexcept {
+    if (cap > S(0)) return v / cap;
+    return v > S(0) ? S(1) : S(0);
+  }
+
+  bond_strength m_params;
+  S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
+  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
+};
+
+}  // namespace lithodem::contact
+
+#endif
+// ---- end include/lithodem/contact/bond_envelope.hpp
 // ---- begin include/lithodem/contact/linear_simd.hpp
 /// \file linear_simd.hpp
 /// \brief The 2D linear law without dashpots on two pairs at a time (SSE2), for the engine's
@@ -1863,6 +2181,225 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
 
 #endif
 // ---- end include/lithodem/contact/linear_simd.hpp
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lithodem::contact {
+
+/// True for jiang_bond_law<Space, Shape, Interaction> (contact/jiang_bond.hpp specialises it):
+/// the engine then offers the two-bond kernel.
+template <class Law>
+inline constexpr bool is_jiang_bond_law = false;
+
+}  // namespace lithodem::contact
+
+namespace lithodem::contact::simd {
+
+/// True where the two-bond kernel is compiled (x86-64 and any target with SSE2).
+inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
+
+/// The arrays the kernel reads and writes. \tparam ContactState the unbonded contact's state
+/// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
+template <class ContactState, class BondState>
+struct jiang_bonds_2d_view {
+  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
+  const double* w = nullptr;           ///< angular velocities (rad/s)
+  const double* r = nullptr;           ///< radii (m)
+  const std::uint32_t* si = nullptr;   ///< slot of each bond's lower id
+  const std::uint32_t* sj = nullptr;   ///< slot of each bond's higher id
+  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
+  ContactState* contacts = nullptr;    ///< contact states (in and out)
+  BondState* bonds = nullptr;          ///< bond states (in and out)
+  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  double* T = nullptr;                 ///< torque accumulators (N m)
+};
+
+/// The laws' parameters for one step.
+struct jiang_bonds_2d_params {
+  double kn = 0;              ///< particle normal stiffness k_n (N/m)
+  double ks_dt = 0;           ///< particle tangential stiffness x dt, k_s dt
+  double mu = 0;              ///< particle friction coefficient
+  double beta = 0;            ///< particle rolling coefficient (contact width B = beta r_c)
+  double kr_per_r2 = 0;       ///< particle rolling stiffness / r_c^2
+  double limit_factor = 0;    ///< M* / (F_n B) of the particle rolling limit
+  double kn_b = 0;            ///< bond normal stiffness (N/m)
+  double ks_b = 0;            ///< bond shear stiffness (N/m)
+  double kr_b_per_r2 = 0;     ///< bond rolling stiffness / r_c^2
+  double dt = 0;              ///< time step (s)
+  double guard = 0;           ///< overlap guard ratio
+  bool total = false;         ///< the envelope sees the total action (bond + contact part)
+  std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
+};
+
+#if LITHODEM_HAS_SSE2
+
+/// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
+/// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
+/// when it counts as touching; it is called, in bond order, for both bonds of a group the
+/// kernel leaves alone and for the last bond of an odd range.
+template <class ContactState, class BondState, class Envelope, class ScalarBond>
+inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
+                                  const Envelope& envelope, std::size_t begin, std::size_t end,
+                                  ScalarBond&& scalar_bond) {
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d half = _mm_set1_pd(0.5);
+  const __m128d two = _mm_set1_pd(2.0);
+  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const __m128d kn = _mm_set1_pd(p.kn), ks_dt = _mm_set1_pd(p.ks_dt), mu = _mm_set1_pd(p.mu);
+  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2), lf = _mm_set1_pd(p.limit_factor);
+  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b), krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
+  const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
+  const Eigen::Vector2d* const x = a.x;
+  const Eigen::Vector2d* const v = a.v;
+  const double* const w = a.w;
+  const double* const r = a.r;
+  ContactState* const cs = a.contacts;
+  BondState* const bs = a.bonds;
+  Eigen::Vector2d* const F = a.F;
+  double* const T = a.T;
+  const std::uint32_t none = p.no_contact;
+  std::size_t touching = 0;
+  std::size_t b = begin;
+  for (; b + 2 <= end; b += 2) {
+    const std::uint32_t i0 = a.si[b], i1 = a.si[b + 1];
+    const std::uint32_t j0 = a.sj[b], j1 = a.sj[b + 1];
+    const __m128d dx0 = _mm_sub_pd(_mm_loadu_pd(x[j0].data()), _mm_loadu_pd(x[i0].data()));
+    const __m128d dx1 = _mm_sub_pd(_mm_loadu_pd(x[j1].data()), _mm_loadu_pd(x[i1].data()));
+    const __m128d DX = _mm_unpacklo_pd(dx0, dx1);
+    const __m128d DY = _mm_unpackhi_pd(dx0, dx1);
+    const __m128d D = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY)));
+    const __m128d RI = _mm_set_pd(r[i1], r[i0]);
+    const __m128d RJ = _mm_set_pd(r[j1], r[j0]);
+    const __m128d RS = _mm_add_pd(RI, RJ);
+    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
+    // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
+    const __m128d odd = _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    if (LITHODEM_UNLIKELY(_mm_movemask_pd(odd) != 0)) {
+      touching += static_cast<std::size_t>(scalar_bond(b));
+      touching += static_cast<std::size_t>(scalar_bond(b + 1));
+      continue;
+    }
+    const __m128d NX = _mm_div_pd(DX, D);
+    const __m128d NY = _mm_div_pd(DY, D);
+    const __m128d RC = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
+    const __m128d H = _mm_mul_pd(half, OV);
+    const __m128d LI = _mm_sub_pd(RI, H);
+    const __m128d LJ = _mm_sub_pd(RJ, H);
+    const __m128d dv0 = _mm_sub_pd(_mm_loadu_pd(v[j0].data()), _mm_loadu_pd(v[i0].data()));
+    const __m128d dv1 = _mm_sub_pd(_mm_loadu_pd(v[j1].data()), _mm_loadu_pd(v[i1].data()));
+    const __m128d WI = _mm_set_pd(w[i1], w[i0]);
+    const __m128d WJ = _mm_set_pd(w[j1], w[j0]);
+    const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
+    const __m128d VX = _mm_add_pd(_mm_unpacklo_pd(dv0, dv1), _mm_mul_pd(SPIN, NY));
+    const __m128d VY = _mm_sub_pd(_mm_unpackhi_pd(dv0, dv1), _mm_mul_pd(SPIN, NX));
+    const __m128d WREL = _mm_sub_pd(WJ, WI);                                // omega_j - omega_i
+    const __m128d VS = _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));  // v_rel . t
+
+    // Unbonded contact part (basic_linear_law<.., true>::contact without dashpots); lanes
+    // without overlap give no force and the default state.
+    const std::uint32_t c0 = a.contact[b], c1 = a.contact[b + 1];
+    const __m128d touch = _mm_cmpgt_pd(OV, zero);
+    const __m128d PS = _mm_set_pd(c1 != none ? cs[c1].shear : 0.0, c0 != none ? cs[c0].shear : 0.0);
+    const __m128d PR = _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
+    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 on touching lanes: max(F_n, 0) is F_n
+    __m128d S = _mm_sub_pd(PS, _mm_mul_pd(ks_dt, VS));
+    const __m128d LIM = _mm_mul_pd(mu, FN);
+    const __m128d MAG = _mm_and_pd(S, abs_mask);
+    const __m128d slip = _mm_and_pd(_mm_cmpgt_pd(MAG, LIM), touch);
+    if (_mm_movemask_pd(slip) != 0)
+      S = _mm_or_pd(_mm_and_pd(slip, _mm_mul_pd(S, _mm_div_pd(LIM, MAG))), _mm_andnot_pd(slip, S));
+    const __m128d KR = _mm_mul_pd(_mm_mul_pd(kr_r2, RC), RC);
+    __m128d MR = _mm_sub_pd(PR, _mm_mul_pd(_mm_mul_pd(KR, dt), WREL));
+    const __m128d MLIM = _mm_mul_pd(_mm_mul_pd(FN, _mm_mul_pd(beta, RC)), lf);
+    const __m128d MMAG = _mm_and_pd(MR, abs_mask);
+    const __m128d rslip = _mm_and_pd(_mm_cmpgt_pd(MMAG, MLIM), touch);
+    if (_mm_movemask_pd(rslip) != 0)
+      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))), _mm_andnot_pd(rslip, MR));
+    S = _mm_and_pd(touch, S);
+    MR = _mm_and_pd(touch, MR);
+    const __m128d CFX = _mm_and_pd(touch, _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY)));
+    const __m128d CFY = _mm_and_pd(touch, _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX)));
+
+    // Bond part.
+    const __m128d REF = _mm_set_pd(bs[b + 1].reference_distance, bs[b].reference_distance);
+    const __m128d BS = _mm_set_pd(bs[b + 1].shear, bs[b].shear);
+    const __m128d BM = _mm_set_pd(bs[b + 1].moment, bs[b].moment);
+    const __m128d KRB = _mm_mul_pd(_mm_mul_pd(krb_r2, RC), RC);
+    const __m128d FNB = _mm_mul_pd(kn_b, _mm_sub_pd(REF, D));
+    const __m128d NBS = _mm_sub_pd(BS, _mm_mul_pd(_mm_mul_pd(ks_b, VS), dt));
+    const __m128d NBM = _mm_sub_pd(BM, _mm_mul_pd(_mm_mul_pd(KRB, WREL), dt));
+    __m128d EFN = FNB, EFS = NBS, EM = NBM;
+    if (p.total) {
+      EFN = _mm_add_pd(EFN, _mm_add_pd(_mm_mul_pd(CFX, NX), _mm_mul_pd(CFY, NY)));
+      EFS = _mm_add_pd(EFS, _mm_sub_pd(_mm_mul_pd(CFY, NX), _mm_mul_pd(CFX, NY)));
+      EM = _mm_add_pd(EM, MR);
+    }
+    alignas(16) double efn[2], efs[2], em[2], rc[2];
+    _mm_store_pd(efn, EFN);
+    _mm_store_pd(efs, EFS);
+    _mm_store_pd(em, EM);
+    _mm_store_pd(rc, RC);
+    if (LITHODEM_UNLIKELY(envelope.mode_of(efn[0], efs[0], em[0], rc[0]) != failure_mode::none ||
+                          envelope.mode_of(efn[1], efs[1], em[1], rc[1]) != failure_mode::none)) {
+      // A bond breaks: the scalar path records the event in bond order.
+      touching += static_cast<std::size_t>(scalar_bond(b));
+      touching += static_cast<std::size_t>(scalar_bond(b + 1));
+      continue;
+    }
+
+    // Commit: the contact part's next state (where the bond has a contact entry), the bond's.
+    alignas(16) double s_out[2], m_out[2], bs_out[2], bm_out[2];
+    _mm_store_pd(s_out, S);
+    _mm_store_pd(m_out, MR);
+    _mm_store_pd(bs_out, NBS);
+    _mm_store_pd(bm_out, NBM);
+    if (c0 != none) {
+      cs[c0].shear = s_out[0];
+      cs[c0].rolling = m_out[0];
+    }
+    if (c1 != none) {
+      cs[c1].shear = s_out[1];
+      cs[c1].rolling = m_out[1];
+    }
+    bs[b].shear = bs_out[0];
+    bs[b].moment = bm_out[0];
+    bs[b + 1].shear = bs_out[1];
+    bs[b + 1].moment = bm_out[1];
+
+    // Total action on j: (contact force + F_n^b n) + F_s^b t, moment M_c + M_b.
+    const __m128d FX = _mm_sub_pd(_mm_add_pd(CFX, _mm_mul_pd(FNB, NX)), _mm_mul_pd(NBS, NY));
+    const __m128d FY = _mm_add_pd(_mm_add_pd(CFY, _mm_mul_pd(FNB, NY)), _mm_mul_pd(NBS, NX));
+    const __m128d M = _mm_add_pd(MR, NBM);
+    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));  // n x F
+    alignas(16) double ti[2], tj[2];
+    _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
+    _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
+    const __m128d f0 = _mm_unpacklo_pd(FX, FY);
+    _mm_storeu_pd(F[j0].data(), _mm_add_pd(_mm_loadu_pd(F[j0].data()), f0));
+    _mm_storeu_pd(F[i0].data(), _mm_sub_pd(_mm_loadu_pd(F[i0].data()), f0));
+    T[i0] -= ti[0];
+    T[j0] += tj[0];
+    const __m128d f1 = _mm_unpackhi_pd(FX, FY);
+    _mm_storeu_pd(F[j1].data(), _mm_add_pd(_mm_loadu_pd(F[j1].data()), f1));
+    _mm_storeu_pd(F[i1].data(), _mm_sub_pd(_mm_loadu_pd(F[i1].data()), f1));
+    T[i1] -= ti[1];
+    T[j1] += tj[1];
+    touching += 2;
+  }
+  if (b < end) touching += static_cast<std::size_t>(scalar_bond(b));
+  return touching;
+}
+
+#endif  // LITHODEM_HAS_SSE2
+
+}  // namespace lithodem::contact::simd
+
+#endif
+// ---- end include/lithodem/contact/jiang_bond_simd.hpp
 // ---- begin include/lithodem/core/bond_store.hpp
 /// \file bond_store.hpp
 /// \brief Persistent store of bonds, independent of the detection range.
@@ -2688,6 +3225,12 @@ class simulation {
   static constexpr bool has_pair_kernel =
       contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
       std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
+  /// True when the bond loop can use the two-bond SSE2 kernel (contact/jiang_bond_simd.hpp):
+  /// 2D, double, contact::jiang_bond (any envelope shape and interaction), SSE2. At run time it
+  /// is used while vectorised() is on, the contact part has no dashpot and the energy ledger
+  /// is off.
+  static constexpr bool has_bond_kernel = contact::simd::has_jiang_bonds_2d && dim == 2 &&
+                                          std::is_same_v<scalar, double> && contact::is_jiang_bond_law<law_type>;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -3739,8 +4282,8 @@ class simulation {
       bond_state* const bstates = m_bonds.states().data();
       contact_state* const cstates = m_contacts.states().data();
       const scalar guard = m_guard_overlap;
-      std::size_t touching = 0;
-      for (std::size_t b = begin; b < end; ++b) {
+      // One bond on the scalar path; 1 when it counts as touching.
+      auto one = [&](std::size_t b) -> int {
         const slot_index i = si[b], j = sj[b];
         const vec dx = x[j] - x[i];
         const scalar d = dx.norm();
@@ -3773,8 +4316,45 @@ class simulation {
           acc.friction += static_cast<double>(res.friction_work);
           acc.dashpot += static_cast<double>(res.dashpot_work);
         }
-        if (g.overlap > 0 || res.broken == contact::failure_mode::none) ++touching;
+        return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
+      };
+      if constexpr (Commit && !Track && has_bond_kernel) {
+        // The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp): the same arithmetic, fewer
+        // instructions; a contact part with dashpots stays on the scalar path.
+        if (m_vectorised && !law.contact_law().damped()) {
+          contact::simd::jiang_bonds_2d_view<contact_state, bond_state> a;
+          a.x = x;
+          a.v = v;
+          a.w = w;
+          a.r = r;
+          a.si = si;
+          a.sj = sj;
+          a.contact = bc;
+          a.contacts = cstates;
+          a.bonds = bstates;
+          a.F = F;
+          a.T = T;
+          const auto& cl = law.contact_law();
+          contact::simd::jiang_bonds_2d_params p;
+          p.kn = cl.params().kn;
+          p.ks_dt = cl.params().ks * dt;  // the contact part forms (k_s dt) v_s
+          p.mu = cl.params().friction;
+          p.beta = cl.params().rolling_coefficient;
+          p.kr_per_r2 = cl.rolling_stiffness_per_r2();
+          p.limit_factor = cl.rolling_limit_factor();
+          p.kn_b = law.bond_normal_stiffness();
+          p.ks_b = law.bond_shear_stiffness();
+          p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
+          p.dt = dt;
+          p.guard = guard;
+          p.total = law.envelope_on_total();
+          p.no_contact = npos32;
+          acc.touching += contact::simd::jiang_bonds_2d(a, p, law.envelope(), begin, end, one);
+          return;
+        }
       }
+      std::size_t touching = 0;
+      for (std::size_t b = begin; b < end; ++b) touching += static_cast<std::size_t>(one(b));
       acc.touching += touching;
     } else {
       (void)begin, (void)end, (void)F, (void)T, (void)acc, (void)dt;
@@ -4655,290 +5235,6 @@ class simulation {
 #endif
 // ---- end include/lithodem/core/simulation.hpp
 
-// ---- begin include/lithodem/contact/bond_envelope.hpp
-/// \file bond_envelope.hpp
-/// \brief Peak strength envelope of a Jiang bond: the shape policies (logarithmic, parabolic),
-/// the shear-rolling interaction policies (separate, elliptical) and the envelope that
-/// combines them with the tension and compression cut-offs.
-///
-/// The envelope lives in the space (F_n, F_s, M) of a bond's normal force (compression
-/// positive), shear force and rolling moment (2D, per unit thickness). Sources and
-/// reconstruction status (shared/reference/bond-models.md section 3.5; docs/contact-laws.md):
-/// - Tension cut-off at F_n = -R_t and compression cut-off at F_n = R_c: Jiang et al. (2015),
-///   IJRMMS 78, as summarised by the weathering paper (Jiang et al., "DEM investigation of
-///   weathered rocks using a novel bond contact model", section 3.1 and Fig. 6).
-/// - Between the cut-offs the peak shear strength R_s and peak rolling strength R_r "increase
-///   with the normal force at first, and then decrease" (Jiang, Sun, Li & Zhu 2012, Mech.
-///   Mater., abstract). Both are written R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n) / 6
-///   with one shape function S (N):
-///   * logarithmic (default), bond-models.md 3.5 item 3 [reconstructed]:
-///       S(F_n) = (F_n + R_t) ln[(R_c + R_t) / (F_n + R_t)],
-///     peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e. At F_n = 0 it gives
-///     S = R_t ln(1 + R_c/R_t) ~ -R_t ln(R_t/R_c) for R_c >> R_t: the ln(R_t/R_c) dependence
-///     of the unconfined strength in Eqs. (8)-(10) of the weathering paper.
-///   * parabolic, bond-models.md 3.5 item 3 [reconstructed]:
-///       S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n) / (R_c + R_t)^2,  S_max = (R_c + R_t)/e,
-///     i.e. the same peak value as the logarithmic form (so mu_b and beta_b keep their
-///     meaning when the shape is swapped), reached at the mid-point (R_c - R_t)/2.
-///   The rolling strength carries the same 1/6 as the residual rolling limit of the Jiang
-///   contact (M* = F_n beta_p r_common / 6, contact/linear.hpp), so beta_b is a width ratio
-///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed].
-/// - Shear-rolling interaction: either separate checks (|F_s| >= R_s or |M| >= R_r) or the
-///   elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1 which, with a curved S, makes the
-///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract). bond-models.md 3.5
-///   item 4 [reconstructed]. The failure mode on the peak section is tension when the bond
-///   normal force is tensile, otherwise the larger of the two ratios (shear or rolling).
-#ifndef LITHODEM_CONTACT_BOND_ENVELOPE_HPP
-#define LITHODEM_CONTACT_BOND_ENVELOPE_HPP
-
-
-#include <algorithm>
-#include <cmath>
-#include <concepts>
-#include <numbers>
-#include <string>
-
-namespace lithodem::contact {
-
-/// Shape policies of the peak strength between the tension and compression cut-offs.
-namespace envelope {
-
-/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (bond-models.md 3.5, reconstructed).
-struct logarithmic {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "logarithmic";
-  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
-  template <class S>
-  static S strength(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * std::log((rc + rt) / x);
-  }
-  /// A lower bound of strength() without a logarithm: ln y >= 1 - 1/y with y = W / x,
-  /// W = R_c + R_t, gives S >= x (W - x) / W. Lets mode_of() skip the logarithm for a bond
-  /// far inside the envelope (most bonds at most steps).
-  template <class S>
-  static S lower_bound(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, w = rc + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * (w - x) / w;
-  }
-  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
-  /// other factors).
-  template <class S>
-  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, w = rc + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * (w - x);
-  }
-};
-
-/// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
-/// peak of the logarithmic form (bond-models.md 3.5, reconstructed).
-struct parabolic {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "parabolic";
-  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
-  template <class S>
-  static S strength(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, y = rc - fn;
-    if (!(x > S(0)) || !(y > S(0))) return S(0);
-    const S w = rc + rt;
-    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
-  }
-};
-
-}  // namespace envelope
-
-/// Policies for the interaction of shear and rolling in the peak envelope.
-namespace interaction {
-
-/// Shear and rolling are checked separately: utilisation max(a, b).
-struct separate {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "separate";
-  /// Utilisation from the shear ratio a = |F_s|/R_s and rolling ratio b = |M|/R_r (>= 1:
-  /// broken).
-  template <class S>
-  static S utilisation(S a, S b) noexcept {
-    return std::max(a, b);
-  }
-  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
-  template <class S>
-  static bool below(S a, S b, S l, S u) noexcept {
-    return std::max(a, b) < u * l;
-  }
-};
-
-/// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
-struct elliptical {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "elliptical";
-  /// Utilisation from the shear and rolling ratios (>= 1: broken).
-  template <class S>
-  static S utilisation(S a, S b) noexcept {
-    return std::sqrt(a * a + b * b);
-  }
-  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
-  template <class S>
-  static bool below(S a, S b, S l, S u) noexcept {
-    const S ul = u * l;
-    return a * a + b * b < ul * ul;
-  }
-};
-
-}  // namespace interaction
-
-/// An envelope shape policy: `static S strength(S fn, S rt, S rc)` and a name.
-template <class P>
-concept envelope_shape = requires(double fn) {
-  { P::strength(fn, fn, fn) } -> std::same_as<double>;
-  { P::name } -> std::convertible_to<const char*>;
-};
-
-/// A shear-rolling interaction policy: `static S utilisation(S a, S b)` and a name.
-template <class P>
-concept shear_rolling_interaction = requires(double a) {
-  { P::utilisation(a, a) } -> std::same_as<double>;
-  { P::name } -> std::convertible_to<const char*>;
-};
-
-/// Strength parameters of a Jiang bond envelope (SI; 2D per unit thickness).
-struct bond_strength {
-  double tensile = 1.0e4;      ///< tensile cut-off R_t (N), > 0
-  double compressive = 1.0e5;  ///< compressive cut-off R_c (N), > R_t
-  double shear = 0.5;          ///< shear coefficient mu_b (-), > 0
-  double rolling = 0.5;        ///< rolling coefficient beta_b (-), > 0
-};
-
-/// Result of an envelope check.
-template <class S>
-struct envelope_check {
-  failure_mode mode = failure_mode::none;  ///< none while inside the envelope
-  S utilisation = 0;  ///< >= 1 on or outside the envelope; the larger cut-off ratio otherwise
-};
-
-/// The full peak envelope: tension and compression cut-offs and the curved shear-rolling
-/// section in between.
-/// \tparam Shape       envelope::logarithmic or envelope::parabolic
-/// \tparam Interaction interaction::separate or interaction::elliptical
-/// \tparam S           scalar type
-template <class Shape, class Interaction, class S = double>
-class bond_envelope {
-  static_assert(envelope_shape<Shape>,
-                "bond_envelope: Shape needs 'static S strength(S fn, S rt, S rc)' and a name "
-                "(use envelope::logarithmic or envelope::parabolic)");
-  static_assert(shear_rolling_interaction<Interaction>,
-                "bond_envelope: Interaction needs 'static S utilisation(S a, S b)' and a name "
-                "(use interaction::separate or interaction::elliptical)");
-
- public:
-  /// Validates and stores the strengths; \p prefix names the law in error messages.
-  /// \throws invalid_parameter for non-positive strengths or R_t >= R_c.
-  explicit bond_envelope(const bond_strength& p = {}, const std::string& prefix = "bond_envelope")
-      : m_params(p) {
-    check::positive(prefix + ".tensile_strength", p.tensile);
-    check::positive(prefix + ".compressive_strength", p.compressive);
-    check::less_than(prefix + ".tensile_strength", p.tensile, prefix + ".compressive_strength",
-                     p.compressive);
-    check::positive(prefix + ".bond_friction", p.shear);
-    check::positive(prefix + ".bond_rolling_coefficient", p.rolling);
-    m_rt = static_cast<S>(p.tensile);
-    m_rc = static_cast<S>(p.compressive);
-    m_mu = static_cast<S>(p.shear);
-    m_beta = static_cast<S>(p.rolling);
-    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
-    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
-  }
-
-  /// The strengths as given.
-  const bond_strength& params() const noexcept { return m_params; }
-
-  /// Shape function S(F_n) (N).
-  S shape(S fn) const noexcept { return Shape::strength(fn, m_rt, m_rc); }
-  /// Peak shear strength R_s = mu_b S(F_n) (N).
-  S shear_strength(S fn) const noexcept { return m_mu * shape(fn); }
-  /// Peak rolling strength R_r = beta_b r_common S(F_n) / 6 (N m).
-  S rolling_strength(S fn, S r_common) const noexcept {
-    return m_beta * r_common * shape(fn) / S(6);
-  }
-
-  /// Checks the action (fn, fs, m) of a bond between discs of common radius r_common.
-  envelope_check<S> check(S fn, S fs, S m, S r_common) const noexcept {
-    envelope_check<S> c;
-    if (fn <= -m_rt) {
-      c.mode = failure_mode::tension;
-      c.utilisation = -fn / m_rt;
-      return c;
-    }
-    if (fn >= m_rc) {
-      c.mode = failure_mode::compression;
-      c.utilisation = fn / m_rc;
-      return c;
-    }
-    const S rs = shear_strength(fn), rr = rolling_strength(fn, r_common);
-    // Inside (-R_t, R_c) S > 0 up to rounding at the very ends; a vanishing strength with a
-    // non-zero action is a failure.
-    const S a = ratio(std::abs(fs), rs), b = ratio(std::abs(m), rr);
-    c.utilisation = Interaction::utilisation(a, b);
-    // Mode label on the peak section: a bond that fails while pulled apart (F_n < 0) is a
-    // tension failure, one that fails while pressed a shear or rolling failure (the larger
-    // ratio). The paper counts "tension" against "shear-rolling" failures (Fig. 15b); since
-    // both peak strengths vanish at -R_t, labelling by the larger ratio alone would call
-    // almost every tensile failure a shear failure [reconstructed, docs/contact-laws.md].
-    if (c.utilisation >= S(1))
-      c.mode = fn < S(0) ? failure_mode::tension
-                         : (a >= b ? failure_mode::shear : failure_mode::rolling);
-    return c;
-  }
-
-  /// The failure mode of the action (fn, fs, m): always check(fn, fs, m, r_common).mode, but
-  /// cheaper. With a shape's lower bound of the strength (Shape::lower_bound, where it has
-  /// one) the utilisation computed from the bound is an upper bound of the true one (both
-  /// interaction policies grow with either ratio); below 0.999, which leaves room for the
-  /// rounding of both computations, the bond is inside and the exact check is skipped.
-  failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
-    if constexpr (requires {
-                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
-                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
-                  }) {
-      // The same test without division, logarithm or root: with L = W S_lb (the shape's
-      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
-      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
-      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
-      if (fn > -m_rt && fn < m_rc) {
-        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
-        if (l > S(0) &&
-            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
-          return failure_mode::none;
-      }
-    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
-      if (fn > -m_rt && fn < m_rc) {
-        const S lb = Shape::lower_bound(fn, m_rt, m_rc);
-        if (lb > S(0)) {
-          const S a = std::abs(fs) / (m_mu * lb), b = std::abs(m) * S(6) / (m_beta * r_common * lb);
-          if (Interaction::utilisation(a, b) < S(0.999)) return failure_mode::none;
-        }
-      }
-    }
-    return check(fn, fs, m, r_common).mode;
-  }
-
- private:
-  static S ratio(S v, S cap) noexcept {
-    if (cap > S(0)) return v / cap;
-    return v > S(0) ? S(1) : S(0);
-  }
-
-  bond_strength m_params;
-  S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
-  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
-};
-
-}  // namespace lithodem::contact
-
-#endif
-// ---- end include/lithodem/contact/bond_envelope.hpp
 // ---- begin include/lithodem/contact/jiang_bond.hpp
 /// \file jiang_bond.hpp
 /// \brief The Jiang bond contact model for rock (2D): a breakable elastic bond of width B_b in
@@ -5084,6 +5380,11 @@ class jiang_bond_law {
   scalar bond_normal_stiffness() const noexcept { return m_kn_b; }
   /// Bond shear stiffness k_s^b (N/m).
   scalar bond_shear_stiffness() const noexcept { return m_ks_b; }
+  /// Bond rolling stiffness / r_common^2 (N m/rad/m^2): bond_rolling_stiffness(g) is this x
+  /// r_common x r_common.
+  scalar bond_rolling_stiffness_per_r2() const noexcept { return m_kr_b_per_r2; }
+  /// True when the envelope is checked against the total action (envelope_force::total).
+  bool envelope_on_total() const noexcept { return m_total; }
   /// Bond width B_b = bond_width_ratio r_common (m).
   scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
@@ -5227,6 +5528,10 @@ class jiang_bond_law {
   scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
   bool m_total = false;
 };
+
+// is_jiang_bond_law (declared in contact/jiang_bond_simd.hpp, which the engine includes).
+template <class Space, class Shape, class Interaction>
+inline constexpr bool is_jiang_bond_law<jiang_bond_law<Space, Shape, Interaction>> = true;
 
 /// Policy: the Jiang bond model (2D only).
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic

@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1, steps = 2000;
   int repeat = 3, threads = 1;
   double alpha = 0.7;
+  bool scalar_loop = false;
   std::string sample_file;
   CLI::App app{"bonded: particle-steps per second of the paper's Jiang-bonded sample in uniaxial compression"};
   app.add_option("--particles", particles, "discs of the sample (the paper: 10000)")->capture_default_str();
@@ -84,6 +85,9 @@ int main(int argc, char** argv) {
   app.add_option("--steps", steps, "timed loading steps")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--repeat", repeat, "timed runs (median reported)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--threads", threads, "force-loop threads")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_flag("--scalar-loop", scalar_loop,
+               "the scalar bond and contact loops instead of the two-pair SSE2 kernels (the same bits; a "
+               "baseline for the kernels in the same build)");
   app.add_option("--damping", alpha, "local damping alpha of the test")->check(CLI::Range(0.0, 0.99))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
@@ -111,6 +115,7 @@ int main(int argc, char** argv) {
     scene sim(law, damping::local{alpha});
     io::load_checkpoint(sim, sample_file);
     sim.set_threads(threads);
+    sim.set_vectorised(!scalar_loop);
     lab::uniaxial_compression<scene> test(sim, lab::sample_walls(sim), lab::compression_params{});
     const double startup = seconds_since(t_start);
     n = sim.particles().size();

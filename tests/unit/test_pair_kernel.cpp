@@ -1,10 +1,13 @@
-// The two-pair SSE2 kernel of the 2D linear law (contact/linear_simd.hpp) against the scalar
-// contact loop it replaces: on a dense, sliding, polydisperse scene the two give the same
-// trajectory, bit for bit where the compiler forms no fused multiply-add (the generic x86-64
-// build of the suite), and to rounding otherwise; the pairs the kernel hands back (zero
-// distance, overlap above the guard, the odd last pair) behave as on the scalar path.
+// The two-pair SSE2 kernels against the scalar loops they replace: the 2D linear law
+// (contact/linear_simd.hpp) on a dense, sliding, polydisperse scene, and the Jiang bond
+// (contact/jiang_bond_simd.hpp) on a bonded block whose bonds break, for each envelope shape,
+// interaction and envelope input. Kernel and scalar loop give the same trajectory, bit for
+// bit where the compiler forms no fused multiply-add (the generic x86-64 build of the suite),
+// and to rounding otherwise; the pairs the kernels hand back (zero distance, overlap above
+// the guard, a breaking bond, the odd last pair) behave as on the scalar path.
 #include <doctest/doctest.h>
 
+#include <lithodem/contact/jiang_bond.hpp>
 #include <lithodem/core/simulation.hpp>
 #include <lithodem/detect/cell_grid.hpp>
 
@@ -238,4 +241,105 @@ TEST_CASE("pairs the kernel hands back: zero distance, a small odd range, the ov
     CHECK(a.f[1].x() > 0);
     CHECK(a.f[0].x() < 0);
   }
+}
+
+namespace {
+
+// A bonded hexagonal block of 40 x 20 discs, centres 0.5 % closer than touching (the contact
+// parts start pressed), with random velocities and spins: contacts open and close, and bonds
+// break in tension, shear and rolling during the run.
+template <class Shape, class Interaction>
+struct bonded_run {
+  using law = contact::jiang_bond<Shape, Interaction>;
+  using bonded_scene = simulation<dim2, detect::cell_grid, law, integrate::velocity_verlet, damping::local,
+                                  boundary::no_walls>;
+  std::vector<vec> x, v, f;
+  std::vector<double> w, t, bond_values, contact_values;
+  std::vector<std::uint64_t> event_keys;
+  std::size_t bonds = 0, touching = 0;
+
+  bonded_run(bool vectorised, contact::envelope_force input, int steps, int threads = 1) {
+    static_assert(bonded_scene::has_bond_kernel || !contact::simd::has_jiang_bonds_2d);
+    contact::jiang_bond_params p;
+    p.kn = 1.0e8;
+    p.ks = 4.0e7;
+    p.tensile_strength = 1.0e3;
+    p.compressive_strength = 1.0e4;
+    p.envelope_input = input;
+    bonded_scene s(p, damping::local{0.05});
+    constexpr double r = 1e-3, pitch = 2 * r * 0.995;
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 40; ++i)
+        s.add_particle(vec((i + 0.5 * (j % 2)) * pitch, j * std::sqrt(3.0) * 0.5 * pitch), r, 2700.0);
+    REQUIRE(s.install_bonds(0.0) > std::size_t(2 * 40 * 20));
+    std::mt19937 gen(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (auto& vv : s.particles().velocities()) vv = vec(1.2 * u(gen), 1.2 * u(gen));
+    for (auto& ww : s.particles().omegas()) ww = 400.0 * u(gen);
+    s.set_vectorised(vectorised);
+    s.set_threads(threads);
+    s.set_time_step_from_critical(0.5);
+    s.run(static_cast<std::uint64_t>(steps));
+    x = s.particles().positions();
+    v = s.particles().velocities();
+    f = s.particles().forces();
+    w = s.particles().omegas();
+    t = s.particles().torques();
+    for (const auto& b : s.bonds().states()) {
+      bond_values.push_back(b.reference_distance);
+      bond_values.push_back(b.shear);
+      bond_values.push_back(b.moment);
+    }
+    for (const auto& c : s.contacts().states()) {
+      contact_values.push_back(c.shear);
+      contact_values.push_back(c.rolling);
+    }
+    for (const auto& e : s.events().events())
+      event_keys.push_back(e.step * 1000003u + e.id_i * 1009u + e.id_j * 7u + static_cast<std::uint64_t>(e.mode));
+    bonds = s.bond_count();
+    touching = s.touching_contacts();
+  }
+};
+
+template <class Shape, class Interaction>
+void check_bonded(contact::envelope_force input, int threads = 1) {
+  const bonded_run<Shape, Interaction> a(true, input, 300, threads), b(false, input, 300, threads);
+  MESSAGE("bonded block: " << a.event_keys.size() << " bonds broke, " << a.bonds << " left, "
+                           << a.touching << " touching");
+  CHECK(a.event_keys.size() > 50);
+  CHECK(a.bonds > 500);
+  CHECK(a.event_keys == b.event_keys);
+  CHECK(a.bonds == b.bonds);
+  CHECK(a.touching == b.touching);
+  REQUIRE(a.x.size() == b.x.size());
+  if (exact) {
+    CHECK(a.x == b.x);
+    CHECK(a.v == b.v);
+    CHECK(a.f == b.f);
+    CHECK(a.w == b.w);
+    CHECK(a.t == b.t);
+    CHECK(a.bond_values == b.bond_values);
+    CHECK(a.contact_values == b.contact_values);
+  } else {
+    CHECK(max_difference(a.x, b.x) < 1e-12);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("bond kernel and scalar bond loop give the same trajectory, breaks and states") {
+  SUBCASE("logarithmic envelope, elliptical interaction, bond action") {
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::bond);
+  }
+  SUBCASE("logarithmic envelope, elliptical interaction, total action") {
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::total);
+  }
+  SUBCASE("parabolic envelope, separate criteria") {
+    check_bonded<contact::envelope::parabolic, contact::interaction::separate>(contact::envelope_force::bond);
+  }
+#if LITHODEM_HAS_OPENMP
+  SUBCASE("two threads") {
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::bond, 2);
+  }
+#endif
 }

@@ -43,6 +43,7 @@
 #define LITHODEM_CONTACT_JIANG_BOND_HPP
 
 #include <lithodem/contact/bond_envelope.hpp>
+#include <lithodem/contact/jiang_bond_simd.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
@@ -147,6 +148,11 @@ class jiang_bond_law {
   scalar bond_normal_stiffness() const noexcept { return m_kn_b; }
   /// Bond shear stiffness k_s^b (N/m).
   scalar bond_shear_stiffness() const noexcept { return m_ks_b; }
+  /// Bond rolling stiffness / r_common^2 (N m/rad/m^2): bond_rolling_stiffness(g) is this x
+  /// r_common x r_common.
+  scalar bond_rolling_stiffness_per_r2() const noexcept { return m_kr_b_per_r2; }
+  /// True when the envelope is checked against the total action (envelope_force::total).
+  bool envelope_on_total() const noexcept { return m_total; }
   /// Bond width B_b = bond_width_ratio r_common (m).
   scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
@@ -290,6 +296,10 @@ class jiang_bond_law {
   scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
   bool m_total = false;
 };
+
+// is_jiang_bond_law (declared in contact/jiang_bond_simd.hpp, which the engine includes).
+template <class Space, class Shape, class Interaction>
+inline constexpr bool is_jiang_bond_law<jiang_bond_law<Space, Shape, Interaction>> = true;
 
 /// Policy: the Jiang bond model (2D only).
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic

@@ -206,6 +206,16 @@ class basic_linear_law {
     return m_kr_per_r2 * g.radius_common * g.radius_common;
   }
 
+  /// Rolling stiffness / r_common^2 (N m/rad/m^2) (rolling law only): rolling_stiffness(g) is
+  /// this x r_common x r_common (the two-pair kernels form it the same way).
+  scalar rolling_stiffness_per_r2() const noexcept
+    requires Rolling
+  {
+    return m_kr_per_r2;
+  }
+  /// M* / (F_n B) of the rolling limit: 1/6 in 2D, 1/8 in 3D.
+  static constexpr scalar rolling_limit_factor() noexcept { return limit_factor(); }
+
   /// Rolling moment limit M* for a normal force fn (N m).
   scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept
     requires Rolling

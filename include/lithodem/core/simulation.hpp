@@ -22,6 +22,7 @@
 #include <lithodem/boundary/wall.hpp>
 #include <lithodem/contact/concepts.hpp>
 #include <lithodem/contact/linear.hpp>
+#include <lithodem/contact/jiang_bond_simd.hpp>
 #include <lithodem/contact/linear_simd.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/bond_store.hpp>
@@ -162,6 +163,12 @@ class simulation {
   static constexpr bool has_pair_kernel =
       contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
       std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
+  /// True when the bond loop can use the two-bond SSE2 kernel (contact/jiang_bond_simd.hpp):
+  /// 2D, double, contact::jiang_bond (any envelope shape and interaction), SSE2. At run time it
+  /// is used while vectorised() is on, the contact part has no dashpot and the energy ledger
+  /// is off.
+  static constexpr bool has_bond_kernel = contact::simd::has_jiang_bonds_2d && dim == 2 &&
+                                          std::is_same_v<scalar, double> && contact::is_jiang_bond_law<law_type>;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -1213,8 +1220,8 @@ class simulation {
       bond_state* const bstates = m_bonds.states().data();
       contact_state* const cstates = m_contacts.states().data();
       const scalar guard = m_guard_overlap;
-      std::size_t touching = 0;
-      for (std::size_t b = begin; b < end; ++b) {
+      // One bond on the scalar path; 1 when it counts as touching.
+      auto one = [&](std::size_t b) -> int {
         const slot_index i = si[b], j = sj[b];
         const vec dx = x[j] - x[i];
         const scalar d = dx.norm();
@@ -1247,8 +1254,45 @@ class simulation {
           acc.friction += static_cast<double>(res.friction_work);
           acc.dashpot += static_cast<double>(res.dashpot_work);
         }
-        if (g.overlap > 0 || res.broken == contact::failure_mode::none) ++touching;
+        return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
+      };
+      if constexpr (Commit && !Track && has_bond_kernel) {
+        // The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp): the same arithmetic, fewer
+        // instructions; a contact part with dashpots stays on the scalar path.
+        if (m_vectorised && !law.contact_law().damped()) {
+          contact::simd::jiang_bonds_2d_view<contact_state, bond_state> a;
+          a.x = x;
+          a.v = v;
+          a.w = w;
+          a.r = r;
+          a.si = si;
+          a.sj = sj;
+          a.contact = bc;
+          a.contacts = cstates;
+          a.bonds = bstates;
+          a.F = F;
+          a.T = T;
+          const auto& cl = law.contact_law();
+          contact::simd::jiang_bonds_2d_params p;
+          p.kn = cl.params().kn;
+          p.ks_dt = cl.params().ks * dt;  // the contact part forms (k_s dt) v_s
+          p.mu = cl.params().friction;
+          p.beta = cl.params().rolling_coefficient;
+          p.kr_per_r2 = cl.rolling_stiffness_per_r2();
+          p.limit_factor = cl.rolling_limit_factor();
+          p.kn_b = law.bond_normal_stiffness();
+          p.ks_b = law.bond_shear_stiffness();
+          p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
+          p.dt = dt;
+          p.guard = guard;
+          p.total = law.envelope_on_total();
+          p.no_contact = npos32;
+          acc.touching += contact::simd::jiang_bonds_2d(a, p, law.envelope(), begin, end, one);
+          return;
+        }
       }
+      std::size_t touching = 0;
+      for (std::size_t b = begin; b < end; ++b) touching += static_cast<std::size_t>(one(b));
       acc.touching += touching;
     } else {
       (void)begin, (void)end, (void)F, (void)T, (void)acc, (void)dt;
