@@ -9,7 +9,9 @@
 // The thread split writes a thread's pairs straight into the forces where no lower thread
 // touches the same particles and the rest through a per-thread buffer: with ids that follow
 // space the buffers cover a thin band, with ids scattered over space nearly every slot; both
-// give the same forces to rounding, for contacts and for bonds.
+// give the same forces to rounding, for contacts and for bonds. Each thread takes the wall
+// contacts of the particles it integrates; the walls' sums agree with one thread's to
+// rounding.
 #include <doctest/doctest.h>
 
 #include <lithodem/contact/jiang_bond.hpp>
@@ -75,6 +77,8 @@ struct snapshot {
   std::vector<double> q, w;
   std::vector<pair_key> keys, wall_keys;
   std::vector<double> shear, wall_shear;
+  std::vector<vec> wall_force;
+  std::vector<std::size_t> wall_contacts;
   std::uint64_t rebuilds = 0;
   std::size_t touching = 0;
 };
@@ -93,6 +97,10 @@ snapshot run(int threads, std::uint64_t steps, bool shuffled = false, std::size_
   out.wall_keys = s.wall_contacts().keys();
   for (const auto& st : s.contacts().states()) out.shear.push_back(st.shear);
   for (const auto& st : s.wall_contacts().states()) out.wall_shear.push_back(st.shear);
+  for (const auto& wl : s.walls()) {
+    out.wall_force.push_back(wl.force);
+    out.wall_contacts.push_back(wl.contacts);
+  }
   out.rebuilds = s.rebuild_count();
   out.touching = s.touching_contacts();
   if (buffered) *buffered = s.buffered_force_slots();
@@ -110,6 +118,8 @@ void check_identical(const snapshot& a, const snapshot& b) {
   CHECK(a.shear == b.shear);
   CHECK(a.wall_keys == b.wall_keys);
   CHECK(a.wall_shear == b.wall_shear);
+  CHECK(a.wall_force == b.wall_force);
+  CHECK(a.wall_contacts == b.wall_contacts);
   CHECK(a.rebuilds == b.rebuilds);
   CHECK(a.touching == b.touching);
 }
@@ -158,6 +168,17 @@ TEST_CASE("repeated two-thread runs are bit-identical, one vs two threads differ
                                           << " resultant forces differ, by at most " << df / fmax
                                           << " of the largest");
   CHECK(df <= 1e-14 * fmax);
+  // With a team each thread takes the wall contacts of its own particle block: the walls'
+  // sums are the threads' shares added in thread order, the same contacts, the same force to
+  // rounding.
+  REQUIRE(one1.wall_force.size() == 4);
+  CHECK(one1.wall_contacts == two1.wall_contacts);
+  std::size_t on_walls = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    on_walls += one1.wall_contacts[k];
+    CHECK((one1.wall_force[k] - two1.wall_force[k]).norm() <= 1e-14 * one1.wall_force[k].norm());
+  }
+  CHECK(on_walls > 100);
 }
 #endif
 

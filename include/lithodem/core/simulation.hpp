@@ -1316,13 +1316,35 @@ class simulation {
         wl.stiffness = 0;
         wl.contacts = 0;
       }
+      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
+    } else {
+      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
+    }
+  }
+
+  // What one thread's share of the wall contacts adds to one wall (summed over the team in
+  // thread order after the force pass).
+  struct wall_partial {
+    vec force = vec::Zero();
+    scalar stiffness = 0;
+    std::size_t contacts = 0;
+  };
+
+  // The wall contacts whose particle slot lies in [lo, hi), in store order: their forces on
+  // the particles, and the walls' force, stiffness and contact count added to part[wall]
+  // (to the walls themselves when part is null).
+  template <bool Commit>
+  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset,
+                  double& wall_power, wall_partial* part) {
+    if constexpr (has_walls) {
       const auto& v = m_particles.velocities();
       const auto& w = m_particles.omegas();
       const auto& keys = m_wall_contacts.keys();
       const slot_index* si = m_wall_contacts.slots_i().data();
       for (std::size_t c = 0; c < keys.size(); ++c) {
-        auto& wl = m_walls[keys[c].lo];
         const slot_index i = si[c];
+        if (i < lo || i >= hi) continue;
+        const auto& wl = m_walls[keys[c].lo];
         const auto g = wall_geometry(wl, i, offset);
         if (!(g.overlap > 0)) {
           if constexpr (Commit && contact_store<contact_state>::stores_state) {
@@ -1346,15 +1368,22 @@ class simulation {
         if constexpr (Commit) m_wall_contacts.set_state(c, res.next);
         F[i] -= res.f.force;
         T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
-        wl.force += res.f.force;
-        wl.stiffness += m_law.stiffness(g).normal;
-        ++wl.contacts;
+        const std::size_t wi = keys[c].lo;
+        if (part) {
+          part[wi].force += res.f.force;
+          part[wi].stiffness += m_law.stiffness(g).normal;
+          ++part[wi].contacts;
+        } else {
+          m_walls[wi].force += res.f.force;
+          m_walls[wi].stiffness += m_law.stiffness(g).normal;
+          ++m_walls[wi].contacts;
+        }
         wall_power -= static_cast<double>(res.f.force.dot(wl.velocity));
         acc.friction += static_cast<double>(res.friction_work);
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
     } else {
-      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
+      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power, (void)part;
     }
   }
 
@@ -1603,6 +1632,15 @@ class simulation {
     for (int t = 0; t < nt; ++t) m_acc_t[t].reset();
     const std::size_t nc = m_contacts.size();
     const std::size_t nb = bond_count();
+    double wall_power = 0;
+    bool walls_done = false;  // the team's pass took the wall contacts
+    if constexpr (has_walls) {
+      if (nt > 1) {
+        // assign() keeps the capacity: no allocation once the sizes settle.
+        m_wall_part.assign(static_cast<std::size_t>(nt) * m_walls.size(), wall_partial{});
+        m_wall_power_t.assign(static_cast<std::size_t>(nt), 0.0);
+      }
+    }
     if (nt == 1) {
       m_split_team = 1;  // no buffers (buffered_force_slots); a team plans afresh
       contacts_of<Commit>(0, nc, F.data(), T.data(), m_acc_t[0], dt);
@@ -1651,8 +1689,40 @@ class simulation {
             }
           }
         }
+        if constexpr (has_walls) {
+          // Each thread takes the wall contacts of the particle block it integrates (the block
+          // of for_particles), once every pair force is in (the barrier): the particle data
+          // stays in that thread's cache, and each particle gets its wall forces in store
+          // order after its pair forces, as on one thread.
+#pragma omp barrier
+          const std::size_t n = m_particles.size();
+          const std::size_t nteam = static_cast<std::size_t>(omp_get_num_threads());
+          const std::size_t chunk = (n + nteam - 1) / nteam;
+          const std::size_t ut = static_cast<std::size_t>(t);
+          wall_range<Commit>(std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)), Fd, Td, m_acc_t[t], dt, offset,
+                             m_wall_power_t[ut], m_wall_part.data() + ut * m_walls.size());
+        }
       }
       for (int t = team; t < nt; ++t) m_acc_t[t].reset();
+      walls_done = true;
+      if constexpr (has_walls) {
+        // The walls' sums: the threads' shares in thread order.
+        for (auto& wl : m_walls) {
+          wl.force = vec::Zero();
+          wl.stiffness = 0;
+          wl.contacts = 0;
+        }
+        const std::size_t nw = m_walls.size();
+        for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t) {
+          for (std::size_t k = 0; k < nw; ++k) {
+            const wall_partial& wp = m_wall_part[t * nw + k];
+            m_walls[k].force += wp.force;
+            m_walls[k].stiffness += wp.stiffness;
+            m_walls[k].contacts += wp.contacts;
+          }
+          wall_power += m_wall_power_t[t];
+        }
+      }
 #endif
     }
     pass_acc& acc = m_acc_t[0];
@@ -1668,8 +1738,7 @@ class simulation {
       acc.breaks.insert(acc.breaks.end(), m_acc_t[t].breaks.begin(), m_acc_t[t].breaks.end());
     }
 
-    double wall_power = 0;
-    wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
+    if (!walls_done) wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
     const scalar damping_power = apply_damping();
     if (acc.bad_overlap != npos32) report_overlap(acc, dt > 0);
     if constexpr (Commit) {
@@ -2160,6 +2229,9 @@ class simulation {
   std::vector<pair_candidate> m_candidates;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
   std::vector<std::vector<vec>> m_tforce;
+  // Per thread and wall, per thread (the team's wall shares; none in a scene without walls).
+  LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<wall_partial>, has_walls> m_wall_part;
+  LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<double>, has_walls> m_wall_power_t;
   std::vector<std::vector<angvel>> m_ttorque;
   std::vector<force_split> m_split;  // plan_force_split
   int m_split_team = 0;
