@@ -491,12 +491,12 @@ class simulation {
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
-  /// Lets the contact loop use the two-pair SSE2 kernel where it applies (has_pair_kernel;
-  /// on by default). The kernel computes the scalar path's IEEE operations in the same order:
-  /// switching it off changes no bit of the trajectory (in builds that do not contract
-  /// a x b + c into fused multiply-adds), only the speed.
+  /// Lets the contact and bond loops use their two-pair SSE2 kernels where they apply
+  /// (has_pair_kernel, has_bond_kernel; on by default). The kernels compute the scalar path's
+  /// IEEE operations in the same order: switching them off changes no bit of the trajectory
+  /// (in builds that do not contract a x b + c into fused multiply-adds), only the speed.
   void set_vectorised(bool on) noexcept { m_vectorised = on; }
-  /// True when the two-pair kernel may be used (see set_vectorised()).
+  /// True when the two-pair kernels may be used (see set_vectorised()).
   bool vectorised() const noexcept { return m_vectorised; }
   /// Instability guard: a particle moving more than displacement_ratio x the smallest radius
   /// in one step, or an overlap above overlap_ratio x the smaller radius, stops the run.
