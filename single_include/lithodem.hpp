@@ -2064,6 +2064,47 @@ struct linear_pairs_2d_params {
 
 #if LITHODEM_HAS_SSE2
 
+namespace detail {
+
+// The pieces both two-pair kernels (this file and jiang_bond_simd.hpp) share. Lane k holds
+// pair k of the group: (i0, j0) and (i1, j1).
+
+/// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
+LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0, std::uint32_t i1,
+                                             std::uint32_t j0, std::uint32_t j1, __m128d& X, __m128d& Y) {
+  const __m128d d0 = _mm_sub_pd(_mm_loadu_pd(a[j0].data()), _mm_loadu_pd(a[i0].data()));
+  const __m128d d1 = _mm_sub_pd(_mm_loadu_pd(a[j1].data()), _mm_loadu_pd(a[i1].data()));
+  X = _mm_unpacklo_pd(d0, d1);
+  Y = _mm_unpackhi_pd(d0, d1);
+}
+
+/// s[k0] in lane 0, s[k1] in lane 1.
+LITHODEM_ALWAYS_INLINE __m128d lanes(const double* s, std::uint32_t k0, std::uint32_t k1) {
+  return _mm_set_pd(s[k1], s[k0]);
+}
+
+/// Tangential relative velocity of the contact points, v_rel . t with t = (-n_y, n_x), where
+/// v_rel = (v_j - v_i) + (w_i l_i + w_j l_j) (n_y, -n_x), as the engine's pair kinematics form
+/// it; v_x (-n_y) + v_y n_x is written as a difference (the same IEEE result).
+LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0, std::uint32_t i1,
+                                                   std::uint32_t j0, std::uint32_t j1, __m128d WI, __m128d WJ,
+                                                   __m128d LI, __m128d LJ, __m128d NX, __m128d NY) {
+  __m128d DVX, DVY;
+  lane_differences(v, i0, i1, j0, j1, DVX, DVY);
+  const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
+  const __m128d VX = _mm_add_pd(DVX, _mm_mul_pd(SPIN, NY));
+  const __m128d VY = _mm_sub_pd(DVY, _mm_mul_pd(SPIN, NX));
+  return _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));
+}
+
+/// F_j += f, F_i -= f (f packed as (f_x, f_y)).
+LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j, __m128d f) {
+  _mm_storeu_pd(F[j].data(), _mm_add_pd(_mm_loadu_pd(F[j].data()), f));
+  _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
+}
+
+}  // namespace detail
+
 /// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
 /// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
 /// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
@@ -2091,13 +2132,11 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     const std::uint32_t i0 = a.si[c], i1 = a.si[c + 1];
     const std::uint32_t j0 = a.sj[c], j1 = a.sj[c + 1];
     // Lane k holds pair c + k; DX, DY: the components of x_j - x_i.
-    const __m128d dx0 = _mm_sub_pd(_mm_loadu_pd(x[j0].data()), _mm_loadu_pd(x[i0].data()));
-    const __m128d dx1 = _mm_sub_pd(_mm_loadu_pd(x[j1].data()), _mm_loadu_pd(x[i1].data()));
-    const __m128d DX = _mm_unpacklo_pd(dx0, dx1);
-    const __m128d DY = _mm_unpackhi_pd(dx0, dx1);
+    __m128d DX, DY;
+    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
     const __m128d D2 = _mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY));
-    const __m128d RI = _mm_set_pd(r[i1], r[i0]);
-    const __m128d RJ = _mm_set_pd(r[j1], r[j0]);
+    const __m128d RI = detail::lanes(r, i0, i1);
+    const __m128d RJ = detail::lanes(r, j0, j1);
     const __m128d RS = _mm_add_pd(RI, RJ);
     // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
     const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
@@ -2123,16 +2162,8 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     const __m128d H = _mm_mul_pd(half, OV);
     const __m128d LI = _mm_sub_pd(RI, H);  // lever of i: r_i - overlap / 2
     const __m128d LJ = _mm_sub_pd(RJ, H);
-    // Relative velocity of the contact points, (v_j - v_i) - (w_i l_i + w_j l_j) t.
-    const __m128d dv0 = _mm_sub_pd(_mm_loadu_pd(v[j0].data()), _mm_loadu_pd(v[i0].data()));
-    const __m128d dv1 = _mm_sub_pd(_mm_loadu_pd(v[j1].data()), _mm_loadu_pd(v[i1].data()));
-    const __m128d WI = _mm_set_pd(w[i1], w[i0]);
-    const __m128d WJ = _mm_set_pd(w[j1], w[j0]);
-    const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
-    const __m128d VX = _mm_add_pd(_mm_unpacklo_pd(dv0, dv1), _mm_mul_pd(SPIN, NY));
-    const __m128d VY = _mm_sub_pd(_mm_unpackhi_pd(dv0, dv1), _mm_mul_pd(SPIN, NX));
-    // v_rel . t = v_x (-n_y) + v_y n_x, written as a difference (the same IEEE result).
-    const __m128d VS = _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));
+    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, detail::lanes(w, i0, i1),
+                                                   detail::lanes(w, j0, j1), LI, LJ, NX, NY);
     const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 here: max(F_n, 0) is F_n
     __m128d S = _mm_sub_pd(_mm_loadu_pd(shear + c), _mm_mul_pd(ks_dt, VS));
     const __m128d LIM = _mm_mul_pd(mu, FN);
@@ -2155,17 +2186,13 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     _mm_store_pd(tj, _mm_mul_pd(LJ, C));
     // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
     if (tmask & 1) {
-      const __m128d f = _mm_unpacklo_pd(FX, FY);
-      _mm_storeu_pd(F[j0].data(), _mm_add_pd(_mm_loadu_pd(F[j0].data()), f));
-      _mm_storeu_pd(F[i0].data(), _mm_sub_pd(_mm_loadu_pd(F[i0].data()), f));
+      detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
       T[i0] -= ti[0];
       T[j0] -= tj[0];
       ++touching;
     }
     if (tmask & 2) {
-      const __m128d f = _mm_unpackhi_pd(FX, FY);
-      _mm_storeu_pd(F[j1].data(), _mm_add_pd(_mm_loadu_pd(F[j1].data()), f));
-      _mm_storeu_pd(F[i1].data(), _mm_sub_pd(_mm_loadu_pd(F[i1].data()), f));
+      detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
       T[i1] -= ti[1];
       T[j1] -= tj[1];
       ++touching;
@@ -2267,13 +2294,11 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
   for (; b + 2 <= end; b += 2) {
     const std::uint32_t i0 = a.si[b], i1 = a.si[b + 1];
     const std::uint32_t j0 = a.sj[b], j1 = a.sj[b + 1];
-    const __m128d dx0 = _mm_sub_pd(_mm_loadu_pd(x[j0].data()), _mm_loadu_pd(x[i0].data()));
-    const __m128d dx1 = _mm_sub_pd(_mm_loadu_pd(x[j1].data()), _mm_loadu_pd(x[i1].data()));
-    const __m128d DX = _mm_unpacklo_pd(dx0, dx1);
-    const __m128d DY = _mm_unpackhi_pd(dx0, dx1);
+    __m128d DX, DY;
+    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
     const __m128d D = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY)));
-    const __m128d RI = _mm_set_pd(r[i1], r[i0]);
-    const __m128d RJ = _mm_set_pd(r[j1], r[j0]);
+    const __m128d RI = detail::lanes(r, i0, i1);
+    const __m128d RJ = detail::lanes(r, j0, j1);
     const __m128d RS = _mm_add_pd(RI, RJ);
     const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
     // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
@@ -2289,15 +2314,10 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d H = _mm_mul_pd(half, OV);
     const __m128d LI = _mm_sub_pd(RI, H);
     const __m128d LJ = _mm_sub_pd(RJ, H);
-    const __m128d dv0 = _mm_sub_pd(_mm_loadu_pd(v[j0].data()), _mm_loadu_pd(v[i0].data()));
-    const __m128d dv1 = _mm_sub_pd(_mm_loadu_pd(v[j1].data()), _mm_loadu_pd(v[i1].data()));
-    const __m128d WI = _mm_set_pd(w[i1], w[i0]);
-    const __m128d WJ = _mm_set_pd(w[j1], w[j0]);
-    const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
-    const __m128d VX = _mm_add_pd(_mm_unpacklo_pd(dv0, dv1), _mm_mul_pd(SPIN, NY));
-    const __m128d VY = _mm_sub_pd(_mm_unpackhi_pd(dv0, dv1), _mm_mul_pd(SPIN, NX));
-    const __m128d WREL = _mm_sub_pd(WJ, WI);                                // omega_j - omega_i
-    const __m128d VS = _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));  // v_rel . t
+    const __m128d WI = detail::lanes(w, i0, i1);
+    const __m128d WJ = detail::lanes(w, j0, j1);
+    const __m128d WREL = _mm_sub_pd(WJ, WI);  // omega_j - omega_i
+    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, WI, WJ, LI, LJ, NX, NY);
 
     // Unbonded contact part (basic_linear_law<.., true>::contact without dashpots); lanes
     // without overlap give no force and the default state.
@@ -2378,14 +2398,10 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
     _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
-    const __m128d f0 = _mm_unpacklo_pd(FX, FY);
-    _mm_storeu_pd(F[j0].data(), _mm_add_pd(_mm_loadu_pd(F[j0].data()), f0));
-    _mm_storeu_pd(F[i0].data(), _mm_sub_pd(_mm_loadu_pd(F[i0].data()), f0));
+    detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
     T[i0] -= ti[0];
     T[j0] += tj[0];
-    const __m128d f1 = _mm_unpackhi_pd(FX, FY);
-    _mm_storeu_pd(F[j1].data(), _mm_add_pd(_mm_loadu_pd(F[j1].data()), f1));
-    _mm_storeu_pd(F[i1].data(), _mm_sub_pd(_mm_loadu_pd(F[i1].data()), f1));
+    detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
     T[i1] -= ti[1];
     T[j1] += tj[1];
     touching += 2;
@@ -4373,14 +4389,20 @@ class simulation {
   template <bool Commit>
   void wall_pass(vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset, double& wall_power) {
     if constexpr (has_walls) {
+      reset_wall_sums();
+      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
+    } else {
+      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
+    }
+  }
+
+  void reset_wall_sums() {
+    if constexpr (has_walls) {
       for (auto& wl : m_walls) {
         wl.force = vec::Zero();
         wl.stiffness = 0;
         wl.contacts = 0;
       }
-      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
-    } else {
-      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
     }
   }
 
@@ -4431,14 +4453,15 @@ class simulation {
         F[i] -= res.f.force;
         T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
         const std::size_t wi = keys[c].lo;
+        auto add = [&](auto& sums) {
+          sums.force += res.f.force;
+          sums.stiffness += m_law.stiffness(g).normal;
+          ++sums.contacts;
+        };
         if (part) {
-          part[wi].force += res.f.force;
-          part[wi].stiffness += m_law.stiffness(g).normal;
-          ++part[wi].contacts;
+          add(part[wi]);
         } else {
-          m_walls[wi].force += res.f.force;
-          m_walls[wi].stiffness += m_law.stiffness(g).normal;
-          ++m_walls[wi].contacts;
+          add(m_walls[wi]);
         }
         wall_power -= static_cast<double>(res.f.force.dot(wl.velocity));
         acc.friction += static_cast<double>(res.friction_work);
@@ -4769,11 +4792,7 @@ class simulation {
       walls_done = true;
       if constexpr (has_walls) {
         // The walls' sums: the threads' shares in thread order.
-        for (auto& wl : m_walls) {
-          wl.force = vec::Zero();
-          wl.stiffness = 0;
-          wl.contacts = 0;
-        }
+        reset_wall_sums();
         const std::size_t nw = m_walls.size();
         for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t) {
           for (std::size_t k = 0; k < nw; ++k) {

@@ -110,13 +110,11 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
   for (; b + 2 <= end; b += 2) {
     const std::uint32_t i0 = a.si[b], i1 = a.si[b + 1];
     const std::uint32_t j0 = a.sj[b], j1 = a.sj[b + 1];
-    const __m128d dx0 = _mm_sub_pd(_mm_loadu_pd(x[j0].data()), _mm_loadu_pd(x[i0].data()));
-    const __m128d dx1 = _mm_sub_pd(_mm_loadu_pd(x[j1].data()), _mm_loadu_pd(x[i1].data()));
-    const __m128d DX = _mm_unpacklo_pd(dx0, dx1);
-    const __m128d DY = _mm_unpackhi_pd(dx0, dx1);
+    __m128d DX, DY;
+    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
     const __m128d D = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY)));
-    const __m128d RI = _mm_set_pd(r[i1], r[i0]);
-    const __m128d RJ = _mm_set_pd(r[j1], r[j0]);
+    const __m128d RI = detail::lanes(r, i0, i1);
+    const __m128d RJ = detail::lanes(r, j0, j1);
     const __m128d RS = _mm_add_pd(RI, RJ);
     const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
     // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
@@ -132,15 +130,10 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d H = _mm_mul_pd(half, OV);
     const __m128d LI = _mm_sub_pd(RI, H);
     const __m128d LJ = _mm_sub_pd(RJ, H);
-    const __m128d dv0 = _mm_sub_pd(_mm_loadu_pd(v[j0].data()), _mm_loadu_pd(v[i0].data()));
-    const __m128d dv1 = _mm_sub_pd(_mm_loadu_pd(v[j1].data()), _mm_loadu_pd(v[i1].data()));
-    const __m128d WI = _mm_set_pd(w[i1], w[i0]);
-    const __m128d WJ = _mm_set_pd(w[j1], w[j0]);
-    const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
-    const __m128d VX = _mm_add_pd(_mm_unpacklo_pd(dv0, dv1), _mm_mul_pd(SPIN, NY));
-    const __m128d VY = _mm_sub_pd(_mm_unpackhi_pd(dv0, dv1), _mm_mul_pd(SPIN, NX));
-    const __m128d WREL = _mm_sub_pd(WJ, WI);                                // omega_j - omega_i
-    const __m128d VS = _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));  // v_rel . t
+    const __m128d WI = detail::lanes(w, i0, i1);
+    const __m128d WJ = detail::lanes(w, j0, j1);
+    const __m128d WREL = _mm_sub_pd(WJ, WI);  // omega_j - omega_i
+    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, WI, WJ, LI, LJ, NX, NY);
 
     // Unbonded contact part (basic_linear_law<.., true>::contact without dashpots); lanes
     // without overlap give no force and the default state.
@@ -221,14 +214,10 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
     _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
-    const __m128d f0 = _mm_unpacklo_pd(FX, FY);
-    _mm_storeu_pd(F[j0].data(), _mm_add_pd(_mm_loadu_pd(F[j0].data()), f0));
-    _mm_storeu_pd(F[i0].data(), _mm_sub_pd(_mm_loadu_pd(F[i0].data()), f0));
+    detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
     T[i0] -= ti[0];
     T[j0] += tj[0];
-    const __m128d f1 = _mm_unpackhi_pd(FX, FY);
-    _mm_storeu_pd(F[j1].data(), _mm_add_pd(_mm_loadu_pd(F[j1].data()), f1));
-    _mm_storeu_pd(F[i1].data(), _mm_sub_pd(_mm_loadu_pd(F[i1].data()), f1));
+    detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
     T[i1] -= ti[1];
     T[j1] += tj[1];
     touching += 2;

@@ -1311,14 +1311,20 @@ class simulation {
   template <bool Commit>
   void wall_pass(vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset, double& wall_power) {
     if constexpr (has_walls) {
+      reset_wall_sums();
+      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
+    } else {
+      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
+    }
+  }
+
+  void reset_wall_sums() {
+    if constexpr (has_walls) {
       for (auto& wl : m_walls) {
         wl.force = vec::Zero();
         wl.stiffness = 0;
         wl.contacts = 0;
       }
-      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
-    } else {
-      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
     }
   }
 
@@ -1369,14 +1375,15 @@ class simulation {
         F[i] -= res.f.force;
         T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
         const std::size_t wi = keys[c].lo;
+        auto add = [&](auto& sums) {
+          sums.force += res.f.force;
+          sums.stiffness += m_law.stiffness(g).normal;
+          ++sums.contacts;
+        };
         if (part) {
-          part[wi].force += res.f.force;
-          part[wi].stiffness += m_law.stiffness(g).normal;
-          ++part[wi].contacts;
+          add(part[wi]);
         } else {
-          m_walls[wi].force += res.f.force;
-          m_walls[wi].stiffness += m_law.stiffness(g).normal;
-          ++m_walls[wi].contacts;
+          add(m_walls[wi]);
         }
         wall_power -= static_cast<double>(res.f.force.dot(wl.velocity));
         acc.friction += static_cast<double>(res.friction_work);
@@ -1707,11 +1714,7 @@ class simulation {
       walls_done = true;
       if constexpr (has_walls) {
         // The walls' sums: the threads' shares in thread order.
-        for (auto& wl : m_walls) {
-          wl.force = vec::Zero();
-          wl.stiffness = 0;
-          wl.contacts = 0;
-        }
+        reset_wall_sums();
         const std::size_t nw = m_walls.size();
         for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t) {
           for (std::size_t k = 0; k < nw; ++k) {
