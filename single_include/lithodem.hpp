@@ -2052,6 +2052,12 @@ struct linear_pairs_2d_view {
   double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
   Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
   double* T = nullptr;                 ///< torque accumulators (N m)
+  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
+  /// records afterwards (a particle shared between threads). A pair with such an end writes
+  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
+  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;  ///< pair records (mixed variant)
 };
 
 /// The law's parameters for one step.
@@ -2103,13 +2109,23 @@ LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, 
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
+/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
+LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
+                                               __m128d TJ) {
+  double* const q = rec + 4 * k;
+  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
+  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
+  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
+  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+}
+
 }  // namespace detail
 
 /// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
 /// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
 /// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
-/// pair of an odd range.
-template <class ScalarPair>
+/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
+template <bool Mixed = false, class ScalarPair>
 inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
                                    std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
   const __m128d zero = _mm_setzero_pd();
@@ -2141,9 +2157,12 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
     const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
     const int tmask = _mm_movemask_pd(touch);
+    bool sh = false;  // an end of either pair is shared (mixed variant)
+    if constexpr (Mixed) sh = (a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0;
     if (tmask == 0) {
       // Both open: the history is reset (the law's default state).
       _mm_storeu_pd(shear + c, zero);
+      if (LITHODEM_UNLIKELY(sh)) detail::store_pair_records(a.rec, c, zero, zero, zero, zero);
       continue;
     }
     const __m128d D = _mm_sqrt_pd(D2);
@@ -2184,6 +2203,31 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_mul_pd(LI, C));
     _mm_store_pd(tj, _mm_mul_pd(LJ, C));
+    if (LITHODEM_UNLIKELY(sh)) {
+      // T_i -= l_i c is recorded as +(-(l_i c)) (the same bits); an open lane records zeros.
+      const __m128d sign = _mm_set1_pd(-0.0);
+      detail::store_pair_records(a.rec, c, _mm_and_pd(touch, FX), _mm_and_pd(touch, FY),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LI, C))),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LJ, C))));
+      // The ends that are not shared get their share straight.
+      alignas(16) double fx[2], fy[2];
+      _mm_store_pd(fx, FX);
+      _mm_store_pd(fy, FY);
+      const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+      for (int l = 0; l < 2; ++l) {
+        if (!(tmask & (1 << l))) continue;
+        if (!a.shared[jj[l]]) {
+          F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+          T[jj[l]] -= tj[l];
+        }
+        if (!a.shared[ii[l]]) {
+          F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+          T[ii[l]] -= ti[l];
+        }
+        ++touching;
+      }
+      continue;
+    }
     // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
     if (tmask & 1) {
       detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
@@ -2242,6 +2286,9 @@ struct jiang_bonds_2d_view {
   ContactState* contacts = nullptr;    ///< contact states (in and out)
   BondState* bonds = nullptr;          ///< bond states (in and out)
   Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;
   double* T = nullptr;                 ///< torque accumulators (N m)
 };
 
@@ -2267,8 +2314,9 @@ struct jiang_bonds_2d_params {
 /// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
 /// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
 /// when it counts as touching; it is called, in bond order, for both bonds of a group the
-/// kernel leaves alone and for the last bond of an odd range.
-template <class ContactState, class BondState, class Envelope, class ScalarBond>
+/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
+/// view::shared (\p scalar_bond must do the same).
+template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
 inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
                                   const Envelope& envelope, std::size_t begin, std::size_t end,
                                   ScalarBond&& scalar_bond) {
@@ -2398,6 +2446,29 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
     _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
+    if constexpr (Mixed) {
+      if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
+        // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
+        const __m128d TI = _mm_load_pd(ti);
+        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
+        alignas(16) double fx[2], fy[2];
+        _mm_store_pd(fx, FX);
+        _mm_store_pd(fy, FY);
+        const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+        for (int l = 0; l < 2; ++l) {
+          if (!a.shared[jj[l]]) {
+            F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+            T[jj[l]] += tj[l];
+          }
+          if (!a.shared[ii[l]]) {
+            F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+            T[ii[l]] -= ti[l];
+          }
+        }
+        touching += 2;
+        continue;
+      }
+    }
     detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
     T[i0] -= ti[0];
     T[j0] += tj[0];
@@ -3557,8 +3628,9 @@ class simulation {
     m_forces_valid = false;
   }
   /// Number of threads of the force loop and of the per-particle passes (integration,
-  /// force initialisation; 1 unless compiled with OpenMP). Results are bit-identical between
-  /// runs with the same thread count.
+  /// force initialisation; 1 unless compiled with OpenMP). The trajectory is the same bits
+  /// for any thread count and any split of the work (thread_shares()); with the energy
+  /// ledger on, its sums are per thread and agree between thread counts to rounding.
   void set_threads(int n) {
 #if LITHODEM_HAS_OPENMP
     if (n < 1) throw invalid_parameter("threads", n, ">= 1");
@@ -3685,16 +3757,33 @@ class simulation {
   std::size_t touching_contacts() const noexcept { return m_touching; }
   /// Number of detection rebuilds so far.
   std::uint64_t rebuild_count() const noexcept { return m_rebuilds; }
-  /// Particle slots that the last multi-thread force pass summed through per-thread buffers
-  /// (0 after a one-thread pass). A diagnostic of particle order: the pairs of a thread that
-  /// cannot share a particle with a lower thread add straight into the forces, so with ids
-  /// that follow space (as sample preparation numbers them) this is a band of a few rows at
-  /// each thread boundary; with ids scattered over space it approaches every particle.
-  std::size_t buffered_force_slots() const noexcept {
-    if (m_split_team <= 1) return 0;
-    std::size_t k = 0;
-    for (const force_split& sp : m_split) k += sp.hi - sp.lo;
-    return k;
+  /// Each thread's share of the last multi-thread force pass (fractions of the contacts,
+  /// bonds and particles, summing to 1; empty before one). Unless fixed (set_thread_shares)
+  /// or the energy ledger is on (even shares), the shares follow the threads' measured
+  /// speeds. The forces do not depend on them: a team adds each particle's pair forces in
+  /// the one-thread order, so results are the same bits for any shares and thread count.
+  std::vector<double> thread_shares() const {
+    std::vector<double> out;
+    for (std::size_t t = 0; t + 1 < m_cum.size(); ++t) out.push_back(m_cum[t + 1] - m_cum[t]);
+    return out;
+  }
+  /// Particles whose pair forces the last multi-thread force pass gathered from the pair
+  /// records because their pairs lie in more than one thread's share (0 after a one-thread
+  /// pass). A diagnostic of particle order: with ids that follow space (as sample
+  /// preparation numbers them) a band of a few rows at each boundary, with ids scattered
+  /// over space nearly every particle (correct, slower).
+  std::size_t shared_particles() const noexcept { return m_team_pass ? m_shared_list.size() : 0; }
+  /// Fixes the threads' shares of the force pass and of the per-particle passes (one
+  /// positive weight per thread, normalised; used while the team has that many threads), or,
+  /// given an empty vector, returns to shares that follow the measured speeds (the default).
+  void set_thread_shares(std::vector<double> shares) {
+    for (std::size_t t = 0; t < shares.size(); ++t) {
+      if (!(shares[t] > 0) || !std::isfinite(shares[t]))
+        throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t], "finite and > 0");
+    }
+    m_fixed_shares = std::move(shares);
+    m_share.clear();
+    m_cum.clear();  // replan at the next pass
   }
   /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts, from
   /// the current state (the laws are evaluated without advancing their history).
@@ -4166,20 +4255,99 @@ class simulation {
     F[j] += f.force;
     F[i] -= f.force;
     const angvel c = geom::cross<Space>(g.normal, f.force);
+    apply_torque_i(T, i, g, f, c);
+    apply_torque_j(T, j, g, f, c);
+  }
+  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i, const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f, const angvel& c) {
     if constexpr (contact::moment_free<law_type>) {
       // The law never applies a pure moment: skip the additions of zero (which IEEE
       // arithmetic does not let the compiler drop).
       T[i] -= g.lever_i * c;
-      T[j] -= g.lever_j * c;
     } else {
       T[i] -= g.lever_i * c + f.moment;
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j, const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f, const angvel& c) {
+    if constexpr (contact::moment_free<law_type>) {
+      T[j] -= g.lever_j * c;
+    } else {
       T[j] += f.moment - g.lever_j * c;
     }
   }
 
-  template <bool Commit, bool Track>
-  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, vec* F, angvel* T,
-                                      pass_acc& acc, scalar dt) {
+  // A team's pair records: per pair the force on j, then the torque terms that apply_pair
+  // adds to i and to j, written by whichever thread evaluates the pair and gathered per
+  // particle afterwards (gather_block). T_i -= a is recorded as +(-a): IEEE gives x - a and
+  // x + (-a) the same bits, so the gather only adds.
+  static constexpr std::size_t ang_dim = dim == 2 ? 1 : 3;
+  static constexpr std::size_t record_stride = dim + 2 * ang_dim;
+  LITHODEM_ALWAYS_INLINE static void put_angvel(scalar* q, const angvel& a) {
+    if constexpr (dim == 2) {
+      *q = a;
+    } else {
+      q[0] = a[0], q[1] = a[1], q[2] = a[2];
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static void record_pair(scalar* q, const contact::pair_geometry<Space>& g,
+                                                 const contact::pair_force<Space>& f) {
+    for (int d = 0; d < dim; ++d) q[d] = f.force[d];
+    const angvel c = geom::cross<Space>(g.normal, f.force);
+    if constexpr (contact::moment_free<law_type>) {
+      put_angvel(q + dim, angvel(-(g.lever_i * c)));
+      put_angvel(q + dim + ang_dim, angvel(-(g.lever_j * c)));
+    } else {
+      put_angvel(q + dim, angvel(-(g.lever_i * c + f.moment)));
+      put_angvel(q + dim + ang_dim, angvel(f.moment - g.lever_j * c));
+    }
+  }
+  // Where the pair loops put a pair's action: straight into the accumulators (one thread), or,
+  // in a team, straight for the particles whose every pair this thread evaluates and into the
+  // pair's record for the shared ones (gathered after the pass). none(k, i, j): pair k acts
+  // on nothing this time.
+  struct scatter_sink {
+    vec* F;
+    angvel* T;
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+                                     const contact::pair_force<Space>& f) const {
+      apply_pair(F, T, i, j, g, f);
+    }
+    LITHODEM_ALWAYS_INLINE void none(std::size_t, slot_index, slot_index) const {}
+  };
+  struct team_sink {
+    vec* F;
+    angvel* T;
+    scalar* rec;                  // record_stride scalars per pair, indexed by the loop's pair index
+    const std::uint8_t* shared;   // per slot: 1 where the forces are gathered from the records
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+                                     const contact::pair_force<Space>& f) const {
+      if (!LITHODEM_UNLIKELY(shared[i] | shared[j])) {
+        apply_pair(F, T, i, j, g, f);
+        return;
+      }
+      record_pair(rec + record_stride * k, g, f);
+      const angvel c = geom::cross<Space>(g.normal, f.force);
+      if (!shared[j]) {
+        F[j] += f.force;
+        apply_torque_j(T, j, g, f, c);
+      }
+      if (!shared[i]) {
+        F[i] -= f.force;
+        apply_torque_i(T, i, g, f, c);
+      }
+    }
+    LITHODEM_ALWAYS_INLINE void none(std::size_t k, slot_index i, slot_index j) const {
+      if (LITHODEM_UNLIKELY(shared[i] | shared[j])) {
+        for (std::size_t d = 0; d < record_stride; ++d) rec[record_stride * k + d] = scalar(0);
+      }
+    }
+  };
+  template <class Sink>
+  static constexpr bool mixed = std::is_same_v<Sink, team_sink>;
+
+  template <bool Commit, bool Track, class Sink>
+  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
     // Everything the loop reads is held in locals: Eigen stores F and T through SSE vector
     // types, which may alias anything, so members would be reloaded for every pair (every
     // array pointer, every law parameter). A small trivially copyable law is copied for the
@@ -4225,6 +4393,7 @@ class simulation {
           }
           states[c] = contact_state{};
         }
+        sink.none(c, i, j);
         return 0;
       }
       const scalar d = std::sqrt(d2);
@@ -4233,7 +4402,7 @@ class simulation {
       if (LITHODEM_UNLIKELY(g.overlap > guard * g.radius_min)) note_overlap(acc, c, g);
       const auto res = law.contact(g, k, dt, state_of(c));
       if constexpr (Commit && stateful) states[c] = res.next;
-      apply_pair(F, T, i, j, g, res.f);
+      sink.pair(c, i, j, g, res.f);
       if constexpr (Track) {
         acc.friction += static_cast<double>(res.friction_work);
         acc.dashpot += static_cast<double>(res.dashpot_work);
@@ -4255,14 +4424,18 @@ class simulation {
         // The state is one double, the tangential spring (standard layout).
         static_assert(sizeof(contact_state) == sizeof(double) && std::is_standard_layout_v<contact_state>);
         a.shear = reinterpret_cast<double*>(states);
-        a.F = F;
-        a.T = T;
+        a.F = sink.F;
+        a.T = sink.T;
+        if constexpr (mixed<Sink>) {
+          a.rec = sink.rec;
+          a.shared = sink.shared;
+        }
         contact::simd::linear_pairs_2d_params p;
         p.kn = law.params().kn;
         p.ks_dt = law.params().ks * dt;  // the law forms k_s dt v_s as (k_s dt) v_s
         p.mu = law.params().friction;
         p.guard = guard;
-        acc.touching += contact::simd::linear_pairs_2d(a, p, begin, end, one);
+        acc.touching += contact::simd::linear_pairs_2d<mixed<Sink>>(a, p, begin, end, one);
         return;
       }
     }
@@ -4272,17 +4445,17 @@ class simulation {
 
   // The contact loop without the energy bookkeeping unless the ledger is on: the law's
   // friction and dashpot work are then dead code, which the inlined law drops.
-  template <bool Commit>
-  void contacts_of(std::size_t begin, std::size_t end, vec* F, angvel* T, pass_acc& acc, scalar dt) {
+  template <bool Commit, class Sink>
+  void contacts_of(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
     if (m_track) {
-      contact_range<Commit, true>(begin, end, F, T, acc, dt);
+      contact_range<Commit, true>(begin, end, sink, acc, dt);
     } else {
-      contact_range<Commit, false>(begin, end, F, T, acc, dt);
+      contact_range<Commit, false>(begin, end, sink, acc, dt);
     }
   }
 
-  template <bool Commit, bool Track>
-  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, vec* F, angvel* T, pass_acc& acc, scalar dt) {
+  template <bool Commit, bool Track, class Sink>
+  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
     if constexpr (has_bonds) {
       using law_ref = std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
                                          const law_type, const law_type&>;
@@ -4327,7 +4500,7 @@ class simulation {
             acc.breakage += static_cast<double>(res.released_energy);
           }
         }
-        apply_pair(F, T, i, j, g, res.f);
+        sink.pair(b, i, j, g, res.f);
         if constexpr (Track) {
           acc.friction += static_cast<double>(res.friction_work);
           acc.dashpot += static_cast<double>(res.dashpot_work);
@@ -4348,8 +4521,12 @@ class simulation {
           a.contact = bc;
           a.contacts = cstates;
           a.bonds = bstates;
-          a.F = F;
-          a.T = T;
+          a.F = sink.F;
+          a.T = sink.T;
+          if constexpr (mixed<Sink>) {
+            a.rec = sink.rec;
+            a.shared = sink.shared;
+          }
           const auto& cl = law.contact_law();
           contact::simd::jiang_bonds_2d_params p;
           p.kn = cl.params().kn;
@@ -4365,7 +4542,7 @@ class simulation {
           p.guard = guard;
           p.total = law.envelope_on_total();
           p.no_contact = npos32;
-          acc.touching += contact::simd::jiang_bonds_2d(a, p, law.envelope(), begin, end, one);
+          acc.touching += contact::simd::jiang_bonds_2d<mixed<Sink>>(a, p, law.envelope(), begin, end, one);
           return;
         }
       }
@@ -4373,16 +4550,16 @@ class simulation {
       for (std::size_t b = begin; b < end; ++b) touching += static_cast<std::size_t>(one(b));
       acc.touching += touching;
     } else {
-      (void)begin, (void)end, (void)F, (void)T, (void)acc, (void)dt;
+      (void)begin, (void)end, (void)sink, (void)acc, (void)dt;
     }
   }
 
-  template <bool Commit>
-  void bond_range(std::size_t begin, std::size_t end, vec* F, angvel* T, pass_acc& acc, scalar dt) {
+  template <bool Commit, class Sink>
+  void bond_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
     if (m_track) {
-      bond_loop<Commit, true>(begin, end, F, T, acc, dt);
+      bond_loop<Commit, true>(begin, end, sink, acc, dt);
     } else {
-      bond_loop<Commit, false>(begin, end, F, T, acc, dt);
+      bond_loop<Commit, false>(begin, end, sink, acc, dt);
     }
   }
 
@@ -4406,20 +4583,20 @@ class simulation {
     }
   }
 
-  // What one thread's share of the wall contacts adds to one wall (summed over the team in
-  // thread order after the force pass).
-  struct wall_partial {
+  // What one wall contact adds to its wall, kept per contact by a team's pass and summed in
+  // store order after it (sum_wall_records), as one thread sums them.
+  struct wall_record {
     vec force = vec::Zero();
     scalar stiffness = 0;
-    std::size_t contacts = 0;
+    bool on = false;  // touching
   };
 
   // The wall contacts whose particle slot lies in [lo, hi), in store order: their forces on
-  // the particles, and the walls' force, stiffness and contact count added to part[wall]
-  // (to the walls themselves when part is null).
+  // the particles, and the walls' force, stiffness, contact count and power added to the
+  // walls and wall_power, or written to rec[contact] when rec is not null.
   template <bool Commit>
   void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset,
-                  double& wall_power, wall_partial* part) {
+                  double& wall_power, wall_record* rec) {
     if constexpr (has_walls) {
       const auto& v = m_particles.velocities();
       const auto& w = m_particles.omegas();
@@ -4441,6 +4618,7 @@ class simulation {
             }
             m_wall_contacts.states()[c] = contact_state{};
           }
+          if (rec) rec[c].on = false;
           continue;
         }
         contact::pair_kinematics<Space> k;
@@ -4452,23 +4630,41 @@ class simulation {
         if constexpr (Commit) m_wall_contacts.set_state(c, res.next);
         F[i] -= res.f.force;
         T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
-        const std::size_t wi = keys[c].lo;
-        auto add = [&](auto& sums) {
-          sums.force += res.f.force;
-          sums.stiffness += m_law.stiffness(g).normal;
-          ++sums.contacts;
-        };
-        if (part) {
-          add(part[wi]);
+        if (rec) {
+          rec[c].force = res.f.force;
+          rec[c].stiffness = m_law.stiffness(g).normal;
+          rec[c].on = true;
         } else {
-          add(m_walls[wi]);
+          add_to_wall(m_walls[keys[c].lo], res.f.force, m_law.stiffness(g).normal, wall_power);
         }
-        wall_power -= static_cast<double>(res.f.force.dot(wl.velocity));
         acc.friction += static_cast<double>(res.friction_work);
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
     } else {
-      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power, (void)part;
+      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power, (void)rec;
+    }
+  }
+
+  // One touching wall contact's share of its wall's sums and of the walls' power.
+  template <class Wall>
+  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness, double& wall_power) {
+    wl.force += f;
+    wl.stiffness += stiffness;
+    ++wl.contacts;
+    wall_power -= static_cast<double>(f.dot(wl.velocity));
+  }
+
+  // The walls' sums from a team's wall records, in store order (the one-thread order).
+  void sum_wall_records(double& wall_power) {
+    if constexpr (has_walls) {
+      reset_wall_sums();
+      const auto& keys = m_wall_contacts.keys();
+      const wall_record* const rec = m_wall_rec.data();
+      for (std::size_t c = 0; c < keys.size(); ++c) {
+        if (rec[c].on) add_to_wall(m_walls[keys[c].lo], rec[c].force, rec[c].stiffness, wall_power);
+      }
+    } else {
+      (void)wall_power;
     }
   }
 
@@ -4569,9 +4765,14 @@ class simulation {
         const int nteam = omp_get_num_threads();
         const int t = omp_get_thread_num();
         if (t == 0) team = nteam;
-        const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
         const std::size_t ut = static_cast<std::size_t>(t);
-        body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
+        if (m_cum.size() == static_cast<std::size_t>(nteam) + 1) {
+          // The blocks of the last force pass (the particles this thread gathered).
+          body(t, share_bound(ut, n), share_bound(ut + 1, n));
+        } else {
+          const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
+          body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
+        }
       }
       m_particle_team = team;
       return;
@@ -4606,90 +4807,195 @@ class simulation {
     return static_cast<scalar>(m_damping.apply(m_particles));
   }
 
-  // How the force pass splits over a team: thread t evaluates contacts [c0, c1) and bonds
-  // [b0, b1), one contiguous range of each (blocks of 1024 pairs dealt round-robin balanced
-  // the work better but ran 1.3x slower on two threads: each thread then writes all over its
-  // buffer). Pairs [c0, cm) and [b0, bm) may share a particle with a lower thread and add
-  // into the thread's own buffer, whose slot range [lo, hi) is summed into F after the pass;
-  // pairs [cm, c1) and [bm, b1) touch only slots above every slot of the lower threads and
-  // add straight into F. Thread 0 writes everything straight. Since slots follow ids and the
-  // stores are sorted by (lower id, higher id), a thread's direct suffix is most of its range
-  // when ids follow space (sample preparation numbers discs row by row): the buffers then
-  // cover a band of a few hundred slots at each boundary instead of every particle.
-  struct force_split {
-    std::size_t c0 = 0, cm = 0, c1 = 0, b0 = 0, bm = 0, b1 = 0;
-    std::size_t lo = 0, hi = 0;  // slots of the buffered pairs
+  // How a team shares the force pass. Thread t evaluates the contacts [c0, c1) and bonds
+  // [b0, b1), one contiguous range of each in list order, and integrates the particles
+  // [p0, p1) (for_particles). A particle all of whose pairs lie in one thread's ranges
+  // (nearly all when ids follow space, as sample preparation numbers them) gets its pair
+  // forces straight from that thread, in pair order. A shared particle (pairs in two
+  // threads' ranges: a band at each boundary) gets nothing straight: the pairs write their
+  // records, and after a barrier the thread that integrates it adds them in pair order
+  // (gather_shared). Either way every particle sees the one-thread order (pairs, contacts
+  // before bonds, then its wall contacts in store order), so the forces do not depend on the
+  // split nor on the team size, and the split may follow the threads' speeds.
+  struct team_range {
+    std::size_t c0 = 0, c1 = 0, b0 = 0, b1 = 0, p0 = 0, p1 = 0;
   };
-  // The plan for this team and the current stores; recomputed when either changed
-  // (m_topology counts rebuilds, relinks and state loads; the sizes guard the rest).
-  void plan_force_split(int team) {
-    const std::size_t nc = m_contacts.size(), nb = bond_count();
-    if (m_split_team == team && m_split_topology == m_topology && m_split_nc == nc && m_split_nb == nb) return;
+  // First slot of block t of n slots under the current split (m_cum: team + 1 bounds).
+  std::size_t share_bound(std::size_t t, std::size_t n) const noexcept {
+    const std::size_t team = m_cum.size() - 1;
+    if (t >= team) return n;
+    return std::min(n, static_cast<std::size_t>(m_cum[t] * static_cast<double>(n)));
+  }
+  // The split of this pass: fixed shares (set_thread_shares), even ones while the energy
+  // ledger is on (its sums are per thread: a fixed split keeps them reproducible), or the
+  // measured ones (update_shares). The split (and the shared set) is replanned when the pair
+  // stores changed or a bound would move by more than replan_tolerance.
+  static constexpr double replan_tolerance = 0.02;
+  void plan_team(int team) {
+    plan_gather();
     const std::size_t nteam = static_cast<std::size_t>(team);
-    m_split.assign(nteam, force_split{});
+    const bool adaptive = m_fixed_shares.size() != nteam && !m_track;
+    if (!adaptive && m_fixed_shares.size() == nteam) {
+      m_share = m_fixed_shares;
+    } else if (!adaptive || m_share.size() != nteam) {
+      m_share.assign(nteam, 1.0 / static_cast<double>(team));
+    }
+    double sum = 0;
+    for (double x : m_share) sum += x;
+    m_want.resize(nteam + 1);
+    double acc = 0;
+    m_want[0] = 0;
+    for (std::size_t t = 0; t < nteam; ++t) {
+      acc += m_share[t];
+      m_want[t + 1] = acc / sum;
+    }
+    m_want[nteam] = 1;
+    bool replan = m_plan_topology != m_gather_topology || m_cum.size() != nteam + 1;
+    const double tolerance = adaptive ? replan_tolerance : 0.0;
+    for (std::size_t t = 0; !replan && t <= nteam; ++t) replan = std::abs(m_want[t] - m_cum[t]) > tolerance;
+    if (!replan) return;
+    m_cum = m_want;
+    m_plan_topology = m_gather_topology;
+    const std::size_t nc = m_contacts.size(), nb = bond_count(), n = m_particles.size();
+    m_ranges.resize(nteam);
+    for (std::size_t t = 0; t < nteam; ++t) {
+      team_range& rg = m_ranges[t];
+      rg.c0 = share_bound(t, nc), rg.c1 = share_bound(t + 1, nc);
+      rg.b0 = share_bound(t, nb), rg.b1 = share_bound(t + 1, nb);
+      rg.p0 = share_bound(t, n), rg.p1 = share_bound(t + 1, n);
+    }
+    // The shared particles, listed by the block that integrates them (slot order).
+    m_shared.assign(n, 0);
+    m_shared_list.clear();
+    m_shared_off.assign(nteam + 1, 0);
+    auto thread_of = [&](std::size_t k, std::size_t team_range::*lo) {
+      std::size_t t = 0;
+      while (t + 1 < nteam && k >= m_ranges[t + 1].*lo) ++t;
+      return t;
+    };
+    std::size_t block = 0;
+    for (std::size_t s = 0; s < n; ++s) {
+      while (block + 1 < nteam && s >= m_ranges[block + 1].p0) {
+        m_shared_off[++block] = m_shared_list.size();
+      }
+      const pair_span& sp = m_span[s];
+      if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
+      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &team_range::c0) : thread_of(sp.b_lo, &team_range::b0);
+      const team_range& rg = m_ranges[t];
+      const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
+                          (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));
+      if (!inside) {
+        m_shared[s] = 1;
+        m_shared_list.push_back(static_cast<std::uint32_t>(s));
+      }
+    }
+    while (block + 1 <= nteam) m_shared_off[++block] = m_shared_list.size();
+  }
+  // After a team's force pass: moves each thread's share towards its measured speed (work
+  // share over busy time), a twentieth of the way per pass, so that a core that runs slower for a
+  // while (a shared machine, a busy sibling) gets less. Results do not depend on the shares.
+  void update_shares(int team) {
+    const std::size_t nteam = static_cast<std::size_t>(team);
+    if (m_fixed_shares.size() == nteam || m_track || m_share.size() != nteam) return;
+    double speed_sum = 0;
+    for (std::size_t t = 0; t < nteam; ++t) speed_sum += m_share[t] / std::max(m_busy[t], 1e-9);
+    const double floor = 0.1 / static_cast<double>(team);
+    double sum = 0;
+    for (std::size_t t = 0; t < nteam; ++t) {
+      const double target = m_share[t] / std::max(m_busy[t], 1e-9) / speed_sum;
+      m_share[t] = std::max(floor, m_share[t] + 0.05 * (target - m_share[t]));
+      sum += m_share[t];
+    }
+    for (double& x : m_share) x /= sum;
+  }
+  // Each particle's pairs: contact indices [c_lo, c_hi) and bond indices [b_lo, b_hi) span
+  // them (hi = 0: none), and its gather list holds them in pair order (contacts, then bonds
+  // at nc + bond), each entry 2 k + 1 where the particle is j of pair k and 2 k where it is
+  // i. A contact that belongs to a bond is evaluated with it and has no entry. Rebuilt when
+  // the stores change (m_topology counts rebuilds, relinks and state loads; the sizes guard
+  // the rest).
+  struct pair_span {
+    std::uint32_t c_lo = 0, c_hi = 0, b_lo = 0, b_hi = 0;
+  };
+  void plan_gather() {
+    const std::size_t n = m_particles.size(), nc = m_contacts.size(), nb = bond_count();
+    if (m_gather_seen == m_topology && m_gather_n == n && m_gather_nc == nc && m_gather_nb == nb) return;
+    m_gather_off.assign(n + 1, 0);
+    m_span.assign(n, pair_span{});
     const slot_index* const csi = m_contacts.slots_i().data();
     const slot_index* const csj = m_contacts.slots_j().data();
-    const slot_index* bsi = nullptr;
-    const slot_index* bsj = nullptr;
-    if constexpr (has_bonds) {
-      bsi = m_bonds.slots_i().data();
-      bsj = m_bonds.slots_j().data();
-    }
-    const std::size_t cc = (nc + nteam - 1) / nteam, bc = (nb + nteam - 1) / nteam;
-    std::size_t covered = 0;  // one past the highest slot any lower thread touches
-    m_split_lo = std::numeric_limits<std::size_t>::max();
-    m_split_hi = 0;
-    for (std::size_t t = 0; t < nteam; ++t) {
-      force_split& sp = m_split[t];
-      sp.c0 = std::min(nc, cc * t);
-      sp.c1 = std::min(nc, cc * (t + 1));
-      sp.b0 = std::min(nb, bc * t);
-      sp.b1 = std::min(nb, bc * (t + 1));
-      // The longest suffix whose pairs lie wholly at or above `covered` (all of it for t = 0).
-      auto suffix = [covered](const slot_index* a, const slot_index* b, std::size_t lo, std::size_t hi) {
-        while (hi > lo && std::min(a[hi - 1], b[hi - 1]) >= covered) --hi;
-        return hi;
-      };
-      sp.cm = suffix(csi, csj, sp.c0, sp.c1);
-      sp.bm = nb > 0 ? suffix(bsi, bsj, sp.b0, sp.b1) : sp.b0;
-      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0, top = covered;
-      auto span = [&](const slot_index* a, const slot_index* b, std::size_t from, std::size_t mid, std::size_t to) {
-        for (std::size_t k = from; k < to; ++k) {
-          const std::size_t l = std::min(a[k], b[k]), h = std::size_t(std::max(a[k], b[k])) + 1;
-          if (k < mid) {
-            lo = std::min(lo, l);
-            hi = std::max(hi, h);
-          }
-          top = std::max(top, h);
+    auto each_pair = [&](auto&& f) {
+      for (std::size_t c = 0; c < nc; ++c) {
+        if constexpr (has_bonds) {
+          if (m_contact_bond[c] != npos32) continue;
         }
-      };
-      span(csi, csj, sp.c0, sp.cm, sp.c1);
-      if (nb > 0) span(bsi, bsj, sp.b0, sp.bm, sp.b1);
-      if (hi > 0) {
-        sp.lo = lo;
-        sp.hi = hi;
-        m_split_lo = std::min(m_split_lo, lo);
-        m_split_hi = std::max(m_split_hi, hi);
+        f(c, csi[c], csj[c]);
       }
-      covered = top;
+      if constexpr (has_bonds) {
+        const slot_index* const bsi = m_bonds.slots_i().data();
+        const slot_index* const bsj = m_bonds.slots_j().data();
+        for (std::size_t b = 0; b < nb; ++b) f(nc + b, bsi[b], bsj[b]);
+      }
+    };
+    auto cover = [&](slot_index s, std::size_t k) {
+      pair_span& sp = m_span[s];
+      const bool bond = k >= nc;
+      std::uint32_t& lo = bond ? sp.b_lo : sp.c_lo;
+      std::uint32_t& hi = bond ? sp.b_hi : sp.c_hi;
+      const std::uint32_t local = static_cast<std::uint32_t>(bond ? k - nc : k);
+      if (hi == 0) lo = local;  // pairs come in order: the first is the lowest
+      hi = local + 1;
+    };
+    each_pair([&](std::size_t k, slot_index i, slot_index j) {
+      ++m_gather_off[std::size_t(i) + 1];
+      ++m_gather_off[std::size_t(j) + 1];
+      cover(i, k);
+      cover(j, k);
+    });
+    for (std::size_t s = 0; s < n; ++s) m_gather_off[s + 1] += m_gather_off[s];
+    m_gather.resize(m_gather_off[n]);
+    m_gather_cursor.assign(m_gather_off.begin(), m_gather_off.end() - 1);
+    each_pair([&](std::size_t k, slot_index i, slot_index j) {
+      m_gather[m_gather_cursor[i]++] = static_cast<std::uint32_t>(2 * k);
+      m_gather[m_gather_cursor[j]++] = static_cast<std::uint32_t>(2 * k + 1);
+    });
+    m_records.resize(record_stride * (nc + nb));
+    ++m_gather_topology;
+    m_gather_seen = m_topology;
+    m_gather_n = n;
+    m_gather_nc = nc;
+    m_gather_nb = nb;
+  }
+  // Adds the pair records of the shared particles [l0, l1) of the list to F and T, each in
+  // its gather list's order.
+  void gather_shared(std::size_t l0, std::size_t l1, vec* F, angvel* T) const {
+    const std::uint32_t* const off = m_gather_off.data();
+    const std::uint32_t* const e = m_gather.data();
+    const scalar* const rec = m_records.data();
+    // The force on i is minus the force on j: -1 x f is exact, and x + (-f) is x - f.
+    const scalar sign[2] = {scalar(-1), scalar(1)};
+    for (std::size_t l = l0; l < l1; ++l) {
+      const std::uint32_t p = m_shared_list[l];
+      vec f = F[p];
+      angvel t = T[p];
+      for (std::uint32_t k = off[p]; k < off[p + 1]; ++k) {
+        const std::uint32_t role = e[k] & 1u;
+        const scalar* const q = rec + record_stride * (e[k] >> 1);
+        f += sign[role] * Eigen::Map<const vec>(q);
+        if constexpr (dim == 2) {
+          t += q[dim + role];
+        } else {
+          t += Eigen::Map<const angvel>(q + dim + ang_dim * role);
+        }
+      }
+      F[p] = f;
+      T[p] = t;
     }
-    if (m_split_hi == 0) m_split_lo = 0;
-    m_split_team = team;
-    m_split_topology = m_topology;
-    m_split_nc = nc;
-    m_split_nb = nb;
   }
 
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
-    if (static_cast<int>(m_tforce.size()) < nt) {
-      m_tforce.resize(static_cast<std::size_t>(nt));
-      m_ttorque.resize(static_cast<std::size_t>(nt));
-    }
-    for (int t = 1; t < nt; ++t) {
-      m_tforce[t].resize(m_particles.size());
-      m_ttorque[t].resize(m_particles.size());
-    }
+    if (static_cast<int>(m_busy.size()) < nt) m_busy.resize(static_cast<std::size_t>(nt));
   }
 
   // Forces and torques of the current state. dt: time over which incremental springs
@@ -4719,19 +5025,14 @@ class simulation {
     const std::size_t nb = bond_count();
     double wall_power = 0;
     bool walls_done = false;  // the team's pass took the wall contacts
-    if constexpr (has_walls) {
-      if (nt > 1) {
-        // assign() keeps the capacity: no allocation once the sizes settle.
-        m_wall_part.assign(static_cast<std::size_t>(nt) * m_walls.size(), wall_partial{});
-        m_wall_power_t.assign(static_cast<std::size_t>(nt), 0.0);
-      }
-    }
+    m_team_pass = nt > 1;
     if (nt == 1) {
-      m_split_team = 1;  // no buffers (buffered_force_slots); a team plans afresh
-      contacts_of<Commit>(0, nc, F.data(), T.data(), m_acc_t[0], dt);
-      bond_range<Commit>(0, nb, F.data(), T.data(), m_acc_t[0], dt);
+      const scatter_sink direct{F.data(), T.data()};
+      contacts_of<Commit>(0, nc, direct, m_acc_t[0], dt);
+      bond_range<Commit>(0, nb, direct, m_acc_t[0], dt);
     } else {
 #if LITHODEM_HAS_OPENMP
+      if constexpr (has_walls) m_wall_rec.resize(m_wall_contacts.size());
       // The team may be smaller than requested (nested inside a user's parallel region,
       // OMP_THREAD_LIMIT, OMP_DYNAMIC): split the work by the team actually running.
       int team = nt;
@@ -4741,69 +5042,30 @@ class simulation {
 #pragma omp single
         {
           team = omp_get_num_threads();
-          plan_force_split(team);
+          plan_team(team);
         }
         const int t = omp_get_thread_num();
-        const force_split& sp = m_split[static_cast<std::size_t>(t)];
-        vec* const Fd = F.data();
-        angvel* const Td = T.data();
-        vec* const Fb = t == 0 ? Fd : m_tforce[t].data();
-        angvel* const Tb = t == 0 ? Td : m_ttorque[t].data();
-        if (t != 0) {
-          std::fill(Fb + sp.lo, Fb + sp.hi, vec::Zero());
-          std::fill(Tb + sp.lo, Tb + sp.hi, geom::zero_angvel<Space>());
-        }
-        // Each thread's pairs: first those that may share a particle with a lower thread,
-        // into its buffer, then the rest straight into F (plan_force_split).
-        contacts_of<Commit>(sp.c0, sp.cm, Fb, Tb, m_acc_t[t], dt);
-        contacts_of<Commit>(sp.cm, sp.c1, Fd, Td, m_acc_t[t], dt);
-        bond_range<Commit>(sp.b0, sp.bm, Fb, Tb, m_acc_t[t], dt);
-        bond_range<Commit>(sp.bm, sp.b1, Fd, Td, m_acc_t[t], dt);
+        const std::size_t ut = static_cast<std::size_t>(t);
+        const team_range rg = m_ranges[ut];
+        const double t0 = omp_get_wtime();
+        const team_sink cs{F.data(), T.data(), m_records.data(), m_shared.data()};
+        contacts_of<Commit>(rg.c0, rg.c1, cs, m_acc_t[t], dt);
+        const team_sink bs{F.data(), T.data(), m_records.data() + record_stride * nc, m_shared.data()};
+        bond_range<Commit>(rg.b0, rg.b1, bs, m_acc_t[t], dt);
+        const double t1 = omp_get_wtime();
 #pragma omp barrier
-        // The buffers' slot ranges, summed in thread order. nowait: the end of the parallel
-        // region is the barrier that follows the sums.
-        const std::ptrdiff_t ulo = static_cast<std::ptrdiff_t>(m_split_lo), uhi = static_cast<std::ptrdiff_t>(m_split_hi);
-#pragma omp for schedule(static) nowait
-        for (std::ptrdiff_t s = ulo; s < uhi; ++s) {
-          const std::size_t us = static_cast<std::size_t>(s);
-          for (int u = 1; u < team; ++u) {
-            const force_split& su = m_split[static_cast<std::size_t>(u)];
-            if (us >= su.lo && us < su.hi) {
-              F[us] += m_tforce[u][us];
-              T[us] += m_ttorque[u][us];
-            }
-          }
-        }
+        const double t2 = omp_get_wtime();
+        gather_shared(m_shared_off[ut], m_shared_off[ut + 1], F.data(), T.data());
         if constexpr (has_walls) {
-          // Each thread takes the wall contacts of the particle block it integrates (the block
-          // of for_particles), once every pair force is in (the barrier): the particle data
-          // stays in that thread's cache, and each particle gets its wall forces in store
-          // order after its pair forces, as on one thread.
-#pragma omp barrier
-          const std::size_t n = m_particles.size();
-          const std::size_t nteam = static_cast<std::size_t>(omp_get_num_threads());
-          const std::size_t chunk = (n + nteam - 1) / nteam;
-          const std::size_t ut = static_cast<std::size_t>(t);
-          wall_range<Commit>(std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)), Fd, Td, m_acc_t[t], dt, offset,
-                             m_wall_power_t[ut], m_wall_part.data() + ut * m_walls.size());
+          double unused = 0;  // the walls' power is summed from the records
+          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
         }
+        m_busy[static_cast<std::size_t>(t)] = (t1 - t0) + (omp_get_wtime() - t2);
       }
       for (int t = team; t < nt; ++t) m_acc_t[t].reset();
       walls_done = true;
-      if constexpr (has_walls) {
-        // The walls' sums: the threads' shares in thread order.
-        reset_wall_sums();
-        const std::size_t nw = m_walls.size();
-        for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t) {
-          for (std::size_t k = 0; k < nw; ++k) {
-            const wall_partial& wp = m_wall_part[t * nw + k];
-            m_walls[k].force += wp.force;
-            m_walls[k].stiffness += wp.stiffness;
-            m_walls[k].contacts += wp.contacts;
-          }
-          wall_power += m_wall_power_t[t];
-        }
-      }
+      sum_wall_records(wall_power);
+      update_shares(team);
 #endif
     }
     pass_acc& acc = m_acc_t[0];
@@ -5309,16 +5571,23 @@ class simulation {
   std::vector<detect::slot_pair> m_pairs;
   std::vector<pair_candidate> m_candidates;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
-  std::vector<std::vector<vec>> m_tforce;
-  // Per thread and wall, per thread (the team's wall shares; none in a scene without walls).
-  LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<wall_partial>, has_walls> m_wall_part;
-  LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<double>, has_walls> m_wall_power_t;
-  std::vector<std::vector<angvel>> m_ttorque;
-  std::vector<force_split> m_split;  // plan_force_split
-  int m_split_team = 0;
-  std::uint64_t m_split_topology = ~std::uint64_t(0);
-  std::size_t m_split_nc = 0, m_split_nb = 0, m_split_lo = 0, m_split_hi = 0;
-  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (plan_force_split)
+  // A team's force pass (compute_forces, plan_gather, plan_shares): pair records, gather
+  // lists, wall records (none in a scene without walls), shares and busy times per thread.
+  std::vector<scalar> m_records;
+  std::vector<std::uint32_t> m_gather_off, m_gather, m_gather_cursor;
+  std::uint64_t m_gather_topology = 0;  // counts plan_gather's rebuilds
+  std::uint64_t m_gather_seen = ~std::uint64_t(0);  // m_topology at the last rebuild
+  std::size_t m_gather_n = 0, m_gather_nc = 0, m_gather_nb = 0;
+  LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<wall_record>, has_walls> m_wall_rec;
+  std::vector<pair_span> m_span;
+  std::vector<std::uint8_t> m_shared;
+  std::vector<std::uint32_t> m_shared_list;
+  std::vector<std::size_t> m_shared_off;
+  std::uint64_t m_plan_topology = ~std::uint64_t(0);
+  std::vector<double> m_share, m_fixed_shares, m_want, m_cum, m_busy;
+  std::vector<team_range> m_ranges;
+  bool m_team_pass = false;
+  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (plan_gather)
 };
 
 }  // namespace lithodem

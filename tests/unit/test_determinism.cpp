@@ -1,17 +1,14 @@
 // Determinism of the parallel force loop on a few-thousand-particle scene: polydisperse 2D
 // discs compressed in a closed box, under gravity, with random initial velocities and spins,
-// friction, dashpots, local damping and many detection rebuilds. Repeated runs with the same
-// thread count are bit-identical in positions, orientations, velocities, forces, angular
-// velocities and contact states. One and two threads sum the per-pair forces in a different
-// order (each thread accumulates its static share of the contact list, then the shares are
-// added in thread order), so they agree only to rounding, which chaos then amplifies: the
-// difference is reported, and bounded after one step, where it is pure rounding.
-// The thread split writes a thread's pairs straight into the forces where no lower thread
-// touches the same particles and the rest through a per-thread buffer: with ids that follow
-// space the buffers cover a thin band, with ids scattered over space nearly every slot; both
-// give the same forces to rounding, for contacts and for bonds. Each thread takes the wall
-// contacts of the particles it integrates; the walls' sums agree with one thread's to
-// rounding.
+// friction, dashpots, local damping and many detection rebuilds. Repeated runs are
+// bit-identical in positions, orientations, velocities, forces, angular velocities, contact
+// states and wall sums, and so are runs on one, two and three threads and runs with any
+// split of the work: a particle whose pairs all lie in one thread's share gets them straight
+// in pair order, a shared particle gets its pairs' records gathered in pair order, and the
+// walls' sums are added in store order, so every number is summed in the one-thread order.
+// With ids that follow space the shared particles are a thin band at each boundary; with ids
+// scattered over space nearly all of them (slower, the same bits). Bonds too, while they
+// break.
 #include <doctest/doctest.h>
 
 #include <lithodem/contact/jiang_bond.hpp>
@@ -83,9 +80,12 @@ struct snapshot {
   std::size_t touching = 0;
 };
 
-snapshot run(int threads, std::uint64_t steps, bool shuffled = false, std::size_t* buffered = nullptr) {
+// shares: fixed thread shares (empty: the engine's, which follow the threads' speeds).
+snapshot run(int threads, std::uint64_t steps, bool shuffled = false, std::size_t* shared = nullptr,
+             std::vector<double> shares = {}) {
   scene s = make_scene(shuffled);
   s.set_threads(threads);
+  s.set_thread_shares(shares);
   s.run(steps);
   snapshot out;
   out.x = s.particles().positions();
@@ -103,7 +103,7 @@ snapshot run(int threads, std::uint64_t steps, bool shuffled = false, std::size_
   }
   out.rebuilds = s.rebuild_count();
   out.touching = s.touching_contacts();
-  if (buffered) *buffered = s.buffered_force_slots();
+  if (shared) *shared = s.shared_particles();
   return out;
 }
 
@@ -124,12 +124,6 @@ void check_identical(const snapshot& a, const snapshot& b) {
   CHECK(a.touching == b.touching);
 }
 
-double max_position_difference(const snapshot& a, const snapshot& b) {
-  double d = 0;
-  for (std::size_t k = 0; k < a.x.size(); ++k) d = std::max(d, (a.x[k] - b.x[k]).norm());
-  return d;
-}
-
 constexpr std::uint64_t steps = 300;
 
 }  // namespace
@@ -144,77 +138,65 @@ TEST_CASE("repeated single-thread runs are bit-identical") {
 }
 
 #if LITHODEM_HAS_OPENMP
-TEST_CASE("repeated two-thread runs are bit-identical, one vs two threads differ by rounding") {
-  const auto a = run(2, steps);
-  const auto b = run(2, steps);
-  check_identical(a, b);
-  // One vs two threads: the same physics summed in another order.
+TEST_CASE("one, two and three threads and any split of the work give the same bits") {
   const auto one = run(1, steps);
-  const double d = max_position_difference(one, a);
-  MESSAGE("1 vs 2 threads after " << steps << " steps: max position difference " << d
-                                  << " m (radii 0.95 to 1 mm)");
-  CHECK(d < 1e-6);  // far below the particle size: the same trajectory, to rounding and chaos
-  // After one step the difference is rounding only: the resultant forces agree to a few
-  // ulps of the largest force (only particles with contacts in both threads' shares differ).
-  const auto one1 = run(1, 1), two1 = run(2, 1);
-  double df = 0, fmax = 0;
-  std::size_t differing = 0;
-  for (std::size_t k = 0; k < one1.f.size(); ++k) {
-    df = std::max(df, (one1.f[k] - two1.f[k]).norm());
-    fmax = std::max(fmax, one1.f[k].norm());
-    differing += one1.f[k] != two1.f[k];
-  }
-  MESSAGE("1 vs 2 threads after 1 step: " << differing << " of " << one1.f.size()
-                                          << " resultant forces differ, by at most " << df / fmax
-                                          << " of the largest");
-  CHECK(df <= 1e-14 * fmax);
-  // With a team each thread takes the wall contacts of its own particle block: the walls'
-  // sums are the threads' shares added in thread order, the same contacts, the same force to
-  // rounding.
-  REQUIRE(one1.wall_force.size() == 4);
-  CHECK(one1.wall_contacts == two1.wall_contacts);
+  const auto two = run(2, steps);
+  CHECK(one.touching > 2000);
+  CHECK(one.rebuilds > 5);
+  check_identical(one, two);
+  check_identical(one, run(2, steps));
+  check_identical(one, run(3, steps));
+  // Fixed uneven splits: the boundaries (and the shared particles) move, the sums do not.
+  check_identical(one, run(2, steps, false, nullptr, {1.0, 3.0}));
+  check_identical(one, run(2, steps, false, nullptr, {5.0, 1.0}));
+  check_identical(one, run(3, steps, false, nullptr, {1.0, 2.0, 4.0}));
+  // The walls took part: every wall has contacts.
+  REQUIRE(one.wall_force.size() == 4);
   std::size_t on_walls = 0;
-  for (std::size_t k = 0; k < 4; ++k) {
-    on_walls += one1.wall_contacts[k];
-    CHECK((one1.wall_force[k] - two1.wall_force[k]).norm() <= 1e-14 * one1.wall_force[k].norm());
-  }
+  for (std::size_t k = 0; k < 4; ++k) on_walls += one.wall_contacts[k];
   CHECK(on_walls > 100);
+}
+
+TEST_CASE("two threads: a thin shared band when ids follow space, most particles when they do not") {
+  std::size_t band_rows = 0, band_shuffled = 0;
+  const auto rows = run(2, 1, false, &band_rows, {1.0, 1.0});
+  const auto shuffled = run(2, 1, true, &band_shuffled, {1.0, 1.0});
+  const std::size_t n = rows.x.size();
+  MESSAGE("particles gathered from the pair records: " << band_rows << " (ids along rows), " << band_shuffled
+                                                        << " (shuffled ids) of " << n);
+  // Rows of 60: the particles of the rows on either side of the boundary.
+  CHECK(band_rows > 0);
+  CHECK(band_rows < n / 10);
+  CHECK(band_shuffled > n / 2);
+  // Either way one thread's bits, also over many steps with scattered ids.
+  check_identical(run(1, 1, false), rows);
+  check_identical(run(1, 1, true), shuffled);
+  check_identical(run(1, steps, true), run(2, steps, true));
+}
+
+TEST_CASE("thread shares: reported, validated") {
+  scene s = make_scene();
+  CHECK(s.thread_shares().empty());
+  s.set_threads(2);
+  s.set_thread_shares({1.0, 3.0});
+  s.run(2);
+  const auto sh = s.thread_shares();
+  REQUIRE(sh.size() == 2);
+  CHECK(sh[0] == doctest::Approx(0.25).epsilon(1e-12));
+  CHECK(sh[1] == doctest::Approx(0.75).epsilon(1e-12));
+  CHECK_THROWS_WITH_AS(s.set_thread_shares({1.0, 0.0}), doctest::Contains("thread_shares[1]"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(s.set_thread_shares({std::nan(""), 1.0}), doctest::Contains("finite and > 0"),
+                       invalid_parameter);
+  // Back to measured shares: still a split of the whole.
+  s.set_thread_shares({});
+  s.run(50);
+  double sum = 0;
+  for (double x : s.thread_shares()) sum += x;
+  CHECK(sum == doctest::Approx(1.0).epsilon(1e-12));
 }
 #endif
 
 #if LITHODEM_HAS_OPENMP
-namespace {
-
-// Largest difference of the resultant forces of two snapshots, relative to the largest force.
-double max_force_difference(const snapshot& a, const snapshot& b) {
-  double df = 0, fmax = 0;
-  for (std::size_t k = 0; k < a.f.size(); ++k) {
-    df = std::max(df, (a.f[k] - b.f[k]).norm());
-    fmax = std::max(fmax, a.f[k].norm());
-  }
-  return df / fmax;
-}
-
-}  // namespace
-
-TEST_CASE("two threads: a thin buffer band when ids follow space, every slot when they do not") {
-  std::size_t band_rows = 0, band_shuffled = 0;
-  const auto rows = run(2, 1, false, &band_rows);
-  const auto shuffled = run(2, 1, true, &band_shuffled);
-  const std::size_t n = rows.x.size();
-  MESSAGE("slots summed through the thread buffers: " << band_rows << " (ids along rows), " << band_shuffled
-                                                      << " (shuffled ids) of " << n);
-  // Rows of 60: the pairs of the second thread's first rows reach one row below its first id.
-  CHECK(band_rows > 0);
-  CHECK(band_rows < n / 10);
-  CHECK(band_shuffled > n / 2);
-  // Either way the same forces as one thread, to rounding.
-  CHECK(max_force_difference(run(1, 1, false), rows) <= 1e-14);
-  CHECK(max_force_difference(run(1, 1, true), shuffled) <= 1e-14);
-  // And repeated runs with scattered ids are bit-identical.
-  check_identical(run(2, steps, true), run(2, steps, true));
-}
-
 namespace {
 
 using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
@@ -250,20 +232,17 @@ bonded_snapshot run_bonded(int threads, int steps) {
 
 }  // namespace
 
-TEST_CASE("two threads on a bonded block whose bonds break: repeatable, and one thread's forces to rounding") {
-  const auto one = run_bonded(1, 1), two = run_bonded(2, 1);
-  double df = 0, fmax = 0;
-  for (std::size_t k = 0; k < one.f.size(); ++k) {
-    df = std::max(df, (one.f[k] - two.f[k]).norm());
-    fmax = std::max(fmax, one.f[k].norm());
-  }
-  CHECK(df <= 1e-14 * fmax);
-  const auto a = run_bonded(2, 300), b = run_bonded(2, 300);
-  MESSAGE("bonded block, 300 steps on two threads: " << a.events << " bonds broke, " << a.bonds << " left");
-  CHECK(a.events > 100);
-  CHECK(a.bonds > 0);
-  CHECK(a.x == b.x);
-  CHECK(a.f == b.f);
-  CHECK(a.events == b.events);
+TEST_CASE("two threads on a bonded block whose bonds break: one thread's bits") {
+  const auto one = run_bonded(1, 300), two = run_bonded(2, 300);
+  MESSAGE("bonded block, 300 steps: " << one.events << " bonds broke, " << one.bonds << " left");
+  CHECK(one.events > 100);
+  CHECK(one.bonds > 0);
+  CHECK(one.x == two.x);
+  CHECK(one.f == two.f);
+  CHECK(one.events == two.events);
+  CHECK(one.bonds == two.bonds);
+  const auto three = run_bonded(3, 300);
+  CHECK(one.x == three.x);
+  CHECK(one.f == three.f);
 }
 #endif

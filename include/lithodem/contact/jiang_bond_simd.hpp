@@ -58,6 +58,9 @@ struct jiang_bonds_2d_view {
   ContactState* contacts = nullptr;    ///< contact states (in and out)
   BondState* bonds = nullptr;          ///< bond states (in and out)
   Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;
   double* T = nullptr;                 ///< torque accumulators (N m)
 };
 
@@ -83,8 +86,9 @@ struct jiang_bonds_2d_params {
 /// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
 /// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
 /// when it counts as touching; it is called, in bond order, for both bonds of a group the
-/// kernel leaves alone and for the last bond of an odd range.
-template <class ContactState, class BondState, class Envelope, class ScalarBond>
+/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
+/// view::shared (\p scalar_bond must do the same).
+template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
 inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
                                   const Envelope& envelope, std::size_t begin, std::size_t end,
                                   ScalarBond&& scalar_bond) {
@@ -214,6 +218,29 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
     _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
+    if constexpr (Mixed) {
+      if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
+        // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
+        const __m128d TI = _mm_load_pd(ti);
+        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
+        alignas(16) double fx[2], fy[2];
+        _mm_store_pd(fx, FX);
+        _mm_store_pd(fy, FY);
+        const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+        for (int l = 0; l < 2; ++l) {
+          if (!a.shared[jj[l]]) {
+            F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+            T[jj[l]] += tj[l];
+          }
+          if (!a.shared[ii[l]]) {
+            F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+            T[ii[l]] -= ti[l];
+          }
+        }
+        touching += 2;
+        continue;
+      }
+    }
     detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
     T[i0] -= ti[0];
     T[j0] += tj[0];

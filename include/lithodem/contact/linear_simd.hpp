@@ -49,6 +49,12 @@ struct linear_pairs_2d_view {
   double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
   Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
   double* T = nullptr;                 ///< torque accumulators (N m)
+  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
+  /// records afterwards (a particle shared between threads). A pair with such an end writes
+  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
+  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;  ///< pair records (mixed variant)
 };
 
 /// The law's parameters for one step.
@@ -100,13 +106,23 @@ LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, 
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
+/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
+LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
+                                               __m128d TJ) {
+  double* const q = rec + 4 * k;
+  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
+  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
+  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
+  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+}
+
 }  // namespace detail
 
 /// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
 /// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
 /// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
-/// pair of an odd range.
-template <class ScalarPair>
+/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
+template <bool Mixed = false, class ScalarPair>
 inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
                                    std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
   const __m128d zero = _mm_setzero_pd();
@@ -138,9 +154,12 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
     const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
     const int tmask = _mm_movemask_pd(touch);
+    bool sh = false;  // an end of either pair is shared (mixed variant)
+    if constexpr (Mixed) sh = (a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0;
     if (tmask == 0) {
       // Both open: the history is reset (the law's default state).
       _mm_storeu_pd(shear + c, zero);
+      if (LITHODEM_UNLIKELY(sh)) detail::store_pair_records(a.rec, c, zero, zero, zero, zero);
       continue;
     }
     const __m128d D = _mm_sqrt_pd(D2);
@@ -181,6 +200,31 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
     alignas(16) double ti[2], tj[2];
     _mm_store_pd(ti, _mm_mul_pd(LI, C));
     _mm_store_pd(tj, _mm_mul_pd(LJ, C));
+    if (LITHODEM_UNLIKELY(sh)) {
+      // T_i -= l_i c is recorded as +(-(l_i c)) (the same bits); an open lane records zeros.
+      const __m128d sign = _mm_set1_pd(-0.0);
+      detail::store_pair_records(a.rec, c, _mm_and_pd(touch, FX), _mm_and_pd(touch, FY),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LI, C))),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LJ, C))));
+      // The ends that are not shared get their share straight.
+      alignas(16) double fx[2], fy[2];
+      _mm_store_pd(fx, FX);
+      _mm_store_pd(fy, FY);
+      const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+      for (int l = 0; l < 2; ++l) {
+        if (!(tmask & (1 << l))) continue;
+        if (!a.shared[jj[l]]) {
+          F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+          T[jj[l]] -= tj[l];
+        }
+        if (!a.shared[ii[l]]) {
+          F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+          T[ii[l]] -= ti[l];
+        }
+        ++touching;
+      }
+      continue;
+    }
     // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
     if (tmask & 1) {
       detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
