@@ -2527,6 +2527,47 @@ struct pair_candidate {
   slot_index slot_j;   ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
 };
 
+/// Sorts candidate pairs by key (lower id, then higher id), as a merge needs them. Keys are
+/// unique, so every correct sort gives the same order; where the ids are dense (the largest
+/// lower id at most four times the candidate count, as in every scene whose ids are numbered
+/// from 0) a counting sort by the lower id followed by an insertion sort of each id's few
+/// partners replaces the O(N log N) comparison sort (std::sort otherwise). The scratch
+/// buffers keep their capacity, so a rebuild after the first allocates nothing.
+class candidate_sorter {
+ public:
+  /// Sorts \p c in place.
+  void operator()(std::vector<pair_candidate>& c) {
+    const std::size_t m = c.size();
+    particle_id top = 0;
+    for (const pair_candidate& x : c) top = std::max(top, x.key.lo);
+    if (m < 64 || static_cast<std::size_t>(top) > 4 * m + 1024) {
+      std::sort(c.begin(), c.end(), [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+      return;
+    }
+    // m_start[lo]: first position of the pairs whose lower id is lo.
+    m_start.assign(static_cast<std::size_t>(top) + 2, 0);
+    for (const pair_candidate& x : c) ++m_start[static_cast<std::size_t>(x.key.lo) + 1];
+    for (std::size_t k = 1; k < m_start.size(); ++k) m_start[k] += m_start[k - 1];
+    m_out.resize(m);
+    m_fill.assign(m_start.begin(), m_start.end() - 1);
+    for (const pair_candidate& x : c) m_out[m_fill[x.key.lo]++] = x;
+    for (std::size_t lo = 0; lo + 1 < m_start.size(); ++lo) {
+      // Each id has a handful of partners: insertion sort by the higher id.
+      for (std::size_t k = m_start[lo] + 1; k < m_start[lo + 1]; ++k) {
+        const pair_candidate x = m_out[k];
+        std::size_t h = k;
+        for (; h > m_start[lo] && m_out[h - 1].key.hi > x.key.hi; --h) m_out[h] = m_out[h - 1];
+        m_out[h] = x;
+      }
+    }
+    c.swap(m_out);
+  }
+
+ private:
+  std::vector<std::size_t> m_start, m_fill;
+  std::vector<pair_candidate> m_out;
+};
+
 /// Keyed per-pair states, sorted by key.
 /// \tparam State the law's per-contact state (a regular value type; may be empty).
 template <class State>
@@ -3638,6 +3679,8 @@ class simulation {
     if (n != 1) throw invalid_parameter("threads", n, "1 (lithodem was compiled without OpenMP)");
 #endif
     m_threads = n;
+    // A detector that can search on several threads (detect::cell_grid) gets the same count.
+    if constexpr (requires(detector_type& d) { d.set_threads(1); }) m_detector.set_threads(n);
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
@@ -5380,8 +5423,7 @@ class simulation {
     m_detector.find_pairs(m_particles, m_domain, m_skin, m_pairs);
     m_candidates.resize(m_pairs.size());
     for (std::size_t k = 0; k < m_pairs.size(); ++k) m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
-    std::sort(m_candidates.begin(), m_candidates.end(),
-              [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+    m_sort(m_candidates);
     m_contacts.merge(m_candidates);
     if constexpr (has_walls) {
       m_candidates.clear();
@@ -5570,6 +5612,7 @@ class simulation {
 
   std::vector<detect::slot_pair> m_pairs;
   std::vector<pair_candidate> m_candidates;
+  candidate_sorter m_sort;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
   // A team's force pass (compute_forces, plan_gather, plan_shares): pair records, gather
   // lists, wall records (none in a scene without walls), shares and busy times per thread.
@@ -6282,7 +6325,10 @@ struct parallel_bond {
 /// cell. Particles are binned by a counting sort (no allocation once the buffers have grown),
 /// and each cell is compared with itself and half of its neighbours, so each pair is found
 /// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
-/// cells follow the largest particle and the cost degrades gracefully (not wrongly).
+/// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
+/// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
+/// into its own list and the lists are joined in block order: the pairs come out in the same
+/// order as on one thread.
 #ifndef LITHODEM_DETECT_CELL_GRID_HPP
 #define LITHODEM_DETECT_CELL_GRID_HPP
 
@@ -6302,6 +6348,9 @@ class cell_grid_detector {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
   static constexpr int D = Space::dim;
+
+  /// Threads of the pair search (the engine passes its own; 1 without OpenMP).
+  void set_threads(int n) noexcept { m_threads = std::max(1, n); }
 
   /// Appends every pair closer than r_a + r_b + skin. Particles must lie inside the domain
   /// (the engine checks this before calling).
@@ -6370,41 +6419,59 @@ class cell_grid_detector {
           if (first > 0) stencil.push_back(o);
         }
 
-    auto emit = [&](slot_index a, slot_index b) {
-      const scalar cut = r[a] + r[b] + skin;
-      if ((x[b] - x[a]).squaredNorm() < cut * cut) out.push_back({a, b});
-    };
-    std::array<std::int64_t, 3> k{0, 0, 0};
-    for (std::int64_t c = 0; c < ncell; ++c) {
-      {
-        std::int64_t rem = c;
-        for (int d = 0; d < D; ++d) {
-          k[d] = rem % dims[d];
-          rem /= dims[d];
-        }
-      }
-      const auto b0 = m_start[c], b1 = m_start[c + 1];
-      if (b0 == b1) continue;
-      for (auto u = b0; u < b1; ++u)
-        for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
-      for (const auto& o : stencil) {
-        std::int64_t cc = 0, stride = 1;
-        bool inside = true;
-        for (int d = 0; d < D; ++d) {
-          const std::int64_t kk = k[d] + o[d];
-          if (kk < 0 || kk >= dims[d]) {
-            inside = false;
-            break;
+    // The cells [c_begin, c_end), pairs appended to list in cell order.
+    auto scan = [&](std::int64_t c_begin, std::int64_t c_end, std::vector<slot_pair>& list) {
+      auto emit = [&](slot_index a, slot_index b) {
+        const scalar cut = r[a] + r[b] + skin;
+        if ((x[b] - x[a]).squaredNorm() < cut * cut) list.push_back({a, b});
+      };
+      std::array<std::int64_t, 3> k{0, 0, 0};
+      for (std::int64_t c = c_begin; c < c_end; ++c) {
+        {
+          std::int64_t rem = c;
+          for (int d = 0; d < D; ++d) {
+            k[d] = rem % dims[d];
+            rem /= dims[d];
           }
-          cc += kk * stride;
-          stride *= dims[d];
         }
-        if (!inside) continue;
-        const auto e0 = m_start[cc], e1 = m_start[cc + 1];
+        const auto b0 = m_start[c], b1 = m_start[c + 1];
+        if (b0 == b1) continue;
         for (auto u = b0; u < b1; ++u)
-          for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
+          for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
+        for (const auto& o : stencil) {
+          std::int64_t cc = 0, stride = 1;
+          bool inside = true;
+          for (int d = 0; d < D; ++d) {
+            const std::int64_t kk = k[d] + o[d];
+            if (kk < 0 || kk >= dims[d]) {
+              inside = false;
+              break;
+            }
+            cc += kk * stride;
+            stride *= dims[d];
+          }
+          if (!inside) continue;
+          const auto e0 = m_start[cc], e1 = m_start[cc + 1];
+          for (auto u = b0; u < b1; ++u)
+            for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
+        }
       }
+    };
+#if LITHODEM_HAS_OPENMP
+    if (m_threads > 1 && n >= 4096) {
+      m_part.resize(static_cast<std::size_t>(m_threads));
+      for (auto& l : m_part) l.clear();
+#pragma omp parallel num_threads(m_threads)
+      {
+        // The team may be smaller than asked for: split by the team that runs.
+        const std::int64_t t = omp_get_thread_num(), team = omp_get_num_threads();
+        scan(ncell * t / team, ncell * (t + 1) / team, m_part[static_cast<std::size_t>(t)]);
+      }
+      for (const auto& l : m_part) out.insert(out.end(), l.begin(), l.end());
+      return;
     }
+#endif
+    scan(0, ncell, out);
   }
 
  private:
@@ -6412,6 +6479,8 @@ class cell_grid_detector {
   std::vector<std::uint32_t> m_start, m_fill;
   std::vector<slot_index> m_sorted;
   std::vector<std::array<int, 3>> m_stencil;
+  std::vector<std::vector<slot_pair>> m_part;  // per-thread lists of the pair search
+  int m_threads = 1;
 };
 
 /// Policy: linked-cell grid with a Verlet skin.

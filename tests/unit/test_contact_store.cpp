@@ -3,6 +3,11 @@
 #include <lithodem/core/bond_store.hpp>
 #include <lithodem/core/contact_store.hpp>
 
+#include <algorithm>
+#include <random>
+#include <set>
+#include <vector>
+
 using namespace lithodem;
 
 namespace {
@@ -47,4 +52,33 @@ TEST_CASE("bond_store insert keeps keys sorted and refuses duplicates") {
   bonds.erase_flagged({0, 1, 0});
   REQUIRE(bonds.size() == 2);
   CHECK(bonds.keys()[1] == pair_key::of(5, 6));
+}
+
+TEST_CASE("candidate_sorter orders candidates as std::sort by key, dense ids or not") {
+  // top: the largest id drawn. 5000 ids for 20000 pairs takes the counting sort; ids up to
+  // 1e9 the comparison sort; 40 pairs (below 64) too.
+  for (const auto& [pairs, top] : {std::pair<std::size_t, particle_id>{20000, 5000}, {20000, 1000000000u}, {40, 100}}) {
+    std::mt19937 gen(static_cast<unsigned>(pairs + top));
+    std::uniform_int_distribution<particle_id> id(0, top);
+    std::set<pair_key> seen;
+    std::vector<pair_candidate> c;
+    while (c.size() < pairs) {
+      const particle_id a = id(gen), b = id(gen);
+      if (a == b || !seen.insert(pair_key::of(a, b)).second) continue;
+      c.push_back({pair_key::of(a, b), a % 977, b % 977});
+    }
+    auto expected = c;
+    std::sort(expected.begin(), expected.end(), [](const pair_candidate& x, const pair_candidate& y) { return x.key < y.key; });
+    candidate_sorter sort;
+    sort(c);
+    REQUIRE(c.size() == expected.size());
+    bool same = true;
+    for (std::size_t k = 0; k < c.size(); ++k)
+      same = same && c[k].key == expected[k].key && c[k].slot_i == expected[k].slot_i && c[k].slot_j == expected[k].slot_j;
+    CHECK(same);
+    // Sorting again (reused scratch, already sorted input) changes nothing.
+    sort(c);
+    CHECK(std::equal(c.begin(), c.end(), expected.begin(),
+                     [](const pair_candidate& x, const pair_candidate& y) { return x.key == y.key; }));
+  }
 }

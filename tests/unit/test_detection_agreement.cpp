@@ -337,3 +337,28 @@ TEST_CASE("a sheared pair keeps its tangential spring across every kind of re-de
   const double u_t = shear_scene::v_t * shear_scene::dt * steps;
   CHECK(f_ref.back() == doctest::Approx(shear_scene::ks * u_t).epsilon(1e-3));
 }
+
+TEST_CASE_TEMPLATE("cell_grid on several threads gives one thread's pairs in the same order", Space, dim2, dim3) {
+  // 6000 particles: above the 4096 from which the search splits over the threads.
+  const auto p = random_packing<Space>(6000, 4.0, 0.6, 21);
+  const auto domain = bounding_box(p);
+  using S = typename Space::scalar;
+  const S skin = static_cast<S>(0.2 * p.min_radius());
+  detect::cell_grid_detector<Space> one;
+  std::vector<detect::slot_pair> serial;
+  one.find_pairs(p, domain, skin, serial);
+  CHECK(serial.size() > 6000);
+  for (const int threads : {2, 3}) {
+    CAPTURE(threads);
+    detect::cell_grid_detector<Space> many;
+    many.set_threads(threads);
+    for (int repeat = 0; repeat < 2; ++repeat) {  // reused buffers carry nothing over
+      std::vector<detect::slot_pair> parallel;
+      many.find_pairs(p, domain, skin, parallel);
+      REQUIRE(parallel.size() == serial.size());
+      bool same = true;
+      for (std::size_t k = 0; k < serial.size(); ++k) same = same && parallel[k].a == serial[k].a && parallel[k].b == serial[k].b;
+      CHECK(same);
+    }
+  }
+}

@@ -27,6 +27,47 @@ struct pair_candidate {
   slot_index slot_j;   ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
 };
 
+/// Sorts candidate pairs by key (lower id, then higher id), as a merge needs them. Keys are
+/// unique, so every correct sort gives the same order; where the ids are dense (the largest
+/// lower id at most four times the candidate count, as in every scene whose ids are numbered
+/// from 0) a counting sort by the lower id followed by an insertion sort of each id's few
+/// partners replaces the O(N log N) comparison sort (std::sort otherwise). The scratch
+/// buffers keep their capacity, so a rebuild after the first allocates nothing.
+class candidate_sorter {
+ public:
+  /// Sorts \p c in place.
+  void operator()(std::vector<pair_candidate>& c) {
+    const std::size_t m = c.size();
+    particle_id top = 0;
+    for (const pair_candidate& x : c) top = std::max(top, x.key.lo);
+    if (m < 64 || static_cast<std::size_t>(top) > 4 * m + 1024) {
+      std::sort(c.begin(), c.end(), [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+      return;
+    }
+    // m_start[lo]: first position of the pairs whose lower id is lo.
+    m_start.assign(static_cast<std::size_t>(top) + 2, 0);
+    for (const pair_candidate& x : c) ++m_start[static_cast<std::size_t>(x.key.lo) + 1];
+    for (std::size_t k = 1; k < m_start.size(); ++k) m_start[k] += m_start[k - 1];
+    m_out.resize(m);
+    m_fill.assign(m_start.begin(), m_start.end() - 1);
+    for (const pair_candidate& x : c) m_out[m_fill[x.key.lo]++] = x;
+    for (std::size_t lo = 0; lo + 1 < m_start.size(); ++lo) {
+      // Each id has a handful of partners: insertion sort by the higher id.
+      for (std::size_t k = m_start[lo] + 1; k < m_start[lo + 1]; ++k) {
+        const pair_candidate x = m_out[k];
+        std::size_t h = k;
+        for (; h > m_start[lo] && m_out[h - 1].key.hi > x.key.hi; --h) m_out[h] = m_out[h - 1];
+        m_out[h] = x;
+      }
+    }
+    c.swap(m_out);
+  }
+
+ private:
+  std::vector<std::size_t> m_start, m_fill;
+  std::vector<pair_candidate> m_out;
+};
+
 /// Keyed per-pair states, sorted by key.
 /// \tparam State the law's per-contact state (a regular value type; may be empty).
 template <class State>

@@ -489,6 +489,8 @@ class simulation {
     if (n != 1) throw invalid_parameter("threads", n, "1 (lithodem was compiled without OpenMP)");
 #endif
     m_threads = n;
+    // A detector that can search on several threads (detect::cell_grid) gets the same count.
+    if constexpr (requires(detector_type& d) { d.set_threads(1); }) m_detector.set_threads(n);
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
@@ -2231,8 +2233,7 @@ class simulation {
     m_detector.find_pairs(m_particles, m_domain, m_skin, m_pairs);
     m_candidates.resize(m_pairs.size());
     for (std::size_t k = 0; k < m_pairs.size(); ++k) m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
-    std::sort(m_candidates.begin(), m_candidates.end(),
-              [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+    m_sort(m_candidates);
     m_contacts.merge(m_candidates);
     if constexpr (has_walls) {
       m_candidates.clear();
@@ -2421,6 +2422,7 @@ class simulation {
 
   std::vector<detect::slot_pair> m_pairs;
   std::vector<pair_candidate> m_candidates;
+  candidate_sorter m_sort;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
   // A team's force pass (compute_forces, plan_gather, plan_shares): pair records, gather
   // lists, wall records (none in a scene without walls), shares and busy times per thread.

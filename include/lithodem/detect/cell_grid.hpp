@@ -5,10 +5,14 @@
 /// cell. Particles are binned by a counting sort (no allocation once the buffers have grown),
 /// and each cell is compared with itself and half of its neighbours, so each pair is found
 /// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
-/// cells follow the largest particle and the cost degrades gracefully (not wrongly).
+/// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
+/// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
+/// into its own list and the lists are joined in block order: the pairs come out in the same
+/// order as on one thread.
 #ifndef LITHODEM_DETECT_CELL_GRID_HPP
 #define LITHODEM_DETECT_CELL_GRID_HPP
 
+#include <lithodem/core/config.hpp>
 #include <lithodem/detect/concepts.hpp>
 
 #include <algorithm>
@@ -26,6 +30,9 @@ class cell_grid_detector {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
   static constexpr int D = Space::dim;
+
+  /// Threads of the pair search (the engine passes its own; 1 without OpenMP).
+  void set_threads(int n) noexcept { m_threads = std::max(1, n); }
 
   /// Appends every pair closer than r_a + r_b + skin. Particles must lie inside the domain
   /// (the engine checks this before calling).
@@ -94,41 +101,59 @@ class cell_grid_detector {
           if (first > 0) stencil.push_back(o);
         }
 
-    auto emit = [&](slot_index a, slot_index b) {
-      const scalar cut = r[a] + r[b] + skin;
-      if ((x[b] - x[a]).squaredNorm() < cut * cut) out.push_back({a, b});
-    };
-    std::array<std::int64_t, 3> k{0, 0, 0};
-    for (std::int64_t c = 0; c < ncell; ++c) {
-      {
-        std::int64_t rem = c;
-        for (int d = 0; d < D; ++d) {
-          k[d] = rem % dims[d];
-          rem /= dims[d];
-        }
-      }
-      const auto b0 = m_start[c], b1 = m_start[c + 1];
-      if (b0 == b1) continue;
-      for (auto u = b0; u < b1; ++u)
-        for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
-      for (const auto& o : stencil) {
-        std::int64_t cc = 0, stride = 1;
-        bool inside = true;
-        for (int d = 0; d < D; ++d) {
-          const std::int64_t kk = k[d] + o[d];
-          if (kk < 0 || kk >= dims[d]) {
-            inside = false;
-            break;
+    // The cells [c_begin, c_end), pairs appended to list in cell order.
+    auto scan = [&](std::int64_t c_begin, std::int64_t c_end, std::vector<slot_pair>& list) {
+      auto emit = [&](slot_index a, slot_index b) {
+        const scalar cut = r[a] + r[b] + skin;
+        if ((x[b] - x[a]).squaredNorm() < cut * cut) list.push_back({a, b});
+      };
+      std::array<std::int64_t, 3> k{0, 0, 0};
+      for (std::int64_t c = c_begin; c < c_end; ++c) {
+        {
+          std::int64_t rem = c;
+          for (int d = 0; d < D; ++d) {
+            k[d] = rem % dims[d];
+            rem /= dims[d];
           }
-          cc += kk * stride;
-          stride *= dims[d];
         }
-        if (!inside) continue;
-        const auto e0 = m_start[cc], e1 = m_start[cc + 1];
+        const auto b0 = m_start[c], b1 = m_start[c + 1];
+        if (b0 == b1) continue;
         for (auto u = b0; u < b1; ++u)
-          for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
+          for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
+        for (const auto& o : stencil) {
+          std::int64_t cc = 0, stride = 1;
+          bool inside = true;
+          for (int d = 0; d < D; ++d) {
+            const std::int64_t kk = k[d] + o[d];
+            if (kk < 0 || kk >= dims[d]) {
+              inside = false;
+              break;
+            }
+            cc += kk * stride;
+            stride *= dims[d];
+          }
+          if (!inside) continue;
+          const auto e0 = m_start[cc], e1 = m_start[cc + 1];
+          for (auto u = b0; u < b1; ++u)
+            for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
+        }
       }
+    };
+#if LITHODEM_HAS_OPENMP
+    if (m_threads > 1 && n >= 4096) {
+      m_part.resize(static_cast<std::size_t>(m_threads));
+      for (auto& l : m_part) l.clear();
+#pragma omp parallel num_threads(m_threads)
+      {
+        // The team may be smaller than asked for: split by the team that runs.
+        const std::int64_t t = omp_get_thread_num(), team = omp_get_num_threads();
+        scan(ncell * t / team, ncell * (t + 1) / team, m_part[static_cast<std::size_t>(t)]);
+      }
+      for (const auto& l : m_part) out.insert(out.end(), l.begin(), l.end());
+      return;
     }
+#endif
+    scan(0, ncell, out);
   }
 
  private:
@@ -136,6 +161,8 @@ class cell_grid_detector {
   std::vector<std::uint32_t> m_start, m_fill;
   std::vector<slot_index> m_sorted;
   std::vector<std::array<int, 3>> m_stencil;
+  std::vector<std::vector<slot_pair>> m_part;  // per-thread lists of the pair search
+  int m_threads = 1;
 };
 
 /// Policy: linked-cell grid with a Verlet skin.
