@@ -2926,6 +2926,11 @@ struct brute_force {
 /// | `sys.evaluate_forces()`      | forces at the current state, contact states committed       |
 /// | `sys.end_step()`             | time and step counter advance, servo walls update           |
 ///
+/// lithodem::simulation also offers two fused calls with the same results as their parts, in
+/// fewer passes: `sys.kick_drift(hk, hd)` (kick(hk) then drift(hd)) and
+/// `sys.evaluate_forces_and_kick(h)` (evaluate_forces() then kick(h)); velocity Verlet uses
+/// them where present.
+///
 /// An integrator that needs the space's scalar (e.g. to own a Boost.Odeint stepper) may instead
 /// provide `template <class Space> using bind = ...;` naming the bound integrator.
 ///
@@ -3220,8 +3225,14 @@ struct velocity_verlet {
       sys.kick(dt / 2);
       sys.drift(dt);
     }
-    sys.evaluate_forces();
-    sys.kick(dt / 2);
+    // The forces and the second half kick in one pass where the system offers it (the same
+    // result).
+    if constexpr (requires { sys.evaluate_forces_and_kick(dt / 2); }) {
+      sys.evaluate_forces_and_kick(dt / 2);
+    } else {
+      sys.evaluate_forces();
+      sys.kick(dt / 2);
+    }
     sys.end_step();
   }
 };
@@ -4000,6 +4011,15 @@ class simulation {
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
     m_forces_valid = true;
+  }
+  /// evaluate_forces() followed by kick(h): the same operations on each particle in the same
+  /// order, so the same bits. A thread team kicks its particle blocks inside the force pass
+  /// (after their damping), one parallel region fewer per step (velocity Verlet's second
+  /// half-step).
+  void evaluate_forces_and_kick(scalar h) {
+    const bool kicked = compute_forces<true>(m_dt, scalar(0), h);
+    m_forces_valid = true;
+    if (!kicked) kick(h);
   }
   /// Advances time and the step counter, updates servo walls.
   void end_step() {
@@ -5043,31 +5063,53 @@ class simulation {
 
   // Forces and torques of the current state. dt: time over which incremental springs
   // advance (0 for a re-evaluation without motion); offset: wall position offset (trial).
+  // kick_h > 0: a team also kicks its blocks by kick_h after their damping where it can
+  // (returns true then; the caller kicks otherwise).
   template <bool Commit>
-  void compute_forces(scalar dt, scalar offset) {
+  bool compute_forces(scalar dt, scalar offset, scalar kick_h = scalar(0)) {
     if (m_needs_rebuild) rebuild();
     auto& F = m_particles.forces();
     auto& T = m_particles.torques();
-    {
-      vec* const f = F.data();
-      angvel* const t = T.data();
-      const scalar* const m = m_particles.masses().data();
-      const vec g = m_gravity;
-      for_particles([=](int, std::size_t begin, std::size_t end) { init_force_block(f, t, m, g, begin, end); });
-    }
-    for (const auto& l : m_loads) {
-      const slot_index s = m_particles.slot_of(l.id);
-      if (s == npos32) continue;  // particle removed
-      F[s] += l.force;
-      T[s] += l.torque;
-    }
+    vec* const f0 = F.data();
+    angvel* const t0 = T.data();
+    const scalar* const m0 = m_particles.masses().data();
+    const vec g0 = m_gravity;
+    auto apply_loads = [&] {
+      for (const auto& l : m_loads) {
+        const slot_index s = m_particles.slot_of(l.id);
+        if (s == npos32) continue;  // particle removed
+        F[s] += l.force;
+        T[s] += l.torque;
+      }
+    };
     const int nt = m_threads;
+    // A team sets gravity on its own particle blocks inside the force region (one parallel
+    // region fewer per evaluation); one thread does it here.
+    if (!(LITHODEM_HAS_OPENMP && nt > 1)) {
+      init_force_block(f0, t0, m0, g0, 0, m_particles.size());
+      apply_loads();
+    }
     ensure_thread_buffers(nt);
     for (int t = 0; t < nt; ++t) m_acc_t[t].reset();
     const std::size_t nc = m_contacts.size();
     const std::size_t nb = bond_count();
     double wall_power = 0;
     bool walls_done = false;  // the team's pass took the wall contacts
+    // The fused kick needs the damping on the threads' blocks first: a policy that damps a
+    // range of slots, or none this time.
+    constexpr bool ranged_damping = requires(particle_store<Space>& p) {
+      { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+    };
+    bool damping_on = true;
+    if constexpr (requires(const damping_type& d) {
+                    { d.active() } -> std::convertible_to<bool>;
+                  }) {
+      damping_on = m_damping.active();
+    }
+    const bool fuse_kick = Commit && kick_h > 0 && nt > 1 && (ranged_damping || !damping_on);
+    if (fuse_kick) motion_partials();  // one partial per thread (the damping powers)
+    bool kicked = false;
+    scalar damping_power = 0;
     m_team_pass = nt > 1;
     if (nt == 1) {
       const scatter_sink direct{F.data(), T.data()};
@@ -5090,23 +5132,44 @@ class simulation {
         const int t = omp_get_thread_num();
         const std::size_t ut = static_cast<std::size_t>(t);
         const team_range rg = m_ranges[ut];
-        const double t0 = omp_get_wtime();
+        const double w0 = omp_get_wtime();
+        // Gravity on this thread's block, then (after every block is set) the loads.
+        init_force_block(f0, t0, m0, g0, rg.p0, rg.p1);
+#pragma omp barrier
+        if (!m_loads.empty()) {
+#pragma omp single
+          apply_loads();
+        }
         const team_sink cs{F.data(), T.data(), m_records.data(), m_shared.data()};
         contacts_of<Commit>(rg.c0, rg.c1, cs, m_acc_t[t], dt);
         const team_sink bs{F.data(), T.data(), m_records.data() + record_stride * nc, m_shared.data()};
         bond_range<Commit>(rg.b0, rg.b1, bs, m_acc_t[t], dt);
-        const double t1 = omp_get_wtime();
+        const double w1 = omp_get_wtime();
 #pragma omp barrier
-        const double t2 = omp_get_wtime();
+        const double w2 = omp_get_wtime();
         gather_shared(m_shared_off[ut], m_shared_off[ut + 1], F.data(), T.data());
         if constexpr (has_walls) {
           double unused = 0;  // the walls' power is summed from the records
           wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
         }
-        m_busy[static_cast<std::size_t>(t)] = (t1 - t0) + (omp_get_wtime() - t2);
+        if (fuse_kick) {
+          if constexpr (ranged_damping) {
+            if (damping_on) m_motion_part[ut].sum = static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
+          }
+          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(), T.data(),
+                     m_particles.inverse_inertial_masses().data(), m_particles.inverse_inertial_inertias().data(),
+                     m_particles.fixities().data(), kick_h, rg.p0, rg.p1);
+        }
+        m_busy[ut] = (w1 - w0) + (omp_get_wtime() - w2);
       }
       for (int t = team; t < nt; ++t) m_acc_t[t].reset();
       walls_done = true;
+      if (fuse_kick) {
+        kicked = true;
+        if (damping_on) {
+          for (int t = 0; t < team; ++t) damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
+        }
+      }
       sum_wall_records(wall_power);
       update_shares(team);
 #endif
@@ -5125,7 +5188,7 @@ class simulation {
     }
 
     if (!walls_done) wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
-    const scalar damping_power = apply_damping();
+    if (!kicked) damping_power = apply_damping();
     if (acc.bad_overlap != npos32) report_overlap(acc, dt > 0);
     if constexpr (Commit) {
       m_touching = acc.touching;
@@ -5139,6 +5202,7 @@ class simulation {
       }
       if (!acc.breaks.empty()) apply_breaks(acc.breaks);
     }
+    return kicked;
   }
 
   // Power of the prescribed-velocity constraints: they cancel the applied force on fixed
@@ -6327,7 +6391,7 @@ struct parallel_bond {
 /// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
 /// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
 /// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
-/// into its own list and the lists are joined in block order: the pairs come out in the same
+/// (equal numbers of particles) into its own list and the lists are joined in block order: the pairs come out in the same
 /// order as on one thread.
 #ifndef LITHODEM_DETECT_CELL_GRID_HPP
 #define LITHODEM_DETECT_CELL_GRID_HPP
@@ -6460,14 +6524,22 @@ class cell_grid_detector {
 #if LITHODEM_HAS_OPENMP
     if (m_threads > 1 && n >= 4096) {
       m_part.resize(static_cast<std::size_t>(m_threads));
-      for (auto& l : m_part) l.clear();
+      for (auto& l : m_part) l.pairs.clear();
 #pragma omp parallel num_threads(m_threads)
       {
-        // The team may be smaller than asked for: split by the team that runs.
-        const std::int64_t t = omp_get_thread_num(), team = omp_get_num_threads();
-        scan(ncell * t / team, ncell * (t + 1) / team, m_part[static_cast<std::size_t>(t)]);
+        // The team may be smaller than asked for: split by the team that runs. Blocks of
+        // cells holding equal numbers of particles (a settled packing fills only the lower
+        // cells of its domain).
+        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+        const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+        auto first_cell = [&](std::size_t k) -> std::int64_t {
+          if (k >= team) return ncell;
+          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
+                 m_start.begin();
+        };
+        scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
       }
-      for (const auto& l : m_part) out.insert(out.end(), l.begin(), l.end());
+      for (const auto& l : m_part) out.insert(out.end(), l.pairs.begin(), l.pairs.end());
       return;
     }
 #endif
@@ -6479,7 +6551,12 @@ class cell_grid_detector {
   std::vector<std::uint32_t> m_start, m_fill;
   std::vector<slot_index> m_sorted;
   std::vector<std::array<int, 3>> m_stencil;
-  std::vector<std::vector<slot_pair>> m_part;  // per-thread lists of the pair search
+  // Per-thread lists of the pair search, a cache line each: the vectors' end pointers change
+  // at every pair found, and two of them in one line made two threads slower than one.
+  struct alignas(64) thread_list {
+    std::vector<slot_pair> pairs;
+  };
+  std::vector<thread_list> m_part;
   int m_threads = 1;
 };
 

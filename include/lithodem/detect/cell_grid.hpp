@@ -7,7 +7,7 @@
 /// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
 /// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
 /// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
-/// into its own list and the lists are joined in block order: the pairs come out in the same
+/// (equal numbers of particles) into its own list and the lists are joined in block order: the pairs come out in the same
 /// order as on one thread.
 #ifndef LITHODEM_DETECT_CELL_GRID_HPP
 #define LITHODEM_DETECT_CELL_GRID_HPP
@@ -142,14 +142,22 @@ class cell_grid_detector {
 #if LITHODEM_HAS_OPENMP
     if (m_threads > 1 && n >= 4096) {
       m_part.resize(static_cast<std::size_t>(m_threads));
-      for (auto& l : m_part) l.clear();
+      for (auto& l : m_part) l.pairs.clear();
 #pragma omp parallel num_threads(m_threads)
       {
-        // The team may be smaller than asked for: split by the team that runs.
-        const std::int64_t t = omp_get_thread_num(), team = omp_get_num_threads();
-        scan(ncell * t / team, ncell * (t + 1) / team, m_part[static_cast<std::size_t>(t)]);
+        // The team may be smaller than asked for: split by the team that runs. Blocks of
+        // cells holding equal numbers of particles (a settled packing fills only the lower
+        // cells of its domain).
+        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+        const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+        auto first_cell = [&](std::size_t k) -> std::int64_t {
+          if (k >= team) return ncell;
+          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
+                 m_start.begin();
+        };
+        scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
       }
-      for (const auto& l : m_part) out.insert(out.end(), l.begin(), l.end());
+      for (const auto& l : m_part) out.insert(out.end(), l.pairs.begin(), l.pairs.end());
       return;
     }
 #endif
@@ -161,7 +169,12 @@ class cell_grid_detector {
   std::vector<std::uint32_t> m_start, m_fill;
   std::vector<slot_index> m_sorted;
   std::vector<std::array<int, 3>> m_stencil;
-  std::vector<std::vector<slot_pair>> m_part;  // per-thread lists of the pair search
+  // Per-thread lists of the pair search, a cache line each: the vectors' end pointers change
+  // at every pair found, and two of them in one line made two threads slower than one.
+  struct alignas(64) thread_list {
+    std::vector<slot_pair> pairs;
+  };
+  std::vector<thread_list> m_part;
   int m_threads = 1;
 };
 

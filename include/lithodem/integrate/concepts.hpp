@@ -14,6 +14,11 @@
 /// | `sys.evaluate_forces()`      | forces at the current state, contact states committed       |
 /// | `sys.end_step()`             | time and step counter advance, servo walls update           |
 ///
+/// lithodem::simulation also offers two fused calls with the same results as their parts, in
+/// fewer passes: `sys.kick_drift(hk, hd)` (kick(hk) then drift(hd)) and
+/// `sys.evaluate_forces_and_kick(h)` (evaluate_forces() then kick(h)); velocity Verlet uses
+/// them where present.
+///
 /// An integrator that needs the space's scalar (e.g. to own a Boost.Odeint stepper) may instead
 /// provide `template <class Space> using bind = ...;` naming the bound integrator.
 ///

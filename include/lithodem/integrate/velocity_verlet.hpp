@@ -28,8 +28,14 @@ struct velocity_verlet {
       sys.kick(dt / 2);
       sys.drift(dt);
     }
-    sys.evaluate_forces();
-    sys.kick(dt / 2);
+    // The forces and the second half kick in one pass where the system offers it (the same
+    // result).
+    if constexpr (requires { sys.evaluate_forces_and_kick(dt / 2); }) {
+      sys.evaluate_forces_and_kick(dt / 2);
+    } else {
+      sys.evaluate_forces();
+      sys.kick(dt / 2);
+    }
     sys.end_step();
   }
 };
