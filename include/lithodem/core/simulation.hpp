@@ -480,8 +480,9 @@ class simulation {
   }
   /// Number of threads of the force loop and of the per-particle passes (integration,
   /// force initialisation; 1 unless compiled with OpenMP). The trajectory is the same bits
-  /// for any thread count and any split of the work (thread_shares()); with the energy
-  /// ledger on, its sums are per thread and agree between thread counts to rounding.
+  /// for any thread count and any split of the work (thread_shares()) where the compiler
+  /// forms no fused multiply-add (generic x86-64 builds; with -march=native to rounding);
+  /// with the energy ledger on, its sums are per thread and agree to rounding.
   void set_threads(int n) {
 #if LITHODEM_HAS_OPENMP
     if (n < 1) throw invalid_parameter("threads", n, ">= 1");
