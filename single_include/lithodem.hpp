@@ -6392,8 +6392,8 @@ struct parallel_bond {
 /// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
 /// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
 /// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
-/// (equal numbers of particles) into its own list and the lists are joined in block order: the pairs come out in the same
-/// order as on one thread.
+/// (equal numbers of particles) into its own list and the lists are joined in block order:
+/// the pairs come out in the same order as on one thread.
 #ifndef LITHODEM_DETECT_CELL_GRID_HPP
 #define LITHODEM_DETECT_CELL_GRID_HPP
 
