@@ -4343,7 +4343,7 @@ class simulation {
 
   // A team's pair records: per pair the force on j, then the torque terms that apply_pair
   // adds to i and to j, written by whichever thread evaluates the pair and gathered per
-  // particle afterwards (gather_block). T_i -= a is recorded as +(-a): IEEE gives x - a and
+  // particle afterwards (gather_shared). T_i -= a is recorded as +(-a): IEEE gives x - a and
   // x + (-a) the same bits, so the gather only adds.
   static constexpr std::size_t ang_dim = dim == 2 ? 1 : 3;
   static constexpr std::size_t record_stride = dim + 2 * ang_dim;
