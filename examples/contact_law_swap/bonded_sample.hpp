@@ -1,7 +1,8 @@
 // A small dense random packing of discs for the contact_law_swap example, made with what the
 // engine offers: random sequential placement in a box, compaction by four servo-controlled
 // walls with frictionless discs, then release of most of the confining stress (Potyondy &
-// Cundall 2004's "reduce the locked-in stress" step, bond-models.md section 4.2). The proper
+// Cundall 2004's "reduce the locked-in stress" step; docs/reconstructions.md, 'Locked-in
+// stress'). The proper
 // sample-preparation module (multilayer under-compaction) lives elsewhere; this helper only
 // feeds the example.
 #ifndef LITHODEM_EXAMPLES_CONTACT_LAW_SWAP_BONDED_SAMPLE_HPP

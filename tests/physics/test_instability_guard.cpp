@@ -5,8 +5,8 @@
 // - normal mode (k_s = 0): relative normal oscillation, omega^2 = 2 k_n / m. The Gershgorin
 //   estimate of simulation::critical_time_step() is exact for it: dt_c = 2 / omega;
 // - tangential-rotational mode (k_s = k_n, no slip): delta_t = (y_j - y_i) - l (theta_i +
-//   theta_j), omega^2 = k_s (2/m + 2 l^2/I) (shared/reference/bond-models.md section 7.2:
-//   6 k_s/m for discs, 7 k_s/m for spheres; l = r - delta/2 the lever arm). The estimate
+//   theta_j), omega^2 = k_s (2/m + 2 l^2/I) (docs/reconstructions.md, 'Tangential-rotational
+//   mode': 6 k_s/m for discs, 7 k_s/m for spheres; l = r - delta/2 the lever arm). The estimate
 //   bounds it by the Gershgorin row sum of the rank-one contact stiffness, 6.83 k_s/m for
 //   discs: dt 0.937 of the exact one (0.926 for spheres).
 // Velocity Verlet is stable below 2 / omega and unstable above: each mode is run at 0.9 and

@@ -147,7 +147,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
 }
 
 TEST_CASE("parallel bond 2D is elastically identical to the Jiang bond of width 2 R_bar") {
-  // bond-models.md P2: k_n A = k_n^b, k_s A = k_s^b and k_n I = k_n^b B^2 / 12 with B = 2 R_bar
+  // docs/reconstructions.md, 'Bond and contact springs': k_n A = k_n^b, k_s A = k_s^b and
+  // k_n I = k_n^b B^2 / 12 with B = 2 R_bar
   // (relative-rotation convention). Same driven motion -> same bond action.
   auto pp = base_params();
   pp.tensile_strength = pp.shear_strength = 1e12;

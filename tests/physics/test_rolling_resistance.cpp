@@ -1,5 +1,5 @@
 // Rolling resistance of contact::linear_rolling (Jiang, Yu & Harris 2005; equations in
-// shared/reference/bond-models.md section 2.2 and contact/linear.hpp).
+// contact/linear.hpp; the reasoning in docs/reconstructions.md, 'Rolling resistance').
 //
 // 2D: contact width B = beta r_common, r_common = 2 r_i r_j / (r_i + r_j) (2 r for a wall),
 //     rolling stiffness per radian of the rolling angle k_n B^2 / 12, limit M* = F_n B / 6.

@@ -5,7 +5,7 @@
 ///
 /// The envelope lives in the space (F_n, F_s, M) of a bond's normal force (compression
 /// positive), shear force and rolling moment (2D, per unit thickness). Sources and
-/// reconstruction status (shared/reference/bond-models.md section 3.5; docs/contact-laws.md):
+/// reconstruction status (docs/contact-laws.md; the reasoning: docs/reconstructions.md):
 /// - Tension cut-off at F_n = -R_t and compression cut-off at F_n = R_c: Jiang et al. (2015),
 ///   IJRMMS 78, as summarised by the weathering paper (Jiang et al., "DEM investigation of
 ///   weathered rocks using a novel bond contact model", section 3.1 and Fig. 6).
@@ -13,23 +13,25 @@
 ///   with the normal force at first, and then decrease" (Jiang, Sun, Li & Zhu 2012, Mech.
 ///   Mater., abstract). Both are written R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n) / 6
 ///   with one shape function S (N):
-///   * logarithmic (default), bond-models.md 3.5 item 3 [reconstructed]:
+///   * logarithmic (default) [reconstructed, docs/reconstructions.md, 'Envelope shape']:
 ///       S(F_n) = (F_n + R_t) ln[(R_c + R_t) / (F_n + R_t)],
 ///     peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e. At F_n = 0 it gives
 ///     S = R_t ln(1 + R_c/R_t) ~ -R_t ln(R_t/R_c) for R_c >> R_t: the ln(R_t/R_c) dependence
 ///     of the unconfined strength in Eqs. (8)-(10) of the weathering paper.
-///   * parabolic, bond-models.md 3.5 item 3 [reconstructed]:
+///   * parabolic [reconstructed, docs/reconstructions.md, 'Envelope shape']:
 ///       S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n) / (R_c + R_t)^2,  S_max = (R_c + R_t)/e,
 ///     i.e. the same peak value as the logarithmic form (so mu_b and beta_b keep their
 ///     meaning when the shape is swapped), reached at the mid-point (R_c - R_t)/2.
 ///   The rolling strength carries the same 1/6 as the residual rolling limit of the Jiang
 ///   contact (M* = F_n beta_p r_common / 6, contact/linear.hpp), so beta_b is a width ratio
-///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed].
+///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed,
+///   docs/reconstructions.md, 'Rolling strength'].
 /// - Shear-rolling interaction: either separate checks (|F_s| >= R_s or |M| >= R_r) or the
 ///   elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1 which, with a curved S, makes the
-///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract). bond-models.md 3.5
-///   item 4 [reconstructed]. The failure mode on the peak section is tension when the bond
-///   normal force is tensile, otherwise the larger of the two ratios (shear or rolling).
+///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract) [reconstructed,
+///   docs/reconstructions.md, 'Shear-rolling interaction']. The failure mode on the peak
+///   section is tension when the bond normal force is tensile, otherwise the larger of the
+///   two ratios (shear or rolling).
 #ifndef LITHODEM_CONTACT_BOND_ENVELOPE_HPP
 #define LITHODEM_CONTACT_BOND_ENVELOPE_HPP
 
@@ -47,7 +49,8 @@ namespace lithodem::contact {
 /// Shape policies of the peak strength between the tension and compression cut-offs.
 namespace envelope {
 
-/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (bond-models.md 3.5, reconstructed).
+/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (reconstructed; docs/reconstructions.md,
+/// 'Envelope shape').
 struct logarithmic {
   /// Name used in messages and tables.
   static constexpr const char* name = "logarithmic";
@@ -78,7 +81,7 @@ struct logarithmic {
 };
 
 /// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
-/// peak of the logarithmic form (bond-models.md 3.5, reconstructed).
+/// peak of the logarithmic form (reconstructed; docs/reconstructions.md, 'Envelope shape').
 struct parabolic {
   /// Name used in messages and tables.
   static constexpr const char* name = "parabolic";

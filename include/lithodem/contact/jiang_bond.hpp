@@ -9,21 +9,22 @@
 ///                              integrate::velocity_verlet, damping::local>;
 ///
 /// Equations (conventions of contact/pair.hpp; 2D per unit thickness; the reconstruction
-/// status of each item is discussed in docs/contact-laws.md and shared/reference/bond-models.md
-/// sections 3.2-3.9):
+/// status of each item is given in docs/contact-laws.md, the reasoning behind each
+/// reconstructed item in docs/reconstructions.md):
 /// - Particle part: the unbonded Jiang, Yu & Harris (2005) contact, reused from
 ///   contact/linear.hpp with k_n, k_s, friction mu_p, contact width beta_p r_common, rolling
 ///   limit F_n beta_p r_common / 6 and the rolling-angle convention of that header. It carries
 ///   no tension and acts only while the discs overlap.
-/// - Bond part (bond-models.md 3.3-3.4, elastic-bond variant): normal force
-///   F_n^b = k_n^b (d_0 - d) from the stress-free reference distance d_0 stored at
+/// - Bond part (elastic-bond variant; docs/reconstructions.md, 'Jiang bond structure'):
+///   normal force F_n^b = k_n^b (d_0 - d) from the stress-free reference distance d_0 stored at
 ///   installation (absolute, no drift; compression positive), shear force
 ///   F_s^b <- F_s^b - k_s^b v_s dt and rolling moment M^b <- M^b - k_r^b omega_rel dt, both as
 ///   scalars of the co-rotating (n, t) frame. k_n^b = bond_normal_stiffness_ratio k_n,
 ///   k_s^b = bond_shear_stiffness_ratio k_s, bond width B_b = bond_width_ratio r_common and
 ///   k_r^b = k_n^b B_b^2 / 12 per rad of Jiang rolling angle (uniform normal elements over
-///   the width; bond-models.md 3.3), i.e. k_n^b B_b^2/24 per rad of relative rotation with
-///   rolling_angle::jiang and k_n^b B_b^2/12 with rolling_angle::relative_rotation.
+///   the width; docs/reconstructions.md, 'Bond and contact springs'), i.e. k_n^b B_b^2/24
+///   per rad of relative rotation with rolling_angle::jiang and k_n^b B_b^2/12 with
+///   rolling_angle::relative_rotation.
 /// - Strength (bond_envelope.hpp): tension cut-off R_t, compression cut-off R_c and, between
 ///   them, R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n)/6 with the Shape policy S and the
 ///   Interaction policy for shear and rolling. The bond breaks, irreversibly, in the first
@@ -31,8 +32,8 @@
 ///   force and its strain energy 1/2 (F_n^2/k_n^b + F_s^2/k_s^b + M^2/k_r^b) is released.
 /// - Total action on j: particle part + bond part. After breakage only the particle part
 ///   remains (no tension, Coulomb mu_p, rolling limit); the pair never re-bonds.
-/// - Which action enters the envelope (bond-models.md pitfall P8): by default the bond part
-///   alone (envelope_force::bond). The particle part keeps its own residual limits, so in
+/// - Which action enters the envelope (docs/reconstructions.md, 'Which force enters the
+///   envelope'): by default the bond part alone (envelope_force::bond). The particle part keeps its own residual limits, so in
 ///   total-force space the pair's strength is the residual frictional plane plus the bond's
 ///   peak section on top of it ("above the residual planar envelope the peak section is the
 ///   bond's"), and the cut-offs R_t, R_c are properties of the cement that do not depend on

@@ -15,8 +15,8 @@
 ///   scalar along t = z x n, so it rotates with the contact automatically; in 3D the spring
 ///   vector is projected onto the current tangent plane and rescaled every step (LAMMPS
 ///   GRANULAR, rotate_rescale).
-/// - Rolling (linear_rolling only), Jiang, Yu & Harris (2005), reconstructed in
-///   shared/reference/bond-models.md section 2.2: contact width B = beta * r_common with
+/// - Rolling (linear_rolling only), Jiang, Yu & Harris (2005), reconstructed as explained in
+///   docs/reconstructions.md, 'Rolling resistance': contact width B = beta * r_common with
 ///   r_common = 2 r_i r_j / (r_i + r_j); rolling stiffness k_r = k_n B^2 / 12; rolling limit
 ///   M* = F_n B / 6 (2D). In 3D the circular-contact analogues k_r = k_n B^2 / 16 and
 ///   M* = F_n B / 8 are used (I/A and I/(A B/2) of a disc of diameter B).

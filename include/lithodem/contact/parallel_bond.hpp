@@ -4,7 +4,8 @@
 /// contact (contact::linear), in 2D and 3D.
 ///
 /// Equations (Potyondy & Cundall 2004, Int. J. Rock Mech. Min. Sci. 41, section 2.2, as
-/// recalled in shared/reference/bond-models.md section 4.2; conventions of contact/pair.hpp):
+/// reconstructed in docs/reconstructions.md, 'Parallel-bond equations'; conventions of
+/// contact/pair.hpp):
 /// - Section: 2D (thickness t = units::unit_thickness) A = 2 R_bar t, I = (2/3) t R_bar^3;
 ///   3D A = pi R_bar^2, I = pi R_bar^4 / 4, J = pi R_bar^4 / 2.
 /// - Bond springs with normal and shear stiffness per area k_n_bar, k_s_bar (Pa/m).
@@ -16,7 +17,8 @@
 ///   into its twist (along n) and bending parts (P&C Eq. 5 ff.).
 /// - Frame: in 2D F_s and M_b are scalars of the co-rotating (n, t) frame. In 3D the stored
 ///   shear force and bending moment are rotated every step by the rotation that takes the
-///   normal of the previous step to the current one (bond-models.md pitfall P5); the twist
+///   normal of the previous step to the current one (no spurious forces under a rigid
+///   rotation); the twist
 ///   moment is a scalar along n. The spin of the pair about n itself does not rotate them
 ///   (the kinematics handed to a law carry the relative rotation only).
 /// - Maximum stresses at the bond periphery (P&C Eqs. 11-12, moment-contribution factor

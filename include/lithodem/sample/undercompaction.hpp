@@ -7,8 +7,8 @@
 /// final state for the lower layers (under-compaction), because the compaction of the layers
 /// above densifies them further; with a nonlinear under-compaction criterion the final void
 /// ratio profile is nearly uniform. The paper's own algorithm could not be re-checked
-/// (shared/reference/bond-models.md section 5, tagged [R]); lithodem implements the
-/// height-based variant:
+/// (reconstructed; the reasoning is in docs/reconstructions.md, 'Under-compaction');
+/// lithodem implements the height-based variant:
 ///
 ///   y_n = H * (A_1 + ... + A_n) / A_total * (1 + U_n),
 ///   U_n = U_N + (U_1 - U_N) * (1 - x_n)^p,  x_n = (n - 1) / (N - 1),
