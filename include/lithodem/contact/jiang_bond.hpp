@@ -33,13 +33,14 @@
 /// - Total action on j: particle part + bond part. After breakage only the particle part
 ///   remains (no tension, Coulomb mu_p, rolling limit); the pair never re-bonds.
 /// - Which action enters the envelope (docs/reconstructions.md, 'Which force enters the
-///   envelope'): by default the bond part alone (envelope_force::bond). The particle part keeps its own residual limits, so in
-///   total-force space the pair's strength is the residual frictional plane plus the bond's
-///   peak section on top of it ("above the residual planar envelope the peak section is the
-///   bond's"), and the cut-offs R_t, R_c are properties of the cement that do not depend on
-///   the particle stiffness or on an overlap present at installation. envelope_force::total
-///   evaluates the envelope with the total action instead (closer to the glued-rod tests the
-///   envelope was measured on, where only the total force is observable).
+///   envelope'): by default the bond part alone (envelope_force::bond). The particle part keeps
+///   its own residual limits, so in total-force space the pair's strength is the residual
+///   frictional plane plus the bond's peak section on top of it ("above the residual planar
+///   envelope the peak section is the bond's"), and the cut-offs R_t, R_c are properties of the
+///   cement that do not depend on the particle stiffness or on an overlap present at
+///   installation. envelope_force::total evaluates the envelope with the total action instead
+///   (closer to the glued-rod tests the envelope was measured on, where only the total force is
+///   observable).
 #ifndef LITHODEM_CONTACT_JIANG_BOND_HPP
 #define LITHODEM_CONTACT_JIANG_BOND_HPP
 
