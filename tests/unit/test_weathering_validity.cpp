@@ -198,6 +198,61 @@ TEST_CASE("bad coefficient sets and rocks are refused by name") {
       doctest::Contains("density"), invalid_parameter);
 }
 
+TEST_CASE("coefficient sets the bond law could not use are refused, naming the coefficient") {
+  // A negative slope of Eq. (9) inverts the strength ratio (Rt/Rc > 1 from Eq. (14)).
+  auto c = paper::coefficients();
+  c.compressive_k1 = -c.compressive_k1;
+  const std::string k1 = message_of([&] { macro_micro_relations{c}; });
+  CHECK(k1.find("compressive_k1") != std::string::npos);
+  CHECK(k1.find("> 0") != std::string::npos);
+  // A modulus factor in the wrong units (here 1e300) would give kn ~ 1e-293 N/m.
+  c = paper::coefficients();
+  c.modulus_c = 1e300;
+  const std::string ce = message_of([&] { macro_micro_relations{c}; });
+  CHECK(ce.find("modulus_c/d50") != std::string::npos);
+  CHECK(ce.find("7.692307692307693e+302") != std::string::npos);
+  CHECK(ce.find(", 1000000]") != std::string::npos);
+  // The edges of the scale window: the paper's c_E/d50 = 0.461 /m passes, 1e7 /m does not.
+  c = paper::coefficients();
+  c.modulus_c = 1e6 * c.d50 * (1 - 1e-12);
+  CHECK_NOTHROW(macro_micro_relations{c});
+  c.modulus_c = 1e7 * c.d50;
+  CHECK_THROWS_AS(macro_micro_relations{c}, invalid_parameter);
+  c = paper::coefficients();
+  c.tensile_c = 1e12;
+  const std::string ct = message_of([&] { macro_micro_relations{c}; });
+  CHECK(ct.find("tensile_c") != std::string::npos);
+}
+
+TEST_CASE("a chain that asks for Rt >= Rc supports no time and names Eq. (14)") {
+  // sigma_c/sigma_t = c_t (k_0 - k_1 ln rho): with k_0 = 5e-3 the basalt's ratio 6.29 needs
+  // ln rho = (k_0 - 6.29/c_t)/k_1 = 3.4 at t = 0, so Rt/Rc ~ 30.
+  auto c = paper::coefficients();
+  c.compressive_k0 = 5e-3;
+  const weathering_chain chain(paper::macro_laws(), macro_micro_relations(c),
+                               basalt_unweathered());
+  CHECK(chain.supported_range().empty());
+  const std::string m = message_of([&] { (void)chain.micro(0.0); });
+  CHECK(m.find("Eq. (14)") != std::string::npos);
+  CHECK(m.find("must be < 1") != std::string::npos);
+  CHECK(m.find("compressive_k0") != std::string::npos);
+  // The paper's own set keeps Rt < Rc over its whole supported range.
+  const auto paper = paper_chain(basalt_unweathered());
+  for (double t_ka : {0.0, 6.0, 12.0}) {
+    const auto mp = paper.micro(from_ka(t_ka));
+    CHECK(mp.rt < mp.rc);
+  }
+}
+
+TEST_CASE("a subnormal stiffness from Eq. (13) ends the supported range") {
+  // E0 = 1e-310 Pa passes the rock's own checks but gives kn ~ 2e-310 N/m: subnormal.
+  const weathering_chain chain(paper::macro_laws(), macro_micro_relations(paper::coefficients()),
+                               unweathered_rock{172.6e6, 27.46e6, 1e-310});
+  CHECK(chain.supported_range().empty());
+  const std::string m = message_of([&] { (void)chain.micro(0.0); });
+  CHECK(m.find("normal doubles") != std::string::npos);
+}
+
 TEST_CASE("time_range arithmetic") {
   const auto a = time_range::in_ka(0, 12);
   const time_range b{from_ka(5), from_ka(30), true};

@@ -53,6 +53,10 @@ struct macro_micro_coefficients {
   double ratio_min = unset;       ///< lower end of the ks/kn calibration range of Eq. (9) (-), > 0
   double ratio_max = unset;       ///< upper end of the ks/kn calibration range of Eq. (9) (-)
 
+  /// Bounds (1/m) of the scale checks on modulus_c/d50 and 1/(tensile_c d50) in validate().
+  static constexpr double scale_min = 1e-6;
+  static constexpr double scale_max = 1e6;
+
   /// \throws invalid_parameter naming the first coefficient out of range.
   void validate() const {
     const std::string n = "macro_micro_coefficients[" + name + "].";
@@ -68,9 +72,21 @@ struct macro_micro_coefficients {
     check::positive(n + "tensile_c", tensile_c);
     check::finite(n + "compressive_k0", compressive_k0);
     check::finite(n + "compressive_k1", compressive_k1);
-    if (compressive_k1 == 0.0)
+    // Eq. (9): sigma_c/sigma_t = c_t (k_0 - k_1 ln(Rt/Rc)) must grow as the bond's tensile
+    // strength falls against its compressive one (ln(Rt/Rc) more negative); k_1 <= 0 turns
+    // that round and, inverted in Eq. (14), asks for Rt > Rc, which no bond law accepts.
+    if (!(compressive_k1 > 0.0))
       throw invalid_parameter(n + "compressive_k1", compressive_k1,
-                              "!= 0 (Eq. (10) cannot be solved for Rt/Rc)");
+                              "> 0 (Eq. (9): sigma_c/Rt must grow as Rt/Rc falls; k_1 = 0 "
+                              "cannot be solved for Rt/Rc, k_1 < 0 asks for Rt > Rc)");
+    // Scale checks on the two factors that carry units. A 2D disc packing per unit thickness
+    // has E/kn of order 1/m (Eq. (5): E/kn = (c_E/d50) (r - q_E)/(r - p_E)) and sigma_t d50/Rt
+    // of order 1/m (Eq. (7): sigma_t d50/Rt = 1/(c_t d50)); six decades either side of 1/m
+    // catch a factor given in the wrong units (GPa for Pa, m for mm) without judging a fit.
+    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50,
+                     scale_min, scale_max);
+    check::in_closed(n + "1/(tensile_c d50) (sigma_t d50/Rt of Eq. (7), 1/m)",
+                     1.0 / (tensile_c * d50), scale_min, scale_max);
     check::positive(n + "ratio_min", ratio_min);
     check::finite(n + "ratio_max", ratio_max);
     check::less_than(n + "ratio_min", ratio_min, n + "ratio_max", ratio_max);

@@ -281,6 +281,14 @@ class basic_weathering_chain {
       return {"Eq. (3) (E = E0 x the modulus law must be finite and > 0)", false};
     const double kn = m_rel.normal_stiffness(E, r);
     if (!(std::isfinite(kn) && kn > 0)) return {pole_label(), false};
+    // A subnormal stiffness has lost its precision (and ks = r kn with it): the bond law and
+    // the critical-step estimate would run on noise.
+    constexpr double smallest = std::numeric_limits<double>::min();
+    if (kn < smallest || r * kn < smallest)
+      return {"Eq. (13) (kn and ks = (ks/kn) kn must be normal doubles, >= 2.2e-308 N/m; "
+              "check modulus_c of coefficient set '" +
+                  m_rel.coefficients().name + "')",
+              false};
     const double rt = m_rel.bond_tensile_strength(tensile_at(t));
     if (!(std::isfinite(rt) && rt > 0))
       return {"Eq. (11) (Rt from Eqs. (2) and (7) must be finite and > 0)", false};
@@ -290,6 +298,12 @@ class basic_weathering_chain {
           "Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
           "Rc finite and > 0)",
           false};
+    // The Jiang bond law refuses Rt >= Rc (its envelope has no compressive branch then).
+    if (!(rt < rc))
+      return {"Eq. (14) (Rt/Rc from Eqs. (1), (10), (11) must be < 1, as the bond law "
+              "requires; check compressive_k0 and compressive_k1 of coefficient set '" +
+                  m_rel.coefficients().name + "')",
+              false};
     return {};
   }
 
