@@ -30,6 +30,7 @@
 #include <lithodem/core/particle_store.hpp>
 #include <lithodem/io/checkpoint.hpp>
 #include <lithodem/lab/gauges.hpp>
+#include <lithodem/lab/loading_test.hpp>
 #include <lithodem/lab/measurements.hpp>
 #include <lithodem/lab/specimen.hpp>
 #include <lithodem/lab/state_archive.hpp>
@@ -119,44 +120,38 @@ struct tension_state {
   }
 };
 
-/// A direct tension test on a specimen made by make_tension_specimen().
+/// A direct tension test on a specimen made by make_tension_specimen(). The loading loop,
+/// save/resume and the common accessors are those of loading_test.
 template <class Sim>
-class direct_tension {
+class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_state> {
   static_assert(Sim::dim == 2, "direct_tension: 2D samples");
+  using base = loading_test<direct_tension<Sim>, Sim, tension_state>;
+  friend base;
 
  public:
+  /// Archive kind of the saved state, and the name in messages.
+  static constexpr const char* test_name = "direct_tension";
+
   /// Sets the test up: the specimen comes to rest, the grips are fixed and set moving, the
   /// gauges are chosen in the neck and the first record is taken.
   /// \throws invalid_parameter for bad settings, or a neck too short for the gauge bands.
   direct_tension(Sim& sim, const tension_specimen& specimen, const tension_params& params = {})
-      : m_sim(&sim) {
+      : base(sim) {
     params.validate();
-    auto& st = m_state;
+    auto& st = this->m_state;
     st.params = params;
     st.neck_width = specimen.neck_width;
     check::positive("direct_tension: neck width", st.neck_width);
     st.bottom_grip = specimen.bottom_grip;
     st.top_grip = specimen.top_grip;
-    const particle_scales sc = particle_scales::of(sim);
+    const particle_scales sc = this->take_scales();
     st.setup.width = specimen.neck_width;
-    st.setup.mean_diameter = sc.mean_diameter;
-    st.setup.inertial_density = sc.inertial_density;
-    st.setup.mass_scale = static_cast<double>(sim.particles().mass_scale());
     sim.set_time_step_from_critical(params.time_step_safety);
-    const sample::rest_result rest = sample::equilibrate(sim, params.rest);
-    st.setup.at_rest = rest.at_rest;
-    st.setup.rest_steps = rest.steps;
-    st.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+    this->come_to_rest();
     st.setup.length = specimen.free_length;
     st.setup.strain_rate = params.strain_rate;
     st.setup.end_velocity = 0.5 * params.strain_rate * specimen.free_length;
-    st.time0 = sim.time();
-    st.ramp_time = 2 * params.ramp_strain / params.strain_rate;  // strains eps_dot t_r / 2
-    set_grip_speed();
-    sim.set_time_step_from_critical(params.time_step_safety);
-    st.setup.time_step = static_cast<double>(sim.time_step());
-    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
-                                                  farthest_coordinate(sim), "direct_tension");
+    this->start_ramp();
     st.grip_distance0 = grip_distance();
     // Gauges in the neck, centred at mid-height.
     const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi), L = specimen.neck_hi - specimen.neck_lo;
@@ -169,113 +164,45 @@ class direct_tension {
     const double lat = params.lateral_fraction * L;
     st.lateral = side_gauge::select(sim, ym - 0.5 * lat, ym + 0.5 * lat,
                                     std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
-    st.failures = failure_counter::start(sim);
-    st.bonds0 = sim.bond_count();
-    st.setup.loading_steps = 0;
     sim.invalidate();  // velocities of the grips changed by hand
-    record();
-    st.next_record = params.record_strain;
+    this->start_loading();
   }
 
-  /// Continues the test saved by save() at \p path (see uniaxial_compression::resume()).
-  static direct_tension resume(Sim& sim, const std::filesystem::path& path) {
-    tension_state st;
-    load_state(st, "direct_tension", state_path(path));
-    io::load_checkpoint(sim, path);
-    return direct_tension(sim, std::move(st));
-  }
-
-  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
-  void save(const std::filesystem::path& path) {
-    io::save_checkpoint(*m_sim, path);
-    save_state(m_state, "direct_tension", state_path(path));
-  }
-
-  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
-  /// finished. Returns finished().
-  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
-    auto& st = m_state;
-    Sim& sim = *m_sim;
-    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
-      if (sim.time() - st.time0 < st.ramp_time) set_grip_speed();
-      sim.step();
-      ++st.setup.loading_steps;
-      // The grips move at exactly -/+ v(t): the strain follows from the time (cheap, every
-      // step); the record takes the measured one.
-      if (prescribed_strain() >= st.next_record) {
-        record();
-        st.next_record += st.params.record_strain;
-        st.stopped = check_stop(st.records, st.params.stop);
-        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
-          st.records_since_dt = 0;
-          sim.set_time_step_from_critical(st.params.time_step_safety);
-        }
-      }
-    }
-    if (st.stopped != stop_reason::running) {
-      set_grips(0.0, st.bottom_grip);
-      set_grips(0.0, st.top_grip);
-    }
-    return finished();
-  }
-
-  /// True once the stop rule has stopped the test.
-  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
-  /// Why the test stopped.
-  stop_reason stopped() const noexcept { return m_state.stopped; }
   /// Axial strain now: change of the grip distance over the free length between the grips
   /// (the grips are rigid, so all of it stretches the free part) (-).
-  double axial_strain() const { return (grip_distance() - m_state.grip_distance0) / m_state.setup.length; }
-  /// The record so far.
-  const std::vector<test_record>& records() const noexcept { return m_state.records; }
-  /// How the test was set up.
-  const test_setup& setup() const noexcept { return m_state.setup; }
-  /// Bonds intact when loading began.
-  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
-  /// Index in sim.events() of the first breakage during loading.
-  std::size_t first_loading_event() const noexcept { return static_cast<std::size_t>(m_state.failures.events); }
-  /// The gauges.
-  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
-  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
-  /// The full state.
-  const tension_state& state() const noexcept { return m_state; }
-
-  /// Evaluates the record.
-  test_summary summary() const {
-    const auto& st = m_state;
-    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
-                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
-  }
-
-  /// Path of the test-state file that accompanies the checkpoint \p path.
-  static std::filesystem::path state_path(const std::filesystem::path& path) {
-    return std::filesystem::path(path.string() + ".lab");
+  double axial_strain() const {
+    return (grip_distance() - this->m_state.grip_distance0) / this->m_state.setup.length;
   }
 
  private:
-  direct_tension(Sim& sim, tension_state st) : m_sim(&sim), m_state(std::move(st)) {}
+  direct_tension(Sim& sim, tension_state st) : base(sim, std::move(st)) {}
 
-  // Strain the grips have imposed by now: the ramp, then the full speed.
-  double prescribed_strain() const {
-    const auto& st = m_state;
-    const double t = m_sim->time() - st.time0, tr = st.ramp_time;
+  // The grips move at exactly -/+ v(t): the strain that triggers a record follows from the
+  // time (cheap, every step); the record takes the measured one.
+  double loading_strain() const {
+    const auto& st = this->m_state;
+    const double t = this->m_sim->time() - st.time0, tr = st.ramp_time;
     const double travel = t < tr ? 0.5 * t * t / tr : t - 0.5 * tr;  // in full-speed seconds
     return travel * 2 * st.setup.end_velocity / st.setup.length;
   }
 
   // Grip speed: the full speed, scaled down linearly during the ramp.
-  void set_grip_speed() {
-    auto& st = m_state;
-    const double t = m_sim->time() - st.time0;
-    const double f = st.ramp_time > 0 && t < st.ramp_time ? t / st.ramp_time : 1.0;
+  void set_loading_speed() {
+    const auto& st = this->m_state;
+    const double f = this->ramp_fraction();
     set_grips(-f * st.setup.end_velocity, st.bottom_grip);
     set_grips(f * st.setup.end_velocity, st.top_grip);
   }
 
+  void stop_loading() {
+    set_grips(0.0, this->m_state.bottom_grip);
+    set_grips(0.0, this->m_state.top_grip);
+  }
+
   void set_grips(double vy, const std::vector<particle_id>& grip) {
-    auto& p = m_sim->particles();
+    auto& p = this->m_sim->particles();
     for (particle_id id : grip) {
-      const slot_index s = detail::gauge_slot(*m_sim, id, "direct_tension grip");
+      const slot_index s = detail::gauge_slot(*this->m_sim, id, "direct_tension grip");
       p.fixities()[s] = fix_all;
       p.velocities()[s] = typename Sim::vec(0, vy);
       p.omegas()[s] = 0;
@@ -283,39 +210,36 @@ class direct_tension {
   }
 
   double mean_height(const std::vector<particle_id>& grip) const {
-    const auto& x = m_sim->particles().positions();
+    const Sim& sim = *this->m_sim;
+    const auto& x = sim.particles().positions();
     double y = 0;
-    for (particle_id id : grip) y += static_cast<double>(x[detail::gauge_slot(*m_sim, id, "direct_tension grip")][1]);
+    for (particle_id id : grip)
+      y += static_cast<double>(x[detail::gauge_slot(sim, id, "direct_tension grip")][1]);
     return y / static_cast<double>(grip.size());
   }
-  double grip_distance() const { return mean_height(m_state.top_grip) - mean_height(m_state.bottom_grip); }
+  double grip_distance() const {
+    return mean_height(this->m_state.top_grip) - mean_height(this->m_state.bottom_grip);
+  }
 
   // Sum of the y forces the specimen exerts on a grip (the constraint reaction).
   double grip_force(const std::vector<particle_id>& grip) const {
-    const auto& f = m_sim->particles().forces();
+    const Sim& sim = *this->m_sim;
+    const auto& f = sim.particles().forces();
     double fy = 0;
-    for (particle_id id : grip) fy += static_cast<double>(f[detail::gauge_slot(*m_sim, id, "direct_tension grip")][1]);
+    for (particle_id id : grip)
+      fy += static_cast<double>(f[detail::gauge_slot(sim, id, "direct_tension grip")][1]);
     return fy;
   }
 
-  void record() {
-    auto& st = m_state;
-    const Sim& sim = *m_sim;
-    test_record r;
-    r.step = sim.step_count();
-    r.time = sim.time();
+  void measure(test_record& r) const {
+    const auto& st = this->m_state;
+    const Sim& sim = *this->m_sim;
     r.axial_strain = axial_strain();
     r.gauge_strain = st.gauge.extension(sim);
     r.lateral_strain = st.lateral.extension(sim);
     r.stress_bottom = grip_force(st.bottom_grip) / (st.neck_width * units::unit_thickness);
     r.stress_top = -grip_force(st.top_grip) / (st.neck_width * units::unit_thickness);
-    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
-    st.failures.fill(sim, r);
-    st.records.push_back(r);
   }
-
-  Sim* m_sim;
-  tension_state m_state;
 };
 
 }  // namespace lithodem::lab

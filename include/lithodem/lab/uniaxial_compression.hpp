@@ -23,7 +23,8 @@
 /// The axial strain is (H0 - H)/H0 from the platen positions, the stress the mean of the two
 /// platen stresses (wall force over the sample width W, the distance between the lateral
 /// walls before they were removed). save() writes the scene's checkpoint and the test's own
-/// state; resume() continues a saved test, bit-identically to an uninterrupted run.
+/// state; resume() continues a saved test, bit-identically to an uninterrupted run. The
+/// loading loop, save/resume and the accessors both lab tests share are lab/loading_test.hpp.
 #ifndef LITHODEM_LAB_UNIAXIAL_COMPRESSION_HPP
 #define LITHODEM_LAB_UNIAXIAL_COMPRESSION_HPP
 
@@ -32,6 +33,7 @@
 #include <lithodem/core/error.hpp>
 #include <lithodem/io/checkpoint.hpp>
 #include <lithodem/lab/gauges.hpp>
+#include <lithodem/lab/loading_test.hpp>
 #include <lithodem/lab/measurements.hpp>
 #include <lithodem/lab/state_archive.hpp>
 #include <lithodem/sample/consolidation.hpp>
@@ -126,24 +128,31 @@ struct compression_state {
   }
 };
 
-/// A uniaxial compression test on a scene consolidated by sample::consolidate().
+/// A uniaxial compression test on a scene consolidated by sample::consolidate(). The loading
+/// loop, save/resume and the common accessors are those of loading_test.
 template <class Sim>
-class uniaxial_compression {
+class uniaxial_compression
+    : public loading_test<uniaxial_compression<Sim>, Sim, compression_state> {
   static_assert(Sim::dim == 2, "uniaxial_compression: 2D samples");
   static_assert(Sim::has_walls, "uniaxial_compression: the scene needs walls (the platens)");
+  using base = loading_test<uniaxial_compression<Sim>, Sim, compression_state>;
+  friend base;
 
  public:
+  /// Archive kind of the saved state, and the name in messages.
+  static constexpr const char* test_name = "uniaxial_compression";
+
   /// Sets the test up on \p sim, whose walls are those of sample::consolidate() (\p walls):
   /// removes the lateral walls, seats the sample and takes the first record.
   /// \throws invalid_parameter for bad settings or wall indices.
   uniaxial_compression(Sim& sim, const sample::box_walls& walls, const compression_params& params = {})
-      : m_sim(&sim) {
+      : base(sim) {
     params.validate();
     const std::size_t nw = sim.walls().size();
     for (std::size_t k : {walls.bottom, walls.top, walls.left, walls.right})
       if (k >= nw) throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
                                            "< number of walls (" + std::to_string(nw) + ")");
-    auto& st = m_state;
+    auto& st = this->m_state;
     st.params = params;
     st.setup.width = sim.wall(walls.right).point[0] - sim.wall(walls.left).point[0];
     check::positive("uniaxial_compression: sample width", st.setup.width);
@@ -176,10 +185,7 @@ class uniaxial_compression {
     auto shifted = [&](std::size_t k) { return k - (k > hi ? 1 : 0) - (k > lo ? 1 : 0); };
     st.bottom = shifted(walls.bottom);
     st.top = shifted(walls.top);
-    const particle_scales sc = particle_scales::of(sim);
-    st.setup.mean_diameter = sc.mean_diameter;
-    st.setup.inertial_density = sc.inertial_density;
-    st.setup.mass_scale = static_cast<double>(sim.particles().mass_scale());
+    const particle_scales sc = this->take_scales();
     sim.set_time_step_from_critical(params.time_step_safety);
     const double r_min = static_cast<double>(sim.particles().min_radius());
     for (std::size_t k : {st.bottom, st.top}) {
@@ -191,10 +197,7 @@ class uniaxial_compression {
       w.max_speed = params.max_platen_step * r_min / static_cast<double>(sim.time_step());
       w.velocity.setZero();
     }
-    const sample::rest_result rest = sample::equilibrate(sim, params.rest);
-    st.setup.at_rest = rest.at_rest;
-    st.setup.rest_steps = rest.steps;
-    st.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+    this->come_to_rest();
     // Loading: velocity control, each platen at eps_dot H0 / 2.
     st.bottom0 = sim.wall(st.bottom).point[1];
     st.top0 = sim.wall(st.top).point[1];
@@ -203,139 +206,56 @@ class uniaxial_compression {
     st.setup.end_velocity = 0.5 * params.strain_rate * st.setup.length;
     sim.wall(st.bottom).control = boundary::wall_control::velocity;
     sim.wall(st.top).control = boundary::wall_control::velocity;
-    st.time0 = sim.time();
-    // A linear ramp over t_r strains the sample by eps_dot t_r / 2.
-    st.ramp_time = 2 * params.ramp_strain / params.strain_rate;
-    set_platen_speed();
-    sim.set_time_step_from_critical(params.time_step_safety);
-    st.setup.time_step = static_cast<double>(sim.time_step());
-    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
-                                                  farthest_coordinate(sim), "uniaxial_compression");
+    this->start_ramp();
     const double H = st.setup.length, y0 = st.bottom0;
     st.gauge = axial_gauge::select(sim, y0 + 0.5 * (1 - params.gauge_fraction) * H,
                                    y0 + 0.5 * (1 + params.gauge_fraction) * H, sc.max_radius);
     const double lat = params.lateral_fraction * H;
     st.lateral = side_gauge::select(sim, y0 + 0.5 * (H - lat), y0 + 0.5 * (H + lat),
                                     std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
-    st.failures = failure_counter::start(sim);
-    st.bonds0 = sim.bond_count();
-    st.setup.loading_steps = 0;
-    record();
-    st.next_record = params.record_strain;
+    this->start_loading();
   }
 
-  /// Continues the test saved by save() at \p path: loads the scene's checkpoint into \p sim
-  /// (built with the same type, law and damping) and the test's state from <path>.lab.
-  /// \throws io_error (leaving \p sim unchanged) if either file is missing or does not fit.
-  static uniaxial_compression resume(Sim& sim, const std::filesystem::path& path) {
-    compression_state st;
-    load_state(st, "uniaxial_compression", state_path(path));
-    io::load_checkpoint(sim, path);
-    return uniaxial_compression(sim, std::move(st));
-  }
-
-  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
-  /// \throws io_error if a file cannot be written.
-  void save(const std::filesystem::path& path) {
-    io::save_checkpoint(*m_sim, path);
-    save_state(m_state, "uniaxial_compression", state_path(path));
-  }
-
-  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
-  /// finished. Returns finished().
-  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
-    auto& st = m_state;
-    Sim& sim = *m_sim;
-    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
-      if (sim.time() - st.time0 < st.ramp_time) set_platen_speed();
-      sim.step();
-      ++st.setup.loading_steps;
-      if (axial_strain() >= st.next_record) {
-        record();
-        st.next_record += st.params.record_strain;
-        st.stopped = check_stop(st.records, st.params.stop);
-        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
-          st.records_since_dt = 0;
-          sim.set_time_step_from_critical(st.params.time_step_safety);
-        }
-      }
-    }
-    if (st.stopped != stop_reason::running) {
-      sim.wall(st.bottom).velocity.setZero();
-      sim.wall(st.top).velocity.setZero();
-    }
-    return finished();
-  }
-
-  /// True once the stop rule has stopped the test.
-  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
-  /// Why the test stopped (stop_reason::running while it runs).
-  stop_reason stopped() const noexcept { return m_state.stopped; }
   /// Axial strain now, from the platen positions (-), compression positive.
   double axial_strain() const {
-    const auto& st = m_state;
-    const double h = m_sim->wall(st.top).point[1] - m_sim->wall(st.bottom).point[1];
+    const auto& st = this->m_state;
+    const double h = this->m_sim->wall(st.top).point[1] - this->m_sim->wall(st.bottom).point[1];
     return (st.setup.length - h) / st.setup.length;
   }
-  /// The record so far.
-  const std::vector<test_record>& records() const noexcept { return m_state.records; }
-  /// How the test was set up.
-  const test_setup& setup() const noexcept { return m_state.setup; }
-  /// Bonds intact when loading began.
-  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
-  /// Index in sim.events() of the first breakage during loading.
-  std::size_t first_loading_event() const noexcept { return static_cast<std::size_t>(m_state.failures.events); }
   /// Wall indices of the platens.
-  std::size_t bottom_platen() const noexcept { return static_cast<std::size_t>(m_state.bottom); }
-  std::size_t top_platen() const noexcept { return static_cast<std::size_t>(m_state.top); }
-  /// The gauges.
-  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
-  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
-  /// The full state (what save() writes besides the scene).
-  const compression_state& state() const noexcept { return m_state; }
-
-  /// Evaluates the record (E, nu, peak, failures, quasi-static checks).
-  test_summary summary() const {
-    const auto& st = m_state;
-    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
-                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
+  std::size_t bottom_platen() const noexcept {
+    return static_cast<std::size_t>(this->m_state.bottom);
   }
-
-  /// Path of the test-state file that accompanies the checkpoint \p path.
-  static std::filesystem::path state_path(const std::filesystem::path& path) {
-    return std::filesystem::path(path.string() + ".lab");
-  }
+  std::size_t top_platen() const noexcept { return static_cast<std::size_t>(this->m_state.top); }
 
  private:
-  uniaxial_compression(Sim& sim, compression_state st) : m_sim(&sim), m_state(std::move(st)) {}
+  uniaxial_compression(Sim& sim, compression_state st) : base(sim, std::move(st)) {}
 
   // Platen speed: the full speed, scaled down linearly during the ramp.
-  void set_platen_speed() {
-    auto& st = m_state;
-    const double t = m_sim->time() - st.time0;
-    const double f = st.ramp_time > 0 && t < st.ramp_time ? t / st.ramp_time : 1.0;
-    m_sim->wall(st.bottom).velocity = typename Sim::vec(0, f * st.setup.end_velocity);
-    m_sim->wall(st.top).velocity = typename Sim::vec(0, -f * st.setup.end_velocity);
+  void set_loading_speed() {
+    const auto& st = this->m_state;
+    const double f = this->ramp_fraction();
+    this->m_sim->wall(st.bottom).velocity = typename Sim::vec(0, f * st.setup.end_velocity);
+    this->m_sim->wall(st.top).velocity = typename Sim::vec(0, -f * st.setup.end_velocity);
   }
 
-  void record() {
-    auto& st = m_state;
-    const Sim& sim = *m_sim;
-    test_record r;
-    r.step = sim.step_count();
-    r.time = sim.time();
+  // A record is taken at every record_strain of the platen strain.
+  double loading_strain() const { return axial_strain(); }
+
+  void measure(test_record& r) const {
+    const auto& st = this->m_state;
+    const Sim& sim = *this->m_sim;
     r.axial_strain = axial_strain();
     r.gauge_strain = -st.gauge.extension(sim);
     r.lateral_strain = -st.lateral.extension(sim);
     r.stress_bottom = static_cast<double>(sim.wall(st.bottom).stress());
     r.stress_top = static_cast<double>(sim.wall(st.top).stress());
-    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
-    st.failures.fill(sim, r);
-    st.records.push_back(r);
   }
 
-  Sim* m_sim;
-  compression_state m_state;
+  void stop_loading() {
+    this->m_sim->wall(this->m_state.bottom).velocity.setZero();
+    this->m_sim->wall(this->m_state.top).velocity.setZero();
+  }
 };
 
 }  // namespace lithodem::lab

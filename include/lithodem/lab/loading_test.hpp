@@ -1,0 +1,198 @@
+/// \file loading_test.hpp
+/// \brief The loading stage that the lab tests share: the speed ramp, the record every
+/// record_strain, the stop rule, the time-step re-estimate, save/resume and the accessors.
+///
+/// lab::uniaxial_compression and lab::direct_tension derive from loading_test (CRTP) and
+/// supply what differs between them: what they drive (platens, grips), how they measure a
+/// record, and which strain triggers one. Both load a 2D sample at both ends, symmetrically,
+/// at v = eps_dot L0 / 2 each, reached by a linear ramp over the first ramp_strain; a ramp
+/// over t_r strains the sample by eps_dot t_r / 2, so t_r = 2 ramp_strain / eps_dot.
+///
+/// What the derived test provides (it befriends its base, which calls these):
+///
+///     static constexpr const char* test_name;   // archive kind and messages
+///     void set_loading_speed();                 // ends at ramp_fraction() x full speed
+///     double loading_strain() const;            // strain that triggers a record (every step)
+///     void measure(test_record& r) const;       // axial, gauge and lateral strains,
+///                                               // stress_bottom and stress_top
+///     void stop_loading();                      // halts the ends once the test has stopped
+///     Derived(Sim& sim, State st);              // resume(): the test from a saved state
+///
+/// \p State holds at least the fields of compression_state / tension_state that the loop
+/// uses (params, setup, failures, bonds0, time0, ramp_time, next_record, records_since_dt,
+/// stopped, lateral, gauge, records) and visit() for lab/state_archive.hpp.
+#ifndef LITHODEM_LAB_LOADING_TEST_HPP
+#define LITHODEM_LAB_LOADING_TEST_HPP
+
+#include <lithodem/io/checkpoint.hpp>
+#include <lithodem/lab/gauges.hpp>
+#include <lithodem/lab/measurements.hpp>
+#include <lithodem/lab/state_archive.hpp>
+#include <lithodem/sample/equilibrate.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace lithodem::lab {
+
+/// The loading stage of a lab test on scene \p Sim with saved state \p State; \p Derived is
+/// the test (see the file comment for what it supplies).
+template <class Derived, class Sim, class State>
+class loading_test {
+ public:
+  /// The test's state (what save() writes besides the scene).
+  using state_type = State;
+
+  /// Continues the test saved by save() at \p path: loads the scene's checkpoint into \p sim
+  /// (built with the same type, law and damping) and the test's state from <path>.lab.
+  /// \throws io_error (leaving \p sim unchanged) if either file is missing or does not fit.
+  static Derived resume(Sim& sim, const std::filesystem::path& path) {
+    State st;
+    load_state(st, Derived::test_name, state_path(path));
+    io::load_checkpoint(sim, path);
+    return Derived(sim, std::move(st));
+  }
+
+  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
+  /// \throws io_error if a file cannot be written.
+  void save(const std::filesystem::path& path) {
+    io::save_checkpoint(*m_sim, path);
+    save_state(m_state, Derived::test_name, state_path(path));
+  }
+
+  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
+  /// finished. Returns finished().
+  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
+    auto& st = m_state;
+    Sim& sim = *m_sim;
+    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
+      if (sim.time() - st.time0 < st.ramp_time) derived().set_loading_speed();
+      sim.step();
+      ++st.setup.loading_steps;
+      if (derived().loading_strain() >= st.next_record) {
+        record();
+        st.next_record += st.params.record_strain;
+        st.stopped = check_stop(st.records, st.params.stop);
+        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
+          st.records_since_dt = 0;
+          sim.set_time_step_from_critical(st.params.time_step_safety);
+        }
+      }
+    }
+    if (st.stopped != stop_reason::running) derived().stop_loading();
+    return finished();
+  }
+
+  /// True once the stop rule has stopped the test.
+  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
+  /// Why the test stopped (stop_reason::running while it runs).
+  stop_reason stopped() const noexcept { return m_state.stopped; }
+  /// The record so far.
+  const std::vector<test_record>& records() const noexcept { return m_state.records; }
+  /// How the test was set up.
+  const test_setup& setup() const noexcept { return m_state.setup; }
+  /// Bonds intact when loading began.
+  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
+  /// Index in sim.events() of the first breakage during loading.
+  std::size_t first_loading_event() const noexcept {
+    return static_cast<std::size_t>(m_state.failures.events);
+  }
+  /// The gauges.
+  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
+  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
+  /// The full state (what save() writes besides the scene).
+  const State& state() const noexcept { return m_state; }
+
+  /// Evaluates the record (E, nu, peak, failures, quasi-static checks).
+  test_summary summary() const {
+    const auto& st = m_state;
+    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
+                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
+  }
+
+  /// Path of the test-state file that accompanies the checkpoint \p path.
+  static std::filesystem::path state_path(const std::filesystem::path& path) {
+    return std::filesystem::path(path.string() + ".lab");
+  }
+
+ protected:
+  explicit loading_test(Sim& sim) : m_sim(&sim) {}
+  loading_test(Sim& sim, State st) : m_sim(&sim), m_state(std::move(st)) {}
+
+  // Set-up steps, in the order a test calls them.
+
+  // Particle scales of the sample into the setup (before the rest: the mass scale is the
+  // one the sample is loaded with).
+  particle_scales take_scales() {
+    const particle_scales sc = particle_scales::of(*m_sim);
+    m_state.setup.mean_diameter = sc.mean_diameter;
+    m_state.setup.inertial_density = sc.inertial_density;
+    m_state.setup.mass_scale = static_cast<double>(m_sim->particles().mass_scale());
+    return sc;
+  }
+
+  // The released sample comes to rest (sample::equilibrate).
+  void come_to_rest() {
+    const sample::rest_result rest = sample::equilibrate(*m_sim, m_state.params.rest);
+    m_state.setup.at_rest = rest.at_rest;
+    m_state.setup.rest_steps = rest.steps;
+    m_state.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+  }
+
+  // Loading begins now: the ramp starts, the ends get their first speed, the time step is
+  // estimated for the loaded scene and checked against the end speed. setup.end_velocity
+  // must be set.
+  void start_ramp() {
+    auto& st = m_state;
+    st.time0 = m_sim->time();
+    st.ramp_time = 2 * st.params.ramp_strain / st.params.strain_rate;
+    derived().set_loading_speed();
+    m_sim->set_time_step_from_critical(st.params.time_step_safety);
+    st.setup.time_step = static_cast<double>(m_sim->time_step());
+    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
+                                                  farthest_coordinate(*m_sim), Derived::test_name);
+  }
+
+  // The failure baseline and the first record, once the gauges are chosen.
+  void start_loading() {
+    auto& st = m_state;
+    st.failures = failure_counter::start(*m_sim);
+    st.bonds0 = m_sim->bond_count();
+    st.setup.loading_steps = 0;
+    record();
+    st.next_record = st.params.record_strain;
+  }
+
+  // Fraction of the full speed at the current time: linear over the ramp, then 1.
+  double ramp_fraction() const {
+    const double t = m_sim->time() - m_state.time0;
+    return m_state.ramp_time > 0 && t < m_state.ramp_time ? t / m_state.ramp_time : 1.0;
+  }
+
+  Sim* m_sim;
+  State m_state;
+
+ private:
+  Derived& derived() noexcept { return static_cast<Derived&>(*this); }
+  const Derived& derived() const noexcept { return static_cast<const Derived&>(*this); }
+
+  void record() {
+    auto& st = m_state;
+    const Sim& sim = *m_sim;
+    test_record r;
+    r.step = sim.step_count();
+    r.time = sim.time();
+    derived().measure(r);
+    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
+    st.failures.fill(sim, r);
+    st.records.push_back(r);
+  }
+};
+
+}  // namespace lithodem::lab
+
+#endif
