@@ -43,6 +43,7 @@
 #define LITHODEM_CONTACT_JIANG_BOND_HPP
 
 #include <lithodem/contact/bond_envelope.hpp>
+#include <lithodem/contact/bonded_law.hpp>
 #include <lithodem/contact/jiang_bond_simd.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/pair.hpp>
@@ -107,10 +108,11 @@ struct bond_action_2d {
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
 /// \tparam Interaction interaction::elliptical (default) or interaction::separate
 template <class Space, class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
-class jiang_bond_law {
+class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params> {
   static_assert(Space::dim == 2,
                 "contact::jiang_bond is a 2D model (discs, per unit thickness); use "
                 "contact::parallel_bond for a 3D scene");
+  using base = bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params>;
 
  public:
   using space_type = Space;
@@ -127,8 +129,7 @@ class jiang_bond_law {
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
   explicit jiang_bond_law(const params_type& p = {})
-      : m_params(validated(p)), m_contact(contact_params(p)),
-        m_envelope(strength_params(p), "jiang_bond") {
+      : base{validated(p), contact_params(p)}, m_envelope(strength_params(p), "jiang_bond") {
     m_kn_b = static_cast<scalar>(p.bond_normal_stiffness_ratio * p.kn);
     m_ks_b = static_cast<scalar>(p.bond_shear_stiffness_ratio * p.ks);
     m_lambda = static_cast<scalar>(p.bond_width_ratio);
@@ -137,10 +138,7 @@ class jiang_bond_law {
     m_total = p.envelope_input == envelope_force::total;
   }
 
-  /// The parameters as given.
-  const params_type& params() const noexcept { return m_params; }
-  /// The particle-contact law (unbonded Jiang contact).
-  const contact_law_type& contact_law() const noexcept { return m_contact; }
+  // params() and contact_law() (the unbonded Jiang contact): contact/bonded_law.hpp.
   /// The strength envelope.
   const envelope_type& envelope() const noexcept { return m_envelope; }
 
@@ -162,22 +160,8 @@ class jiang_bond_law {
     return m_kr_b_per_r2 * g.radius_common * g.radius_common;
   }
 
-  // ------------------------------------------------------------------ contact_law
-
-  /// Unbonded contact (after breakage, or a pair that was never bonded).
-  contact_result<Space, contact_state> contact(const pair_geometry<Space>& g,
-                                               const pair_kinematics<Space>& k, scalar dt,
-                                               const contact_state& prev) const noexcept {
-    return m_contact.contact(g, k, dt, prev);
-  }
-  /// Stiffness of the particle part (critical time step).
-  pair_stiffness<scalar> stiffness(const pair_geometry<Space>& g) const noexcept {
-    return m_contact.stiffness(g);
-  }
-  /// Elastic energy of the particle part (J).
-  scalar elastic_energy(const pair_geometry<Space>& g, const contact_state& s) const noexcept {
-    return m_contact.elastic_energy(g, s);
-  }
+  // contact_law: contact(), stiffness() and elastic_energy() are the particle part's
+  // (contact/bonded_law.hpp).
 
   // ------------------------------------------------------------------ bonded_law
 
@@ -199,10 +183,7 @@ class jiang_bond_law {
                                                          scalar dt, const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
-    const auto cr = m_contact.contact(g, k, dt, c);
-    r.next_contact = cr.next;
-    r.friction_work = cr.friction_work;
-    r.dashpot_work = cr.dashpot_work;
+    const auto cr = this->contact_part(r, g, k, dt, c);
 
     const vec& n = g.normal;
     const vec t(-n[1], n[0]);
@@ -219,13 +200,8 @@ class jiang_bond_law {
       em += cr.f.moment;
     }
     const failure_mode mode = m_envelope.mode_of(efn, efs, em, g.radius_common);
-    if (mode != failure_mode::none) {
-      r.broken = mode;
-      r.released_energy = strain_energy(fn, nb.shear, nb.moment, kr);
-      r.next_bond = b;
-      r.f = cr.f;  // the bond is gone within this step
-      return r;
-    }
+    if (mode != failure_mode::none)
+      return this->broken_bond(r, cr, b, mode, strain_energy(fn, nb.shear, nb.moment, kr));
     r.next_bond = nb;
     r.f.force = cr.f.force + fn * n + nb.shear * t;
     r.f.moment = cr.f.moment + nb.moment;
@@ -289,8 +265,6 @@ class jiang_bond_law {
     return e;
   }
 
-  params_type m_params;
-  contact_law_type m_contact;
   envelope_type m_envelope;
   scalar m_kn_b = 0, m_ks_b = 0, m_lambda = 0, m_angle_factor = 1;
   scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)

@@ -32,6 +32,7 @@
 #ifndef LITHODEM_CONTACT_PARALLEL_BOND_HPP
 #define LITHODEM_CONTACT_PARALLEL_BOND_HPP
 
+#include <lithodem/contact/bonded_law.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
@@ -129,7 +130,10 @@ struct parallel_bond_stress {
 
 /// The parallel-bond law (Potyondy & Cundall 2004) for a 2D or 3D space.
 template <class Space>
-class parallel_bond_law {
+class parallel_bond_law
+    : public bonded_law_base<basic_linear_law<Space, false>, parallel_bond_params> {
+  using base = bonded_law_base<basic_linear_law<Space, false>, parallel_bond_params>;
+
  public:
   using space_type = Space;
   using scalar = typename Space::scalar;
@@ -153,7 +157,7 @@ class parallel_bond_law {
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
   explicit parallel_bond_law(const params_type& p = {})
-      : m_params(validated(p)), m_contact(contact_params(p)) {
+      : base{validated(p), contact_params(p)} {
     m_knb = static_cast<scalar>(p.bond_normal_stiffness);
     m_ksb = static_cast<scalar>(p.bond_shear_stiffness);
     m_lambda = static_cast<scalar>(p.radius_multiplier);
@@ -163,10 +167,7 @@ class parallel_bond_law {
     m_beta = static_cast<scalar>(p.moment_factor);
   }
 
-  /// The parameters as given.
-  const params_type& params() const noexcept { return m_params; }
-  /// The linear contact law.
-  const contact_law_type& contact_law() const noexcept { return m_contact; }
+  // params() and contact_law() (the linear contact): contact/bonded_law.hpp.
 
   /// Section of the bond between the discs/spheres of geometry g.
   section bond_section(const pair_geometry<Space>& g) const noexcept {
@@ -186,22 +187,8 @@ class parallel_bond_law {
     return s;
   }
 
-  // ------------------------------------------------------------------ contact_law
-
-  /// Unbonded linear contact (after breakage, or a pair never bonded).
-  contact_result<Space, contact_state> contact(const pair_geometry<Space>& g,
-                                               const pair_kinematics<Space>& k, scalar dt,
-                                               const contact_state& prev) const noexcept {
-    return m_contact.contact(g, k, dt, prev);
-  }
-  /// Stiffness of the linear contact (critical time step).
-  pair_stiffness<scalar> stiffness(const pair_geometry<Space>& g) const noexcept {
-    return m_contact.stiffness(g);
-  }
-  /// Elastic energy of the linear contact (J).
-  scalar elastic_energy(const pair_geometry<Space>& g, const contact_state& s) const noexcept {
-    return m_contact.elastic_energy(g, s);
-  }
+  // contact_law: contact(), stiffness() and elastic_energy() are the linear contact's
+  // (contact/bonded_law.hpp).
 
   // ------------------------------------------------------------------ bonded_law
 
@@ -235,10 +222,7 @@ class parallel_bond_law {
                                                          scalar dt, const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
-    const auto cr = m_contact.contact(g, k, dt, c);
-    r.next_contact = cr.next;
-    r.friction_work = cr.friction_work;
-    r.dashpot_work = cr.dashpot_work;
+    const auto cr = this->contact_part(r, g, k, dt, c);
 
     const section s = bond_section(g);
     const vec& n = g.normal;
@@ -274,13 +258,9 @@ class parallel_bond_law {
     const scalar rt = st.tensile / m_sigma_c;
     // A shear strength driven to zero by tension (phi > 0) fails at any shear stress.
     const scalar rs = st.shear_strength > scalar(0) ? st.shear / st.shear_strength : scalar(1);
-    if (rt >= scalar(1) || rs >= scalar(1)) {
-      r.broken = rt >= rs ? failure_mode::tension : failure_mode::shear;
-      r.released_energy = strain_energy(s, a);
-      r.next_bond = b;
-      r.f = cr.f;  // the bond is gone within this step
-      return r;
-    }
+    if (rt >= scalar(1) || rs >= scalar(1))
+      return this->broken_bond(r, cr, b, rt >= rs ? failure_mode::tension : failure_mode::shear,
+                               strain_energy(s, a));
     r.next_bond = nb;
     if constexpr (Space::dim == 2) {
       r.f.force = cr.f.force + a.normal * n + a.shear * vec(-n[1], n[0]);
@@ -354,8 +334,6 @@ class parallel_bond_law {
     return e;
   }
 
-  params_type m_params;
-  contact_law_type m_contact;
   scalar m_knb = 0, m_ksb = 0, m_lambda = 0, m_sigma_c = 0, m_coh = 0, m_tan_phi = 0, m_beta = 0;
 };
 
