@@ -1,7 +1,8 @@
 // Shared parts of the laboratory-test examples (examples/ucs, examples/direct_tension): the
-// command-line options of the law and the sample, preparing or loading the bonded sample,
-// the run loop with its progress line, VTK snapshots and checkpoints, and the outputs
-// (CSV curve, bond-break log, JSON summary, SVG pictures).
+// command-line options of the law, the sample and the loading, preparing or loading the
+// bonded sample, resuming a saved test, the run loop with its progress line, VTK snapshots
+// and checkpoints, the outputs (CSV curve, bond-break log, JSON summary, SVG pictures) and
+// the programs' error exit.
 #ifndef LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 #define LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 
@@ -102,6 +103,33 @@ inline void add_options(CLI::App& app, options& o) {
   app.add_option("--resume", o.resume, "continue the test saved in this checkpoint (same law options)")
       ->check(CLI::ExistingFile);
   app.add_flag("--quiet", o.quiet, "no progress line");
+}
+
+/// Adds the loading options both tests take (\p p: lab::compression_params or
+/// lab::tension_params): strain rate, the stop rule and the record spacing, in the order the
+/// programs list them. \p min_max_strain and \p min_record_strain are the lower ends of the
+/// accepted --max-strain and --record-strain.
+template <class Params>
+void add_loading_options(CLI::App& app, Params& p, double min_max_strain,
+                         double min_record_strain) {
+  app.add_option("--strain-rate", p.strain_rate, "axial strain rate (1/s)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--max-strain", p.stop.max_strain, "stop at this axial strain in any case")
+      ->check(CLI::Range(min_max_strain, 0.5))->capture_default_str();
+  app.add_option("--post-peak", p.stop.post_peak_fraction,
+                 "stop once the stress fell below this fraction of the peak")
+      ->check(CLI::Range(0.01, 0.99))->capture_default_str();
+  app.add_option("--record-strain", p.record_strain, "axial strain between records")
+      ->check(CLI::Range(min_record_strain, 1e-2))->capture_default_str();
+}
+
+/// Adds the window of the E and nu fit (\p p as in add_loading_options()).
+template <class Params>
+void add_fit_options(CLI::App& app, Params& p) {
+  app.add_option("--fit-low", p.fit.low, "lower end of the E and nu fit (fraction of the peak)")
+      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
+  app.add_option("--fit-high", p.fit.high, "upper end of the E and nu fit (fraction of the peak)")
+      ->check(CLI::Range(0.01, 1.0))->capture_default_str();
 }
 
 /// The micro-parameters: the paper's basalt at the weathering time, then the overrides.
@@ -210,6 +238,21 @@ double prepare_or_load(Sim& sim, const options& o) {
     std::cout << "sample saved to " << o.save_sample << '\n';
   }
   return seconds_since(t0);
+}
+
+/// The test of a program: resumed from o.resume, or \p set_up() on the sample prepared (or
+/// loaded) into \p sim, scaled by o.density_scaling. \p prep_s gets the time the sample
+/// took (s; unchanged when resumed).
+template <class Test, class Sim, class SetUp>
+Test resume_or_set_up(Sim& sim, const options& o, double& prep_s, SetUp&& set_up) {
+  if (!o.resume.empty()) {
+    auto t = Test::resume(sim, o.resume);
+    std::cout << "resumed from " << o.resume << " at step " << sim.step_count() << '\n';
+    return t;
+  }
+  prep_s = prepare_or_load(sim, o);
+  if (o.density_scaling != 1.0) sim.set_density_scaling(o.density_scaling);
+  return set_up();
 }
 
 /// Runs a lab test to its end with a progress line, VTK snapshots and checkpoints.
@@ -361,6 +404,36 @@ void write_outputs(const Sim& sim, const Test& test, const options& o, const std
               "failed_bonds.svg vtk/*.pvd\n",
               o.out.c_str());
   std::printf("plot: python3 tools/plot_stress_strain.py %s\n", o.out.c_str());
+}
+
+/// Runs the set-up \p test to its end (run_test()) and writes its outputs (write_outputs()):
+/// VTK snapshots with \p vo (OUT/vtk, continued after a resume), checkpoints, the files and
+/// the printed results, with \p stress_name for the strength. \p t0 is when the program
+/// began, \p prep_s the part of the time since then that the sample took (s).
+template <class Sim, class Test>
+void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_options vo,
+                    const std::string& stress_name, std::chrono::steady_clock::time_point t0,
+                    double prep_s) {
+  vo.resume = !o.resume.empty();
+  io::vtk_series vtk(fs::path(o.out) / "vtk", vo);
+  if (vo.resume) vtk.drop_after(sim.time());
+  const double setup_s = seconds_since(t0) - prep_s;
+  const auto t1 = std::chrono::steady_clock::now();
+  run_test(sim, test, o, o.snapshots > 0 ? &vtk : nullptr, test.state().params.stop.max_strain);
+  const double test_s = seconds_since(t1);
+  write_outputs(sim, test, o, stress_name, prep_s, setup_s, test_s);
+}
+
+/// The body of a program's main() after its options: returns what \p body returns, or 1
+/// after printing "<program>: <message>" for a lithodem::error.
+template <class F>
+int run_program(const char* program, F&& body) {
+  try {
+    return body();
+  } catch (const lithodem::error& e) {
+    std::cerr << program << ": " << e.what() << '\n';
+    return 1;
+  }
 }
 
 }  // namespace lab_example

@@ -32,17 +32,8 @@ int main(int argc, char** argv) {
   CLI::App app{"direct_tension: direct tension test of a dog-bone specimen cut from a bonded rock sample (Jiang bond, "
                "lithodem " + std::string(version_string) + ")"};
   lab_example::add_options(app, o);
-  app.add_option("--strain-rate", tp.strain_rate, "axial strain rate (1/s)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--max-strain", tp.stop.max_strain, "stop at this axial strain in any case")
-      ->check(CLI::Range(1e-6, 0.5))->capture_default_str();
-  app.add_option("--post-peak", tp.stop.post_peak_fraction, "stop once the stress fell below this fraction of the peak")
-      ->check(CLI::Range(0.01, 0.99))->capture_default_str();
-  app.add_option("--record-strain", tp.record_strain, "axial strain between records")
-      ->check(CLI::Range(1e-9, 1e-2))->capture_default_str();
-  app.add_option("--fit-low", tp.fit.low, "lower end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
-  app.add_option("--fit-high", tp.fit.high, "upper end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.01, 1.0))->capture_default_str();
+  lab_example::add_loading_options(app, tp, 1e-6, 1e-9);
+  lab_example::add_fit_options(app, tp);
   app.add_option("--neck-width", shape.neck_width, "width of the narrowed middle / sample width (1: no notch)")
       ->check(CLI::Range(0.05, 1.0))->capture_default_str();
   app.add_option("--neck-length", shape.neck_length, "length of the straight neck / sample height")
@@ -53,7 +44,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 0.45))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return lab_example::run_program("direct_tension", [&] {
     std::filesystem::create_directories(o.out);
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;
@@ -61,14 +52,8 @@ int main(int argc, char** argv) {
       sim.set_threads(o.threads);
       double prep_s = 0;
       const auto t0 = std::chrono::steady_clock::now();
-      auto test = [&] {
-        if (!o.resume.empty()) {
-          auto t = lab::direct_tension<scene>::resume(sim, o.resume);
-          std::cout << "resumed from " << o.resume << " at step " << sim.step_count() << '\n';
-          return t;
-        }
-        prep_s = lab_example::prepare_or_load(sim, o);
-        if (o.density_scaling != 1.0) sim.set_density_scaling(o.density_scaling);
+      using test_type = lab::direct_tension<scene>;
+      auto test = lab_example::resume_or_set_up<test_type>(sim, o, prep_s, [&] {
         const sample::box_walls walls = lab::sample_walls(sim);
         const box<dim2> region = lab::sample_region(sim, walls);
         const lab::tension_specimen spec = lab::make_tension_specimen(sim, region, shape);
@@ -80,27 +65,17 @@ int main(int argc, char** argv) {
         lab::write_specimen_svg(sim, std::filesystem::path(o.out) / "specimen.svg", grips,
                                 "direct tension specimen (grips in blue)");
         std::cout << "direct tension: releasing the specimen\n" << std::flush;
-        return lab::direct_tension<scene>(sim, spec, tp);
-      }();
+        return test_type(sim, spec, tp);
+      });
       const auto& su = test.setup();
       std::cout << "loading at " << su.strain_rate << " /s: grips at " << su.end_velocity << " m/s each, dt = "
                 << su.time_step << " s, " << test.bonds_at_start() << " bonds, neck " << units::to_mm(su.width)
                 << " mm, free length " << units::to_mm(su.length) << " mm"
                 << (su.at_rest ? "" : " (release did not reach rest)") << '\n';
       io::vtk_series_options vo;
-      vo.resume = !o.resume.empty();
       vo.walls = false;
-      io::vtk_series vtk(std::filesystem::path(o.out) / "vtk", vo);
-      if (vo.resume) vtk.drop_after(sim.time());
-      const double setup_s = lab_example::seconds_since(t0) - prep_s;
-      const auto t1 = std::chrono::steady_clock::now();
-      lab_example::run_test(sim, test, o, o.snapshots > 0 ? &vtk : nullptr, test.state().params.stop.max_strain);
-      const double test_s = lab_example::seconds_since(t1);
-      lab_example::write_outputs(sim, test, o, "tensile strength", prep_s, setup_s, test_s);
+      lab_example::run_and_report(sim, test, o, vo, "tensile strength", t0, prep_s);
       return 0;
     });
-  } catch (const lithodem::error& e) {
-    std::cerr << "direct_tension: " << e.what() << '\n';
-    return 1;
-  }
+  });
 }

@@ -35,22 +35,13 @@ int main(int argc, char** argv) {
   CLI::App app{"ucs: uniaxial compression test of a bonded rock sample (Jiang bond, lithodem " +
                std::string(version_string) + ")"};
   lab_example::add_options(app, o);
-  app.add_option("--strain-rate", cp.strain_rate, "axial strain rate (1/s)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--max-strain", cp.stop.max_strain, "stop at this axial strain in any case")
-      ->check(CLI::Range(1e-5, 0.5))->capture_default_str();
-  app.add_option("--post-peak", cp.stop.post_peak_fraction, "stop once the stress fell below this fraction of the peak")
-      ->check(CLI::Range(0.01, 0.99))->capture_default_str();
-  app.add_option("--record-strain", cp.record_strain, "axial strain between records")
-      ->check(CLI::Range(1e-8, 1e-2))->capture_default_str();
+  lab_example::add_loading_options(app, cp, 1e-5, 1e-8);
   app.add_option("--seating-stress", cp.seating_stress, "platen stress while the released sample comes to rest (Pa)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--fit-low", cp.fit.low, "lower end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
-  app.add_option("--fit-high", cp.fit.high, "upper end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.01, 1.0))->capture_default_str();
+  lab_example::add_fit_options(app, cp);
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return lab_example::run_program("ucs", [&] {
     std::filesystem::create_directories(o.out);
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;
@@ -58,35 +49,19 @@ int main(int argc, char** argv) {
       sim.set_threads(o.threads);
       double prep_s = 0;
       const auto t0 = std::chrono::steady_clock::now();
-      auto test = [&] {
-        if (!o.resume.empty()) {
-          auto t = lab::uniaxial_compression<scene>::resume(sim, o.resume);
-          std::cout << "resumed from " << o.resume << " at step " << sim.step_count() << '\n';
-          return t;
-        }
-        prep_s = lab_example::prepare_or_load(sim, o);
-        if (o.density_scaling != 1.0) sim.set_density_scaling(o.density_scaling);
+      using test_type = lab::uniaxial_compression<scene>;
+      auto test = lab_example::resume_or_set_up<test_type>(sim, o, prep_s, [&] {
         std::cout << "uniaxial compression: lateral walls removed, seating the sample\n" << std::flush;
-        return lab::uniaxial_compression<scene>(sim, lab::sample_walls(sim), cp);
-      }();
+        return test_type(sim, lab::sample_walls(sim), cp);
+      });
       const auto& su = test.setup();
       std::cout << "loading at " << su.strain_rate << " /s: platens at " << su.end_velocity << " m/s each, dt = "
                 << su.time_step << " s, " << test.bonds_at_start() << " bonds, sample " << units::to_mm(su.width)
                 << " mm x " << units::to_mm(su.length) << " mm" << (su.at_rest ? "" : " (seating did not reach rest)")
                 << '\n';
-      io::vtk_series_options vo;
-      vo.resume = !o.resume.empty();
-      io::vtk_series vtk(std::filesystem::path(o.out) / "vtk", vo);
-      if (vo.resume) vtk.drop_after(sim.time());
-      const double setup_s = lab_example::seconds_since(t0) - prep_s;
-      const auto t1 = std::chrono::steady_clock::now();
-      lab_example::run_test(sim, test, o, o.snapshots > 0 ? &vtk : nullptr, test.state().params.stop.max_strain);
-      const double test_s = lab_example::seconds_since(t1);
-      lab_example::write_outputs(sim, test, o, "uniaxial compressive strength", prep_s, setup_s, test_s);
+      lab_example::run_and_report(sim, test, o, io::vtk_series_options{},
+                                  "uniaxial compressive strength", t0, prep_s);
       return 0;
     });
-  } catch (const lithodem::error& e) {
-    std::cerr << "ucs: " << e.what() << '\n';
-    return 1;
-  }
+  });
 }
