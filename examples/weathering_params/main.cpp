@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "coefficient_json.hpp"
 #include "lithodem_include.hpp"
 
 namespace lw = lithodem::weathering;
@@ -21,48 +22,13 @@ namespace units = lithodem::units;
 
 namespace {
 
-/// A coefficient set from a JSON object with the same keys as the key = value format.
-lw::macro_micro_coefficients coefficients_from_json(const std::string& text,
-                                                    const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw lithodem::io_error("coefficient file " + path + ": " + e.what());
-  }
-  if (!j.is_object()) throw lithodem::io_error("coefficient file " + path + ": not a JSON object");
-  lw::macro_micro_coefficients c;
-  std::size_t used = 0;
-  if (!j.contains("name") || !j["name"].is_string())
-    throw lithodem::io_error("coefficient file " + path + ": missing string key 'name'");
-  c.name = j["name"].get<std::string>();
-  ++used;
-  for (const auto& [key, member] : lw::coefficient_fields()) {
-    const std::string k(key);
-    if (!j.contains(k) || !j[k].is_number())
-      throw lithodem::io_error("coefficient file " + path + ": missing number '" + k + "'");
-    c.*member = j[k].get<double>();
-    ++used;
-  }
-  if (used != j.size()) {
-    for (const auto& item : j.items()) {
-      bool known = item.key() == "name";
-      for (const auto& field : lw::coefficient_fields()) known = known || item.key() == field.first;
-      if (!known)
-        throw lithodem::io_error("coefficient file " + path + ": unknown key '" + item.key() + "'");
-    }
-  }
-  c.validate();
-  return c;
-}
-
 lw::macro_micro_coefficients load(const std::string& spec) {
   if (spec == "paper") return lw::paper::coefficients();
   std::ifstream in(spec);
   if (!in) throw lithodem::io_error("cannot open coefficient file '" + spec + "'");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '{') return coefficients_from_json(text, spec);
+  if (first != std::string::npos && text[first] == '{') return examples::coefficients_from_json(text, spec);
   return lw::parse_coefficients(text, spec);
 }
 

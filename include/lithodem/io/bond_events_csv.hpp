@@ -14,8 +14,11 @@
 #include <lithodem/core/error.hpp>
 #include <lithodem/core/event_log.hpp>
 
+#include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <limits>
 #include <istream>
 #include <fstream>
 #include <ostream>
@@ -68,7 +71,10 @@ inline contact::failure_mode failure_mode_from_string(const std::string& s) {
 }
 
 /// Reads a log written by write_bond_events_csv.
-/// \throws io_error for a wrong header or a malformed line (the message names the line).
+/// \throws io_error for a wrong header or a malformed line: a field count other than the
+/// header's, a number that is not finite (nan, inf, an exponent out of range), a step or id
+/// that is not a non-negative integer or does not fit its type, an unknown failure mode (the
+/// message names the line and the column).
 template <class Space>
 std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
   std::vector<break_event<Space>> out;
@@ -88,31 +94,57 @@ std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
     if (f.size() != want)
       throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) + ": " +
                      std::to_string(f.size()) + " fields, expected " + std::to_string(want));
-    auto num = [&](const std::string& s) {
+    // Cells are named after their header column in messages.
+    auto column = [&](std::size_t k) {
+      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j", "x", "y", "mode",
+                                               "released_energy"};
+      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j", "x", "y", "z",
+                                               "mode", "released_energy"};
+      return std::string(Space::dim == 2 ? names2[k] : names3[k]);
+    };
+    auto bad = [&](std::size_t k, const std::string& what) {
+      throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) + ": " + column(k) +
+                     " '" + f[k] + "' " + what);
+    };
+    // A finite double: strtod turns an out-of-range exponent into inf and reads "nan".
+    auto num = [&](std::size_t k) {
+      const std::string& s = f[k];
       char* end = nullptr;
       const double v = std::strtod(s.c_str(), &end);
-      if (end == s.c_str() || *end != '\0')
-        throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) +
-                       ": not a number: '" + s + "'");
+      if (end == s.c_str() || *end != '\0') bad(k, "is not a number");
+      if (!std::isfinite(v)) bad(k, "is not a finite number");
       return v;
     };
-    auto integer = [&](const std::string& s) {
-      char* end = nullptr;
-      const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-      if (end == s.c_str() || *end != '\0' || s[0] == '-')
-        throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) +
-                       ": not a non-negative integer: '" + s + "'");
+    // A non-negative integer up to max: digits only (strtoull would skip blanks, accept a sign
+    // and negate, and clamp an overflow to its maximum).
+    auto integer = [&](std::size_t k, unsigned long long max) {
+      const std::string& s = f[k];
+      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+        bad(k, "is not a non-negative integer");
+      errno = 0;
+      const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
+      if (errno == ERANGE || v > max)
+        bad(k, "is out of range (at most " + std::to_string(max) + ")");
       return v;
     };
+    constexpr auto id_max =
+        static_cast<unsigned long long>(std::numeric_limits<particle_id>::max());
     break_event<Space> e;
-    e.step = static_cast<std::uint64_t>(integer(f[0]));
-    e.time = num(f[1]);
-    e.id_i = static_cast<particle_id>(integer(f[2]));
-    e.id_j = static_cast<particle_id>(integer(f[3]));
-    for (int d = 0; d < Space::dim; ++d)
-      e.position[d] = static_cast<typename Space::scalar>(num(f[4 + static_cast<std::size_t>(d)]));
-    e.mode = failure_mode_from_string(f[4 + static_cast<std::size_t>(Space::dim)]);
-    e.released_energy = num(f[5 + static_cast<std::size_t>(Space::dim)]);
+    e.step = static_cast<std::uint64_t>(integer(0, std::numeric_limits<std::uint64_t>::max()));
+    e.time = num(1);
+    e.id_i = static_cast<particle_id>(integer(2, id_max));
+    e.id_j = static_cast<particle_id>(integer(3, id_max));
+    for (int d = 0; d < Space::dim; ++d) {
+      const double x = num(4 + static_cast<std::size_t>(d));
+      e.position[d] = static_cast<typename Space::scalar>(x);
+      if (!std::isfinite(e.position[d]))
+        bad(4 + static_cast<std::size_t>(d), "does not fit the scene's scalar type");
+    }
+    const std::size_t mode = 4 + static_cast<std::size_t>(Space::dim);
+    e.mode = failure_mode_from_string(f[mode]);
+    if (e.mode == contact::failure_mode::none)
+      bad(mode, "is not a failure mode (expected tension, compression, shear or rolling)");
+    e.released_energy = num(5 + static_cast<std::size_t>(Space::dim));
     out.push_back(e);
   }
   return out;

@@ -31,15 +31,21 @@
 /// Entries appear in visit order; each array of a standard-layout type is written bytewise.
 /// Loading checks the header against the scene type (a mismatch names both values), reads
 /// and hashes the whole file, checks every entry's name, kind and element size against the
-/// scene before touching it, and only then replaces the state: a wrong, truncated or
-/// corrupted file throws io_error and leaves the scene unchanged. Saving writes
-/// `<path>.tmp` and renames it, so an interrupted save never destroys the previous checkpoint.
+/// scene before touching it, checks the content (one element per particle in every particle
+/// array, finite values, radii, masses and inverse masses > 0, time step > 0, unique ids,
+/// contact and bond slots and ids in range, header and entries in agreement), and only then
+/// replaces the state: a wrong, truncated or corrupted file throws io_error and leaves the
+/// scene unchanged. Saving writes `<path>.tmp` and renames it, so an interrupted save never
+/// destroys the previous checkpoint.
 #ifndef LITHODEM_IO_CHECKPOINT_HPP
 #define LITHODEM_IO_CHECKPOINT_HPP
 
 #include <lithodem/core/error.hpp>
+#include <lithodem/core/pair_key.hpp>
+#include <lithodem/io/number_format.hpp>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -391,6 +397,200 @@ struct checkpoint_reader {
   }
 };
 
+// Checks what a matching hash cannot: that the content is a state the engine can run (a
+// file re-hashed after an edit, or written by a broken program, passes the hash). Runs after
+// checkpoint_checker accepted the layout and before anything is read into the scene; reads
+// the payloads it needs from the file. Throws io_error naming the entry, the element and the
+// value.
+template <class Sim>
+void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std::ifstream& in,
+                              const std::filesystem::path& path, const checkpoint_info& h) {
+  using scalar = typename Sim::scalar;
+  const std::string pre = "lithodem: checkpoint '" + path.string() + "' is corrupted: ";
+  auto find = [&](std::string_view name) -> const checkpoint_entry* {
+    for (const auto& e : entries)
+      if (e.name == name) return &e;
+    return nullptr;
+  };
+  // The payload of entry `name` as elements of T (empty if the scene has no such entry).
+  auto load = [&]<class T>(std::string_view name, std::vector<T>& v) {
+    v.clear();
+    const checkpoint_entry* e = find(name);
+    if (!e || e->count == 0) return;
+    if (e->element_size % sizeof(T) != 0)
+      throw io_error(pre + "entry '" + e->name + "' has elements of " +
+                     std::to_string(e->element_size) + " bytes");
+    v.resize(static_cast<std::size_t>(e->count * (e->element_size / sizeof(T))));
+    in.seekg(static_cast<std::streamoff>(e->offset));
+    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+    if (!in)
+      throw io_error("lithodem: reading '" + e->name + "' from checkpoint '" + path.string() +
+                     "' failed (was the file changed while loading?): " + checkpoint_errno());
+  };
+  auto count = [&](std::string_view name) -> std::uint64_t {
+    const checkpoint_entry* e = find(name);
+    return e ? e->count : 0;
+  };
+  auto value_text = [](auto x) { return format_number(x); };
+
+  // One element per particle in every particle array, as many as the header announces.
+  const std::uint64_t n = count("position");
+  if (n != h.particles)
+    throw io_error(pre + "its header announces " + std::to_string(h.particles) +
+                   " particles, 'position' holds " + std::to_string(n));
+  for (const char* name : {"velocity", "force", "rotation", "omega", "torque", "radius", "mass",
+                           "inertia", "inv_mass", "inv_inertia", "fixity", "id"}) {
+    if (count(name) != n)
+      throw io_error(pre + "'" + name + "' holds " + std::to_string(count(name)) +
+                     " elements, 'position' " + std::to_string(n) + " (one per particle)");
+  }
+  std::vector<scalar> xs;
+  for (const char* name : {"position", "velocity", "force", "rotation", "omega", "torque"}) {
+    load(name, xs);
+    const std::size_t per = xs.size() / (n ? n : 1);
+    for (std::size_t k = 0; k < xs.size(); ++k)
+      if (!std::isfinite(xs[k]))
+        throw io_error(pre + "'" + name + "' of particle slot " + std::to_string(k / per) +
+                       " is not finite (" + value_text(xs[k]) + ")");
+  }
+  for (const char* name : {"radius", "mass", "inertia", "inv_mass", "inv_inertia"}) {
+    load(name, xs);
+    for (std::size_t k = 0; k < xs.size(); ++k)
+      if (!(std::isfinite(xs[k]) && xs[k] > 0))
+        throw io_error(pre + "'" + name + "' of particle slot " + std::to_string(k) + " is " +
+                       value_text(xs[k]) + ", it must be finite and > 0");
+  }
+  auto scalar_value = [&](const char* name, bool positive) {
+    load(name, xs);
+    for (const scalar x : xs)
+      if (!std::isfinite(x) || (positive && !(x > 0)) || (!positive && x < 0))
+        throw io_error(pre + "'" + name + "' is " + value_text(x) + ", it must be finite and " +
+                       (positive ? "> 0" : ">= 0"));
+  };
+  scalar_value("mass_scale", true);
+  scalar_value("dt", true);
+  scalar_value("safety", true);
+  scalar_value("skin", false);
+  for (const char* name : {"gravity", "domain"}) {
+    load(name, xs);
+    for (const scalar x : xs)
+      if (!std::isfinite(x)) throw io_error(pre + "'" + name + "' is not finite");
+  }
+  // A bool is one byte, 0 or 1; another value is undefined behaviour once loaded.
+  std::vector<std::uint8_t> flag;
+  for (const char* name : {"domain_fixed", "skin_auto", "needs_rebuild", "forces_valid", "track"}) {
+    load(name, flag);
+    for (const std::uint8_t b : flag)
+      if (b > 1)
+        throw io_error(pre + "'" + name + "' is the byte " + std::to_string(b) +
+                       ", a bool must be 0 or 1");
+  }
+  load("needs_rebuild", flag);
+  const bool needs_rebuild = !flag.empty() && flag[0] == 1;
+  if constexpr (Sim::has_walls) {
+    std::vector<typename Sim::wall_type> walls;
+    load("walls", walls);
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+      const auto control = static_cast<unsigned>(walls[k].control);
+      if (control > 1)
+        throw io_error(pre + "wall " + std::to_string(k) + " has control " +
+                       std::to_string(control) + " (0 velocity, 1 servo)");
+      try {
+        walls[k].validate();
+      } catch (const invalid_parameter& e) {
+        throw io_error(pre + "wall " + std::to_string(k) + ": " + e.what());
+      }
+    }
+  }
+  std::vector<double> time;
+  load("time", time);
+  std::vector<std::uint64_t> step;
+  load("step", step);
+  if (time.size() != 1 || std::memcmp(&time[0], &h.time, sizeof(double)) != 0 ||
+      !std::isfinite(time[0]))
+    throw io_error(pre + "its header says time " + value_text(h.time) + ", its 'time' entry " +
+                   (time.empty() ? std::string("is missing") : value_text(time[0])));
+  if (step.size() != 1 || step[0] != h.step)
+    throw io_error(pre + "its header says step " + std::to_string(h.step) + ", its 'step' entry " +
+                   (step.empty() ? std::string("is missing") : std::to_string(step[0])));
+
+  // Ids: unique and below next_id (which sizes the id -> slot map).
+  std::vector<particle_id> ids, next;
+  load("id", ids);
+  load("next_id", next);
+  const std::uint64_t next_id = next.empty() ? 0 : next[0];
+  if (next_id > 1024 * (n + 1))
+    throw io_error(pre + "'next_id' is " + std::to_string(next_id) + " for " + std::to_string(n) +
+                   " particles (at most 1024 x (particles + 1))");
+  std::vector<std::uint32_t> slot_of(static_cast<std::size_t>(next_id), npos32);
+  for (std::size_t s = 0; s < ids.size(); ++s) {
+    if (ids[s] >= next_id)
+      throw io_error(pre + "'id' of particle slot " + std::to_string(s) + " is " +
+                     std::to_string(ids[s]) + ", not below 'next_id' " + std::to_string(next_id));
+    if (slot_of[ids[s]] != npos32)
+      throw io_error(pre + "particle id " + std::to_string(ids[s]) + " appears twice (slots " +
+                     std::to_string(slot_of[ids[s]]) + " and " + std::to_string(s) + ")");
+    slot_of[ids[s]] = static_cast<std::uint32_t>(s);
+  }
+
+  // Pair stores: parallel arrays, keys strictly increasing, slots and ids in range.
+  std::vector<pair_key> keys;
+  std::vector<slot_index> si, sj;
+  auto pairs = [&](const std::string& store, std::uint64_t lo_bound, const char* lo_what) {
+    load(store + ".keys", keys);
+    load(store + ".slot_i", si);
+    load(store + ".slot_j", sj);
+    const std::uint64_t m = keys.size();
+    for (const char* part : {".slot_i", ".slot_j", ".states"}) {
+      const checkpoint_entry* e = find(store + part);
+      if (e && e->count != m)
+        throw io_error(pre + "'" + store + part + "' holds " + std::to_string(e->count) +
+                       " elements, '" + store + ".keys' " + std::to_string(m));
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      const std::string at = "'" + store + "' entry " + std::to_string(c);
+      if (si[c] >= n || sj[c] >= n)
+        throw io_error(pre + at + " names particle slots " + std::to_string(si[c]) + " and " +
+                       std::to_string(sj[c]) + ", the file has " + std::to_string(n) +
+                       " particles");
+      if (keys[c].lo >= lo_bound || keys[c].hi >= next_id)
+        throw io_error(pre + at + " has key (" + std::to_string(keys[c].lo) + ", " +
+                       std::to_string(keys[c].hi) + "), " + lo_what + " below " +
+                       std::to_string(lo_bound) + " and a particle id below " +
+                       std::to_string(next_id) + " expected");
+      if (c > 0 && !(keys[c - 1] < keys[c]))
+        throw io_error(pre + at + " is out of order (keys must be strictly increasing)");
+    }
+    return m;
+  };
+  const std::uint64_t contacts = pairs("contacts", next_id, "a particle id");
+  if constexpr (Sim::has_bonds) {
+    const std::uint64_t bonds = pairs("bonds", next_id, "a particle id");
+    auto links = [&](const char* name, std::uint64_t size, std::uint64_t bound, const char* of) {
+      std::vector<std::uint32_t> v;
+      load(name, v);
+      // Out of step with the stores (empty after install_bonds) only while a rebuild, which
+      // relinks them, is pending.
+      if (v.size() != size && !needs_rebuild)
+        throw io_error(pre + "'" + name + "' holds " + std::to_string(v.size()) +
+                       " elements, expected " + std::to_string(size) +
+                       " (or a pending rebuild)");
+      if (v.size() != size) return;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (v[k] != npos32 && v[k] >= bound)
+          throw io_error(pre + "'" + name + "' entry " + std::to_string(k) + " is " +
+                         std::to_string(v[k]) + ", the file has " + std::to_string(bound) + " " +
+                         of);
+    };
+    links("bond_contact", bonds, contacts, "contacts");
+    links("contact_bond", contacts, bonds, "bonds");
+  }
+  if constexpr (Sim::has_walls) pairs("wall_contacts", count("walls"), "a wall index");
+  if (count("event_counts") != 5)
+    throw io_error(pre + "'event_counts' holds " + std::to_string(count("event_counts")) +
+                   " elements, expected 5 (one per failure mode)");
+}
+
 inline std::ifstream open_checkpoint(const std::filesystem::path& path, std::uint64_t& size) {
   std::error_code ec;
   size = std::filesystem::file_size(path, ec);
@@ -482,7 +682,9 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
 /// the saved scene; its particles, contacts, walls and counters are all replaced.
 /// \throws io_error, leaving \p sim unchanged, if the file is missing, is not a checkpoint,
 /// has another format version or byte order, was written by a scene of another dimension,
-/// scalar, law state or wall setting, is truncated or corrupted.
+/// scalar, law state or wall setting, is truncated or corrupted, or holds a state the engine
+/// cannot run (an index, id or count out of range, a non-finite value, a radius, mass or time
+/// step not > 0; the message names the entry and the element).
 template <class Sim>
 void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   std::uint64_t size = 0;
@@ -539,7 +741,11 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
                    std::to_string(entries.size()) + " entries, this scene " + std::to_string(checker.next) +
                    " (first extra entry: '" + entries[checker.next].name + "')");
 
-  // Pass 3: read.
+  // Pass 3: the content must be a state the engine can run.
+  in.clear();
+  detail::check_checkpoint_content<Sim>(entries, in, path, h);
+
+  // Pass 4: read.
   in.clear();
   detail::checkpoint_reader reader{entries, in, path};
   sim.visit_state(reader);

@@ -666,8 +666,9 @@ struct pvd_entry {
   int part = 0;      ///< part number (data sets of one time with different parts form a multiblock)
 };
 
-/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read or
-/// a DataSet element lacks its timestep or file attribute.
+/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read, a
+/// DataSet element lacks its timestep or file attribute, its timestep is not a finite number
+/// or its part is not an integer.
 inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw io_error("lithodem: cannot open '" + path.string() + "' for reading: " + detail::vtk_errno());
@@ -697,8 +698,17 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     if (!t || !f || !parse_number<double>(*t))
       throw io_error("lithodem: '" + path.string() + "': a DataSet element lacks a numeric timestep or a file");
     e.time = *parse_number<double>(*t);
+    if (!std::isfinite(e.time))
+      throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
+                     "', it must be a finite number (s)");
     e.file = *f;
-    if (const auto part = attr("part")) e.part = parse_number<int>(*part).value_or(0);
+    if (const auto part = attr("part")) {
+      const auto p = parse_number<int>(*part);
+      if (!p)
+        throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has part '" +
+                       *part + "', it must be an integer");
+      e.part = *p;
+    }
     out.push_back(std::move(e));
     pos = end;
   }

@@ -1,0 +1,55 @@
+// The JSON coefficient format of the example programs: an object with the keys of
+// lithodem::weathering::coefficient_fields() plus "name" (the same keys as the library's
+// key = value format, weathering/coefficient_file.hpp). Kept out of the library, which has no
+// JSON dependency; read by weathering_params and by the fuzz harness tests/fuzz.
+#ifndef LITHODEM_EXAMPLES_COEFFICIENT_JSON_HPP
+#define LITHODEM_EXAMPLES_COEFFICIENT_JSON_HPP
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "lithodem_include.hpp"
+
+namespace examples {
+
+/// A coefficient set from a JSON object with the same keys as the key = value format.
+inline lithodem::weathering::macro_micro_coefficients coefficients_from_json(
+    const std::string& text, const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double (1e999)
+    throw lithodem::io_error("coefficient file " + path + ": " + e.what());
+  }
+  if (!j.is_object()) throw lithodem::io_error("coefficient file " + path + ": not a JSON object");
+  lithodem::weathering::macro_micro_coefficients c;
+  std::size_t used = 0;
+  if (!j.contains("name") || !j["name"].is_string())
+    throw lithodem::io_error("coefficient file " + path + ": missing string key 'name'");
+  c.name = j["name"].get<std::string>();
+  ++used;
+  for (const auto& [key, member] : lithodem::weathering::coefficient_fields()) {
+    const std::string k(key);
+    if (!j.contains(k) || !j[k].is_number())
+      throw lithodem::io_error("coefficient file " + path + ": missing number '" + k + "'");
+    c.*member = j[k].get<double>();
+    ++used;
+  }
+  if (used != j.size()) {
+    for (const auto& item : j.items()) {
+      bool known = item.key() == "name";
+      for (const auto& field : lithodem::weathering::coefficient_fields())
+        known = known || item.key() == field.first;
+      if (!known)
+        throw lithodem::io_error("coefficient file " + path + ": unknown key '" + item.key() + "'");
+    }
+  }
+  c.validate();
+  return c;
+}
+
+}  // namespace examples
+
+#endif
