@@ -22,6 +22,8 @@ option(LITHODEM_SYSTEM_INCLUDE
        "Mark lithodem's include directory SYSTEM (no warnings from lithodem in your build)"
        ${_lithodem_system_default})
 option(LITHODEM_OPENMP "Compile lithodem's own programs with OpenMP (parallel force loop)" ON)
+option(LITHODEM_BUILD_FUZZERS
+       "Build the libFuzzer harnesses of lithodem's file readers (Clang only; tests/fuzz)" OFF)
 
 # include/lithodem/version.hpp is what the code and tools/amalgamate see; keep it in step.
 file(STRINGS ${PROJECT_SOURCE_DIR}/include/lithodem/version.hpp _lithodem_version_lines
@@ -133,4 +135,7 @@ endif()
 if(LITHODEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(LITHODEM_BUILD_FUZZERS)
+  include(tests/fuzz/fuzzers.cmake)
 endif()
