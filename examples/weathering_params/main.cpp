@@ -28,7 +28,8 @@ lw::macro_micro_coefficients load(const std::string& spec) {
   if (!in) throw lithodem::io_error("cannot open coefficient file '" + spec + "'");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '{') return examples::coefficients_from_json(text, spec);
+  if (first != std::string::npos && text[first] == '{')
+    return examples::coefficients_from_json(text, spec);
   return lw::parse_coefficients(text, spec);
 }
 

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <unistd.h>
 
 namespace lithodem::fuzz {
@@ -41,12 +42,20 @@ void expect_finite(const T* values, std::size_t n, const std::string& what) {
     if (!std::isfinite(static_cast<double>(values[k]))) finding(what + " holds a non-finite value");
 }
 
-/// A scratch file of this process (readers that take a path read the input from it).
+/// The scratch file of this process, named after \p name on the first call (one per harness):
+/// readers that take a path read the input from it. Removed when the process exits.
 inline const std::filesystem::path& scratch_file(std::string_view name) {
-  static const std::filesystem::path p =
-      std::filesystem::temp_directory_path() /
-      ("lithodem_fuzz_" + std::to_string(::getpid()) + "_" + std::string(name));
-  return p;
+  struct scratch {
+    std::filesystem::path path;
+    ~scratch() {
+      std::error_code ignore;
+      std::filesystem::remove(path, ignore);
+    }
+  };
+  static const scratch file{std::filesystem::temp_directory_path() /
+                            ("lithodem_fuzz_" + std::to_string(::getpid()) + "_" +
+                             std::string(name))};
+  return file.path;
 }
 
 /// Writes the input to \p path (replacing it).
