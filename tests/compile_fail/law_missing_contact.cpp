@@ -1,53 +1,23 @@
 // A user-written contact law that forgets contact(), the function that computes the force.
 // expect: contact law: needs 'contact_result<space_type, contact_state> contact(const pair_geometry<space_type>&, const pair_kinematics<space_type>&, scalar dt, const contact_state& previous) const'
-#include <lithodem/core/simulation.hpp>
+#include "spring_law.hpp"
 
-namespace ld = lithodem;
+using namespace spring_case;
 
-// Linear normal spring without friction or history.
 template <class Space>
-class spring_law {
+class forgetful_law : public spring_parts<Space> {
  public:
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  struct params_type {
-    double kn = 1.0e6;  // N/m
-  };
-  struct contact_state {};
-  explicit spring_law(const params_type& p) : m_params(p) { ld::check::positive("kn", p.kn); }
-  const params_type& params() const { return m_params; }
+  using spring_parts<Space>::spring_parts;
+  using contact_state = spring_state;
 #ifndef LITHODEM_COMPILE_FAIL
-  ld::contact::contact_result<Space, contact_state> contact(
-      const ld::contact::pair_geometry<Space>& g, const ld::contact::pair_kinematics<Space>&,
-      scalar, const contact_state&) const {
-    ld::contact::contact_result<Space, contact_state> r;
-    r.f.force = (g.overlap > 0 ? scalar(m_params.kn) * g.overlap : scalar(0)) * g.normal;
-    r.f.moment = ld::geom::zero_angvel<Space>();
-    return r;
+  typename forgetful_law::result_type contact(const ld::contact::pair_geometry<Space>& g,
+                                              const ld::contact::pair_kinematics<Space>&,
+                                              typename Space::scalar, const contact_state&) const {
+    return this->spring(g);
   }
 #endif
-  ld::contact::pair_stiffness<scalar> stiffness(const ld::contact::pair_geometry<Space>&) const {
-    ld::contact::pair_stiffness<scalar> s;
-    s.normal = scalar(m_params.kn);
-    return s;
-  }
-  scalar elastic_energy(const ld::contact::pair_geometry<Space>& g, const contact_state&) const {
-    return g.overlap > 0 ? scalar(0.5 * m_params.kn) * g.overlap * g.overlap : scalar(0);
-  }
-
- private:
-  params_type m_params;
-};
-
-struct spring {
-  template <class Space>
-  using bind = spring_law<Space>;
 };
 
 int main() {
-  ld::simulation<ld::dim2, ld::detect::brute_force, spring> sim;
-  sim.add_particle({0.0, 0.0}, 1e-3, 2700);
-  sim.add_particle({2.1e-3, 0.0}, 1e-3, 2700, {-1.0, 0.0});
-  sim.set_time_step_from_critical(0.2);
-  sim.run(10);
+  two_discs_collide<ld::simulation<ld::dim2, ld::detect::brute_force, policy<forgetful_law>>>();
 }

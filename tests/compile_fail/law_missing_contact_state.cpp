@@ -1,55 +1,26 @@
 // A user-written contact law whose per-contact state is not called contact_state (the engine
 // looks the type up by that name; a history-free law declares an empty struct).
 // expect: contact law: needs 'using contact_state = ...;' (per-contact state; an empty struct for a history-free law)
-#include <lithodem/core/simulation.hpp>
+#include "spring_law.hpp"
 
-namespace ld = lithodem;
+using namespace spring_case;
 
-// Linear normal spring without friction or history.
 template <class Space>
-class spring_law {
+class misnamed_state_law : public spring_parts<Space> {
  public:
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  struct params_type {
-    double kn = 1.0e6;  // N/m
-  };
-  struct state {};
+  using spring_parts<Space>::spring_parts;
+  using state = spring_state;
 #ifndef LITHODEM_COMPILE_FAIL
   using contact_state = state;
 #endif
-  explicit spring_law(const params_type& p) : m_params(p) { ld::check::positive("kn", p.kn); }
-  const params_type& params() const { return m_params; }
-  ld::contact::contact_result<Space, state> contact(
-      const ld::contact::pair_geometry<Space>& g, const ld::contact::pair_kinematics<Space>&,
-      scalar, const state&) const {
-    ld::contact::contact_result<Space, state> r;
-    r.f.force = (g.overlap > 0 ? scalar(m_params.kn) * g.overlap : scalar(0)) * g.normal;
-    r.f.moment = ld::geom::zero_angvel<Space>();
-    return r;
+  typename misnamed_state_law::result_type contact(const ld::contact::pair_geometry<Space>& g,
+                                                   const ld::contact::pair_kinematics<Space>&,
+                                                   typename Space::scalar, const state&) const {
+    return this->spring(g);
   }
-  ld::contact::pair_stiffness<scalar> stiffness(const ld::contact::pair_geometry<Space>&) const {
-    ld::contact::pair_stiffness<scalar> s;
-    s.normal = scalar(m_params.kn);
-    return s;
-  }
-  scalar elastic_energy(const ld::contact::pair_geometry<Space>& g, const state&) const {
-    return g.overlap > 0 ? scalar(0.5 * m_params.kn) * g.overlap * g.overlap : scalar(0);
-  }
-
- private:
-  params_type m_params;
-};
-
-struct spring {
-  template <class Space>
-  using bind = spring_law<Space>;
 };
 
 int main() {
-  ld::simulation<ld::dim2, ld::detect::brute_force, spring> sim;
-  sim.add_particle({0.0, 0.0}, 1e-3, 2700);
-  sim.add_particle({2.1e-3, 0.0}, 1e-3, 2700, {-1.0, 0.0});
-  sim.set_time_step_from_critical(0.2);
-  sim.run(10);
+  two_discs_collide<
+      ld::simulation<ld::dim2, ld::detect::brute_force, policy<misnamed_state_law>>>();
 }
