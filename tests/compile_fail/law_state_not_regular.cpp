@@ -1,6 +1,6 @@
 // A contact state without a default constructor: the engine must create the state of a new
 // contact (and copy states into checkpoints), so it has to be a regular value type.
-// expect: contact law: 'contact_state' must be default-constructible, copyable and standard-layout (plain scalars and Eigen fixed-size vectors)
+// expect: contact law: 'contact_state' must be default-constructible and trivially copyable, as it is copied bytewise (plain scalars and Eigen fixed-size vectors; no std::vector, std::string or pointer)
 #include "spring_law.hpp"
 
 using namespace spring_case;

@@ -51,11 +51,12 @@ struct pair_kinematics {
   typename Space::angvel omega_rel;  ///< omega_j - omega_i (rad/s)
 };
 
-/// Force and pure moment of one pair, acting on j (i receives the opposite).
+/// Force and pure moment of one pair, acting on j (i receives the opposite). Both start at
+/// zero, so a law that sets only the force applies no moment.
 template <class Space>
 struct pair_force {
-  typename Space::vec force;     ///< force on j, global frame (N)
-  typename Space::angvel moment; ///< pure moment on j (N m)
+  typename Space::vec force = Space::vec::Zero();                ///< force on j, global frame (N)
+  typename Space::angvel moment = geom::zero_angvel<Space>();  ///< pure moment on j (N m)
 };
 
 /// Result of one unbonded contact evaluation: force, next state and dissipated energy.

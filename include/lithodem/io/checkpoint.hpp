@@ -37,6 +37,7 @@
 #ifndef LITHODEM_IO_CHECKPOINT_HPP
 #define LITHODEM_IO_CHECKPOINT_HPP
 
+#include <lithodem/core/bytewise.hpp>
 #include <lithodem/core/error.hpp>
 
 #include <cerrno>
@@ -82,11 +83,10 @@ inline constexpr std::uint32_t checkpoint_byte_order_mark = 0x01020304u;
 // Names longer than this are corruption, not a state entry.
 inline constexpr std::uint32_t checkpoint_max_name = 4096;
 
-// Every state entry is written bytewise: it must be a standard-layout type (scalars, Eigen
-// fixed-size vectors and quaternions, plain structs of those).
+// Every state entry is written bytewise: it must be lithodem::bytewise_copyable (scalars,
+// Eigen fixed-size vectors and quaternions, plain structs of those).
 template <class T>
-inline constexpr bool checkpoint_bytewise = std::is_standard_layout_v<T> && !std::is_pointer_v<T> &&
-                                            !std::is_reference_v<T>;
+inline constexpr bool checkpoint_bytewise = bytewise_copyable<T>;
 
 // FNV-1a over 64-bit little words (8x faster than bytewise FNV on large arrays), fed in
 // chunks of any size: the result depends only on the byte sequence.
@@ -169,12 +169,13 @@ struct checkpoint_writer {
   template <class T>
   void array(const char* name, std::vector<T>& v) {
     static_assert(checkpoint_bytewise<T>,
-                  "checkpoint: every state array must hold a standard-layout type");
+                  "checkpoint: every state array must hold a trivially copyable type");
     entry(name, 1, sizeof(T), v.size(), v.data());
   }
   template <class T>
   void value(const char* name, T& v) {
-    static_assert(checkpoint_bytewise<T>, "checkpoint: every state value must be a standard-layout type");
+    static_assert(checkpoint_bytewise<T>,
+                  "checkpoint: every state value must be a trivially copyable type");
     entry(name, 0, sizeof(T), 1, &v);
   }
   void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count, const void* data) {

@@ -15,10 +15,12 @@
 ///     trailer char[8] "LITHOEND", u64 FNV-1a hash of every byte before the trailer
 ///
 /// A state object exposes `template <class V> void visit(V& v)` calling `v.value(name, x)` and
-/// `v.array(name, std::vector<T>&)` for trivially copyable T, in a fixed order.
+/// `v.array(name, std::vector<T>&)` for trivially copyable T (lithodem::bytewise_copyable),
+/// in a fixed order.
 #ifndef LITHODEM_LAB_STATE_ARCHIVE_HPP
 #define LITHODEM_LAB_STATE_ARCHIVE_HPP
 
+#include <lithodem/core/bytewise.hpp>
 #include <lithodem/core/error.hpp>
 
 #include <cstdint>
@@ -64,7 +66,7 @@ struct archive_writer {
   }
   template <class T>
   void value(const std::string& name, const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>, "state_archive: values must be trivially copyable");
+    static_assert(bytewise_copyable<T>, "state_archive: values must be trivially copyable");
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(std::uint64_t{1});
@@ -72,7 +74,7 @@ struct archive_writer {
   }
   template <class T>
   void array(const std::string& name, const std::vector<T>& v) {
-    static_assert(std::is_trivially_copyable_v<T>, "state_archive: arrays must hold trivially copyable types");
+    static_assert(bytewise_copyable<T>, "state_archive: arrays must hold trivially copyable types");
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(static_cast<std::uint64_t>(v.size()));
