@@ -87,7 +87,9 @@ inline packing make_packing(const sample_settings& st) {
   for (double r : radii) {
     bool placed = false;
     for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {
-      const vec c(r + (w - 2 * r) * ux(rng), r + (h - 2 * r) * ux(rng));
+      const double uy = ux(rng);  // y before x: one draw per statement, any compiler
+      const double uxx = ux(rng);
+      const vec c(r + (w - 2 * r) * uxx, r + (h - 2 * r) * uy);
       placed = std::none_of(centres.begin(), centres.end(), [&](const vec& o) {
         const std::size_t k = static_cast<std::size_t>(&o - centres.data());
         return (o - c).norm() < r + radii[k];

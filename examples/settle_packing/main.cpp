@@ -174,8 +174,10 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < cfg.particles; ++k) {
       const double r = r_min + (r_max - r_min) * uniform(rng);
       const double room = 0.5 * cell - r;  // the disc stays inside its cell
-      const vec x((static_cast<double>(k % nx) + 0.5) * cell + room * (2 * uniform(rng) - 1),
-                  (static_cast<double>(k / nx) + 0.5) * cell + room * (2 * uniform(rng) - 1));
+      const double uy = uniform(rng);  // y before x: one draw per statement, any compiler
+      const double ux = uniform(rng);
+      const vec x((static_cast<double>(k % nx) + 0.5) * cell + room * (2 * ux - 1),
+                  (static_cast<double>(k / nx) + 0.5) * cell + room * (2 * uy - 1));
       const auto id = sim.add_particle(x, r, cfg.density);
       mass += sim.particles().masses()[sim.particles().slot_of(id)];
     }

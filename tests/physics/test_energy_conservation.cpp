@@ -101,8 +101,11 @@ lattice_result vibrate_lattice(double ks, double v_amp, double safety) {
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       const vec x(radius - d0 + i * pitch, radius - d0 + j * pitch);
-      sim.add_particle(x, radius, density, vec(v_amp * u(rng), v_amp * u(rng)),
-                       v_amp / radius * u(rng));
+      // One draw per statement (omega, vy, vx), the same on any compiler.
+      const double uw = u(rng);
+      const double uy = u(rng);
+      const double ux = u(rng);
+      sim.add_particle(x, radius, density, vec(v_amp * ux, v_amp * uy), v_amp / radius * uw);
     }
   }
   sim.set_time_step_from_critical(safety);
@@ -249,7 +252,11 @@ TEST_CASE("energy ledger closes with friction, dashpots, rolling, local damping,
       for (int j = 0; j < 4; ++j) {
         const vec x(0.0125 + i * 0.025 + 0.001 * u(rng), 0.012 + j * 0.025);
         const double ri = radius * (1 + 0.1 * u(rng));
-        sim.add_particle(x, ri, density, vec(0.2 * u(rng), 0.2 * u(rng)), 10 * u(rng));
+        // One draw per statement (omega, vy, vx), the same on any compiler.
+        const double uw = u(rng);
+        const double uy = u(rng);
+        const double ux = u(rng);
+        sim.add_particle(x, ri, density, vec(0.2 * ux, 0.2 * uy), 10 * uw);
       }
     }
     sim.set_gravity(vec(0, -9.81));

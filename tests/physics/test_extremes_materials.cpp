@@ -114,7 +114,11 @@ TEST_CASE("size ratio 100: detection agrees with brute force on a bimodal packin
   std::vector<std::pair<vec, double>> discs;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) discs.push_back({vec((2 * i + 1) * big * 1.001, (2 * j + 1) * big * 1.001), big});
-  for (int k = 0; k < 600; ++k) discs.push_back({vec(u(gen), u(gen)), small});
+  for (int k = 0; k < 600; ++k) {
+    const double y = u(gen);  // y before x: one draw per statement, the same on any compiler
+    const double x = u(gen);
+    discs.push_back({vec(x, y), small});
+  }
   auto pairs_of = [&](auto tag, double skin) {
     using detector = decltype(tag);
     simulation<dim2, detector, contact::linear> s;

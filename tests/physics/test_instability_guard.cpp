@@ -246,9 +246,16 @@ TEST_CASE("a dense packing: the estimate is a lower bound, twice it is caught by
     const int n = 12;
     const double pitch = 2e-3, side = n * pitch;
     for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j)
-        s.add_particle(vec((i + 0.5) * pitch + 1e-4 * u(gen), (j + 0.5) * pitch + 1e-4 * u(gen)),
-                       1.02e-3 + 5e-5 * u(gen), 2650, vec(0.05 * u(gen), 0.05 * u(gen)));
+      for (int j = 0; j < n; ++j) {
+        // One draw per statement (vy, vx, radius, y, x), the same on any compiler.
+        const double vy = u(gen);
+        const double vx = u(gen);
+        const double ur = u(gen);
+        const double uy = u(gen);
+        const double ux = u(gen);
+        s.add_particle(vec((i + 0.5) * pitch + 1e-4 * ux, (j + 0.5) * pitch + 1e-4 * uy),
+                       1.02e-3 + 5e-5 * ur, 2650, vec(0.05 * vx, 0.05 * vy));
+      }
     s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(0, 1)));
     s.add_wall(boundary::wall<dim2>::plane(vec(0, side), vec(0, -1)));
     s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(1, 0)));

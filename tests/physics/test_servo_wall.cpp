@@ -44,8 +44,10 @@ box_walls build(scene& s, double target, double area, std::uint32_t seed) {
     for (int ix = 0; ix < per_row; ++ix) {
       const double r = rr(gen);
       const double slack = 0.5 * pitch - r;
-      s.add_particle(vec((ix + 0.5) * pitch + slack * u(gen), (iy + 0.5) * pitch + slack * u(gen)),
-                     r, 2650);
+      const double uy = u(gen);  // y before x: one draw per statement, the same on any compiler
+      const double ux = u(gen);
+      s.add_particle(vec((ix + 0.5) * pitch + slack * ux, (iy + 0.5) * pitch + slack * uy), r,
+                     2650);
     }
   const double height = per_row * pitch + 1e-3;
   box_walls w{};

@@ -60,8 +60,12 @@ int build_lattice(Scene& s, const lattice_spec& spec) {
   const double y0 = spec.walls_y ? r - d0 : 0.0;
   for (int i = 0; i < spec.nx; ++i) {
     for (int j = 0; j < spec.ny; ++j) {
-      s.add_particle(vec(r - d0 + i * pitch, y0 + j * pitch), r, spec.density,
-                     vec(v * u(gen), v * u(gen)), spec.rotation ? v / r * u(gen) : 0.0);
+      // One draw per statement (omega, vy, vx), the same on any compiler.
+      const double w = spec.rotation ? v / r * u(gen) : 0.0;
+      const double uy = u(gen);
+      const double ux = u(gen);
+      s.add_particle(vec(r - d0 + i * pitch, y0 + j * pitch), r, spec.density, vec(v * ux, v * uy),
+                     w);
       if (!spec.rotation) s.particles().fixities().back() = fix_rotation;
     }
   }

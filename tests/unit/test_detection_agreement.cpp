@@ -130,7 +130,10 @@ TEST_CASE("cell_grid handles a flat domain and particles outside the domain") {
   particle_store<dim2> p;
   std::mt19937 gen(5);
   std::uniform_real_distribution<double> u(0.0, 0.2), rr(1e-3, 4e-3);
-  for (int k = 0; k < 300; ++k) p.add({u(gen), 0.05}, rr(gen), 1, 1, {0, 0}, 0.0);
+  for (int k = 0; k < 300; ++k) {
+    const double r = rr(gen);  // the radius before x: one draw per statement, any compiler
+    p.add({u(gen), 0.05}, r, 1, 1, {0, 0}, 0.0);
+  }
   // Two touching particles absurdly far outside any domain (a user error the engine rejects
   // before detection; the detector itself must still not overflow its cell index).
   p.add({1e20, 0.05}, 1e-3, 1, 1, {0, 0}, 0.0);

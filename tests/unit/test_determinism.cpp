@@ -54,7 +54,9 @@ scene make_scene(bool shuffled = false) {
   for (int iy = 0; iy < per_row; ++iy)
     for (int ix = 0; ix < per_row; ++ix) {
       const double r = rr(gen);
-      const vec v(0.3 * u(gen), 0.3 * u(gen));
+      const double vy = u(gen);  // vy before vx: one draw per statement, the same on any compiler
+      const double vx = u(gen);
+      const vec v(0.3 * vx, 0.3 * vy);
       discs.push_back({vec((ix + 0.5) * pitch, (iy + 0.5) * pitch), r, v, 100.0 * u(gen)});
     }
   if (shuffled) std::shuffle(discs.begin(), discs.end(), std::mt19937(7));
@@ -223,7 +225,11 @@ bonded_snapshot run_bonded(int threads, int steps) {
   REQUIRE(s.install_bonds(0.0) > std::size_t(2 * nx * ny));
   std::mt19937 gen(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (auto& v : s.particles().velocities()) v = vec(1.5 * u(gen), 1.5 * u(gen));
+  for (auto& v : s.particles().velocities()) {
+    const double vy = u(gen);  // vy before vx: one draw per statement, the same on any compiler
+    const double vx = u(gen);
+    v = vec(1.5 * vx, 1.5 * vy);
+  }
   s.set_threads(threads);
   s.set_time_step_from_critical(0.5);
   s.run(static_cast<std::uint64_t>(steps));

@@ -105,8 +105,13 @@ void build2(scene2& sim) {
   const double cell = 2.9e-3, width = 12 * cell, height = 11 * cell;
   for (int k = 0; k < 120; ++k) {
     const int ix = k % 12, iy = k / 12;
-    sim.add_particle(dim2::vec((ix + 0.5) * cell, (iy + 0.5) * cell + 0.5e-3), radius(rng), 2600.0,
-                     dim2::vec(jitter(rng), jitter(rng)), 50.0 * jitter(rng));
+    // One draw per statement (omega, vy, vx, radius), the same on any compiler.
+    const double w = jitter(rng);
+    const double vy = jitter(rng);
+    const double vx = jitter(rng);
+    const double r = radius(rng);
+    sim.add_particle(dim2::vec((ix + 0.5) * cell, (iy + 0.5) * cell + 0.5e-3), r, 2600.0,
+                     dim2::vec(vx, vy), 50.0 * w);
   }
   using wall = boundary::wall<dim2>;
   sim.add_wall(wall::plane({0, 0}, {0, 1}));
@@ -144,9 +149,14 @@ void build3(scene3& sim) {
   const double cell = 1.97e-3;
   for (int k = 0; k < 96; ++k) {
     const int ix = k % 4, iy = (k / 4) % 4, iz = k / 16;
-    sim.add_particle(dim3::vec((ix + 0.5) * cell, (iy + 0.5) * cell, (iz + 0.5) * cell), radius(rng), 2600.0,
-                     dim3::vec(jitter(rng), jitter(rng), jitter(rng)),
-                     dim3::vec(300 * jitter(rng), 300 * jitter(rng), 300 * jitter(rng)));
+    // One draw per statement (omega z, y, x, then v z, y, x, then the radius), the same on any
+    // compiler.
+    dim3::vec w, v;
+    for (int d = 2; d >= 0; --d) w[d] = 300 * jitter(rng);
+    for (int d = 2; d >= 0; --d) v[d] = jitter(rng);
+    const double r = radius(rng);
+    sim.add_particle(dim3::vec((ix + 0.5) * cell, (iy + 0.5) * cell, (iz + 0.5) * cell), r, 2600.0,
+                     v, w);
   }
   using wall = boundary::wall<dim3>;
   const double w = 4 * cell;

@@ -148,8 +148,15 @@ TEST_CASE("a scene written as a packing file and read into a new scene has the s
   scene a;
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(0, 1);
-  for (int k = 0; k < 50; ++k)
-    a.add_particle({u(rng), u(rng)}, 1e-3 * (0.5 + u(rng)), 2500.0, {u(rng) - 0.5, u(rng) - 0.5}, u(rng) * 10);
+  for (int k = 0; k < 50; ++k) {
+    // Drawn omega, velocity, radius, position (a braced list left to right): one order on any
+    // compiler.
+    const double w = u(rng) * 10;
+    const dim2::vec v{u(rng) - 0.5, u(rng) - 0.5};
+    const double r = 1e-3 * (0.5 + u(rng));
+    const dim2::vec x{u(rng), u(rng)};
+    a.add_particle(x, r, 2500.0, v, w);
+  }
   const fs::path f = out_dir() / "scene.txt";
   io::write_packing(a, f);
   scene b;

@@ -56,7 +56,9 @@ scene make_scene(bool shuffled, int threads, bool vectorised) {
   for (int iy = 0; iy < per_row; ++iy)
     for (int ix = 0; ix < per_row; ++ix) {
       const double r = iy % 2 == 0 ? 1.0e-3 : rr(gen);
-      discs.push_back({vec((ix + 0.5) * pitch, (iy + 0.5) * pitch), r, vec(0.3 * u(gen), 0.3 * u(gen)),
+      const double vy = u(gen);  // vy before vx: one draw per statement, the same on any compiler
+      const double vx = u(gen);
+      discs.push_back({vec((ix + 0.5) * pitch, (iy + 0.5) * pitch), r, vec(0.3 * vx, 0.3 * vy),
                        400.0 * u(gen)});
     }
   if (shuffled) std::shuffle(discs.begin(), discs.end(), std::mt19937(3));
@@ -274,7 +276,11 @@ struct bonded_run {
     REQUIRE(s.install_bonds(0.0) > std::size_t(2 * 40 * 20));
     std::mt19937 gen(5);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (auto& vv : s.particles().velocities()) vv = vec(1.2 * u(gen), 1.2 * u(gen));
+    for (auto& vv : s.particles().velocities()) {
+      const double vy = u(gen);  // vy before vx: one draw per statement, the same on any compiler
+      const double vx = u(gen);
+      vv = vec(1.2 * vx, 1.2 * vy);
+    }
     for (auto& ww : s.particles().omegas()) ww = 400.0 * u(gen);
     s.set_vectorised(vectorised);
     s.set_threads(threads);

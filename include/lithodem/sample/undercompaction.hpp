@@ -153,7 +153,11 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
         h *= 1.1;
         rebuild_grid(placed);
       }
-      const Eigen::Vector2d c(x0 + r + u(rng) * (x1 - x0 - 2 * r), y0 + r + u(rng) * (h - 2 * r));
+      // y is drawn before x, the order the samples and their checksums were made with; two
+      // draws in one argument list would leave the order to the compiler.
+      const double uy = u(rng);
+      const double ux = u(rng);
+      const Eigen::Vector2d c(x0 + r + ux * (x1 - x0 - 2 * r), y0 + r + uy * (h - 2 * r));
       const int ci = std::clamp(static_cast<int>((c[0] - x0) / (x1 - x0) * nx), 0, nx - 1);
       const int cj = std::clamp(static_cast<int>((c[1] - y0) / cell), 0, ny - 1);
       ok = true;
