@@ -22,6 +22,10 @@ option(LITHODEM_SYSTEM_INCLUDE
        "Mark lithodem's include directory SYSTEM (no warnings from lithodem in your build)"
        ${_lithodem_system_default})
 option(LITHODEM_OPENMP "Compile lithodem's own programs with OpenMP (parallel force loop)" ON)
+option(LITHODEM_WERROR "Compile lithodem's own programs with -Werror (never passed to consumers)"
+       OFF)
+set(LITHODEM_SANITIZE "" CACHE STRING
+    "Sanitizers for lithodem's own programs, e.g. address,undefined (empty: none)")
 
 # include/lithodem/version.hpp is what the code and tools/amalgamate see; keep it in step.
 file(STRINGS ${PROJECT_SOURCE_DIR}/include/lithodem/version.hpp _lithodem_version_lines
@@ -75,6 +79,17 @@ if(LITHODEM_BUILD_TESTS OR LITHODEM_BUILD_EXAMPLES OR LITHODEM_BUILD_BENCHMARKS)
   add_library(lithodem_dev INTERFACE)
   target_compile_options(lithodem_dev INTERFACE -Wall -Wextra -Wpedantic)
   target_link_libraries(lithodem_dev INTERFACE lithodem::lithodem)
+  if(LITHODEM_WERROR)
+    target_compile_options(lithodem_dev INTERFACE -Werror)
+  endif()
+  if(LITHODEM_SANITIZE)
+    # No recovery: the first finding aborts the program, so a test with undefined behaviour
+    # fails instead of printing a report and passing.
+    set(_lithodem_sanitize_flags -fsanitize=${LITHODEM_SANITIZE} -fno-sanitize-recover=all
+                                 -fno-omit-frame-pointer)
+    target_compile_options(lithodem_dev INTERFACE ${_lithodem_sanitize_flags})
+    target_link_options(lithodem_dev INTERFACE ${_lithodem_sanitize_flags})
+  endif()
   if(LITHODEM_OPENMP)
     find_package(OpenMP)
     if(OpenMP_CXX_FOUND)

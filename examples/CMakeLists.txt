@@ -9,8 +9,12 @@ target_compile_features(lithodem_single INTERFACE cxx_std_20)
 target_include_directories(lithodem_single INTERFACE ${PROJECT_SOURCE_DIR}/single_include)
 target_link_libraries(lithodem_single INTERFACE Eigen3::Eigen Boost::headers)
 
+# `cmake --build <dir> --target lithodem_examples` builds the programs without their twins.
+add_custom_target(lithodem_examples)
+
 function(lithodem_add_example name)
   add_executable(${name} ${ARGN})
+  add_dependencies(lithodem_examples ${name})
   target_link_libraries(${name} PRIVATE lithodem_dev CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
   if(LITHODEM_BUILD_TESTS)

@@ -22,12 +22,18 @@ if(LITHODEM_TEST_PCH)
   target_precompile_headers(lithodem_test_pch PRIVATE <lithodem/lithodem.hpp> <doctest/doctest.h>)
 endif()
 
+# `cmake --build <dir> --target lithodem_tests_<label>` builds one label's executables, in
+# parallel (several --target names would be built one after the other).
 file(GLOB _lithodem_suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(_src IN LISTS _lithodem_suites)
   get_filename_component(_name ${_src} NAME_WE)
   get_filename_component(_dir ${_src} DIRECTORY)
   get_filename_component(_label ${_dir} NAME)
   add_executable(${_name} ${_src} $<TARGET_OBJECTS:lithodem_test_main>)
+  if(NOT TARGET lithodem_tests_${_label})
+    add_custom_target(lithodem_tests_${_label})
+  endif()
+  add_dependencies(lithodem_tests_${_label} ${_name})
   target_link_libraries(${_name} PRIVATE doctest::doctest lithodem_dev)
   target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${_name} PRIVATE ${_lithodem_test_defs})

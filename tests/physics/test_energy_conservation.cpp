@@ -265,8 +265,11 @@ TEST_CASE("energy ledger closes with friction, dashpots, rolling, local damping,
     worst = std::max(worst, std::abs(e.relative_residual()));
     return std::pair{worst, e};
   };
-  const auto [coarse, e] = run(0.005);
-  const auto [fine, e_fine] = run(0.0025);
+  const auto [coarse_residual, e] = run(0.005);
+  const auto [fine_residual, e_fine] = run(0.0025);
+  // Copies, because CAPTURE's lambda cannot capture a structured binding with Clang 14.
+  const double coarse = coarse_residual;
+  const double fine = fine_residual;
   CAPTURE(coarse);
   CAPTURE(fine);
   CHECK(e.friction_dissipation > 0.01 * e.wall_work);
