@@ -22,18 +22,26 @@ if(LITHODEM_TEST_PCH)
   target_precompile_headers(lithodem_test_pch PRIVATE <lithodem/lithodem.hpp> <doctest/doctest.h>)
 endif()
 
-# `cmake --build <dir> --target lithodem_tests_<label>` builds one label's executables, in
-# parallel (several --target names would be built one after the other).
+# `cmake --build <dir> --target lithodem_tests` builds every test executable and
+# lithodem_tests_<label> those of one label, in parallel (several --target names are built one
+# after the other). LITHODEM_TEST_LABELS keeps only some labels (CI's sanitizer build).
+set(LITHODEM_TEST_LABELS "" CACHE STRING
+    "Build only the tests of these labels (tests/<label>/), e.g. unit;weathering (empty: all)")
+add_custom_target(lithodem_tests)
 file(GLOB _lithodem_suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 foreach(_src IN LISTS _lithodem_suites)
   get_filename_component(_name ${_src} NAME_WE)
   get_filename_component(_dir ${_src} DIRECTORY)
   get_filename_component(_label ${_dir} NAME)
+  if(LITHODEM_TEST_LABELS AND NOT _label IN_LIST LITHODEM_TEST_LABELS)
+    continue()
+  endif()
   add_executable(${_name} ${_src} $<TARGET_OBJECTS:lithodem_test_main>)
   if(NOT TARGET lithodem_tests_${_label})
     add_custom_target(lithodem_tests_${_label})
   endif()
   add_dependencies(lithodem_tests_${_label} ${_name})
+  add_dependencies(lithodem_tests ${_name})
   target_link_libraries(${_name} PRIVATE doctest::doctest lithodem_dev)
   target_include_directories(${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${_name} PRIVATE ${_lithodem_test_defs})
