@@ -9,15 +9,30 @@ target_compile_features(lithodem_single INTERFACE cxx_std_20)
 target_include_directories(lithodem_single INTERFACE ${PROJECT_SOURCE_DIR}/single_include)
 target_link_libraries(lithodem_single INTERFACE Eigen3::Eigen Boost::headers)
 
+# The commit every program names in --version and in the configuration it writes (read when
+# CMake configures; "unknown" outside a git checkout).
+find_package(Git QUIET)
+set(LITHODEM_GIT_COMMIT "unknown")
+if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} describe --always --dirty
+                  --abbrev=12 OUTPUT_VARIABLE _commit OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE _rc ERROR_QUIET)
+  if(_rc EQUAL 0 AND _commit)
+    set(LITHODEM_GIT_COMMIT "${_commit}")
+  endif()
+endif()
+
 function(lithodem_add_example name)
   add_executable(${name} ${ARGN})
+  target_compile_definitions(${name} PRIVATE LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}")
   target_link_libraries(${name} PRIVATE lithodem_dev CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
   if(LITHODEM_BUILD_TESTS)
     add_executable(${name}_single ${ARGN})
     target_link_libraries(${name}_single PRIVATE lithodem_single CLI11::CLI11 nlohmann_json::nlohmann_json)
     target_include_directories(${name}_single PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
-    target_compile_definitions(${name}_single PRIVATE LITHODEM_SINGLE_HEADER=1)
+    target_compile_definitions(${name}_single PRIVATE LITHODEM_SINGLE_HEADER=1
+                               LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}")
     target_compile_options(${name}_single PRIVATE -Wall -Wextra)
   endif()
 endfunction()
