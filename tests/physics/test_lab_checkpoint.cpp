@@ -182,3 +182,63 @@ TEST_CASE("a damaged or mismatched test state is refused and leaves the scene un
   std::filesystem::remove(lab_file);
   CHECK_THROWS_AS(lab::uniaxial_compression<bonded_scene>::resume(other, file), io_error);
 }
+
+TEST_CASE("a checkpoint and its test state are one unit: a pair from two saves is refused") {
+  const auto file = out("pair.ckpt");
+  const auto other_file = out("pair_other.ckpt");
+  using test_type = lab::uniaxial_compression<bonded_scene>;
+  const auto lab_of = [](const std::filesystem::path& f) { return test_type::state_path(f); };
+  bonded_scene sim = sample_300();
+  lab::compression_params p;
+  test_type t(sim, lab::sample_walls(sim), p);
+  t.advance(300);
+  t.save(file, "note of the first save");
+  const std::uint64_t first_step = sim.step_count();
+  // A save leaves exactly the pair: no temporary or half-renamed file.
+  CHECK(std::filesystem::exists(file));
+  CHECK(std::filesystem::exists(lab_of(file)));
+  CHECK_FALSE(std::filesystem::exists(file.string() + ".new"));
+  CHECK_FALSE(std::filesystem::exists(lab_of(file).string() + ".tmp"));
+  {
+    bonded_scene back(lab_samples::basalt(), damping::local{0.7});
+    auto r = test_type::resume(back, file);
+    CHECK(r.note() == "note of the first save");
+    CHECK(r.run_id() == t.run_id());
+    CHECK(back.step_count() == first_step);
+  }
+  // What a kill between the two renames of the next save leaves: that save's test state
+  // beside this save's checkpoint.
+  std::filesystem::copy_file(file, other_file, std::filesystem::copy_options::overwrite_existing);
+  t.advance(200);
+  t.save(file);
+  const std::uint64_t second_step = sim.step_count();
+  REQUIRE(second_step == first_step + 200);
+  std::filesystem::copy_file(lab_of(file), lab_of(other_file),
+                             std::filesystem::copy_options::overwrite_existing);
+  bonded_scene fresh(lab_samples::basalt(), damping::local{0.7});
+  std::string message;
+  try {
+    (void)test_type::resume(fresh, other_file);
+  } catch (const io_error& e) {
+    message = e.what();
+  }
+  CHECK(message.find(lab_of(other_file).string() + "' (step " + std::to_string(second_step)) !=
+        std::string::npos);
+  CHECK(message.find(other_file.string() + "' (step " + std::to_string(first_step)) != std::string::npos);
+  CHECK(fresh.particles().size() == 0);
+  // Same step and time, another test (another strain rate): the checkpoint's hash differs.
+  bonded_scene sim2 = sample_300();
+  lab::compression_params p2;
+  p2.strain_rate = 2 * p.strain_rate;
+  test_type t2(sim2, lab::sample_walls(sim2), p2);
+  t2.advance(500);
+  REQUIRE(sim2.step_count() == second_step);
+  REQUIRE(sim2.time() == sim.time());
+  t2.save(other_file);
+  CHECK(t2.run_id() != t.run_id());
+  std::filesystem::copy_file(lab_of(file), lab_of(other_file),
+                             std::filesystem::copy_options::overwrite_existing);
+  CHECK_THROWS_WITH_AS(test_type::resume(fresh, other_file),
+                       doctest::Contains("the checkpoint is not the one saved with the state"), io_error);
+  CHECK(fresh.particles().size() == 0);
+}

@@ -30,14 +30,64 @@
 #include <lithodem/lab/state_archive.hpp>
 #include <lithodem/sample/equilibrate.hpp>
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <random>
+#include <string>
+#include <string_view>
+#include <system_error>
 #include <utility>
 #include <vector>
 
 namespace lithodem::lab {
+
+namespace detail {
+
+// What save() writes into <path>.lab: the pairing with the checkpoint, the caller's note,
+// then the test's state.
+template <class State>
+struct saved_test {
+  std::uint64_t step = 0;
+  double time = 0;
+  std::uint64_t run_id = 0;
+  std::uint64_t checkpoint_hash = 0;
+  std::vector<char> note;
+  State state;
+  template <class V>
+  void visit(V& v) {
+    v.value("pair_step", step);
+    v.value("pair_time", time);
+    v.value("run_id", run_id);
+    v.value("checkpoint_hash", checkpoint_hash);
+    v.array("note", note);
+    state.visit(v);
+  }
+};
+
+// The hash in a checkpoint's trailer (its last 8 bytes; load_checkpoint() checks it against
+// the content).
+inline std::uint64_t checkpoint_trailer_hash(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t h = 0;
+  if (in) in.seekg(-static_cast<std::streamoff>(sizeof h), std::ios::end);
+  if (!in || !in.read(reinterpret_cast<char*>(&h), sizeof h))
+    throw io_error("lithodem: cannot read the trailer of checkpoint '" + path.string() + "'");
+  return h;
+}
+
+// A run id: the clock and the address space mixed (not a secret, only distinct per test).
+inline std::uint64_t new_run_id() {
+  std::uint64_t h = static_cast<std::uint64_t>(
+      std::chrono::system_clock::now().time_since_epoch().count());
+  h ^= std::random_device{}() + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+  return h;
+}
+
+}  // namespace detail
 
 /// The loading stage of a lab test on scene \p Sim with saved state \p State; \p Derived is
 /// the test (see the file comment for what it supplies).
@@ -49,20 +99,52 @@ class loading_test {
 
   /// Continues the test saved by save() at \p path: loads the scene's checkpoint into \p sim
   /// (built with the same type, law and damping) and the test's state from <path>.lab.
-  /// \throws io_error (leaving \p sim unchanged) if either file is missing or does not fit.
+  /// The two files are one unit: the state records the step, the time and the content hash
+  /// of the checkpoint it was saved with, and a pair that disagrees (a save interrupted
+  /// between its two renames, or files of two saves) is refused naming both files and steps.
+  /// \throws io_error (leaving \p sim unchanged) if either file is missing, damaged, does not
+  /// fit, or the two are not one pair.
   static Derived resume(Sim& sim, const std::filesystem::path& path) {
-    State st;
-    load_state(st, Derived::test_name, state_path(path));
+    detail::saved_test<State> saved;
+    load_state(saved, Derived::test_name, state_path(path));
+    check_pair(saved, path);
     io::load_checkpoint(sim, path);
-    return Derived(sim, std::move(st));
+    Derived d(sim, std::move(saved.state));
+    loading_test& base = d;
+    base.m_run_id = saved.run_id;
+    base.m_note.assign(saved.note.begin(), saved.note.end());
+    return d;
   }
 
-  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
+  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab) as one unit,
+  /// with \p note (any text, e.g. the options of the program that runs the test; note()
+  /// after resume()). The checkpoint is written to <path>.new, then the state (through
+  /// <path>.lab.tmp, renamed into place), then <path>.new is renamed to \p path: a kill at any
+  /// point leaves either the previous pair, or a pair that resume() refuses (the complete new
+  /// checkpoint then lies in <path>.new).
   /// \throws io_error if a file cannot be written.
-  void save(const std::filesystem::path& path) {
-    io::save_checkpoint(*m_sim, path);
-    save_state(m_state, Derived::test_name, state_path(path));
+  void save(const std::filesystem::path& path, std::string_view note = {}) {
+    const std::filesystem::path fresh = path.string() + ".new";
+    io::save_checkpoint(*m_sim, fresh);
+    detail::saved_test<State> s;
+    s.step = m_sim->step_count();
+    s.time = static_cast<double>(m_sim->time());
+    s.run_id = m_run_id;
+    s.checkpoint_hash = detail::checkpoint_trailer_hash(fresh);
+    s.note.assign(note.begin(), note.end());
+    s.state = m_state;
+    save_state(s, Derived::test_name, state_path(path));
+    std::error_code ec;
+    std::filesystem::rename(fresh, path, ec);
+    if (ec)
+      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" + path.string() +
+                     "': " + ec.message());
   }
+
+  /// The note given to the save() this test was resumed from (empty for a new test).
+  const std::string& note() const noexcept { return m_note; }
+  /// An identifier of this test drawn when it was set up, kept over save() and resume().
+  std::uint64_t run_id() const noexcept { return m_run_id; }
 
   /// Advances the loading by at most \p max_steps steps, stopping early when the test has
   /// finished. Returns finished().
@@ -120,7 +202,7 @@ class loading_test {
   }
 
  protected:
-  explicit loading_test(Sim& sim) : m_sim(&sim) {}
+  explicit loading_test(Sim& sim) : m_sim(&sim), m_run_id(detail::new_run_id()) {}
   loading_test(Sim& sim, State st) : m_sim(&sim), m_state(std::move(st)) {}
 
   // Set-up steps, in the order a test calls them.
@@ -177,6 +259,26 @@ class loading_test {
   State m_state;
 
  private:
+  std::uint64_t m_run_id = 0;
+  std::string m_note;
+
+  // The state file and the checkpoint must come from the same save().
+  static void check_pair(const detail::saved_test<State>& s, const std::filesystem::path& path) {
+    const io::checkpoint_info info = io::read_checkpoint_info(path);
+    const std::string lab = state_path(path).string();
+    if (info.step != s.step || info.time != s.time)
+      throw io_error("lithodem: the test state '" + lab + "' (step " + std::to_string(s.step) +
+                     ") and the checkpoint '" + path.string() + "' (step " +
+                     std::to_string(info.step) +
+                     ") are not one pair: a save was interrupted between them or the files come "
+                     "from different saves (a complete newer checkpoint may be in '" +
+                     path.string() + ".new')");
+    if (detail::checkpoint_trailer_hash(path) != s.checkpoint_hash)
+      throw io_error("lithodem: the test state '" + lab + "' and the checkpoint '" + path.string() +
+                     "' (both at step " + std::to_string(s.step) +
+                     ") are not one pair: the checkpoint is not the one saved with the state");
+  }
+
   Derived& derived() noexcept { return static_cast<Derived&>(*this); }
   const Derived& derived() const noexcept { return static_cast<const Derived&>(*this); }
 
