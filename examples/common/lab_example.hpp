@@ -7,19 +7,23 @@
 #define LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 
 #include "lithodem_include.hpp"
+#include "program.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace lab_example {
 
@@ -54,10 +58,13 @@ struct options {
   std::string checkpoint_file;
   std::string resume;
   bool quiet = false;
+  // The parsed command line (set by add_options()): what a resume compares with the saved run.
+  const CLI::App* app = nullptr;
 };
 
 /// Adds the shared options to \p app.
 inline void add_options(CLI::App& app, options& o) {
+  o.app = &app;
   app.add_option("-n,--particles", o.particles, "number of discs of a new sample (the paper: 10000)")
       ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
   app.add_option("--seed", o.seed, "random seed of the sample generation")->capture_default_str();
@@ -240,13 +247,126 @@ double prepare_or_load(Sim& sim, const options& o) {
   return seconds_since(t0);
 }
 
+/// Options that define the physics, the loading or the specimen of a test: a resume must give
+/// the values of the saved run. Names absent from a program are skipped.
+inline const std::vector<std::string>& defining_option_names() {
+  static const std::vector<std::string> n = {
+      "--weathering-time", "--envelope", "--interaction", "--kn", "--ks", "--rt", "--rc",
+      "--mu-p", "--beta-p", "--mu-b", "--beta-b", "--density", "--bond-stiffness-ratio",
+      "--bond-width-ratio", "--damping", "--density-scaling", "--strain-rate", "--max-strain",
+      "--post-peak", "--record-strain", "--fit-low", "--fit-high", "--seating-stress",
+      "--neck-width", "--neck-length", "--taper-length", "--grip-length"};
+  return n;
+}
+
+/// Options that made the sample: the sample of a resumed test is the saved one, so these are
+/// compared only when the resume gives them.
+inline const std::vector<std::string>& sample_option_names() {
+  static const std::vector<std::string> n = {"--particles", "--seed", "--load-sample", "--bond-gap"};
+  return n;
+}
+
+/// Options that change only how a test runs or what it writes: a resume may change them.
+inline const std::vector<std::string>& running_option_names() {
+  static const std::vector<std::string> n = {"--threads", "--snapshots", "--checkpoint-every",
+                                             "--checkpoint-file", "--quiet", "--out"};
+  return n;
+}
+
+/// The value of option \p name on the parsed command line: what was given (several values
+/// joined by spaces), else the default ("" for an option without one, e.g. --kn).
+inline std::string option_value(const CLI::App& app, const std::string& name) {
+  const CLI::Option* opt = app.get_option_no_throw(name);
+  if (!opt) return {};
+  if (opt->count() == 0) return opt->get_default_str();
+  std::string v;
+  for (const std::string& r : opt->results()) v += (v.empty() ? "" : " ") + r;
+  return v;
+}
+
+/// The command line of a test as saved with its checkpoint: every defining, sample and
+/// running option with its value, and whether it was given.
+inline std::string options_note(const options& o) {
+  nlohmann::json j;
+  if (!o.app) return j.dump();
+  for (const auto* group : {&defining_option_names(), &sample_option_names(), &running_option_names()}) {
+    for (const std::string& n : *group) {
+      const CLI::Option* opt = o.app->get_option_no_throw(n);
+      if (!opt) continue;
+      j["options"][n] = {{"value", option_value(*o.app, n)}, {"given", opt->count() > 0}};
+    }
+  }
+  return j.dump();
+}
+
+/// Two option values that are the same: equal text, or numbers of equal value ("5" and "5.0").
+inline bool same_option_value(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  char* ea = nullptr;
+  char* eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea);
+  const double y = std::strtod(b.c_str(), &eb);
+  return !a.empty() && !b.empty() && *ea == '\0' && *eb == '\0' && x == y;
+}
+
+/// Checks the options of a resume against those saved with the checkpoint (\p note):
+/// \throws program::resume_refused naming the first defining option that differs and both
+/// values. Prints one line on stderr naming the running options this run takes that differ
+/// from the saved run's.
+inline void check_resume(const options& o, const std::string& note) {
+  if (!o.app) return;
+  const std::string lab = o.resume + ".lab";
+  nlohmann::json saved;
+  try {
+    saved = nlohmann::json::parse(note);
+  } catch (const nlohmann::json::exception&) {
+    throw program::resume_refused("'" + lab + "' holds no readable options of the saved run, so "
+                                  "this resume cannot be checked against them");
+  }
+  if (!saved.contains("options") || !saved["options"].is_object())
+    throw program::resume_refused("'" + lab + "' holds no options of the saved run (saved by "
+                                  "another program?), so this resume cannot be checked");
+  const nlohmann::json& so = saved["options"];
+  auto shown = [](const std::string& v) { return v.empty() ? std::string("not given") : v; };
+  auto check = [&](const std::string& n, bool only_if_given) {
+    const CLI::Option* opt = o.app->get_option_no_throw(n);
+    if (!opt || (only_if_given && opt->count() == 0)) return;
+    const std::string now = option_value(*o.app, n);
+    const std::string was = so.contains(n) ? so[n].value("value", std::string{}) : std::string{};
+    if (!same_option_value(now, was))
+      throw program::resume_refused(
+          n + " is " + shown(now) + " in this run but " + shown(was) + " in the saved run '" +
+          o.resume + "': a resume continues the saved physics and loading (" +
+          (was.empty() ? "leave " + n + " out" : "give " + n + " " + was) +
+          ", or start a new run)");
+  };
+  for (const std::string& n : defining_option_names()) check(n, false);
+  for (const std::string& n : sample_option_names()) check(n, true);
+  std::string changed;
+  for (const std::string& n : running_option_names()) {
+    if (!o.app->get_option_no_throw(n)) continue;
+    const std::string now = option_value(*o.app, n);
+    const std::string was = so.contains(n) ? so[n].value("value", std::string{}) : std::string{};
+    if (!same_option_value(now, was))
+      changed += (changed.empty() ? "" : ", ") + n + " " + shown(now) + " (saved run: " + shown(was) + ")";
+  }
+  if (!changed.empty()) std::cerr << "resume: this run takes " << changed << '\n';
+}
+
 /// The test of a program: resumed from o.resume, or \p set_up() on the sample prepared (or
 /// loaded) into \p sim, scaled by o.density_scaling. \p prep_s gets the time the sample
 /// took (s; unchanged when resumed).
 template <class Test, class Sim, class SetUp>
 Test resume_or_set_up(Sim& sim, const options& o, double& prep_s, SetUp&& set_up) {
   if (!o.resume.empty()) {
-    auto t = Test::resume(sim, o.resume);
+    auto t = [&] {
+      try {
+        return Test::resume(sim, o.resume);
+      } catch (const lithodem::error& e) {
+        throw program::resume_refused(e.what());
+      }
+    }();
+    check_resume(o, t.note());
     std::cout << "resumed from " << o.resume << " at step " << sim.step_count() << '\n';
     return t;
   }
@@ -255,9 +375,75 @@ Test resume_or_set_up(Sim& sim, const options& o, double& prep_s, SetUp&& set_up
   return set_up();
 }
 
-/// Runs a lab test to its end with a progress line, VTK snapshots and checkpoints.
+/// The checkpoint of the running test: --checkpoint-file, or OUT/test.ckpt.
+inline fs::path checkpoint_path(const options& o) {
+  return o.checkpoint_file.empty() ? fs::path(o.out) / "test.ckpt" : fs::path(o.checkpoint_file);
+}
+
+/// Streams the results of a running test into OUT as they are recorded: curve.csv gets each
+/// record and bond_breaks.csv each breakage, flushed at once, so a killed run loses at most
+/// what came after the last record. Both files are first written from what the test holds
+/// (on a resume: the saved records and breaks, whatever a killed run left after its
+/// checkpoint); the rows are those of lab::write_records_csv() and
+/// io::write_bond_events_csv(), byte for byte.
 template <class Sim, class Test>
-void run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, double max_strain) {
+class result_stream {
+ public:
+  result_stream(const Sim& sim, const Test& test, const fs::path& out)
+      : m_sim(sim), m_test(test), m_curve(out / "curve.csv", lab::record_csv_columns()),
+        m_breaks_path((out / "bond_breaks.csv").string()), m_breaks(m_breaks_path, std::ios::trunc) {
+    if (!m_breaks)
+      throw io_error("lithodem: cannot open '" + m_breaks_path + "' for writing the bond-event log");
+    m_breaks.precision(17);
+    m_breaks << io::bond_events_csv_header(Sim::dim) << '\n';
+    m_breaks.flush();
+    update();
+  }
+
+  /// Writes the records and breaks that came since the last call.
+  void update() {
+    const auto& r = m_test.records();
+    if (r.size() > m_rows) {
+      for (std::size_t k = m_rows; k < r.size(); ++k) lab::write_record_row(m_curve, r[k], m_test.bonds_at_start());
+      m_curve.flush();
+      m_rows = r.size();
+    }
+    const auto& ev = m_sim.events().events();
+    if (ev.size() > m_events) {
+      for (std::size_t k = m_events; k < ev.size(); ++k) io::write_bond_event_row(m_breaks, ev[k]);
+      m_breaks.flush();
+      if (!m_breaks) throw io_error("lithodem: writing the bond-event log to '" + m_breaks_path + "' failed");
+      m_events = ev.size();
+    }
+  }
+
+ private:
+  const Sim& m_sim;
+  const Test& m_test;
+  io::csv_writer m_curve;
+  std::string m_breaks_path;
+  std::ofstream m_breaks;
+  std::size_t m_rows = 0;
+  std::size_t m_events = 0;
+};
+
+/// The step at which the test hook LITHODEM_INTERRUPT_AT_STEP (environment) raises SIGINT,
+/// 0 when unset: the tests interrupt a run at a known step with it.
+inline std::uint64_t interrupt_hook_step() {
+  const char* v = std::getenv("LITHODEM_INTERRUPT_AT_STEP");
+  if (!v || !*v) return 0;
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(v, &end, 10);
+  return end && *end == '\0' ? static_cast<std::uint64_t>(n) : 0;
+}
+
+/// Runs a lab test to its end with a progress line, VTK snapshots, checkpoints and the
+/// results streamed by \p stream. Checks for an interrupt (program::interrupt_requested())
+/// before every step; on one, saves the test to checkpoint_path() and returns false (the test
+/// stopped after a complete step). Returns true when the test finished.
+template <class Sim, class Test>
+bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, double max_strain,
+              result_stream<Sim, Test>* stream) {
   const double dt = static_cast<double>(sim.time_step());
   const auto expected = static_cast<std::uint64_t>(max_strain / (test.setup().strain_rate * dt));
   io::progress_options po;
@@ -268,25 +454,46 @@ void run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
       o.snapshots > 0 ? std::max<std::size_t>(1, static_cast<std::size_t>(max_strain / test.state().params.record_strain) / o.snapshots) : 0;
   std::size_t next_vtk = test.records().size();
   std::uint64_t since_ckpt = 0;
-  const fs::path ckpt = o.checkpoint_file.empty() ? fs::path(o.out) / "test.ckpt" : fs::path(o.checkpoint_file);
+  std::uint64_t hook = interrupt_hook_step();
+  const fs::path ckpt = checkpoint_path(o);
   if (vtk) vtk->write(sim);
+  bool stopped_early = false;
   while (!test.finished()) {
-    test.advance(chunk);
-    since_ckpt += chunk;
+    // One step at a time: an interrupt is seen after the step that is running.
+    for (std::uint64_t k = 0; k < chunk && !test.finished(); ++k) {
+      if (hook > 0 && sim.step_count() >= hook) {
+        hook = 0;
+        std::raise(SIGINT);
+      }
+      if (program::interrupt_requested()) break;
+      test.advance(1);
+      ++since_ckpt;
+      if (stream) stream->update();
+    }
     if (!o.quiet) meter.update(sim.step_count(), sim.time());
     if (vtk && vtk_records > 0 && test.records().size() >= next_vtk + vtk_records) {
       next_vtk = test.records().size();
       vtk->write(sim);
     }
+    if (program::interrupt_requested() && !test.finished()) {
+      stopped_early = true;
+      break;
+    }
     // Only a running test is saved: the last checkpoint is then one a resumed run continues
     // from, not the finished state.
     if (o.checkpoint_every > 0 && since_ckpt >= o.checkpoint_every && !test.finished()) {
       since_ckpt = 0;
-      test.save(ckpt);
+      test.save(ckpt, options_note(o));
     }
+  }
+  if (stopped_early) {
+    if (!o.quiet) std::cout << '\n';
+    test.save(ckpt, options_note(o));
+    return false;
   }
   if (!o.quiet) meter.finish(sim.step_count(), sim.time());
   if (vtk) vtk->write(sim);
+  return true;
 }
 
 /// Strain applied while a longitudinal wave crosses the sample once: eps_dot L / c, with
@@ -308,6 +515,7 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o, 
   const auto& st = test.setup();
   const double b0 = s.bonds_at_start > 0 ? static_cast<double>(s.bonds_at_start) : 1.0;
   nlohmann::json j;
+  j["complete"] = test.finished();
   j["E_Pa"] = s.elastic_ok ? nlohmann::json(s.elastic.E) : nlohmann::json(nullptr);
   j["nu"] = s.elastic_ok ? nlohmann::json(s.elastic.nu) : nlohmann::json(nullptr);
   j["E_gauge_Pa"] = s.elastic_ok ? nlohmann::json(s.elastic.E_gauge) : nlohmann::json(nullptr);
@@ -406,6 +614,24 @@ void write_outputs(const Sim& sim, const Test& test, const options& o, const std
   std::printf("plot: python3 tools/plot_stress_strain.py %s\n", o.out.c_str());
 }
 
+/// Writes what an interrupted test has recorded into o.out: curve.csv, bond_breaks.csv and
+/// summary.json with "complete": false and \p why as "incomplete_reason".
+template <class Sim, class Test>
+void write_partial_outputs(const Sim& sim, const Test& test, const options& o, const std::string& why,
+                           double prep_s, double setup_s, double test_s) {
+  const fs::path out(o.out);
+  const lab::test_summary s = test.summary();
+  lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
+  io::write_bond_events_csv((out / "bond_breaks.csv").string(), sim.events());
+  nlohmann::json j = summary_json(sim, test, o, s, prep_s, setup_s, test_s);
+  j["incomplete_reason"] = why;
+  j["checkpoint"] = checkpoint_path(o).string();
+  std::ofstream f(out / "summary.json");
+  f << j.dump(2) << '\n';
+  f.flush();
+  if (!f) throw io_error("lithodem: writing '" + (out / "summary.json").string() + "' failed");
+}
+
 /// Runs the set-up \p test to its end (run_test()) and writes its outputs (write_outputs()):
 /// VTK snapshots with \p vo (OUT/vtk, continued after a resume), checkpoints, the files and
 /// the printed results, with \p stress_name for the strength. \p t0 is when the program
@@ -419,19 +645,42 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
   if (vo.resume) vtk.drop_after(sim.time());
   const double setup_s = seconds_since(t0) - prep_s;
   const auto t1 = std::chrono::steady_clock::now();
-  run_test(sim, test, o, o.snapshots > 0 ? &vtk : nullptr, test.state().params.stop.max_strain);
+  // Normally installed by program::run_main; idempotent.
+  program::install_interrupt_handlers();
+  bool finished = false;
+  {
+    result_stream<Sim, Test> stream(sim, test, fs::path(o.out));
+    finished = run_test(sim, test, o, o.snapshots > 0 ? &vtk : nullptr,
+                        test.state().params.stop.max_strain, &stream);
+  }
   const double test_s = seconds_since(t1);
+  if (!finished) {
+    const std::string why = "interrupted by " + program::signal_name(program::interrupt_signal()) +
+                            " at step " + std::to_string(sim.step_count());
+    write_partial_outputs(sim, test, o, why, prep_s, setup_s, test_s);
+    const std::string ckpt = checkpoint_path(o).string();
+    throw program::interrupted(why + ": the test is saved in " + ckpt + " and the results so far in " +
+                               o.out + " (summary.json: \"complete\": false); continue it with --resume " +
+                               ckpt + " and the same options");
+  }
   write_outputs(sim, test, o, stress_name, prep_s, setup_s, test_s);
 }
 
-/// The body of a program's main() after its options: returns what \p body returns, or 1
-/// after printing "<program>: <message>" for a lithodem::error.
+/// The body of a program's main() after its options: returns what \p body returns, or
+/// prints "<program>: <message>" and returns 3 for program::interrupted, 4 for
+/// program::resume_refused, 1 for a lithodem::error (program.hpp, exit statuses).
 template <class F>
-int run_program(const char* program, F&& body) {
+int run_program(const char* name, F&& body) {
   try {
     return body();
+  } catch (const program::interrupted& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return program::code(program::exit_status::interrupted);
+  } catch (const program::resume_refused& e) {
+    std::cerr << name << ": resume refused: " << e.what() << '\n';
+    return program::code(program::exit_status::resume_refused);
   } catch (const lithodem::error& e) {
-    std::cerr << program << ": " << e.what() << '\n';
+    std::cerr << name << ": " << e.what() << '\n';
     return 1;
   }
 }

@@ -9,6 +9,14 @@
 #                                checkpoint ends with the same summary (E, peak, breaks) as
 #                                the uninterrupted run; a saved sample loads and gives the
 #                                same test
+#   lab_programs.<name>.interrupt SIGINT (LITHODEM_INTERRUPT_AT_STEP) mid-loading: status 3,
+#                                checkpoint, the records so far (the start of the full
+#                                curve.csv), summary.json "complete": false; resumed, curve.csv
+#                                and bond_breaks.csv byte for byte those of the full run
+#   lab_programs.<name>.refuse   a resume with --kn or --strain-rate other than the saved run's
+#                                is refused (status 4, option and both values named), one with
+#                                --threads 2 accepted and reported; a checkpoint beside the test
+#                                state of another save is refused naming both files and steps
 foreach(_lp IN ITEMS ucs direct_tension)
   if(NOT TARGET ${_lp})
     continue()
@@ -18,6 +26,13 @@ foreach(_lp IN ITEMS ucs direct_tension)
       COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp} -DMODE=${_mode}
               -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_${_mode}
               -P ${CMAKE_CURRENT_LIST_DIR}/run.cmake)
+    set_tests_properties(lab_programs.${_lp}.${_mode} PROPERTIES LABELS lab_programs TIMEOUT 300)
+  endforeach()
+  foreach(_mode IN ITEMS interrupt refuse)
+    add_test(NAME lab_programs.${_lp}.${_mode}
+      COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp} -DMODE=${_mode}
+              -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_${_mode}
+              -P ${CMAKE_CURRENT_LIST_DIR}/interrupt.cmake)
     set_tests_properties(lab_programs.${_lp}.${_mode} PROPERTIES LABELS lab_programs TIMEOUT 300)
   endforeach()
 endforeach()

@@ -31,16 +31,22 @@ inline std::string bond_events_csv_header(int dim) {
                   : "step,time,id_i,id_j,x,y,z,mode,released_energy";
 }
 
+/// Writes one event as a line of the log (after bond_events_csv_header(); the stream's
+/// precision must be 17, as write_bond_events_csv() sets it): a log streamed event by event
+/// and one written whole give the same bytes.
+template <class Space>
+void write_bond_event_row(std::ostream& os, const break_event<Space>& e) {
+  os << e.step << ',' << e.time << ',' << e.id_i << ',' << e.id_j;
+  for (int d = 0; d < Space::dim; ++d) os << ',' << static_cast<double>(e.position[d]);
+  os << ',' << contact::to_string(e.mode) << ',' << e.released_energy << '\n';
+}
+
 /// Writes the events to a stream.
 template <class Space>
 void write_bond_events_csv(std::ostream& os, const event_log<Space>& log) {
   const auto old = os.precision(17);
   os << bond_events_csv_header(Space::dim) << '\n';
-  for (const auto& e : log.events()) {
-    os << e.step << ',' << e.time << ',' << e.id_i << ',' << e.id_j;
-    for (int d = 0; d < Space::dim; ++d) os << ',' << static_cast<double>(e.position[d]);
-    os << ',' << contact::to_string(e.mode) << ',' << e.released_energy << '\n';
-  }
+  for (const auto& e : log.events()) write_bond_event_row(os, e);
   os.precision(old);
 }
 

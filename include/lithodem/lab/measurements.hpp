@@ -440,19 +440,24 @@ inline std::vector<std::string> record_csv_columns() {
           "broken_shear", "broken_rolling", "tension_failure_rate", "shear_rolling_failure_rate"};
 }
 
+/// Writes one record as a row of \p w (columns of record_csv_columns(); the failure rates are
+/// broken bonds over \p bonds_at_start). Rows streamed one by one and write_records_csv()
+/// give the same bytes.
+inline void write_record_row(io::csv_writer& w, const test_record& x, std::uint64_t bonds_at_start) {
+  const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
+  w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
+         x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,
+         x.broken_rolling, static_cast<double>(x.broken_tension) / b0,
+         static_cast<double>(x.broken_shear + x.broken_rolling) / b0});
+}
+
 /// Writes the record as CSV (columns of record_csv_columns(); strains dimensionless, the
 /// failure rates are broken bonds over \p bonds_at_start).
 /// \throws io_error if the file cannot be written.
 inline void write_records_csv(const std::filesystem::path& path, const std::vector<test_record>& r,
                               std::uint64_t bonds_at_start) {
   io::csv_writer w(path, record_csv_columns());
-  const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
-  for (const auto& x : r) {
-    w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
-           x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,
-           x.broken_rolling, static_cast<double>(x.broken_tension) / b0,
-           static_cast<double>(x.broken_shear + x.broken_rolling) / b0});
-  }
+  for (const auto& x : r) write_record_row(w, x, bonds_at_start);
   w.flush();
 }
 
