@@ -44,6 +44,7 @@
 
 #include <lithodem/contact/bond_envelope.hpp>
 #include <lithodem/contact/jiang_bond_simd.hpp>
+#include <lithodem/contact/kernel.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
@@ -51,6 +52,7 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 namespace lithodem::contact {
 
@@ -122,6 +124,9 @@ class jiang_bond_law {
   using contact_law_type = basic_linear_law<Space, true>;
   using contact_state = typename contact_law_type::contact_state;
   using bond_state = jiang_bond_state<Space>;
+  /// The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp) in 2D, double; none otherwise.
+  using bond_kernel = std::conditional_t<std::is_same_v<Space, space<2, double>>,
+                                         simd::jiang_bonds_2d_kernel, kernel::none>;
   using envelope_type = bond_envelope<Shape, Interaction, scalar>;
 
   /// Validates and stores the parameters.
@@ -296,10 +301,6 @@ class jiang_bond_law {
   scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
   bool m_total = false;
 };
-
-// is_jiang_bond_law (declared in contact/jiang_bond_simd.hpp, which the engine includes).
-template <class Space, class Shape, class Interaction>
-inline constexpr bool is_jiang_bond_law<jiang_bond_law<Space, Shape, Interaction>> = true;
 
 /// Policy: the Jiang bond model (2D only).
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic

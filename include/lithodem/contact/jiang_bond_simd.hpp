@@ -1,6 +1,6 @@
 /// \file jiang_bond_simd.hpp
 /// \brief The Jiang bond (2D, double, contact part without dashpots) on two bonds at a time
-/// (SSE2), for the engine's bond loop.
+/// (SSE2): the bond kernel (contact/kernel.hpp) that contact::jiang_bond declares.
 ///
 /// The same arithmetic as jiang_bond_law<space<2, double>, ...>::bonded() (its unbonded
 /// contact part, basic_linear_law<space<2, double>, true>::contact(), included) followed by
@@ -22,22 +22,15 @@
 #define LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
 
 #include <lithodem/contact/bond_envelope.hpp>
+#include <lithodem/contact/kernel.hpp>
 #include <lithodem/contact/linear_simd.hpp>
 #include <lithodem/core/config.hpp>
+#include <lithodem/core/space.hpp>
 
 #include <Eigen/Core>
 
 #include <cstddef>
 #include <cstdint>
-
-namespace lithodem::contact {
-
-/// True for jiang_bond_law<Space, Shape, Interaction> (contact/jiang_bond.hpp specialises it):
-/// the engine then offers the two-bond kernel.
-template <class Law>
-inline constexpr bool is_jiang_bond_law = false;
-
-}  // namespace lithodem::contact
 
 namespace lithodem::contact::simd {
 
@@ -252,6 +245,65 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
   if (b < end) touching += static_cast<std::size_t>(scalar_bond(b));
   return touching;
 }
+
+/// The bond kernel of jiang_bond_law<space<2, double>, Shape, Interaction> (its member
+/// bond_kernel): the laws' parameters for the step from the law and its contact part, the
+/// arrays from the engine's batch.
+struct jiang_bonds_2d_kernel {
+  /// A contact part with dashpots stays on the scalar path.
+  template <class Law>
+  static bool applies(const Law& law) noexcept {
+    return !law.contact_law().damped();
+  }
+  template <bool Mixed, class Law, class ScalarBond>
+  LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
+      const Law& law,
+      const kernel::bond_batch<space<2, double>, typename Law::contact_state,
+                               typename Law::bond_state>& b,
+      std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
+    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
+    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
+                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
+                      kernel::pair_record<space<2, double>>::torque_j == 3,
+                  "jiang_bonds_2d_kernel: the pair record layout changed");
+    jiang_bonds_2d_view<typename Law::contact_state, typename Law::bond_state> a;
+    a.x = b.x;
+    a.v = b.v;
+    a.w = b.w;
+    a.r = b.r;
+    a.si = b.si;
+    a.sj = b.sj;
+    a.contact = b.contact;
+    a.contacts = b.contacts;
+    a.bonds = b.bonds;
+    a.F = b.F;
+    a.T = b.T;
+    if constexpr (Mixed) {
+      a.rec = b.rec;
+      a.shared = b.shared;
+    }
+    const auto& cl = law.contact_law();
+    jiang_bonds_2d_params p;
+    p.kn = cl.params().kn;
+    p.ks_dt = cl.params().ks * b.dt;  // the contact part forms (k_s dt) v_s
+    p.mu = cl.params().friction;
+    p.beta = cl.params().rolling_coefficient;
+    p.kr_per_r2 = cl.rolling_stiffness_per_r2();
+    p.limit_factor = cl.rolling_limit_factor();
+    p.kn_b = law.bond_normal_stiffness();
+    p.ks_b = law.bond_shear_stiffness();
+    p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
+    p.dt = b.dt;
+    p.guard = b.guard;
+    p.total = law.envelope_on_total();
+    p.no_contact = b.no_contact;
+    return jiang_bonds_2d<Mixed>(a, p, law.envelope(), begin, end, scalar_bond);
+  }
+};
+
+#else
+
+using jiang_bonds_2d_kernel = kernel::none;
 
 #endif  // LITHODEM_HAS_SSE2
 

@@ -31,6 +31,8 @@
 #ifndef LITHODEM_CONTACT_LINEAR_HPP
 #define LITHODEM_CONTACT_LINEAR_HPP
 
+#include <lithodem/contact/kernel.hpp>
+#include <lithodem/contact/linear_simd.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
 #include <lithodem/core/space.hpp>
@@ -160,6 +162,10 @@ class basic_linear_law {
   static constexpr bool has_rolling = Rolling;
   /// Without the rolling spring the law applies no pure moment (contact/concepts.hpp).
   static constexpr bool moment_free = !Rolling;
+  /// The two-pair SSE2 kernel (contact/linear_simd.hpp) for contact::linear in 2D, double;
+  /// none otherwise.
+  using pair_kernel = std::conditional_t<!Rolling && std::is_same_v<Space, space<2, double>>,
+                                         simd::linear_pairs_2d_kernel, kernel::none>;
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.

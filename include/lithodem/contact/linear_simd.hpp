@@ -1,6 +1,6 @@
 /// \file linear_simd.hpp
-/// \brief The 2D linear law without dashpots on two pairs at a time (SSE2), for the engine's
-/// contact loop.
+/// \brief The 2D linear law without dashpots on two pairs at a time (SSE2): the pair kernel
+/// (contact/kernel.hpp) that contact::linear declares for 2D, double.
 ///
 /// The same arithmetic as basic_linear_law<space<2, double>, false>::contact() followed by the
 /// engine's pair geometry, kinematics and force accumulation (core/simulation.hpp), done in the
@@ -18,12 +18,15 @@
 #ifndef LITHODEM_CONTACT_LINEAR_SIMD_HPP
 #define LITHODEM_CONTACT_LINEAR_SIMD_HPP
 
+#include <lithodem/contact/kernel.hpp>
 #include <lithodem/core/config.hpp>
+#include <lithodem/core/space.hpp>
 
 #include <Eigen/Core>
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #if defined(__SSE2__) || defined(_M_X64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
 #include <emmintrin.h>
@@ -242,6 +245,54 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
   if (c < end) touching += static_cast<std::size_t>(scalar_pair(c));
   return touching;
 }
+
+/// The pair kernel of basic_linear_law<space<2, double>, false> (its member pair_kernel): the
+/// law's parameters for the step from the law, the arrays from the engine's batch.
+struct linear_pairs_2d_kernel {
+  /// Dashpots stay on the scalar path.
+  template <class Law>
+  static bool applies(const Law& law) noexcept {
+    return !law.damped();
+  }
+  template <bool Mixed, class Law, class ScalarPair>
+  LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
+      const Law& law, const kernel::pair_batch<space<2, double>, typename Law::contact_state>& b,
+      std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+    using state = typename Law::contact_state;
+    // The kernel reads and writes the state as one double, the tangential spring.
+    static_assert(sizeof(state) == sizeof(double) && std::is_standard_layout_v<state>,
+                  "linear_pairs_2d_kernel: the contact state must be one double (the spring)");
+    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
+    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
+                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
+                      kernel::pair_record<space<2, double>>::torque_j == 3,
+                  "linear_pairs_2d_kernel: the pair record layout changed");
+    linear_pairs_2d_view a;
+    a.x = b.x;
+    a.v = b.v;
+    a.w = b.w;
+    a.r = b.r;
+    a.si = b.si;
+    a.sj = b.sj;
+    a.shear = reinterpret_cast<double*>(b.states);
+    a.F = b.F;
+    a.T = b.T;
+    if constexpr (Mixed) {
+      a.rec = b.rec;
+      a.shared = b.shared;
+    }
+    linear_pairs_2d_params p;
+    p.kn = law.params().kn;
+    p.ks_dt = law.params().ks * b.dt;  // the law forms k_s dt v_s as (k_s dt) v_s
+    p.mu = law.params().friction;
+    p.guard = b.guard;
+    return linear_pairs_2d<Mixed>(a, p, begin, end, scalar_pair);
+  }
+};
+
+#else
+
+using linear_pairs_2d_kernel = kernel::none;
 
 #endif  // LITHODEM_HAS_SSE2
 

@@ -21,9 +21,8 @@
 
 #include <lithodem/boundary/wall.hpp>
 #include <lithodem/contact/concepts.hpp>
+#include <lithodem/contact/kernel.hpp>
 #include <lithodem/contact/linear.hpp>
-#include <lithodem/contact/jiang_bond_simd.hpp>
-#include <lithodem/contact/linear_simd.hpp>
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/bond_store.hpp>
 #include <lithodem/core/box.hpp>
@@ -66,9 +65,33 @@ namespace detail {
 
 struct empty_slot {};
 
+// Stands in for a law the scene diagnosed as incomplete, so that the diagnostic stays the
+// first error: a contact law that exerts nothing.
+template <class Space>
+struct placeholder_law {
+  using space_type = Space;
+  using scalar = typename Space::scalar;
+  struct params_type {};
+  struct contact_state {};
+  explicit placeholder_law(const params_type& = {}) {}
+  const params_type& params() const noexcept { return m_params; }
+  contact::contact_result<Space, contact_state> contact(const contact::pair_geometry<Space>&,
+                                                        const contact::pair_kinematics<Space>&,
+                                                        scalar, const contact_state&) const {
+    return {};
+  }
+  contact::pair_stiffness<scalar> stiffness(const contact::pair_geometry<Space>&) const {
+    return {};
+  }
+  scalar elastic_energy(const contact::pair_geometry<Space>&, const contact_state&) const {
+    return 0;
+  }
+  params_type m_params;
+};
+
 template <class P, class Space, bool Ok>
 struct select_law {
-  using type = contact::basic_linear_law<Space, false>;  // placeholder after a diagnosed error
+  using type = placeholder_law<Space>;  // after a diagnosed error
 };
 template <class P, class Space>
 struct select_law<P, Space, true> {
@@ -157,18 +180,22 @@ class simulation {
   /// True when the scene has walls.
   static constexpr bool has_walls = detail::walls_enabled<WallPolicy, s_walls_ok>::value;
   using bond_state = typename detail::bond_state_of<law_type, has_bonds>::type;
-  /// True when the contact loop can use the two-pair SSE2 kernel (contact/linear_simd.hpp):
-  /// 2D, double, contact::linear, no bonds, compiled for a target with SSE2. At run time it is
-  /// used while vectorised() is on, the law has no dashpot and the energy ledger is off.
+
+ private:
+  static constexpr bool s_kernels_ok = contact::kernel::diagnose_kernels<law_type>();
+
+ public:
+  /// True when the contact loop can hand its pairs to the law's pair kernel
+  /// (contact/kernel.hpp: the law's member pair_kernel, e.g. the two-pair SSE2 kernel of
+  /// contact::linear in 2D, double); unbonded laws only. At run time it is used while
+  /// vectorised() is on, the kernel applies() to the law and the energy ledger is off.
   static constexpr bool has_pair_kernel =
-      contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
-      std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
-  /// True when the bond loop can use the two-bond SSE2 kernel (contact/jiang_bond_simd.hpp):
-  /// 2D, double, contact::jiang_bond (any envelope shape and interaction), SSE2. At run time it
-  /// is used while vectorised() is on, the contact part has no dashpot and the energy ledger
-  /// is off.
-  static constexpr bool has_bond_kernel = contact::simd::has_jiang_bonds_2d && dim == 2 &&
-                                          std::is_same_v<scalar, double> && contact::is_jiang_bond_law<law_type>;
+      s_kernels_ok && contact::kernel::has_pair_kernel<law_type> && !has_bonds;
+  /// True when the bond loop can hand its bonds to the law's bond kernel (the law's member
+  /// bond_kernel, e.g. the two-bond SSE2 kernel of contact::jiang_bond in 2D, double), under
+  /// the same run-time rules.
+  static constexpr bool has_bond_kernel =
+      s_kernels_ok && has_bonds && contact::kernel::has_bond_kernel<law_type>;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -1144,8 +1171,11 @@ class simulation {
   // adds to i and to j, written by whichever thread evaluates the pair and gathered per
   // particle afterwards (gather_shared). T_i -= a is recorded as +(-a): IEEE gives x - a and
   // x + (-a) the same bits, so the gather only adds.
-  static constexpr std::size_t ang_dim = dim == 2 ? 1 : 3;
-  static constexpr std::size_t record_stride = dim + 2 * ang_dim;
+  static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
+  static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
+  static_assert(contact::kernel::pair_record<Space>::torque_i == dim &&
+                    contact::kernel::pair_record<Space>::torque_j == dim + ang_dim,
+                "record_pair writes force, torque_i, torque_j in that order");
   LITHODEM_ALWAYS_INLINE static void put_angvel(scalar* q, const angvel& a) {
     if constexpr (dim == 2) {
       *q = a;
@@ -1274,31 +1304,27 @@ class simulation {
     };
     std::size_t touching = 0;
     if constexpr (Commit && !Track && has_pair_kernel) {
-      // The two-pair SSE2 kernel (contact/linear_simd.hpp): the same arithmetic, fewer
-      // instructions; dashpots stay on the scalar path.
-      if (m_vectorised && !law.damped()) {
-        contact::simd::linear_pairs_2d_view a;
-        a.x = x;
-        a.v = v;
-        a.w = w;
-        a.r = r;
-        a.si = si;
-        a.sj = sj;
-        // The state is one double, the tangential spring (standard layout).
-        static_assert(sizeof(contact_state) == sizeof(double) && std::is_standard_layout_v<contact_state>);
-        a.shear = reinterpret_cast<double*>(states);
-        a.F = sink.F;
-        a.T = sink.T;
+      // The law's pair kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+      using kernel_type = typename law_type::pair_kernel;
+      if (m_vectorised && kernel_type::applies(law)) {
+        contact::kernel::pair_batch<Space, contact_state> b;
+        b.x = x;
+        b.v = v;
+        b.w = w;
+        b.r = r;
+        b.inv_mass = im;
+        b.si = si;
+        b.sj = sj;
+        b.states = states;
+        b.F = sink.F;
+        b.T = sink.T;
         if constexpr (mixed<Sink>) {
-          a.rec = sink.rec;
-          a.shared = sink.shared;
+          b.rec = sink.rec;
+          b.shared = sink.shared;
         }
-        contact::simd::linear_pairs_2d_params p;
-        p.kn = law.params().kn;
-        p.ks_dt = law.params().ks * dt;  // the law forms k_s dt v_s as (k_s dt) v_s
-        p.mu = law.params().friction;
-        p.guard = guard;
-        acc.touching += contact::simd::linear_pairs_2d<mixed<Sink>>(a, p, begin, end, one);
+        b.dt = dt;
+        b.guard = guard;
+        acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
         return;
       }
     }
@@ -1371,41 +1397,30 @@ class simulation {
         return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
       };
       if constexpr (Commit && !Track && has_bond_kernel) {
-        // The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp): the same arithmetic, fewer
-        // instructions; a contact part with dashpots stays on the scalar path.
-        if (m_vectorised && !law.contact_law().damped()) {
-          contact::simd::jiang_bonds_2d_view<contact_state, bond_state> a;
-          a.x = x;
-          a.v = v;
-          a.w = w;
-          a.r = r;
-          a.si = si;
-          a.sj = sj;
-          a.contact = bc;
-          a.contacts = cstates;
-          a.bonds = bstates;
-          a.F = sink.F;
-          a.T = sink.T;
+        // The law's bond kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+        using kernel_type = typename law_type::bond_kernel;
+        if (m_vectorised && kernel_type::applies(law)) {
+          contact::kernel::bond_batch<Space, contact_state, bond_state> b;
+          b.x = x;
+          b.v = v;
+          b.w = w;
+          b.r = r;
+          b.inv_mass = im;
+          b.si = si;
+          b.sj = sj;
+          b.contact = bc;
+          b.contacts = cstates;
+          b.bonds = bstates;
+          b.F = sink.F;
+          b.T = sink.T;
           if constexpr (mixed<Sink>) {
-            a.rec = sink.rec;
-            a.shared = sink.shared;
+            b.rec = sink.rec;
+            b.shared = sink.shared;
           }
-          const auto& cl = law.contact_law();
-          contact::simd::jiang_bonds_2d_params p;
-          p.kn = cl.params().kn;
-          p.ks_dt = cl.params().ks * dt;  // the contact part forms (k_s dt) v_s
-          p.mu = cl.params().friction;
-          p.beta = cl.params().rolling_coefficient;
-          p.kr_per_r2 = cl.rolling_stiffness_per_r2();
-          p.limit_factor = cl.rolling_limit_factor();
-          p.kn_b = law.bond_normal_stiffness();
-          p.ks_b = law.bond_shear_stiffness();
-          p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
-          p.dt = dt;
-          p.guard = guard;
-          p.total = law.envelope_on_total();
-          p.no_contact = npos32;
-          acc.touching += contact::simd::jiang_bonds_2d<mixed<Sink>>(a, p, law.envelope(), begin, end, one);
+          b.dt = dt;
+          b.guard = guard;
+          b.no_contact = npos32;
+          acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
           return;
         }
       }
