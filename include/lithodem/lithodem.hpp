@@ -9,10 +9,8 @@
 #include <lithodem/core/config.hpp>
 #include <lithodem/core/energy_ledger.hpp>
 #include <lithodem/core/error.hpp>
-#include <lithodem/core/event_log.hpp>
 #include <lithodem/core/pair_key.hpp>
 #include <lithodem/core/particle_store.hpp>
-#include <lithodem/core/simulation.hpp>
 #include <lithodem/core/space.hpp>
 #include <lithodem/core/units.hpp>
 
@@ -35,6 +33,9 @@
 #include <lithodem/integrate/velocity_verlet.hpp>
 
 #include <lithodem/boundary/wall.hpp>
+
+#include <lithodem/scene/event_log.hpp>
+#include <lithodem/scene/simulation.hpp>
 
 #include <lithodem/sample/consolidation.hpp>
 #include <lithodem/sample/equilibrate.hpp>

@@ -5,7 +5,7 @@
 /// The same arithmetic as jiang_bond_law<space<2, double>, ...>::bonded() (its unbonded
 /// contact part, basic_linear_law<space<2, double>, true>::contact(), included) followed by
 /// the engine's pair geometry, kinematics, commit and force accumulation
-/// (core/simulation.hpp), done in the two lanes of an SSE2 register, one bond per lane. As in
+/// (scene/simulation.hpp), done in the two lanes of an SSE2 register, one bond per lane. As in
 /// contact/linear_simd.hpp every lane operation is the scalar path's IEEE operation in the same
 /// order (note the two orders of the tangential increments: (k_s dt) v_s for the contact part,
 /// (k_s^b v_s) dt for the bond, as the laws write them), so the results are the same bits

@@ -3,7 +3,7 @@
 /// (contact/kernel.hpp) that contact::linear declares for 2D, double.
 ///
 /// The same arithmetic as basic_linear_law<space<2, double>, false>::contact() followed by the
-/// engine's pair geometry, kinematics and force accumulation (core/simulation.hpp), done in the
+/// engine's pair geometry, kinematics and force accumulation (scene/simulation.hpp), done in the
 /// two lanes of an SSE2 register, one pair per lane. Every lane operation is the IEEE operation
 /// of the scalar path, in the same order, so the results are the same bits wherever the
 /// compiler does not contract a x b + c into a fused multiply-add (generic x86-64 builds; with

@@ -25,11 +25,32 @@
 
 // OpenMP is optional: the force loop is parallel when the translation unit is compiled with
 // OpenMP (CMake option LITHODEM_OPENMP links OpenMP::OpenMP_CXX); otherwise it is serial.
+// Defining LITHODEM_HAS_OPENMP=0 before the first lithodem include keeps a translation unit
+// serial even when it is compiled with OpenMP.
+#if !defined(LITHODEM_HAS_OPENMP)
 #if defined(_OPENMP)
-#include <omp.h>
 #define LITHODEM_HAS_OPENMP 1
 #else
 #define LITHODEM_HAS_OPENMP 0
+#endif
+#endif
+#if LITHODEM_HAS_OPENMP
+#if !defined(_OPENMP)
+#error "LITHODEM_HAS_OPENMP=1 needs a translation unit compiled with OpenMP (-fopenmp)"
+#endif
+#include <omp.h>
+#endif
+
+// The inline namespace of the parts whose function bodies differ with OpenMP (the scene, the
+// threaded cell search). A program may mix translation units compiled with and without
+// OpenMP: each then names its own types (lithodem::omp1::simulation<...> or
+// lithodem::serial1::simulation<...>), so the linker cannot merge two different bodies under
+// one name (an ODR violation that would otherwise go unnoticed). Users keep writing
+// lithodem::simulation.
+#if LITHODEM_HAS_OPENMP
+#define LITHODEM_ABI_NAMESPACE omp1
+#else
+#define LITHODEM_ABI_NAMESPACE serial1
 #endif
 
 #endif

@@ -23,6 +23,9 @@
 
 namespace lithodem::detect {
 
+// The pair search is threaded with OpenMP: its own inline namespace (core/config.hpp).
+inline namespace LITHODEM_ABI_NAMESPACE {
+
 /// Linked-cell detector.
 template <class Space>
 class cell_grid_detector {
@@ -177,6 +180,8 @@ class cell_grid_detector {
   std::vector<thread_list> m_part;
   int m_threads = 1;
 };
+
+}  // inline namespace LITHODEM_ABI_NAMESPACE
 
 /// Policy: linked-cell grid with a Verlet skin.
 struct cell_grid {

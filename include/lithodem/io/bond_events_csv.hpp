@@ -12,7 +12,7 @@
 
 #include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
-#include <lithodem/core/event_log.hpp>
+#include <lithodem/scene/event_log.hpp>
 
 #include <cstdint>
 #include <cstdlib>

@@ -29,7 +29,6 @@
 #include <lithodem/boundary/wall.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/core/error.hpp>
-#include <lithodem/core/simulation.hpp>
 #include <lithodem/core/space.hpp>
 #include <lithodem/core/units.hpp>
 #include <lithodem/detect/cell_grid.hpp>
@@ -38,6 +37,7 @@
 #include <lithodem/sample/equilibrate.hpp>
 #include <lithodem/sample/packing.hpp>
 #include <lithodem/sample/psd.hpp>
+#include <lithodem/scene/simulation.hpp>
 
 #include <algorithm>
 #include <cmath>
