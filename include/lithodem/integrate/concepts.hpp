@@ -4,7 +4,8 @@
 /// An integrator is a type with `static constexpr int order` (its nominal global order of
 /// accuracy, checked by the convergence tests) and a member template
 /// `template <class System> void step(System& sys)` that advances the scene by one time step
-/// through the system interface of lithodem::simulation:
+/// through the system interface, the lithodem::step_view (scene/step_view.hpp) the scene hands
+/// it (the scene's own protocol members are private):
 ///
 /// | call                         | does                                                        |
 /// |------------------------------|-------------------------------------------------------------|
@@ -14,7 +15,7 @@
 /// | `sys.evaluate_forces()`      | forces at the current state, contact states committed       |
 /// | `sys.end_step()`             | time and step counter advance, servo walls update           |
 ///
-/// lithodem::simulation also offers two fused calls with the same results as their parts, in
+/// The view also offers two fused calls with the same results as their parts, in
 /// fewer passes: `sys.kick_drift(hk, hd)` (kick(hk) then drift(hd)) and
 /// `sys.evaluate_forces_and_kick(h)` (evaluate_forces() then kick(h)); velocity Verlet uses
 /// them where present.

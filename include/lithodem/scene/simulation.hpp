@@ -38,6 +38,7 @@
 #include <lithodem/integrate/damping.hpp>
 #include <lithodem/integrate/velocity_verlet.hpp>
 #include <lithodem/scene/event_log.hpp>
+#include <lithodem/scene/step_view.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -610,10 +611,13 @@ class simulation {
 
   /// Advances one time step with the integrator.
   void step() {
-    static_assert(integrate::integrator_steps<integrator_type, simulation>,
+    static_assert(integrate::integrator_steps<integrator_type, step_view<simulation>>,
                   "integrator: needs 'template <class System> void step(System& sys)' (see "
                   "integrate/concepts.hpp for the system interface)");
-    if constexpr (integrate::integrator_steps<integrator_type, simulation>) m_integrator.step(*this);
+    if constexpr (integrate::integrator_steps<integrator_type, step_view<simulation>>) {
+      step_view<simulation> view(*this);
+      m_integrator.step(view);
+    }
   }
   /// Advances n steps.
   void run(std::uint64_t n) {
@@ -733,9 +737,12 @@ class simulation {
     return make_geometry(i, j, dx, d);
   }
 
-  // ------------------------------------------------------------------ integrator interface
-  // The members below are called by integrators (integrate/concepts.hpp); user code rarely
-  // needs them.
+  // ------------------------------------------------------------------ integrator protocol
+  // Private: the scene hands its integrator a step_view (scene/step_view.hpp), which forwards
+  // these calls; users of the scene do not see them.
+
+ private:
+  friend class step_view<simulation>;
 
   /// Makes the forces of the current state available (evaluates them, without advancing the
   /// contact history, if the scene changed since the last evaluation).
@@ -798,7 +805,6 @@ class simulation {
     finish_drift(hd);
   }
 
- private:
   // The bookkeeping of a drift over h after the particle pass: reduction of the thread
   // partials, body-force work, instability guard, walls, rebuild schedule.
   void finish_drift(scalar h) {
@@ -835,7 +841,6 @@ class simulation {
     note_displacement(vmax * h);
   }
 
- public:
   /// Forces at the current state; contact states are committed (the step's evaluation).
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
@@ -987,6 +992,8 @@ class simulation {
     note_displacement(std::sqrt(dmax2));
   }
 
+
+ public:
   // ------------------------------------------------------------------ checkpoint
 
   /// Visits the complete dynamic state (checkpointing; io/checkpoint.hpp). The visitor has
