@@ -39,6 +39,7 @@
 #include <lithodem/integrate/velocity_verlet.hpp>
 #include <lithodem/scene/event_log.hpp>
 #include <lithodem/scene/step_view.hpp>
+#include <lithodem/scene/thread_team.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -650,16 +651,14 @@ class simulation {
   /// speeds. The forces do not depend on them: a team adds each particle's pair forces in
   /// the one-thread order, so results are the same bits for any shares and thread count.
   std::vector<double> thread_shares() const {
-    std::vector<double> out;
-    for (std::size_t t = 0; t + 1 < m_cum.size(); ++t) out.push_back(m_cum[t + 1] - m_cum[t]);
-    return out;
+    return m_team.shares();
   }
   /// Particles whose pair forces the last multi-thread force pass gathered from the pair
   /// records because their pairs lie in more than one thread's share (0 after a one-thread
   /// pass). A diagnostic of particle order: with ids that follow space (as sample
   /// preparation numbers them) a band of a few rows at each boundary, with ids scattered
   /// over space nearly every particle (correct, slower).
-  std::size_t shared_particles() const noexcept { return m_team_pass ? m_shared_list.size() : 0; }
+  std::size_t shared_particles() const noexcept { return m_team_pass ? m_team.shared_count() : 0; }
   /// Fixes the threads' shares of the force pass and of the per-particle passes (one
   /// positive weight per thread, normalised; used while the team has that many threads), or,
   /// given an empty vector, returns to shares that follow the measured speeds (the default).
@@ -668,9 +667,7 @@ class simulation {
       if (!(shares[t] > 0) || !std::isfinite(shares[t]))
         throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t], "finite and > 0");
     }
-    m_fixed_shares = std::move(shares);
-    m_share.clear();
-    m_cum.clear();  // replan at the next pass
+    m_team.fix_shares(std::move(shares));  // replan at the next pass
   }
   /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts, from
   /// the current state (the laws are evaluated without advancing their history).
@@ -1178,8 +1175,8 @@ class simulation {
 
   // A team's pair records: per pair the force on j, then the torque terms that apply_pair
   // adds to i and to j, written by whichever thread evaluates the pair and gathered per
-  // particle afterwards (gather_shared). T_i -= a is recorded as +(-a): IEEE gives x - a and
-  // x + (-a) the same bits, so the gather only adds.
+  // particle afterwards (thread_team::gather). T_i -= a is recorded as +(-a): IEEE gives
+  // x - a and x + (-a) the same bits, so the gather only adds.
   static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
   static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
   static_assert(contact::kernel::pair_record<Space>::torque_i == dim &&
@@ -1653,9 +1650,9 @@ class simulation {
         const int t = omp_get_thread_num();
         if (t == 0) team = nteam;
         const std::size_t ut = static_cast<std::size_t>(t);
-        if (m_cum.size() == static_cast<std::size_t>(nteam) + 1) {
+        if (m_team.planned_for(static_cast<std::size_t>(nteam))) {
           // The blocks of the last force pass (the particles this thread gathered).
-          body(t, share_bound(ut, n), share_bound(ut + 1, n));
+          body(t, m_team.share_bound(ut, n), m_team.share_bound(ut + 1, n));
         } else {
           const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
           body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
@@ -1694,195 +1691,33 @@ class simulation {
     return static_cast<scalar>(m_damping.apply(m_particles));
   }
 
-  // How a team shares the force pass. Thread t evaluates the contacts [c0, c1) and bonds
-  // [b0, b1), one contiguous range of each in list order, and integrates the particles
-  // [p0, p1) (for_particles). A particle all of whose pairs lie in one thread's ranges
-  // (nearly all when ids follow space, as sample preparation numbers them) gets its pair
-  // forces straight from that thread, in pair order. A shared particle (pairs in two
-  // threads' ranges: a band at each boundary) gets nothing straight: the pairs write their
-  // records, and after a barrier the thread that integrates it adds them in pair order
-  // (gather_shared). Either way every particle sees the one-thread order (pairs, contacts
-  // before bonds, then its wall contacts in store order), so the forces do not depend on the
-  // split nor on the team size, and the split may follow the threads' speeds.
-  struct team_range {
-    std::size_t c0 = 0, c1 = 0, b0 = 0, b1 = 0, p0 = 0, p1 = 0;
-  };
-  // First slot of block t of n slots under the current split (m_cum: team + 1 bounds).
-  std::size_t share_bound(std::size_t t, std::size_t n) const noexcept {
-    const std::size_t team = m_cum.size() - 1;
-    if (t >= team) return n;
-    return std::min(n, static_cast<std::size_t>(m_cum[t] * static_cast<double>(n)));
-  }
-  // The split of this pass: fixed shares (set_thread_shares), even ones while the energy
-  // ledger is on (its sums are per thread: a fixed split keeps them reproducible), or the
-  // measured ones (update_shares). The split (and the shared set) is replanned when the pair
-  // stores changed or a bound would move by more than replan_tolerance.
-  static constexpr double replan_tolerance = 0.02;
-  void plan_team(int team) {
-    plan_gather();
-    const std::size_t nteam = static_cast<std::size_t>(team);
-    const bool adaptive = m_fixed_shares.size() != nteam && !m_track;
-    if (!adaptive && m_fixed_shares.size() == nteam) {
-      m_share = m_fixed_shares;
-    } else if (!adaptive || m_share.size() != nteam) {
-      m_share.assign(nteam, 1.0 / static_cast<double>(team));
-    }
-    double sum = 0;
-    for (double x : m_share) sum += x;
-    m_want.resize(nteam + 1);
-    double acc = 0;
-    m_want[0] = 0;
-    for (std::size_t t = 0; t < nteam; ++t) {
-      acc += m_share[t];
-      m_want[t + 1] = acc / sum;
-    }
-    m_want[nteam] = 1;
-    bool replan = m_plan_topology != m_gather_topology || m_cum.size() != nteam + 1;
-    const double tolerance = adaptive ? replan_tolerance : 0.0;
-    for (std::size_t t = 0; !replan && t <= nteam; ++t) replan = std::abs(m_want[t] - m_cum[t]) > tolerance;
-    if (!replan) return;
-    m_cum = m_want;
-    m_plan_topology = m_gather_topology;
-    const std::size_t nc = m_contacts.size(), nb = bond_count(), n = m_particles.size();
-    m_ranges.resize(nteam);
-    for (std::size_t t = 0; t < nteam; ++t) {
-      team_range& rg = m_ranges[t];
-      rg.c0 = share_bound(t, nc), rg.c1 = share_bound(t + 1, nc);
-      rg.b0 = share_bound(t, nb), rg.b1 = share_bound(t + 1, nb);
-      rg.p0 = share_bound(t, n), rg.p1 = share_bound(t + 1, n);
-    }
-    // The shared particles, listed by the block that integrates them (slot order).
-    m_shared.assign(n, 0);
-    m_shared_list.clear();
-    m_shared_off.assign(nteam + 1, 0);
-    auto thread_of = [&](std::size_t k, std::size_t team_range::*lo) {
-      std::size_t t = 0;
-      while (t + 1 < nteam && k >= m_ranges[t + 1].*lo) ++t;
-      return t;
-    };
-    std::size_t block = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      while (block + 1 < nteam && s >= m_ranges[block + 1].p0) {
-        m_shared_off[++block] = m_shared_list.size();
-      }
-      const pair_span& sp = m_span[s];
-      if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
-      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &team_range::c0) : thread_of(sp.b_lo, &team_range::b0);
-      const team_range& rg = m_ranges[t];
-      const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
-                          (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));
-      if (!inside) {
-        m_shared[s] = 1;
-        m_shared_list.push_back(static_cast<std::uint32_t>(s));
-      }
-    }
-    while (block + 1 <= nteam) m_shared_off[++block] = m_shared_list.size();
-  }
-  // After a team's force pass: moves each thread's share towards its measured speed (work
-  // share over busy time), a twentieth of the way per pass, so that a core that runs slower for a
-  // while (a shared machine, a busy sibling) gets less. Results do not depend on the shares.
-  void update_shares(int team) {
-    const std::size_t nteam = static_cast<std::size_t>(team);
-    if (m_fixed_shares.size() == nteam || m_track || m_share.size() != nteam) return;
-    double speed_sum = 0;
-    for (std::size_t t = 0; t < nteam; ++t) speed_sum += m_share[t] / std::max(m_busy[t], 1e-9);
-    const double floor = 0.1 / static_cast<double>(team);
-    double sum = 0;
-    for (std::size_t t = 0; t < nteam; ++t) {
-      const double target = m_share[t] / std::max(m_busy[t], 1e-9) / speed_sum;
-      m_share[t] = std::max(floor, m_share[t] + 0.05 * (target - m_share[t]));
-      sum += m_share[t];
-    }
-    for (double& x : m_share) x /= sum;
-  }
-  // Each particle's pairs: contact indices [c_lo, c_hi) and bond indices [b_lo, b_hi) span
-  // them (hi = 0: none), and its gather list holds them in pair order (contacts, then bonds
-  // at nc + bond), each entry 2 k + 1 where the particle is j of pair k and 2 k where it is
-  // i. A contact that belongs to a bond is evaluated with it and has no entry. Rebuilt when
-  // the stores change (m_topology counts rebuilds, relinks and state loads; the sizes guard
-  // the rest).
-  struct pair_span {
-    std::uint32_t c_lo = 0, c_hi = 0, b_lo = 0, b_hi = 0;
-  };
-  void plan_gather() {
-    const std::size_t n = m_particles.size(), nc = m_contacts.size(), nb = bond_count();
-    if (m_gather_seen == m_topology && m_gather_n == n && m_gather_nc == nc && m_gather_nb == nb) return;
-    m_gather_off.assign(n + 1, 0);
-    m_span.assign(n, pair_span{});
+  // The scene's pairs in the order a team's pass evaluates them (thread_team::plan): the
+  // contacts not evaluated with a bond, then the bonds at nc + b.
+  template <class F>
+  void each_team_pair(F&& f) const {
+    const std::size_t nc = m_contacts.size();
     const slot_index* const csi = m_contacts.slots_i().data();
     const slot_index* const csj = m_contacts.slots_j().data();
-    auto each_pair = [&](auto&& f) {
-      for (std::size_t c = 0; c < nc; ++c) {
-        if constexpr (has_bonds) {
-          if (m_contact_bond[c] != npos32) continue;
-        }
-        f(c, csi[c], csj[c]);
-      }
+    for (std::size_t c = 0; c < nc; ++c) {
       if constexpr (has_bonds) {
-        const slot_index* const bsi = m_bonds.slots_i().data();
-        const slot_index* const bsj = m_bonds.slots_j().data();
-        for (std::size_t b = 0; b < nb; ++b) f(nc + b, bsi[b], bsj[b]);
+        if (m_contact_bond[c] != npos32) continue;
       }
-    };
-    auto cover = [&](slot_index s, std::size_t k) {
-      pair_span& sp = m_span[s];
-      const bool bond = k >= nc;
-      std::uint32_t& lo = bond ? sp.b_lo : sp.c_lo;
-      std::uint32_t& hi = bond ? sp.b_hi : sp.c_hi;
-      const std::uint32_t local = static_cast<std::uint32_t>(bond ? k - nc : k);
-      if (hi == 0) lo = local;  // pairs come in order: the first is the lowest
-      hi = local + 1;
-    };
-    each_pair([&](std::size_t k, slot_index i, slot_index j) {
-      ++m_gather_off[std::size_t(i) + 1];
-      ++m_gather_off[std::size_t(j) + 1];
-      cover(i, k);
-      cover(j, k);
-    });
-    for (std::size_t s = 0; s < n; ++s) m_gather_off[s + 1] += m_gather_off[s];
-    m_gather.resize(m_gather_off[n]);
-    m_gather_cursor.assign(m_gather_off.begin(), m_gather_off.end() - 1);
-    each_pair([&](std::size_t k, slot_index i, slot_index j) {
-      m_gather[m_gather_cursor[i]++] = static_cast<std::uint32_t>(2 * k);
-      m_gather[m_gather_cursor[j]++] = static_cast<std::uint32_t>(2 * k + 1);
-    });
-    m_records.resize(record_stride * (nc + nb));
-    ++m_gather_topology;
-    m_gather_seen = m_topology;
-    m_gather_n = n;
-    m_gather_nc = nc;
-    m_gather_nb = nb;
-  }
-  // Adds the pair records of the shared particles [l0, l1) of the list to F and T, each in
-  // its gather list's order.
-  void gather_shared(std::size_t l0, std::size_t l1, vec* F, angvel* T) const {
-    const std::uint32_t* const off = m_gather_off.data();
-    const std::uint32_t* const e = m_gather.data();
-    const scalar* const rec = m_records.data();
-    // The force on i is minus the force on j: -1 x f is exact, and x + (-f) is x - f.
-    const scalar sign[2] = {scalar(-1), scalar(1)};
-    for (std::size_t l = l0; l < l1; ++l) {
-      const std::uint32_t p = m_shared_list[l];
-      vec f = F[p];
-      angvel t = T[p];
-      for (std::uint32_t k = off[p]; k < off[p + 1]; ++k) {
-        const std::uint32_t role = e[k] & 1u;
-        const scalar* const q = rec + record_stride * (e[k] >> 1);
-        f += sign[role] * Eigen::Map<const vec>(q);
-        if constexpr (dim == 2) {
-          t += q[dim + role];
-        } else {
-          t += Eigen::Map<const angvel>(q + dim + ang_dim * role);
-        }
-      }
-      F[p] = f;
-      T[p] = t;
+      f(c, csi[c], csj[c]);
     }
+    if constexpr (has_bonds) {
+      const slot_index* const bsi = m_bonds.slots_i().data();
+      const slot_index* const bsj = m_bonds.slots_j().data();
+      for (std::size_t b = 0; b < m_bonds.size(); ++b) f(nc + b, bsi[b], bsj[b]);
+    }
+  }
+  void plan_team(int team) {
+    m_team.plan(team, m_track, m_particles.size(), m_contacts.size(), bond_count(), m_topology,
+                [this](auto&& f) { each_team_pair(f); });
   }
 
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
-    if (static_cast<int>(m_busy.size()) < nt) m_busy.resize(static_cast<std::size_t>(nt));
+    m_team.reserve_threads(nt);
   }
 
   // Forces and torques of the current state. dt: time over which incremental springs
@@ -1955,7 +1790,7 @@ class simulation {
         }
         const int t = omp_get_thread_num();
         const std::size_t ut = static_cast<std::size_t>(t);
-        const team_range rg = m_ranges[ut];
+        const typename thread_team<Space>::range rg = m_team.range_of(ut);
         const double w0 = omp_get_wtime();
         // Gravity on this thread's block, then (after every block is set) the loads.
         init_force_block(f0, t0, m0, g0, rg.p0, rg.p1);
@@ -1964,14 +1799,15 @@ class simulation {
 #pragma omp single
           apply_loads();
         }
-        const team_sink cs{F.data(), T.data(), m_records.data(), m_shared.data()};
+        const team_sink cs{F.data(), T.data(), m_team.records(), m_team.shared()};
         contacts_of<Commit>(rg.c0, rg.c1, cs, m_acc_t[t], dt);
-        const team_sink bs{F.data(), T.data(), m_records.data() + record_stride * nc, m_shared.data()};
+        const team_sink bs{F.data(), T.data(), m_team.records() + record_stride * nc,
+                           m_team.shared()};
         bond_range<Commit>(rg.b0, rg.b1, bs, m_acc_t[t], dt);
         const double w1 = omp_get_wtime();
 #pragma omp barrier
         const double w2 = omp_get_wtime();
-        gather_shared(m_shared_off[ut], m_shared_off[ut + 1], F.data(), T.data());
+        m_team.gather(ut, F.data(), T.data());
         if constexpr (has_walls) {
           double unused = 0;  // the walls' power is summed from the records
           wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
@@ -1984,7 +1820,7 @@ class simulation {
                      m_particles.inverse_inertial_masses().data(), m_particles.inverse_inertial_inertias().data(),
                      m_particles.fixities().data(), kick_h, rg.p0, rg.p1);
         }
-        m_busy[ut] = (w1 - w0) + (omp_get_wtime() - w2);
+        m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
       }
       for (int t = team; t < nt; ++t) m_acc_t[t].reset();
       walls_done = true;
@@ -1995,7 +1831,7 @@ class simulation {
         }
       }
       sum_wall_records(wall_power);
-      update_shares(team);
+      m_team.update_shares(team, m_track);
 #endif
     }
     pass_acc& acc = m_acc_t[0];
@@ -2502,23 +2338,12 @@ class simulation {
   std::vector<pair_candidate> m_candidates;
   candidate_sorter m_sort;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
-  // A team's force pass (compute_forces, plan_gather, plan_shares): pair records, gather
-  // lists, wall records (none in a scene without walls), shares and busy times per thread.
-  std::vector<scalar> m_records;
-  std::vector<std::uint32_t> m_gather_off, m_gather, m_gather_cursor;
-  std::uint64_t m_gather_topology = 0;  // counts plan_gather's rebuilds
-  std::uint64_t m_gather_seen = ~std::uint64_t(0);  // m_topology at the last rebuild
-  std::size_t m_gather_n = 0, m_gather_nc = 0, m_gather_nb = 0;
+  // A team's force pass (compute_forces): its plan (scene/thread_team.hpp) and the wall
+  // records (none in a scene without walls).
+  thread_team<Space> m_team;
   LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<wall_record>, has_walls> m_wall_rec;
-  std::vector<pair_span> m_span;
-  std::vector<std::uint8_t> m_shared;
-  std::vector<std::uint32_t> m_shared_list;
-  std::vector<std::size_t> m_shared_off;
-  std::uint64_t m_plan_topology = ~std::uint64_t(0);
-  std::vector<double> m_share, m_fixed_shares, m_want, m_cum, m_busy;
-  std::vector<team_range> m_ranges;
   bool m_team_pass = false;
-  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (plan_gather)
+  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (thread_team::plan)
 };
 
 }  // inline namespace LITHODEM_ABI_NAMESPACE
