@@ -37,6 +37,7 @@
 #include <lithodem/integrate/concepts.hpp>
 #include <lithodem/integrate/damping.hpp>
 #include <lithodem/integrate/velocity_verlet.hpp>
+#include <lithodem/scene/critical_step.hpp>
 #include <lithodem/scene/event_log.hpp>
 #include <lithodem/scene/step_view.hpp>
 #include <lithodem/scene/thread_team.hpp>
@@ -2195,102 +2196,46 @@ class simulation {
     }
   }
 
+  // The critical-step estimate over the current pairs, bonds and wall contacts
+  // (scene/critical_step.hpp).
   step_estimate estimate_critical_step() {
-    const std::size_t n = m_particles.size();
-    if (n == 0) return {std::numeric_limits<scalar>::infinity(), 0};
-    std::vector<double> row_t(n, 0.0), row_r(n, 0.0);
-    std::vector<char> touched(n, 0);
-    double zeta = 0;
-    const auto& im = m_particles.inverse_inertial_masses();
-    const auto& ii = m_particles.inverse_inertial_inertias();
-    const auto& fx = m_particles.fixities();
-    // A particle is translationally fixed when all of its dimension's translation bits are set.
-    constexpr std::uint8_t all_translation = dim == 2 ? (fix_x | fix_y) : fix_translation;
-    auto gt = [&](slot_index s) { return (fx[s] & all_translation) == all_translation ? 0.0 : std::sqrt(static_cast<double>(im[s])); };
-    auto gr = [&](slot_index s) { return (fx[s] & fix_rotation) ? 0.0 : std::sqrt(static_cast<double>(ii[s])); };
-    // Rank-one Gershgorin contributions in mass-normalised coordinates: for a mode with
-    // kinematic vector g over the blocks (translation i, translation j, rotation i, rotation j)
-    // the stiffness k adds k |g_p| sum_q |g_q| to row p.
-    auto add = [&](slot_index i, slot_index j, bool wall, const contact::pair_geometry<Space>& g,
-                   const contact::pair_stiffness<scalar>& st) {
-      const double ti = gt(i), tj = wall ? 0.0 : gt(j);
-      const double hi = static_cast<double>(g.lever_i) * gr(i);
-      const double hj = wall ? 0.0 : static_cast<double>(g.lever_j) * gr(j);
-      const double ri = gr(i), rj = wall ? 0.0 : gr(j);
-      const double kn = st.normal, ks = st.tangential, kr = st.rolling;
-      const double kt = std::max(kn, ks);  // n n^T kn + t t^T ks has norm max(kn, ks)
-      row_t[i] += kt * ti * (ti + tj) + ks * ti * (hi + hj);
-      row_r[i] += ks * hi * (ti + tj + hi + hj) + kr * ri * (ri + rj);
-      if (!wall) {
-        row_t[j] += kt * tj * (ti + tj) + ks * tj * (hi + hj);
-        row_r[j] += ks * hj * (ti + tj + hi + hj) + kr * rj * (ri + rj);
-        touched[j] = 1;
-      }
-      touched[i] = 1;
-      zeta = std::max(zeta, static_cast<double>(st.damping_ratio));
-    };
+    if (m_particles.size() == 0) return {std::numeric_limits<scalar>::infinity(), 0};
+    critical_step_estimate<Space> est(m_particles);
     for (std::size_t c = 0; c < m_contacts.size(); ++c) {
       if constexpr (has_bonds) {
         if (m_contact_bond[c] != npos32) continue;
       }
       const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
       const auto g = geometry(i, j);
-      if (g.overlap > 0) add(i, j, false, g, m_law.stiffness(g));
+      if (g.overlap > 0) est.add(i, j, false, g, m_law.stiffness(g));
     }
     if constexpr (has_bonds) {
       for (std::size_t b = 0; b < m_bonds.size(); ++b) {
         const slot_index i = m_bonds.slots_i()[b], j = m_bonds.slots_j()[b];
         const auto g = geometry(i, j);
-        add(i, j, false, g, m_law.bond_stiffness(g, m_bonds.states()[b]));
+        est.add(i, j, false, g, m_law.bond_stiffness(g, m_bonds.states()[b]));
         // The contact part too, touching or not: a bonded pair sits at (or near) touching,
         // and its contact spring engages at the first compression. Counting it only while
         // overlap > 0 left a pair installed exactly touching with the bond alone, and a
         // contact much stiffer than the bond (3D parallel bond: k_n = 1e8 N/m against
         // k_n_bar A = 1.6e5 N/m) then ran 25 x above its critical step.
-        add(i, j, false, g, m_law.stiffness(g));
+        est.add(i, j, false, g, m_law.stiffness(g));
       }
     }
     if constexpr (has_walls) {
       for (std::size_t c = 0; c < m_wall_contacts.size(); ++c) {
         const slot_index i = m_wall_contacts.slots_i()[c];
         const auto g = wall_geometry(m_walls[m_wall_contacts.keys()[c].lo], i, 0);
-        if (g.overlap > 0) add(i, i, true, g, m_law.stiffness(g));
+        if (g.overlap > 0) est.add(i, i, true, g, m_law.stiffness(g));
       }
     }
     // A particle without contacts may get one: estimate it with an identical partner.
-    const auto& r = m_particles.radii();
-    for (std::size_t s = 0; s < n; ++s) {
-      if (touched[s]) continue;
-      contact::pair_geometry<Space> g;
-      g.normal = vec::UnitX();
-      g.distance = 2 * r[s];
-      g.overlap = 0;
-      g.radius_i = g.radius_j = r[s];
-      g.radius_common = r[s];
-      g.radius_min = r[s];
-      g.lever_i = g.lever_j = r[s];
-      g.mass_eff = scalar(0.5) / im[s];
-      const auto st = m_law.stiffness(g);
-      const double t = gt(static_cast<slot_index>(s)), h = static_cast<double>(r[s]) * gr(static_cast<slot_index>(s)),
-                   q = gr(static_cast<slot_index>(s));
-      const double kt = std::max<double>(st.normal, st.tangential);
-      row_t[s] += kt * t * (2 * t) + st.tangential * t * (2 * h);
-      row_r[s] += st.tangential * h * (2 * t + 2 * h) + st.rolling * q * (2 * q);
-      zeta = std::max(zeta, static_cast<double>(st.damping_ratio));
-    }
-    double w2 = 0;
-    slot_index worst = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      const double rs = std::max(row_t[s], row_r[s]);
-      if (rs > w2) {
-        w2 = rs;
-        worst = static_cast<slot_index>(s);
-      }
-    }
-    if (!(w2 > 0)) return {std::numeric_limits<scalar>::infinity(), 0};
-    const double dt = 2.0 / std::sqrt(w2) * (std::sqrt(1.0 + zeta * zeta) - zeta);
-    m_last_critical = static_cast<scalar>(dt);
-    return {static_cast<scalar>(dt), worst};
+    est.add_untouched(
+        [this](const contact::pair_geometry<Space>& g) { return m_law.stiffness(g); });
+    const auto r = est.finish();
+    if (!est.finite()) return {r.dt, 0};
+    m_last_critical = r.dt;
+    return {r.dt, r.slot};
   }
 
   law_type m_law;
