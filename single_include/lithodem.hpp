@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 64 headers.
+// 71 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -82,11 +82,32 @@ inline constexpr const char* version_string = "0.1.0";
 
 // OpenMP is optional: the force loop is parallel when the translation unit is compiled with
 // OpenMP (CMake option LITHODEM_OPENMP links OpenMP::OpenMP_CXX); otherwise it is serial.
+// Defining LITHODEM_HAS_OPENMP=0 before the first lithodem include keeps a translation unit
+// serial even when it is compiled with OpenMP.
+#if !defined(LITHODEM_HAS_OPENMP)
 #if defined(_OPENMP)
-#include <omp.h>
 #define LITHODEM_HAS_OPENMP 1
 #else
 #define LITHODEM_HAS_OPENMP 0
+#endif
+#endif
+#if LITHODEM_HAS_OPENMP
+#if !defined(_OPENMP)
+#error "LITHODEM_HAS_OPENMP=1 needs a translation unit compiled with OpenMP (-fopenmp)"
+#endif
+#include <omp.h>
+#endif
+
+// The inline namespace of the parts whose function bodies differ with OpenMP (the scene, the
+// threaded cell search). A program may mix translation units compiled with and without
+// OpenMP: each then names its own types (lithodem::omp1::simulation<...> or
+// lithodem::serial1::simulation<...>), so the linker cannot merge two different bodies under
+// one name (an ODR violation that would otherwise go unnoticed). Users keep writing
+// lithodem::simulation.
+#if LITHODEM_HAS_OPENMP
+#define LITHODEM_ABI_NAMESPACE omp1
+#else
+#define LITHODEM_ABI_NAMESPACE serial1
 #endif
 
 #endif
@@ -463,127 +484,6 @@ void finite_vector(std::string_view name, const V& v) {
 
 #endif
 // ---- end include/lithodem/core/error.hpp
-// ---- begin include/lithodem/core/event_log.hpp
-/// \file event_log.hpp
-/// \brief Bond breakage events, collected by the engine in a deterministic order.
-#ifndef LITHODEM_CORE_EVENT_LOG_HPP
-#define LITHODEM_CORE_EVENT_LOG_HPP
-
-// ---- begin include/lithodem/contact/pair.hpp
-/// \file pair.hpp
-/// \brief What the engine hands a contact law for one pair, and what the law hands back.
-///
-/// Sign conventions (the one place they are stated; docs/conventions.md repeats them):
-/// - A pair (i, j) is ordered by stable id: i has the smaller id. For a wall contact, i is the
-///   particle and j the wall.
-/// - `normal` is the unit vector from the centre of i towards the centre of j (towards the wall
-///   for a wall contact).
-/// - `overlap` = r_i + r_j - distance: positive when the discs interpenetrate (compression),
-///   negative for a gap.
-/// - Forces are returned as the force *on j*, in the global frame; i receives the opposite.
-///   A normal force component along +normal pushes j away from i: compression is positive
-///   when the normal component `force . normal` is positive.
-/// - `moment` is a pure moment (rolling or bending resistance) on j; i receives the opposite.
-///   The engine adds the moments of the contact force about each centre:
-///   torque_i = -lever_i (normal x force) - moment,  torque_j = -lever_j (normal x force) + moment.
-/// - Rotations are counter-clockwise positive in 2D (about +z). `omega_rel` = omega_j - omega_i.
-/// - `v_rel` is the velocity of j's contact point minus that of i's contact point, where the
-///   contact point of each disc lies at its lever arm along the normal (mid-overlap).
-#ifndef LITHODEM_CONTACT_PAIR_HPP
-#define LITHODEM_CONTACT_PAIR_HPP
-
-
-#include <cstdint>
-
-namespace lithodem::contact {
-
-/// Geometry of one pair at the current positions.
-template <class Space>
-struct pair_geometry {
-  using scalar = typename Space::scalar;
-  using vec = typename Space::vec;
-  vec normal;             ///< unit vector from i to j (or towards the wall)
-  scalar distance;        ///< centre distance (m); centre-to-plane distance for a wall
-  scalar overlap;         ///< r_i + r_j - distance (m), > 0 in compression
-  scalar radius_i;        ///< radius of i (m)
-  scalar radius_j;        ///< radius of j (m); +infinity for a wall
-  scalar radius_common;   ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
-  scalar radius_min;      ///< min(r_i, r_j) (m); r_i for a wall
-  scalar lever_i;         ///< centre of i to the contact point (m)
-  scalar lever_j;         ///< centre of j to the contact point (m); 0 for a wall
-  scalar mass_eff;        ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
-  bool wall = false;      ///< j is a wall
-};
-
-/// Relative motion of one pair.
-template <class Space>
-struct pair_kinematics {
-  typename Space::vec v_rel;         ///< velocity of j's contact point minus i's (m/s)
-  typename Space::angvel omega_rel;  ///< omega_j - omega_i (rad/s)
-};
-
-/// Force and pure moment of one pair, acting on j (i receives the opposite).
-template <class Space>
-struct pair_force {
-  typename Space::vec force;     ///< force on j, global frame (N)
-  typename Space::angvel moment; ///< pure moment on j (N m)
-};
-
-/// Result of one unbonded contact evaluation: force, next state and dissipated energy.
-template <class Space, class State>
-struct contact_result {
-  pair_force<Space> f;                      ///< force and moment on j
-  State next;                               ///< the state to commit after this step
-  typename Space::scalar friction_work = 0; ///< energy dissipated by sliding/rolling slip (J)
-  typename Space::scalar dashpot_work = 0;  ///< energy dissipated by dashpots this step (J)
-};
-
-/// How a bond broke.
-enum class failure_mode : std::uint8_t {
-  none = 0,     ///< intact
-  tension,      ///< tensile cut-off reached
-  compression,  ///< compressive cut-off reached
-  shear,        ///< peak shear strength reached
-  rolling,      ///< peak rolling (bending) strength reached
-};
-
-/// Lower-case name of a failure mode ("tension", ...).
-inline const char* to_string(failure_mode m) noexcept {
-  switch (m) {
-    case failure_mode::none: return "none";
-    case failure_mode::tension: return "tension";
-    case failure_mode::compression: return "compression";
-    case failure_mode::shear: return "shear";
-    case failure_mode::rolling: return "rolling";
-  }
-  return "unknown";
-}
-
-/// Result of one bonded-pair evaluation: bond and contact part together.
-template <class Space, class ContactState, class BondState>
-struct bonded_result {
-  pair_force<Space> f;                           ///< total force and moment on j
-  ContactState next_contact;                     ///< contact part to commit
-  BondState next_bond;                           ///< bond part to commit (ignored if broken)
-  failure_mode broken = failure_mode::none;      ///< != none: the bond broke this step
-  typename Space::scalar released_energy = 0;    ///< bond strain energy released on breakage (J)
-  typename Space::scalar friction_work = 0;      ///< sliding dissipation of the contact part (J)
-  typename Space::scalar dashpot_work = 0;       ///< dashpot dissipation (J)
-};
-
-/// Stiffness of one pair, used by the critical time-step estimate.
-template <class S>
-struct pair_stiffness {
-  S normal = 0;         ///< normal stiffness (N/m)
-  S tangential = 0;     ///< tangential stiffness (N/m)
-  S rolling = 0;        ///< moment per radian of relative rotation omega_j - omega_i (N m/rad)
-  S damping_ratio = 0;  ///< largest critical damping ratio of the dashpots (-)
-};
-
-}  // namespace lithodem::contact
-
-#endif
-// ---- end include/lithodem/contact/pair.hpp
 // ---- begin include/lithodem/core/pair_key.hpp
 /// \file pair_key.hpp
 /// \brief Stable identifiers of particles and of particle pairs.
@@ -632,62 +532,6 @@ struct pair_key {
 
 #endif
 // ---- end include/lithodem/core/pair_key.hpp
-
-#include <cstdint>
-#include <vector>
-
-namespace lithodem {
-
-/// One bond breakage.
-template <class Space>
-struct break_event {
-  std::uint64_t step = 0;                    ///< step at which the bond broke
-  double time = 0;                           ///< simulated time (s)
-  particle_id id_i = 0;                      ///< smaller particle id
-  particle_id id_j = 0;                      ///< larger particle id
-  typename Space::vec position;              ///< contact point (m)
-  contact::failure_mode mode = contact::failure_mode::none;  ///< how it broke
-  double released_energy = 0;                ///< bond strain energy released (J)
-};
-
-/// Breakage events in the order they happened; within a step, in bond-key order.
-template <class Space>
-class event_log {
- public:
-  /// All events so far.
-  const std::vector<break_event<Space>>& events() const noexcept { return m_events; }
-  /// Number of events.
-  std::size_t size() const noexcept { return m_events.size(); }
-  /// Appends one event.
-  void push(const break_event<Space>& e) {
-    m_events.push_back(e);
-    ++m_counts[static_cast<std::size_t>(e.mode)];
-  }
-  /// Number of breaks of one mode.
-  std::size_t count(contact::failure_mode m) const noexcept {
-    return m_counts[static_cast<std::size_t>(m)];
-  }
-  /// Removes every event.
-  void clear() noexcept {
-    m_events.clear();
-    m_counts.assign(5, 0);
-  }
-  /// Visits the stored arrays (checkpointing).
-  template <class Visitor>
-  void visit_arrays(Visitor&& visit) {
-    visit("events", m_events);
-    visit("event_counts", m_counts);
-  }
-
- private:
-  std::vector<break_event<Space>> m_events;
-  std::vector<std::uint64_t> m_counts = std::vector<std::uint64_t>(5, 0);
-};
-
-}  // namespace lithodem
-
-#endif
-// ---- end include/lithodem/core/event_log.hpp
 // ---- begin include/lithodem/core/particle_store.hpp
 /// \file particle_store.hpp
 /// \brief Structure-of-arrays store of discs (2D) or spheres (3D) with stable ids.
@@ -993,136 +837,410 @@ class particle_store {
 
 #endif
 // ---- end include/lithodem/core/particle_store.hpp
-// ---- begin include/lithodem/core/simulation.hpp
-/// \file simulation.hpp
-/// \brief lithodem::simulation: a DEM scene composed at compile time from policies.
-///
-///     using scene = lithodem::simulation<lithodem::dim2,          // space: dimension, scalar
-///                                        lithodem::detect::cell_grid,       // detection
-///                                        lithodem::contact::linear_rolling, // contact law
-///                                        lithodem::integrate::velocity_verlet,
-///                                        lithodem::damping::local>;         // damping
-///
-/// Swapping any argument for another policy of the same slot compiles and runs unchanged.
-/// A sixth argument, boundary::rigid_walls (default) or boundary::no_walls, decides whether
-/// the scene stores and computes walls at all.
-///
-/// One step (velocity Verlet): kick, drift (walls move, instability guard), force evaluation
-/// (detection rebuild when some particle may have moved by more than skin/2; contact loop over
-/// the persistent contact store; bond loop over the persistent bond store; wall loop; damping;
-/// commit of contact states and breakage events in bond-key order), kick, end of step (time,
-/// servo walls).
-#ifndef LITHODEM_CORE_SIMULATION_HPP
-#define LITHODEM_CORE_SIMULATION_HPP
 
-// ---- begin include/lithodem/boundary/wall.hpp
-/// \file wall.hpp
-/// \brief Rigid walls (lines in 2D, planes in 3D) with velocity or servo (stress) control.
+// ---- begin include/lithodem/contact/bond_envelope.hpp
+/// \file bond_envelope.hpp
+/// \brief Peak strength envelope of a Jiang bond: the shape policies (logarithmic, parabolic),
+/// the shear-rolling interaction policies (separate, elliptical) and the envelope that
+/// combines them with the tension and compression cut-offs.
 ///
-/// A wall is the infinite line or plane through `point` with unit `normal` pointing into the
-/// region where the particles are. A particle touches the wall when its centre is closer than
-/// its radius. Walls are kinematic: they move with their velocity and are not pushed by the
-/// particles; the force the particles exert on a wall is measured every step.
+/// The envelope lives in the space (F_n, F_s, M) of a bond's normal force (compression
+/// positive), shear force and rolling moment (2D, per unit thickness). Sources and
+/// reconstruction status (docs/contact-laws.md; the reasoning: docs/reconstructions.md):
+/// - Tension cut-off at F_n = -R_t and compression cut-off at F_n = R_c: Jiang et al. (2015),
+///   IJRMMS 78, as summarised by the weathering paper (Jiang et al., "DEM investigation of
+///   weathered rocks using a novel bond contact model", section 3.1 and Fig. 6).
+/// - Between the cut-offs the peak shear strength R_s and peak rolling strength R_r "increase
+///   with the normal force at first, and then decrease" (Jiang, Sun, Li & Zhu 2012, Mech.
+///   Mater., abstract). Both are written R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n) / 6
+///   with one shape function S (N):
+///   * logarithmic (default) [reconstructed, docs/reconstructions.md, 'Envelope shape']:
+///       S(F_n) = (F_n + R_t) ln[(R_c + R_t) / (F_n + R_t)],
+///     peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e. At F_n = 0 it gives
+///     S = R_t ln(1 + R_c/R_t) ~ -R_t ln(R_t/R_c) for R_c >> R_t: the ln(R_t/R_c) dependence
+///     of the unconfined strength in Eqs. (8)-(10) of the weathering paper.
+///   * parabolic [reconstructed, docs/reconstructions.md, 'Envelope shape']:
+///       S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n) / (R_c + R_t)^2,  S_max = (R_c + R_t)/e,
+///     i.e. the same peak value as the logarithmic form (so mu_b and beta_b keep their
+///     meaning when the shape is swapped), reached at the mid-point (R_c - R_t)/2.
+///   The rolling strength carries the same 1/6 as the residual rolling limit of the Jiang
+///   contact (M* = F_n beta_p r_common / 6, contact/linear.hpp), so beta_b is a width ratio
+///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed,
+///   docs/reconstructions.md, 'Rolling strength'].
+/// - Shear-rolling interaction: either separate checks (|F_s| >= R_s or |M| >= R_r) or the
+///   elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1 which, with a curved S, makes the
+///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract) [reconstructed,
+///   docs/reconstructions.md, 'Shear-rolling interaction']. The failure mode on the peak
+///   section is tension when the bond normal force is tensile, otherwise the larger of the
+///   two ratios (shear or rolling).
+#ifndef LITHODEM_CONTACT_BOND_ENVELOPE_HPP
+#define LITHODEM_CONTACT_BOND_ENVELOPE_HPP
+
+// ---- begin include/lithodem/contact/pair.hpp
+/// \file pair.hpp
+/// \brief What the engine hands a contact law for one pair, and what the law hands back.
 ///
-/// Stress sign: compression positive, stress = -(force . normal) / area, where `area` is the
-/// wall length times the unit thickness in 2D (m x 1 m) or its area in 3D, set by the user
-/// (for a box, the current width of the sample).
-///
-/// Servo control (PFC servo mechanism): each step the normal velocity becomes
-///   v_n = relaxation * area * (target - stress) / (K * dt),
-/// K being the summed normal stiffness of the wall's current contacts, clamped to
-/// |v_n| <= max_speed. With relaxation = 0.5 the stress error is halved per step if the
-/// packing were rigid; smaller values are smoother. A servo wall that touches nothing
-/// (K = 0) moves at max_speed towards (or away from) the particles, which is why a servo wall
-/// needs a finite max_speed. The velocity set at the end of one step is used in the next.
-#ifndef LITHODEM_BOUNDARY_WALL_HPP
-#define LITHODEM_BOUNDARY_WALL_HPP
+/// Sign conventions (the one place they are stated; docs/conventions.md repeats them):
+/// - A pair (i, j) is ordered by stable id: i has the smaller id. For a wall contact, i is the
+///   particle and j the wall.
+/// - `normal` is the unit vector from the centre of i towards the centre of j (towards the wall
+///   for a wall contact).
+/// - `overlap` = r_i + r_j - distance: positive when the discs interpenetrate (compression),
+///   negative for a gap.
+/// - Forces are returned as the force *on j*, in the global frame; i receives the opposite.
+///   A normal force component along +normal pushes j away from i: compression is positive
+///   when the normal component `force . normal` is positive.
+/// - `moment` is a pure moment (rolling or bending resistance) on j; i receives the opposite.
+///   The engine adds the moments of the contact force about each centre:
+///   torque_i = -lever_i (normal x force) - moment,  torque_j = -lever_j (normal x force) + moment.
+/// - Rotations are counter-clockwise positive in 2D (about +z). `omega_rel` = omega_j - omega_i.
+/// - `v_rel` is the velocity of j's contact point minus that of i's contact point, where the
+///   contact point of each disc lies at its lever arm along the normal (mid-overlap).
+#ifndef LITHODEM_CONTACT_PAIR_HPP
+#define LITHODEM_CONTACT_PAIR_HPP
 
 
-#include <cmath>
 #include <cstdint>
-#include <limits>
 
-namespace lithodem::boundary {
+namespace lithodem::contact {
 
-/// How a wall moves.
-enum class wall_control : std::uint8_t {
-  velocity,  ///< moves with its prescribed velocity
-  servo,     ///< normal velocity adjusted to hold target_stress
-};
-
-/// A rigid wall.
+/// Geometry of one pair at the current positions.
 template <class Space>
-struct wall {
+struct pair_geometry {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
+  vec normal;             ///< unit vector from i to j (or towards the wall)
+  scalar distance;        ///< centre distance (m); centre-to-plane distance for a wall
+  scalar overlap;         ///< r_i + r_j - distance (m), > 0 in compression
+  scalar radius_i;        ///< radius of i (m)
+  scalar radius_j;        ///< radius of j (m); +infinity for a wall
+  scalar radius_common;   ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
+  scalar radius_min;      ///< min(r_i, r_j) (m); r_i for a wall
+  scalar lever_i;         ///< centre of i to the contact point (m)
+  scalar lever_j;         ///< centre of j to the contact point (m); 0 for a wall
+  scalar mass_eff;        ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
+  bool wall = false;      ///< j is a wall
+};
 
-  vec point = vec::Zero();       ///< a point of the wall (m)
-  vec normal = vec::UnitY();     ///< unit normal pointing towards the particles
-  vec velocity = vec::Zero();    ///< velocity (m/s); the servo sets its normal component
-  wall_control control = wall_control::velocity;  ///< velocity or servo control
-  scalar target_stress = 0;      ///< servo target (Pa), compression positive
-  scalar relaxation = scalar(0.5);  ///< servo relaxation factor, (0, 1]
-  /// Servo speed limit (m/s): finite and > 0 for a servo wall (its approach speed while it
-  /// touches nothing); unused by velocity-controlled walls.
-  scalar max_speed = std::numeric_limits<scalar>::infinity();
-  scalar area = 1;               ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
+/// Relative motion of one pair.
+template <class Space>
+struct pair_kinematics {
+  typename Space::vec v_rel;         ///< velocity of j's contact point minus i's (m/s)
+  typename Space::angvel omega_rel;  ///< omega_j - omega_i (rad/s)
+};
 
-  // Measured at every force evaluation (read them, do not set them).
-  vec force = vec::Zero();       ///< force exerted by the particles on the wall (N)
-  scalar stiffness = 0;          ///< summed normal stiffness of the touching contacts (N/m)
-  std::uint32_t contacts = 0;    ///< number of touching particles
-  vec displacement = vec::Zero(); ///< displacement since the wall was added (m)
+/// Force and pure moment of one pair, acting on j (i receives the opposite). Both start at
+/// zero, so a law that sets only the force applies no moment.
+template <class Space>
+struct pair_force {
+  typename Space::vec force = Space::vec::Zero();                ///< force on j, global frame (N)
+  typename Space::angvel moment = geom::zero_angvel<Space>();  ///< pure moment on j (N m)
+};
 
-  /// A velocity-controlled wall through \p p with normal \p n (normalised here).
-  static wall plane(const vec& p, const vec& n, const vec& v = vec::Zero()) {
-    wall w;
-    w.point = p;
-    w.normal = n.normalized();
-    w.velocity = v;
-    return w;
+/// Result of one unbonded contact evaluation: force, next state and dissipated energy.
+template <class Space, class State>
+struct contact_result {
+  pair_force<Space> f;                      ///< force and moment on j
+  State next;                               ///< the state to commit after this step
+  typename Space::scalar friction_work = 0; ///< energy dissipated by sliding/rolling slip (J)
+  typename Space::scalar dashpot_work = 0;  ///< energy dissipated by dashpots this step (J)
+};
+
+/// How a bond broke.
+enum class failure_mode : std::uint8_t {
+  none = 0,     ///< intact
+  tension,      ///< tensile cut-off reached
+  compression,  ///< compressive cut-off reached
+  shear,        ///< peak shear strength reached
+  rolling,      ///< peak rolling (bending) strength reached
+};
+
+/// Lower-case name of a failure mode ("tension", ...).
+inline const char* to_string(failure_mode m) noexcept {
+  switch (m) {
+    case failure_mode::none: return "none";
+    case failure_mode::tension: return "tension";
+    case failure_mode::compression: return "compression";
+    case failure_mode::shear: return "shear";
+    case failure_mode::rolling: return "rolling";
   }
-  /// Normal stress on the wall (Pa), compression positive.
-  scalar stress() const noexcept { return -force.dot(normal) / area; }
-  /// Signed distance of a point from the wall plane, positive on the particle side (m).
-  scalar distance(const vec& x) const noexcept { return (x - point).dot(normal); }
+  return "unknown";
+}
 
-  /// Checks the wall's parameters.
-  void validate() const {
-    check::finite_vector("wall.point", point);
-    check::finite_vector("wall.normal", normal);
-    check::finite_vector("wall.velocity", velocity);
-    if (std::abs(static_cast<double>(normal.norm()) - 1.0) > 1e-6)
-      throw invalid_parameter("wall.normal.norm", static_cast<double>(normal.norm()),
-                              "1 (a unit vector; use wall::plane to normalise)");
-    check::positive("wall.area", area);
-    if (control == wall_control::servo) {
-      check::finite("wall.target_stress", target_stress);
-      if (!(relaxation > 0 && relaxation <= 1))
-        throw invalid_parameter("wall.relaxation", static_cast<double>(relaxation), "(0, 1]");
-      // An infinite limit would leave a wall without contacts standing still (its servo speed
-      // A * error / (K dt) is undefined for K = 0).
-      if (!(std::isfinite(static_cast<double>(max_speed)) && max_speed > 0))
-        throw invalid_parameter("wall.max_speed", static_cast<double>(max_speed),
-                                "finite and > 0 for a servo wall (its approach speed when it "
-                                "touches nothing)");
-    }
-  }
+/// Result of one bonded-pair evaluation: bond and contact part together.
+template <class Space, class ContactState, class BondState>
+struct bonded_result {
+  pair_force<Space> f;                           ///< total force and moment on j
+  ContactState next_contact;                     ///< contact part to commit
+  BondState next_bond;                           ///< bond part to commit (ignored if broken)
+  failure_mode broken = failure_mode::none;      ///< != none: the bond broke this step
+  typename Space::scalar released_energy = 0;    ///< bond strain energy released on breakage (J)
+  typename Space::scalar friction_work = 0;      ///< sliding dissipation of the contact part (J)
+  typename Space::scalar dashpot_work = 0;       ///< dashpot dissipation (J)
 };
 
-/// Policy: the scene has rigid walls.
-struct rigid_walls {
-  static constexpr bool enabled = true;
-};
-/// Policy: the scene has no walls (no storage, no wall loop).
-struct no_walls {
-  static constexpr bool enabled = false;
+/// Stiffness of one pair, used by the critical time-step estimate.
+template <class S>
+struct pair_stiffness {
+  S normal = 0;         ///< normal stiffness (N/m)
+  S tangential = 0;     ///< tangential stiffness (N/m)
+  S rolling = 0;        ///< moment per radian of relative rotation omega_j - omega_i (N m/rad)
+  S damping_ratio = 0;  ///< largest critical damping ratio of the dashpots (-)
 };
 
-}  // namespace lithodem::boundary
+}  // namespace lithodem::contact
 
 #endif
-// ---- end include/lithodem/boundary/wall.hpp
+// ---- end include/lithodem/contact/pair.hpp
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <numbers>
+#include <string>
+
+namespace lithodem::contact {
+
+/// Shape policies of the peak strength between the tension and compression cut-offs.
+namespace envelope {
+
+/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (reconstructed; docs/reconstructions.md,
+/// 'Envelope shape').
+struct logarithmic {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "logarithmic";
+  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
+  template <class S>
+  static S strength(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * std::log((rc + rt) / x);
+  }
+  /// A lower bound of strength() without a logarithm: ln y >= 1 - 1/y with y = W / x,
+  /// W = R_c + R_t, gives S >= x (W - x) / W. Lets mode_of() skip the logarithm for a bond
+  /// far inside the envelope (most bonds at most steps).
+  template <class S>
+  static S lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x) / w;
+  }
+  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
+  /// other factors).
+  template <class S>
+  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, w = rc + rt;
+    if (!(x > S(0)) || !(fn < rc)) return S(0);
+    return x * (w - x);
+  }
+};
+
+/// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
+/// peak of the logarithmic form (reconstructed; docs/reconstructions.md, 'Envelope shape').
+struct parabolic {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "parabolic";
+  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
+  template <class S>
+  static S strength(S fn, S rt, S rc) noexcept {
+    const S x = fn + rt, y = rc - fn;
+    if (!(x > S(0)) || !(y > S(0))) return S(0);
+    const S w = rc + rt;
+    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
+  }
+};
+
+}  // namespace envelope
+
+/// Policies for the interaction of shear and rolling in the peak envelope.
+namespace interaction {
+
+/// Shear and rolling are checked separately: utilisation max(a, b).
+struct separate {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "separate";
+  /// Utilisation from the shear ratio a = |F_s|/R_s and rolling ratio b = |M|/R_r (>= 1:
+  /// broken).
+  template <class S>
+  static S utilisation(S a, S b) noexcept {
+    return std::max(a, b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    return std::max(a, b) < u * l;
+  }
+};
+
+/// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
+struct elliptical {
+  /// Name used in messages and tables.
+  static constexpr const char* name = "elliptical";
+  /// Utilisation from the shear and rolling ratios (>= 1: broken).
+  template <class S>
+  static S utilisation(S a, S b) noexcept {
+    return std::sqrt(a * a + b * b);
+  }
+  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
+  template <class S>
+  static bool below(S a, S b, S l, S u) noexcept {
+    const S ul = u * l;
+    return a * a + b * b < ul * ul;
+  }
+};
+
+}  // namespace interaction
+
+/// An envelope shape policy: `static S strength(S fn, S rt, S rc)` and a name.
+template <class P>
+concept envelope_shape = requires(double fn) {
+  { P::strength(fn, fn, fn) } -> std::same_as<double>;
+  { P::name } -> std::convertible_to<const char*>;
+};
+
+/// A shear-rolling interaction policy: `static S utilisation(S a, S b)` and a name.
+template <class P>
+concept shear_rolling_interaction = requires(double a) {
+  { P::utilisation(a, a) } -> std::same_as<double>;
+  { P::name } -> std::convertible_to<const char*>;
+};
+
+/// Strength parameters of a Jiang bond envelope (SI; 2D per unit thickness).
+struct bond_strength {
+  double tensile = 1.0e4;      ///< tensile cut-off R_t (N), > 0
+  double compressive = 1.0e5;  ///< compressive cut-off R_c (N), > R_t
+  double shear = 0.5;          ///< shear coefficient mu_b (-), > 0
+  double rolling = 0.5;        ///< rolling coefficient beta_b (-), > 0
+};
+
+/// Result of an envelope check.
+template <class S>
+struct envelope_check {
+  failure_mode mode = failure_mode::none;  ///< none while inside the envelope
+  S utilisation = 0;  ///< >= 1 on or outside the envelope; the larger cut-off ratio otherwise
+};
+
+/// The full peak envelope: tension and compression cut-offs and the curved shear-rolling
+/// section in between.
+/// \tparam Shape       envelope::logarithmic or envelope::parabolic
+/// \tparam Interaction interaction::separate or interaction::elliptical
+/// \tparam S           scalar type
+template <class Shape, class Interaction, class S = double>
+class bond_envelope {
+  static_assert(envelope_shape<Shape>,
+                "bond_envelope: Shape needs 'static S strength(S fn, S rt, S rc)' and a name "
+                "(use envelope::logarithmic or envelope::parabolic)");
+  static_assert(shear_rolling_interaction<Interaction>,
+                "bond_envelope: Interaction needs 'static S utilisation(S a, S b)' and a name "
+                "(use interaction::separate or interaction::elliptical)");
+
+ public:
+  /// Validates and stores the strengths; \p prefix names the law in error messages.
+  /// \throws invalid_parameter for non-positive strengths or R_t >= R_c.
+  explicit bond_envelope(const bond_strength& p = {}, const std::string& prefix = "bond_envelope")
+      : m_params(p) {
+    check::positive(prefix + ".tensile_strength", p.tensile);
+    check::positive(prefix + ".compressive_strength", p.compressive);
+    check::less_than(prefix + ".tensile_strength", p.tensile, prefix + ".compressive_strength",
+                     p.compressive);
+    check::positive(prefix + ".bond_friction", p.shear);
+    check::positive(prefix + ".bond_rolling_coefficient", p.rolling);
+    m_rt = static_cast<S>(p.tensile);
+    m_rc = static_cast<S>(p.compressive);
+    m_mu = static_cast<S>(p.shear);
+    m_beta = static_cast<S>(p.rolling);
+    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
+    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
+  }
+
+  /// The strengths as given.
+  const bond_strength& params() const noexcept { return m_params; }
+
+  /// Shape function S(F_n) (N).
+  S shape(S fn) const noexcept { return Shape::strength(fn, m_rt, m_rc); }
+  /// Peak shear strength R_s = mu_b S(F_n) (N).
+  S shear_strength(S fn) const noexcept { return m_mu * shape(fn); }
+  /// Peak rolling strength R_r = beta_b r_common S(F_n) / 6 (N m).
+  S rolling_strength(S fn, S r_common) const noexcept {
+    return m_beta * r_common * shape(fn) / S(6);
+  }
+
+  /// Checks the action (fn, fs, m) of a bond between discs of common radius r_common.
+  envelope_check<S> check(S fn, S fs, S m, S r_common) const noexcept {
+    envelope_check<S> c;
+    if (fn <= -m_rt) {
+      c.mode = failure_mode::tension;
+      c.utilisation = -fn / m_rt;
+      return c;
+    }
+    if (fn >= m_rc) {
+      c.mode = failure_mode::compression;
+      c.utilisation = fn / m_rc;
+      return c;
+    }
+    const S rs = shear_strength(fn), rr = rolling_strength(fn, r_common);
+    // Inside (-R_t, R_c) S > 0 up to rounding at the very ends; a vanishing strength with a
+    // non-zero action is a failure.
+    const S a = ratio(std::abs(fs), rs), b = ratio(std::abs(m), rr);
+    c.utilisation = Interaction::utilisation(a, b);
+    // Mode label on the peak section: a bond that fails while pulled apart (F_n < 0) is a
+    // tension failure, one that fails while pressed a shear or rolling failure (the larger
+    // ratio). The paper counts "tension" against "shear-rolling" failures (Fig. 15b); since
+    // both peak strengths vanish at -R_t, labelling by the larger ratio alone would call
+    // almost every tensile failure a shear failure [reconstructed, docs/contact-laws.md].
+    if (c.utilisation >= S(1))
+      c.mode = fn < S(0) ? failure_mode::tension
+                         : (a >= b ? failure_mode::shear : failure_mode::rolling);
+    return c;
+  }
+
+  /// The failure mode of the action (fn, fs, m): always check(fn, fs, m, r_common).mode, but
+  /// cheaper. With a shape's lower bound of the strength (Shape::lower_bound, where it has
+  /// one) the utilisation computed from the bound is an upper bound of the true one (both
+  /// interaction policies grow with either ratio); below 0.999, which leaves room for the
+  /// rounding of both computations, the bond is inside and the exact check is skipped.
+  failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
+    if constexpr (requires {
+                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
+                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
+                  }) {
+      // The same test without division, logarithm or root: with L = W S_lb (the shape's
+      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
+      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
+      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
+      if (fn > -m_rt && fn < m_rc) {
+        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
+        if (l > S(0) &&
+            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+          return failure_mode::none;
+      }
+    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
+      if (fn > -m_rt && fn < m_rc) {
+        const S lb = Shape::lower_bound(fn, m_rt, m_rc);
+        if (lb > S(0)) {
+          const S a = std::abs(fs) / (m_mu * lb), b = std::abs(m) * S(6) / (m_beta * r_common * lb);
+          if (Interaction::utilisation(a, b) < S(0.999)) return failure_mode::none;
+        }
+      }
+    }
+    return check(fn, fs, m, r_common).mode;
+  }
+
+ private:
+  static S ratio(S v, S cap) noexcept {
+    if (cap > S(0)) return v / cap;
+    return v > S(0) ? S(1) : S(0);
+  }
+
+  bond_strength m_params;
+  S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
+  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
+};
+
+}  // namespace lithodem::contact
+
+#endif
+// ---- end include/lithodem/contact/bond_envelope.hpp
 // ---- begin include/lithodem/contact/concepts.hpp
 /// \file concepts.hpp
 /// \brief The contact-law policy slot: concepts and the diagnose function that explains, in
@@ -1136,6 +1254,36 @@ struct no_walls {
 #ifndef LITHODEM_CONTACT_CONCEPTS_HPP
 #define LITHODEM_CONTACT_CONCEPTS_HPP
 
+// ---- begin include/lithodem/core/bytewise.hpp
+/// \file bytewise.hpp
+/// \brief The one rule for every value the library copies as raw bytes (checkpoints, lab-test
+/// archives, the contact and bond states of a law).
+#ifndef LITHODEM_CORE_BYTEWISE_HPP
+#define LITHODEM_CORE_BYTEWISE_HPP
+
+#include <concepts>
+#include <type_traits>
+
+namespace lithodem {
+
+/// A value whose bytes are the whole value: writing them to a file and reading them back (or
+/// `std::memcpy`) yields an equal, independent object. This is "trivially copyable", widened
+/// by one case: Eigen 3.4's fixed-size matrices and quaternions declare their copy
+/// constructors, so `std::is_trivially_copyable` is false for them and for every struct that
+/// holds one, although their coefficients are all they own. The widening admits a copyable,
+/// standard-layout type with a trivial destructor: a type that owns memory or a handle
+/// (`std::vector`, `std::string`, smart pointers) needs a destructor and is refused, as is a
+/// bare pointer (its bytes name an address of this process only).
+template <class T>
+concept bytewise_copyable =
+    !std::is_pointer_v<T> && !std::is_reference_v<T> &&
+    (std::is_trivially_copyable_v<T> ||
+     (std::copyable<T> && std::is_standard_layout_v<T> && std::is_trivially_destructible_v<T>));
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/core/bytewise.hpp
 
 #include <concepts>
 #include <type_traits>
@@ -1154,10 +1302,11 @@ concept law_has_types = requires {
   typename L::contact_state;
 };
 
-/// The per-contact state is a regular value type that can be copied bytewise to checkpoints.
+/// The per-contact state is a regular value type that can be copied bytewise to checkpoints
+/// (lithodem::bytewise_copyable, the rule every bytewise copier of the library applies).
 template <class L>
 concept law_state_storable = law_has_types<L> && std::semiregular<typename L::contact_state> &&
-                             std::is_standard_layout_v<typename L::contact_state>;
+                             bytewise_copyable<typename L::contact_state>;
 
 /// The law is constructible from its parameters (which it validates).
 template <class L>
@@ -1173,6 +1322,16 @@ concept law_has_params = law_has_types<L> && requires(const L& law) {
 template <class L>
 concept law_computes_contact = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k,
+             typename L::space_type::scalar dt, const typename L::contact_state& prev) {
+      { law.contact(g, k, dt, prev) }
+          -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
+    };
+
+/// contact() exists but is not a const member function (the one diagnosis: "add const").
+template <class L>
+concept law_contact_not_const = law_has_types<L> && !law_computes_contact<L> &&
+    requires(L& law, const pair_geometry<typename L::space_type>& g,
              const pair_kinematics<typename L::space_type>& k,
              typename L::space_type::scalar dt, const typename L::contact_state& prev) {
       { law.contact(g, k, dt, prev) }
@@ -1207,26 +1366,133 @@ concept contact_law = law_has_types<L> && law_state_storable<L> && law_construct
                       law_has_params<L> && law_computes_contact<L> && law_reports_stiffness<L> &&
                       law_reports_energy<L>;
 
-/// A bonded law: a contact law that also carries bonds (bond_state, install, bonded,
-/// bond_stiffness, bond_energy).
+namespace detail {
+struct bonded_probe {
+  int bonded;
+};
+// Name lookup of `bonded` in this class is ambiguous exactly when L has a member of that name
+// (a function, an overload set or a template alike), which `&L::bonded` cannot tell.
 template <class L>
-concept bonded_law = contact_law<L> && requires { typename L::bond_state; } &&
-    std::semiregular<typename L::bond_state> &&
-    std::is_standard_layout_v<typename L::bond_state> &&
+struct bonded_lookup : L, bonded_probe {};
+template <class L>
+consteval bool names_bonded() {
+  if constexpr (!std::is_class_v<L>) {
+    return false;
+  } else if constexpr (std::is_final_v<L>) {
+    return requires { &L::bonded; };
+  } else {
+    return !requires { &bonded_lookup<L>::bonded; };
+  }
+}
+}  // namespace detail
+
+/// The law means to carry bonds: it declares `bond_state` or `bond_params`, or has a member
+/// named `bonded`. Such a law is held to every bonded_law requirement (a slip in one of them
+/// must not quietly give a scene without bonds).
+template <class L>
+concept meant_to_be_bonded = requires { typename L::bond_state; } ||
+                             requires { typename L::bond_params; } || detail::names_bonded<L>();
+
+/// The per-bond state is a regular value type that can be copied bytewise to checkpoints.
+template <class L>
+concept law_bond_state_storable = requires { typename L::bond_state; } &&
+                                  std::semiregular<typename L::bond_state> &&
+                                  bytewise_copyable<typename L::bond_state>;
+
+/// The law installs a bond on a pair from its geometry.
+template <class L>
+concept law_installs_bond = law_has_types<L> && requires { typename L::bond_state; } &&
+    requires(const L& law, const pair_geometry<typename L::space_type>& g) {
+      { law.install(g) } -> std::same_as<typename L::bond_state>;
+    };
+
+/// The law computes one step of a bonded pair.
+template <class L>
+concept law_computes_bonded = law_has_types<L> && requires { typename L::bond_state; } &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
              const pair_kinematics<typename L::space_type>& k,
              typename L::space_type::scalar dt, const typename L::contact_state& c,
              const typename L::bond_state& b) {
-      { law.install(g) } -> std::same_as<typename L::bond_state>;
       { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
                                                 typename L::contact_state, typename L::bond_state>>;
+    };
+
+/// bonded() exists with the right parameters but is not a const member function.
+template <class L>
+concept law_bonded_not_const = law_has_types<L> && requires { typename L::bond_state; } &&
+    !law_computes_bonded<L> &&
+    requires(L& law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k,
+             typename L::space_type::scalar dt, const typename L::contact_state& c,
+             const typename L::bond_state& b) {
+      { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
+                                                typename L::contact_state, typename L::bond_state>>;
+    };
+
+/// The law reports the stiffness and the strain energy of a bond.
+template <class L>
+concept law_reports_bond_stiffness = law_has_types<L> && requires { typename L::bond_state; } &&
+    requires(const L& law, const pair_geometry<typename L::space_type>& g,
+             const typename L::bond_state& b) {
       { law.bond_stiffness(g, b) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
+    };
+template <class L>
+concept law_reports_bond_energy = law_has_types<L> && requires { typename L::bond_state; } &&
+    requires(const L& law, const pair_geometry<typename L::space_type>& g,
+             const typename L::bond_state& b) {
       { law.bond_energy(g, b) } -> std::convertible_to<typename L::space_type::scalar>;
     };
+
+/// A bonded law: a contact law that also carries bonds (bond_state, install, bonded,
+/// bond_stiffness, bond_energy).
+template <class L>
+concept bonded_law = contact_law<L> && law_bond_state_storable<L> && law_installs_bond<L> &&
+                     law_computes_bonded<L> && law_reports_bond_stiffness<L> &&
+                     law_reports_bond_energy<L>;
 
 /// A contact-law policy for a space.
 template <class P, class Space>
 concept contact_law_policy = law_policy_binds<P, Space> && contact_law<typename P::template bind<Space>>;
+
+/// Checks the bond part of a law that is meant to be bonded (true for any other law), one
+/// static_assert line per unmet requirement.
+template <class L>
+consteval bool diagnose_bonded_law() {
+  if constexpr (!meant_to_be_bonded<L>) {
+    return true;
+  } else if constexpr (!requires { typename L::bond_state; }) {
+    static_assert(requires { typename L::bond_state; },
+                  "bonded law: needs 'using bond_state = ...;' (per-bond state), or no member "
+                  "named 'bonded' or 'bond_params' for a law without bonds");
+    return false;
+  } else {
+    static_assert(law_bond_state_storable<L>,
+                  "bonded law: 'bond_state' must be default-constructible and trivially "
+                  "copyable, as it is copied bytewise (plain scalars and Eigen "
+                  "fixed-size vectors; no std::vector, std::string or pointer)");
+    static_assert(law_installs_bond<L>,
+                  "bonded law: needs 'bond_state install(const pair_geometry<space_type>&) "
+                  "const' (the bond of a pair installed at its current geometry)");
+    if constexpr (law_bonded_not_const<L>) {
+      static_assert(law_computes_bonded<L>,
+                    "bonded law: 'bonded()' must be a const member function: add 'const' after "
+                    "its parameter list (a law is pure; its states are the arguments)");
+    } else {
+      static_assert(law_computes_bonded<L>,
+                    "bonded law: needs 'bonded_result<space_type, contact_state, bond_state> "
+                    "bonded(const pair_geometry<space_type>&, const pair_kinematics<space_type>&, "
+                    "scalar dt, const contact_state& contact, const bond_state& bond) const'");
+    }
+    static_assert(law_reports_bond_stiffness<L>,
+                  "bonded law: needs 'pair_stiffness<scalar> bond_stiffness(const "
+                  "pair_geometry<space_type>&, const bond_state&) const' (for the critical time "
+                  "step)");
+    static_assert(law_reports_bond_energy<L>,
+                  "bonded law: needs 'scalar bond_energy(const pair_geometry<space_type>&, const "
+                  "bond_state&) const' (for the energy ledger)");
+    return bonded_law<L>;
+  }
+}
 
 /// Checks a contact-law policy and prints one static_assert line per unmet requirement.
 /// Returns true when the policy is valid. Called first thing by lithodem::simulation.
@@ -1252,24 +1518,36 @@ consteval bool diagnose_contact_law() {
       static_assert(std::is_same_v<typename L::space_type, Space>,
                     "contact law: 'space_type' must be the scene's space");
       static_assert(law_state_storable<L>,
-                    "contact law: 'contact_state' must be default-constructible, copyable and "
-                    "standard-layout (plain scalars and Eigen fixed-size vectors)");
+                    "contact law: 'contact_state' must be default-constructible and trivially "
+                    "copyable, as it is copied bytewise (plain scalars and Eigen "
+                    "fixed-size vectors; no std::vector, std::string or pointer)");
       static_assert(law_constructible<L>,
                     "contact law: needs a constructor 'explicit your_law(const params_type&)' "
                     "that validates the parameters");
       static_assert(law_has_params<L>,
                     "contact law: needs 'const params_type& params() const'");
-      static_assert(law_computes_contact<L>,
-                    "contact law: needs 'contact_result<space_type, contact_state> contact(const "
-                    "pair_geometry<space_type>&, const pair_kinematics<space_type>&, scalar dt, "
-                    "const contact_state& previous) const'");
+      if constexpr (law_contact_not_const<L>) {
+        static_assert(law_computes_contact<L>,
+                      "contact law: 'contact()' must be a const member function: add 'const' "
+                      "after its parameter list (a law is pure; its state is the argument)");
+      } else {
+        static_assert(law_computes_contact<L>,
+                      "contact law: needs 'contact_result<space_type, contact_state> "
+                      "contact(const pair_geometry<space_type>&, const "
+                      "pair_kinematics<space_type>&, scalar dt, const contact_state& previous) "
+                      "const'");
+      }
       static_assert(law_reports_stiffness<L>,
                     "contact law: needs 'pair_stiffness<scalar> stiffness(const "
                     "pair_geometry<space_type>&) const' (for the critical time step)");
       static_assert(law_reports_energy<L>,
                     "contact law: needs 'scalar elastic_energy(const pair_geometry<space_type>&, "
                     "const contact_state&) const' (for the energy ledger)");
-      return contact_law<L>;
+      if constexpr (contact_law<L>) {
+        return diagnose_bonded_law<L>();
+      } else {
+        return false;
+      }
     }
   }
 }
@@ -1278,6 +1556,974 @@ consteval bool diagnose_contact_law() {
 
 #endif
 // ---- end include/lithodem/contact/concepts.hpp
+// ---- begin include/lithodem/contact/jiang_bond.hpp
+/// \file jiang_bond.hpp
+/// \brief The Jiang bond contact model for rock (2D): a breakable elastic bond of width B_b in
+/// parallel with the unbonded Jiang contact (contact::linear_rolling), after Jiang, Chen &
+/// Crosta (2015, IJRMMS 78) as recapped by Jiang et al., "DEM investigation of weathered rocks
+/// using a novel bond contact model" (section 3.1, Figs. 4-6, Table 3).
+///
+///     using scene = simulation<dim2, detect::cell_grid,
+///                              contact::jiang_bond<envelope::logarithmic, interaction::elliptical>,
+///                              integrate::velocity_verlet, damping::local>;
+///
+/// Equations (conventions of contact/pair.hpp; 2D per unit thickness; the reconstruction
+/// status of each item is given in docs/contact-laws.md, the reasoning behind each
+/// reconstructed item in docs/reconstructions.md):
+/// - Particle part: the unbonded Jiang, Yu & Harris (2005) contact, reused from
+///   contact/linear.hpp with k_n, k_s, friction mu_p, contact width beta_p r_common, rolling
+///   limit F_n beta_p r_common / 6 and the rolling-angle convention of that header. It carries
+///   no tension and acts only while the discs overlap.
+/// - Bond part (elastic-bond variant; docs/reconstructions.md, 'Jiang bond structure'):
+///   normal force F_n^b = k_n^b (d_0 - d) from the stress-free reference distance d_0 stored at
+///   installation (absolute, no drift; compression positive), shear force
+///   F_s^b <- F_s^b - k_s^b v_s dt and rolling moment M^b <- M^b - k_r^b omega_rel dt, both as
+///   scalars of the co-rotating (n, t) frame. k_n^b = bond_normal_stiffness_ratio k_n,
+///   k_s^b = bond_shear_stiffness_ratio k_s, bond width B_b = bond_width_ratio r_common and
+///   k_r^b = k_n^b B_b^2 / 12 per rad of Jiang rolling angle (uniform normal elements over
+///   the width; docs/reconstructions.md, 'Bond and contact springs'), i.e. k_n^b B_b^2/24
+///   per rad of relative rotation with rolling_angle::jiang and k_n^b B_b^2/12 with
+///   rolling_angle::relative_rotation.
+/// - Strength (bond_envelope.hpp): tension cut-off R_t, compression cut-off R_c and, between
+///   them, R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n)/6 with the Shape policy S and the
+///   Interaction policy for shear and rolling. The bond breaks, irreversibly, in the first
+///   step its action reaches the envelope; the bond part is then excluded from that step's
+///   force and its strain energy 1/2 (F_n^2/k_n^b + F_s^2/k_s^b + M^2/k_r^b) is released.
+/// - Total action on j: particle part + bond part. After breakage only the particle part
+///   remains (no tension, Coulomb mu_p, rolling limit); the pair never re-bonds.
+/// - Which action enters the envelope (docs/reconstructions.md, 'Which force enters the
+///   envelope'): by default the bond part alone (envelope_force::bond). The particle part keeps
+///   its own residual limits, so in total-force space the pair's strength is the residual
+///   frictional plane plus the bond's peak section on top of it ("above the residual planar
+///   envelope the peak section is the bond's"), and the cut-offs R_t, R_c are properties of the
+///   cement that do not depend on the particle stiffness or on an overlap present at
+///   installation. envelope_force::total evaluates the envelope with the total action instead
+///   (closer to the glued-rod tests the envelope was measured on, where only the total force is
+///   observable).
+#ifndef LITHODEM_CONTACT_JIANG_BOND_HPP
+#define LITHODEM_CONTACT_JIANG_BOND_HPP
+
+// ---- begin include/lithodem/contact/bonded_law.hpp
+/// \file bonded_law.hpp
+/// \brief What a bonded law built on a contact law shares: the bond acts in parallel with an
+/// unbonded contact law that also carries the pair after breakage (contact::jiang_bond on
+/// linear_rolling, contact::parallel_bond on linear).
+///
+/// bonded_law_base stores the bonded law's parameters and its contact law, forwards the
+/// contact_law part of the contract (contact(), stiffness(), elastic_energy()) to it, and
+/// gives bonded() its two common pieces: the contact part of the step and the result of a
+/// bond that breaks within the step. The derived law keeps the bond itself: its state,
+/// stiffness, strength and energy.
+#ifndef LITHODEM_CONTACT_BONDED_LAW_HPP
+#define LITHODEM_CONTACT_BONDED_LAW_HPP
+
+
+namespace lithodem::contact {
+
+/// Parameters and contact law of a bonded law, and the contact_law members forwarded to it.
+/// \tparam ContactLaw the unbonded law acting in parallel with the bond and surviving it
+/// \tparam Params     the bonded law's parameters
+template <class ContactLaw, class Params>
+class bonded_law_base {
+ public:
+  using contact_law_type = ContactLaw;
+  using space_type = typename ContactLaw::space_type;
+  using scalar = typename space_type::scalar;
+  using contact_state = typename ContactLaw::contact_state;
+  using params_type = Params;
+
+  /// The parameters as given.
+  const params_type& params() const noexcept { return m_params; }
+  /// The contact law that acts in parallel with the bond.
+  const contact_law_type& contact_law() const noexcept { return m_contact; }
+
+  /// Unbonded contact (after breakage, or a pair that was never bonded): the contact law's.
+  contact_result<space_type, contact_state> contact(const pair_geometry<space_type>& g,
+                                                    const pair_kinematics<space_type>& k,
+                                                    scalar dt,
+                                                    const contact_state& prev) const noexcept {
+    return m_contact.contact(g, k, dt, prev);
+  }
+  /// Stiffness of the contact part (critical time step).
+  pair_stiffness<scalar> stiffness(const pair_geometry<space_type>& g) const noexcept {
+    return m_contact.stiffness(g);
+  }
+  /// Elastic energy of the contact part (J).
+  scalar elastic_energy(const pair_geometry<space_type>& g,
+                        const contact_state& s) const noexcept {
+    return m_contact.elastic_energy(g, s);
+  }
+
+ protected:
+  /// Stores \p params (validated by the derived law) and builds the contact law from
+  /// \p contact.
+  bonded_law_base(const params_type& params, const typename ContactLaw::params_type& contact)
+      : m_params(params), m_contact(contact) {}
+
+  /// The contact part of one bonded step: advances the contact state into \p r (next state,
+  /// friction and dashpot work) and returns its result, whose force the bond adds to.
+  template <class BondState>
+  contact_result<space_type, contact_state> contact_part(
+      bonded_result<space_type, contact_state, BondState>& r, const pair_geometry<space_type>& g,
+      const pair_kinematics<space_type>& k, scalar dt, const contact_state& c) const noexcept {
+    const auto cr = m_contact.contact(g, k, dt, c);
+    r.next_contact = cr.next;
+    r.friction_work = cr.friction_work;
+    r.dashpot_work = cr.dashpot_work;
+    return cr;
+  }
+
+  /// \p r for a bond that breaks in this step in \p mode, releasing \p energy: the bond is
+  /// gone within the step, so only the contact part \p cr acts, and \p b is kept unchanged.
+  template <class BondState>
+  static bonded_result<space_type, contact_state, BondState> broken_bond(
+      bonded_result<space_type, contact_state, BondState>& r,
+      const contact_result<space_type, contact_state>& cr, const BondState& b, failure_mode mode,
+      scalar energy) noexcept {
+    r.broken = mode;
+    r.released_energy = energy;
+    r.next_bond = b;
+    r.f = cr.f;
+    return r;
+  }
+
+  params_type m_params;
+  contact_law_type m_contact;
+};
+
+}  // namespace lithodem::contact
+
+#endif
+// ---- end include/lithodem/contact/bonded_law.hpp
+// ---- begin include/lithodem/contact/jiang_bond_simd.hpp
+/// \file jiang_bond_simd.hpp
+/// \brief The Jiang bond (2D, double, contact part without dashpots) on two bonds at a time
+/// (SSE2): the bond kernel (contact/kernel.hpp) that contact::jiang_bond declares.
+///
+/// The same arithmetic as jiang_bond_law<space<2, double>, ...>::bonded() (its unbonded
+/// contact part, basic_linear_law<space<2, double>, true>::contact(), included) followed by
+/// the engine's pair geometry, kinematics, commit and force accumulation
+/// (scene/simulation.hpp), done in the two lanes of an SSE2 register, one bond per lane. As in
+/// contact/linear_simd.hpp every lane operation is the scalar path's IEEE operation in the same
+/// order (note the two orders of the tangential increments: (k_s dt) v_s for the contact part,
+/// (k_s^b v_s) dt for the bond, as the laws write them), so the results are the same bits
+/// where the compiler forms no fused multiply-add. The envelope check runs per lane on the
+/// law's own envelope (bond_envelope::mode_of), so every shape and interaction policy is
+/// served.
+///
+/// Only intact bonds that stay intact are vectorised: a group of two bonds where one breaks
+/// this step, sits at zero distance or exceeds the overlap guard is handed back, untouched, to
+/// the scalar path (which records the break or reports the guard), as is the last bond of an
+/// odd range. Sign conventions are the laws': n from i to j, forces and moments on j,
+/// tangential quantities along t = (-n_y, n_x), bond normal force compression positive.
+#ifndef LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
+#define LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
+
+// ---- begin include/lithodem/contact/kernel.hpp
+/// \file kernel.hpp
+/// \brief The kernel customization point: how a law hands the engine a fast path for its pair
+/// loop or its bond loop, without the engine naming the law.
+///
+/// A law opts in with a member type, `using pair_kernel = my_kernel;` (unbonded contacts) or
+/// `using bond_kernel = my_kernel;` (bonds), or declines with `kernel::none`. The engine asks
+/// the concepts below and, where a kernel serves the law, hands it a batch view of the arrays
+/// of one range of pairs (or bonds) instead of running its scalar loop over them:
+///
+///     struct my_kernel {
+///       // Whether the kernel serves the law as configured (e.g. not with dashpots).
+///       static bool applies(const my_law& law) noexcept;
+///       // Evaluates pairs [begin, end) and returns how many touch; scalar_pair(c) runs the
+///       // engine's scalar path on pair c (returns 1 when it touches) for the pairs the kernel
+///       // leaves alone. Mixed: honour batch.shared and batch.rec (a thread team's pass).
+///       template <bool Mixed, class ScalarPair>
+///       static std::size_t evaluate(const my_law& law,
+///                                   const kernel::pair_batch<space_type, contact_state>& batch,
+///                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair);
+///     };
+///
+/// A kernel owes the engine what its scalar loop does: the same next states, the same forces
+/// added in pair order (F_j += f, F_i -= f, then the torques), and, in the mixed variant, the
+/// pair record (pair_record) of every pair with a shared end instead of adding into that end.
+/// The engine runs a kernel only while vectorised() is on and the energy ledger is off (the
+/// ledger needs the per-pair work terms only the scalar path reports). A pair kernel serves
+/// unbonded laws only (a bonded law's contacts are evaluated with their bonds).
+///
+/// This header depends on core types only, so a law's kernel header can include it without
+/// pulling in the engine.
+#ifndef LITHODEM_CONTACT_KERNEL_HPP
+#define LITHODEM_CONTACT_KERNEL_HPP
+
+
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+namespace lithodem::contact::kernel {
+
+/// The layout of one pair record, the action of one pair on its ends as a thread team's pass
+/// writes it for the particles it gathers afterwards: the force on j (dim scalars), then the
+/// term added to T_i, then the term added to T_j (one scalar each in 2D, three in 3D). A
+/// subtraction T_i -= a is recorded as +(-a): IEEE gives x - a and x + (-a) the same bits, so
+/// the gather only adds. A pair that acts on nothing records zeros.
+template <class Space>
+struct pair_record {
+  /// Components of one angular quantity (torque, moment).
+  static constexpr std::size_t ang_dim = Space::dim == 2 ? 1 : 3;
+  static constexpr std::size_t force = 0;                        ///< offset of the force on j
+  static constexpr std::size_t torque_i = Space::dim;            ///< offset of i's torque term
+  static constexpr std::size_t torque_j = Space::dim + ang_dim;  ///< offset of j's torque term
+  /// Scalars per record: record k starts at rec + stride * k.
+  static constexpr std::size_t stride = Space::dim + 2 * ang_dim;
+};
+
+/// The arrays a pair kernel reads and writes for one range of the contact store, indexed by
+/// particle slot (x, v, w, r, inv_mass, F, T, shared) and by pair (si, sj, states, records).
+/// Units SI; the pair's normal points from slot si[c] (lower id) to sj[c].
+template <class Space, class ContactState>
+struct pair_batch {
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  /// Scalars per pair record (pair_record<Space>::stride).
+  static constexpr std::size_t record_stride = pair_record<Space>::stride;
+
+  const vec* x = nullptr;              ///< positions (m)
+  const vec* v = nullptr;              ///< velocities (m/s)
+  const angvel* w = nullptr;           ///< angular velocities (rad/s)
+  const scalar* r = nullptr;           ///< radii (m)
+  const scalar* inv_mass = nullptr;    ///< inverse inertial masses (1/kg; 0: fixed)
+  const slot_index* si = nullptr;      ///< slot of each pair's lower id
+  const slot_index* sj = nullptr;      ///< slot of each pair's higher id
+  ContactState* states = nullptr;      ///< previous states in, next states out
+  vec* F = nullptr;                    ///< force accumulators (N)
+  angvel* T = nullptr;                 ///< torque accumulators (N m)
+  /// Mixed variant only: per slot, 1 where the engine gathers the forces from the records.
+  const std::uint8_t* shared = nullptr;
+  scalar* rec = nullptr;               ///< mixed variant only: record_stride scalars per pair
+  scalar dt = 0;                       ///< time step (s)
+  /// Overlap guard: a pair with overlap / min(r_i, r_j) above it goes to the scalar path,
+  /// which reports it.
+  scalar guard = 0;
+};
+
+/// The arrays a bond kernel reads and writes for one range of the bond store: as pair_batch,
+/// indexed by bond, plus each bond's entry in the contact store (the bond's unbonded contact
+/// part) and the bond states.
+template <class Space, class ContactState, class BondState>
+struct bond_batch {
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  /// Scalars per pair record (pair_record<Space>::stride).
+  static constexpr std::size_t record_stride = pair_record<Space>::stride;
+
+  const vec* x = nullptr;                  ///< positions (m)
+  const vec* v = nullptr;                  ///< velocities (m/s)
+  const angvel* w = nullptr;               ///< angular velocities (rad/s)
+  const scalar* r = nullptr;               ///< radii (m)
+  const scalar* inv_mass = nullptr;        ///< inverse inertial masses (1/kg; 0: fixed)
+  const slot_index* si = nullptr;          ///< slot of each bond's lower id
+  const slot_index* sj = nullptr;          ///< slot of each bond's higher id
+  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
+  ContactState* contacts = nullptr;        ///< contact states, indexed by contact (in and out)
+  BondState* bonds = nullptr;              ///< bond states, indexed by bond (in and out)
+  vec* F = nullptr;                        ///< force accumulators (N)
+  angvel* T = nullptr;                     ///< torque accumulators (N m)
+  const std::uint8_t* shared = nullptr;    ///< mixed variant only: as pair_batch::shared
+  scalar* rec = nullptr;                   ///< mixed variant only: record_stride per bond
+  scalar dt = 0;                           ///< time step (s)
+  scalar guard = 0;                        ///< overlap guard, as pair_batch::guard
+  /// The marker of a bond without a contact entry (its contact part starts from the default
+  /// state and is not stored).
+  std::uint32_t no_contact = 0xffffffffu;
+};
+
+/// The member type of a law that declines a kernel: `using pair_kernel = kernel::none;`.
+struct none {};
+
+/// Stands for the engine's scalar path in the concepts: called with a pair (bond) index, it
+/// returns 1 when the pair touches (the bond counts as touching), 0 otherwise.
+struct scalar_path {
+  int operator()(std::size_t) const;
+};
+
+/// The law declares a pair kernel (kernel::none included).
+template <class Law>
+concept declares_pair_kernel = requires { typename Law::pair_kernel; };
+/// The law declares a bond kernel (kernel::none included).
+template <class Law>
+concept declares_bond_kernel = requires { typename Law::bond_kernel; };
+
+/// K says whether it serves the law as configured.
+template <class K, class Law>
+concept kernel_applies = requires(const Law& law) {
+  { K::applies(law) } -> std::convertible_to<bool>;
+};
+
+/// K evaluates a range of pairs of Law, in both variants.
+template <class K, class Law>
+concept pair_kernel_evaluates = requires(
+    const Law& law,
+    const pair_batch<typename Law::space_type, typename Law::contact_state>& batch,
+    std::size_t n, scalar_path one) {
+  { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
+  { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
+};
+
+/// K evaluates a range of bonds of Law, in both variants.
+template <class K, class Law>
+concept bond_kernel_evaluates = requires(
+    const Law& law,
+    const bond_batch<typename Law::space_type, typename Law::contact_state,
+                     typename Law::bond_state>& batch,
+    std::size_t n, scalar_path one) {
+  { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
+  { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
+};
+
+/// K is a pair kernel for Law.
+template <class K, class Law>
+concept pair_kernel_for = kernel_applies<K, Law> && pair_kernel_evaluates<K, Law>;
+/// K is a bond kernel for Law.
+template <class K, class Law>
+concept bond_kernel_for = kernel_applies<K, Law> && bond_kernel_evaluates<K, Law>;
+
+/// The law has a pair kernel the engine can use (declared, not none, complete).
+template <class Law>
+concept has_pair_kernel = declares_pair_kernel<Law> &&
+    !std::is_same_v<typename Law::pair_kernel, none> &&
+    pair_kernel_for<typename Law::pair_kernel, Law>;
+/// The law has a bond kernel the engine can use (declared, not none, complete).
+template <class Law>
+concept has_bond_kernel = declares_bond_kernel<Law> &&
+    !std::is_same_v<typename Law::bond_kernel, none> &&
+    bond_kernel_for<typename Law::bond_kernel, Law>;
+
+/// Checks the kernels a law declares and prints one static_assert line per unmet requirement.
+/// Returns true when every declared kernel is complete (a law that declares none is fine).
+template <class Law>
+consteval bool diagnose_kernels() {
+  bool ok = true;
+  if constexpr (declares_pair_kernel<Law>) {
+    using K = typename Law::pair_kernel;
+    if constexpr (!std::is_same_v<K, none>) {
+      static_assert(kernel_applies<K, Law>,
+                    "pair kernel: needs 'static bool applies(const law&)' (whether the kernel "
+                    "serves the law as configured)");
+      static_assert(pair_kernel_evaluates<K, Law>,
+                    "pair kernel: needs 'template <bool Mixed, class ScalarPair> static "
+                    "std::size_t evaluate(const law&, const kernel::pair_batch<space_type, "
+                    "contact_state>&, std::size_t begin, std::size_t end, ScalarPair&&)'");
+      ok = ok && pair_kernel_for<K, Law>;
+    }
+  }
+  if constexpr (declares_bond_kernel<Law>) {
+    using K = typename Law::bond_kernel;
+    if constexpr (!std::is_same_v<K, none>) {
+      static_assert(kernel_applies<K, Law>,
+                    "bond kernel: needs 'static bool applies(const law&)' (whether the kernel "
+                    "serves the law as configured)");
+      static_assert(bond_kernel_evaluates<K, Law>,
+                    "bond kernel: needs 'template <bool Mixed, class ScalarBond> static "
+                    "std::size_t evaluate(const law&, const kernel::bond_batch<space_type, "
+                    "contact_state, bond_state>&, std::size_t begin, std::size_t end, "
+                    "ScalarBond&&)'");
+      ok = ok && bond_kernel_for<K, Law>;
+    }
+  }
+  return ok;
+}
+
+}  // namespace lithodem::contact::kernel
+
+#endif
+// ---- end include/lithodem/contact/kernel.hpp
+// ---- begin include/lithodem/contact/linear_simd.hpp
+/// \file linear_simd.hpp
+/// \brief The 2D linear law without dashpots on two pairs at a time (SSE2): the pair kernel
+/// (contact/kernel.hpp) that contact::linear declares for 2D, double.
+///
+/// The same arithmetic as basic_linear_law<space<2, double>, false>::contact() followed by the
+/// engine's pair geometry, kinematics and force accumulation (scene/simulation.hpp), done in the
+/// two lanes of an SSE2 register, one pair per lane. Every lane operation is the IEEE operation
+/// of the scalar path, in the same order, so the results are the same bits wherever the
+/// compiler does not contract a x b + c into a fused multiply-add (generic x86-64 builds; with
+/// -march=native and FMA both paths still agree to rounding). The forces are added pair by pair
+/// in list order, as in the scalar loop: pairs that share a particle see the same sums.
+///
+/// Only the common case is vectorised: a group of two pairs that holds a touching pair at zero
+/// distance, with no overlap left after the square root, or with an overlap above the guard
+/// is handed back to the scalar path (which reports the guard), as is the last pair of an odd
+/// range. Sign conventions are the law's: the normal n points from i to j, the force is the
+/// force on j, the tangential spring is a scalar along t = (-n_y, n_x).
+#ifndef LITHODEM_CONTACT_LINEAR_SIMD_HPP
+#define LITHODEM_CONTACT_LINEAR_SIMD_HPP
+
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+#if defined(__SSE2__) || defined(_M_X64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
+#include <emmintrin.h>
+#define LITHODEM_HAS_SSE2 1
+#else
+#define LITHODEM_HAS_SSE2 0
+#endif
+
+namespace lithodem::contact::simd {
+
+/// True where the two-pair kernel is compiled (x86-64 and any target with SSE2).
+inline constexpr bool has_linear_pairs_2d = LITHODEM_HAS_SSE2 != 0;
+
+/// The arrays the kernel reads and writes, indexed by particle slot (x, v, w, r, F, T) and by
+/// pair (si, sj: slots of the lower and the higher id; shear: the tangential spring, N).
+struct linear_pairs_2d_view {
+  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
+  const double* w = nullptr;           ///< angular velocities (rad/s)
+  const double* r = nullptr;           ///< radii (m)
+  const std::uint32_t* si = nullptr;   ///< slot of each pair's lower id
+  const std::uint32_t* sj = nullptr;   ///< slot of each pair's higher id
+  double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
+  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  double* T = nullptr;                 ///< torque accumulators (N m)
+  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
+  /// records afterwards (a particle shared between threads). A pair with such an end writes
+  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
+  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;  ///< pair records (mixed variant)
+};
+
+/// The law's parameters for one step.
+struct linear_pairs_2d_params {
+  double kn = 0;     ///< normal stiffness (N/m)
+  double ks_dt = 0;  ///< tangential stiffness x time step, k_s dt (N s/m), as the law forms it
+  double mu = 0;     ///< friction coefficient (-)
+  double guard = 0;  ///< overlap guard: overlap / smaller radius above it goes to the scalar path
+};
+
+#if LITHODEM_HAS_SSE2
+
+namespace detail {
+
+// The pieces both two-pair kernels (this file and jiang_bond_simd.hpp) share. Lane k holds
+// pair k of the group: (i0, j0) and (i1, j1).
+
+/// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
+LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0, std::uint32_t i1,
+                                             std::uint32_t j0, std::uint32_t j1, __m128d& X, __m128d& Y) {
+  const __m128d d0 = _mm_sub_pd(_mm_loadu_pd(a[j0].data()), _mm_loadu_pd(a[i0].data()));
+  const __m128d d1 = _mm_sub_pd(_mm_loadu_pd(a[j1].data()), _mm_loadu_pd(a[i1].data()));
+  X = _mm_unpacklo_pd(d0, d1);
+  Y = _mm_unpackhi_pd(d0, d1);
+}
+
+/// s[k0] in lane 0, s[k1] in lane 1.
+LITHODEM_ALWAYS_INLINE __m128d lanes(const double* s, std::uint32_t k0, std::uint32_t k1) {
+  return _mm_set_pd(s[k1], s[k0]);
+}
+
+/// Tangential relative velocity of the contact points, v_rel . t with t = (-n_y, n_x), where
+/// v_rel = (v_j - v_i) + (w_i l_i + w_j l_j) (n_y, -n_x), as the engine's pair kinematics form
+/// it; v_x (-n_y) + v_y n_x is written as a difference (the same IEEE result).
+LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0, std::uint32_t i1,
+                                                   std::uint32_t j0, std::uint32_t j1, __m128d WI, __m128d WJ,
+                                                   __m128d LI, __m128d LJ, __m128d NX, __m128d NY) {
+  __m128d DVX, DVY;
+  lane_differences(v, i0, i1, j0, j1, DVX, DVY);
+  const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
+  const __m128d VX = _mm_add_pd(DVX, _mm_mul_pd(SPIN, NY));
+  const __m128d VY = _mm_sub_pd(DVY, _mm_mul_pd(SPIN, NX));
+  return _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));
+}
+
+/// F_j += f, F_i -= f (f packed as (f_x, f_y)).
+LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j, __m128d f) {
+  _mm_storeu_pd(F[j].data(), _mm_add_pd(_mm_loadu_pd(F[j].data()), f));
+  _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
+}
+
+/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
+LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
+                                               __m128d TJ) {
+  double* const q = rec + 4 * k;
+  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
+  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
+  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
+  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+}
+
+}  // namespace detail
+
+/// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
+/// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
+/// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
+/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
+template <bool Mixed = false, class ScalarPair>
+inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
+                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d half = _mm_set1_pd(0.5);
+  const __m128d kn = _mm_set1_pd(p.kn);
+  const __m128d ks_dt = _mm_set1_pd(p.ks_dt);
+  const __m128d mu = _mm_set1_pd(p.mu);
+  const __m128d guard = _mm_set1_pd(p.guard);
+  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const Eigen::Vector2d* const x = a.x;
+  const Eigen::Vector2d* const v = a.v;
+  const double* const w = a.w;
+  const double* const r = a.r;
+  double* const shear = a.shear;
+  Eigen::Vector2d* const F = a.F;
+  double* const T = a.T;
+  std::size_t touching = 0;
+  std::size_t c = begin;
+  for (; c + 2 <= end; c += 2) {
+    const std::uint32_t i0 = a.si[c], i1 = a.si[c + 1];
+    const std::uint32_t j0 = a.sj[c], j1 = a.sj[c + 1];
+    // Lane k holds pair c + k; DX, DY: the components of x_j - x_i.
+    __m128d DX, DY;
+    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
+    const __m128d D2 = _mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY));
+    const __m128d RI = detail::lanes(r, i0, i1);
+    const __m128d RJ = detail::lanes(r, j0, j1);
+    const __m128d RS = _mm_add_pd(RI, RJ);
+    // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
+    const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
+    const int tmask = _mm_movemask_pd(touch);
+    bool sh = false;  // an end of either pair is shared (mixed variant)
+    if constexpr (Mixed) sh = (a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0;
+    if (tmask == 0) {
+      // Both open: the history is reset (the law's default state).
+      _mm_storeu_pd(shear + c, zero);
+      if (LITHODEM_UNLIKELY(sh)) detail::store_pair_records(a.rec, c, zero, zero, zero, zero);
+      continue;
+    }
+    const __m128d D = _mm_sqrt_pd(D2);
+    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d
+    // Lanes left to the scalar path: d not > 0 (normal undefined), overlap not > 0 (the law's
+    // open branch), overlap > guard x min(r_i, r_j) (reported there).
+    const __m128d odd = _mm_or_pd(_mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpngt_pd(OV, zero)),
+                                  _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    if (LITHODEM_UNLIKELY(_mm_movemask_pd(_mm_and_pd(odd, touch)) != 0)) {
+      touching += static_cast<std::size_t>(scalar_pair(c));
+      touching += static_cast<std::size_t>(scalar_pair(c + 1));
+      continue;
+    }
+    const __m128d NX = _mm_div_pd(DX, D);
+    const __m128d NY = _mm_div_pd(DY, D);
+    const __m128d H = _mm_mul_pd(half, OV);
+    const __m128d LI = _mm_sub_pd(RI, H);  // lever of i: r_i - overlap / 2
+    const __m128d LJ = _mm_sub_pd(RJ, H);
+    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, detail::lanes(w, i0, i1),
+                                                   detail::lanes(w, j0, j1), LI, LJ, NX, NY);
+    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 here: max(F_n, 0) is F_n
+    __m128d S = _mm_sub_pd(_mm_loadu_pd(shear + c), _mm_mul_pd(ks_dt, VS));
+    const __m128d LIM = _mm_mul_pd(mu, FN);
+    const __m128d MAG = _mm_and_pd(S, abs_mask);
+    const __m128d slip = _mm_cmpgt_pd(MAG, LIM);
+    if (_mm_movemask_pd(_mm_and_pd(slip, touch)) != 0) {
+      // Sliding lanes: the spring sits on the Coulomb limit, s (mu F_n / |s|) (|s| > 0 there).
+      const __m128d SL = _mm_mul_pd(S, _mm_div_pd(LIM, MAG));
+      S = _mm_or_pd(_mm_and_pd(slip, SL), _mm_andnot_pd(slip, S));
+    }
+    // The next history: the spring of a touching lane, the default (0) of an open one.
+    _mm_storeu_pd(shear + c, _mm_and_pd(touch, S));
+    // Force on j: F_n n + F_s t, t = (-n_y, n_x).
+    const __m128d FX = _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY));
+    const __m128d FY = _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX));
+    // Torque lever x force: n x F (scalar z component), times each lever.
+    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));
+    alignas(16) double ti[2], tj[2];
+    _mm_store_pd(ti, _mm_mul_pd(LI, C));
+    _mm_store_pd(tj, _mm_mul_pd(LJ, C));
+    if (LITHODEM_UNLIKELY(sh)) {
+      // T_i -= l_i c is recorded as +(-(l_i c)) (the same bits); an open lane records zeros.
+      const __m128d sign = _mm_set1_pd(-0.0);
+      detail::store_pair_records(a.rec, c, _mm_and_pd(touch, FX), _mm_and_pd(touch, FY),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LI, C))),
+                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LJ, C))));
+      // The ends that are not shared get their share straight.
+      alignas(16) double fx[2], fy[2];
+      _mm_store_pd(fx, FX);
+      _mm_store_pd(fy, FY);
+      const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+      for (int l = 0; l < 2; ++l) {
+        if (!(tmask & (1 << l))) continue;
+        if (!a.shared[jj[l]]) {
+          F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+          T[jj[l]] -= tj[l];
+        }
+        if (!a.shared[ii[l]]) {
+          F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+          T[ii[l]] -= ti[l];
+        }
+        ++touching;
+      }
+      continue;
+    }
+    // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
+    if (tmask & 1) {
+      detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
+      T[i0] -= ti[0];
+      T[j0] -= tj[0];
+      ++touching;
+    }
+    if (tmask & 2) {
+      detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
+      T[i1] -= ti[1];
+      T[j1] -= tj[1];
+      ++touching;
+    }
+  }
+  if (c < end) touching += static_cast<std::size_t>(scalar_pair(c));
+  return touching;
+}
+
+/// The pair kernel of basic_linear_law<space<2, double>, false> (its member pair_kernel): the
+/// law's parameters for the step from the law, the arrays from the engine's batch.
+struct linear_pairs_2d_kernel {
+  /// Dashpots stay on the scalar path.
+  template <class Law>
+  static bool applies(const Law& law) noexcept {
+    return !law.damped();
+  }
+  template <bool Mixed, class Law, class ScalarPair>
+  LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
+      const Law& law, const kernel::pair_batch<space<2, double>, typename Law::contact_state>& b,
+      std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+    using state = typename Law::contact_state;
+    // The kernel reads and writes the state as one double, the tangential spring.
+    static_assert(sizeof(state) == sizeof(double) && std::is_standard_layout_v<state>,
+                  "linear_pairs_2d_kernel: the contact state must be one double (the spring)");
+    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
+    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
+                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
+                      kernel::pair_record<space<2, double>>::torque_j == 3,
+                  "linear_pairs_2d_kernel: the pair record layout changed");
+    linear_pairs_2d_view a;
+    a.x = b.x;
+    a.v = b.v;
+    a.w = b.w;
+    a.r = b.r;
+    a.si = b.si;
+    a.sj = b.sj;
+    a.shear = reinterpret_cast<double*>(b.states);
+    a.F = b.F;
+    a.T = b.T;
+    if constexpr (Mixed) {
+      a.rec = b.rec;
+      a.shared = b.shared;
+    }
+    linear_pairs_2d_params p;
+    p.kn = law.params().kn;
+    p.ks_dt = law.params().ks * b.dt;  // the law forms k_s dt v_s as (k_s dt) v_s
+    p.mu = law.params().friction;
+    p.guard = b.guard;
+    return linear_pairs_2d<Mixed>(a, p, begin, end, scalar_pair);
+  }
+};
+
+#else
+
+using linear_pairs_2d_kernel = kernel::none;
+
+#endif  // LITHODEM_HAS_SSE2
+
+}  // namespace lithodem::contact::simd
+
+#endif
+// ---- end include/lithodem/contact/linear_simd.hpp
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lithodem::contact::simd {
+
+/// True where the two-bond kernel is compiled (x86-64 and any target with SSE2).
+inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
+
+/// The arrays the kernel reads and writes. \tparam ContactState the unbonded contact's state
+/// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
+template <class ContactState, class BondState>
+struct jiang_bonds_2d_view {
+  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
+  const double* w = nullptr;           ///< angular velocities (rad/s)
+  const double* r = nullptr;           ///< radii (m)
+  const std::uint32_t* si = nullptr;   ///< slot of each bond's lower id
+  const std::uint32_t* sj = nullptr;   ///< slot of each bond's higher id
+  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
+  ContactState* contacts = nullptr;    ///< contact states (in and out)
+  BondState* bonds = nullptr;          ///< bond states (in and out)
+  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
+  const std::uint8_t* shared = nullptr;
+  double* rec = nullptr;
+  double* T = nullptr;                 ///< torque accumulators (N m)
+};
+
+/// The laws' parameters for one step.
+struct jiang_bonds_2d_params {
+  double kn = 0;              ///< particle normal stiffness k_n (N/m)
+  double ks_dt = 0;           ///< particle tangential stiffness x dt, k_s dt
+  double mu = 0;              ///< particle friction coefficient
+  double beta = 0;            ///< particle rolling coefficient (contact width B = beta r_c)
+  double kr_per_r2 = 0;       ///< particle rolling stiffness / r_c^2
+  double limit_factor = 0;    ///< M* / (F_n B) of the particle rolling limit
+  double kn_b = 0;            ///< bond normal stiffness (N/m)
+  double ks_b = 0;            ///< bond shear stiffness (N/m)
+  double kr_b_per_r2 = 0;     ///< bond rolling stiffness / r_c^2
+  double dt = 0;              ///< time step (s)
+  double guard = 0;           ///< overlap guard ratio
+  bool total = false;         ///< the envelope sees the total action (bond + contact part)
+  std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
+};
+
+#if LITHODEM_HAS_SSE2
+
+/// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
+/// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
+/// when it counts as touching; it is called, in bond order, for both bonds of a group the
+/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
+/// view::shared (\p scalar_bond must do the same).
+template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
+inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
+                                  const Envelope& envelope, std::size_t begin, std::size_t end,
+                                  ScalarBond&& scalar_bond) {
+  const __m128d zero = _mm_setzero_pd();
+  const __m128d half = _mm_set1_pd(0.5);
+  const __m128d two = _mm_set1_pd(2.0);
+  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const __m128d kn = _mm_set1_pd(p.kn), ks_dt = _mm_set1_pd(p.ks_dt), mu = _mm_set1_pd(p.mu);
+  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2), lf = _mm_set1_pd(p.limit_factor);
+  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b), krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
+  const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
+  const Eigen::Vector2d* const x = a.x;
+  const Eigen::Vector2d* const v = a.v;
+  const double* const w = a.w;
+  const double* const r = a.r;
+  ContactState* const cs = a.contacts;
+  BondState* const bs = a.bonds;
+  Eigen::Vector2d* const F = a.F;
+  double* const T = a.T;
+  const std::uint32_t none = p.no_contact;
+  std::size_t touching = 0;
+  std::size_t b = begin;
+  for (; b + 2 <= end; b += 2) {
+    const std::uint32_t i0 = a.si[b], i1 = a.si[b + 1];
+    const std::uint32_t j0 = a.sj[b], j1 = a.sj[b + 1];
+    __m128d DX, DY;
+    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
+    const __m128d D = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY)));
+    const __m128d RI = detail::lanes(r, i0, i1);
+    const __m128d RJ = detail::lanes(r, j0, j1);
+    const __m128d RS = _mm_add_pd(RI, RJ);
+    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
+    // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
+    const __m128d odd = _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    if (LITHODEM_UNLIKELY(_mm_movemask_pd(odd) != 0)) {
+      touching += static_cast<std::size_t>(scalar_bond(b));
+      touching += static_cast<std::size_t>(scalar_bond(b + 1));
+      continue;
+    }
+    const __m128d NX = _mm_div_pd(DX, D);
+    const __m128d NY = _mm_div_pd(DY, D);
+    const __m128d RC = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
+    const __m128d H = _mm_mul_pd(half, OV);
+    const __m128d LI = _mm_sub_pd(RI, H);
+    const __m128d LJ = _mm_sub_pd(RJ, H);
+    const __m128d WI = detail::lanes(w, i0, i1);
+    const __m128d WJ = detail::lanes(w, j0, j1);
+    const __m128d WREL = _mm_sub_pd(WJ, WI);  // omega_j - omega_i
+    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, WI, WJ, LI, LJ, NX, NY);
+
+    // Unbonded contact part (basic_linear_law<.., true>::contact without dashpots); lanes
+    // without overlap give no force and the default state.
+    const std::uint32_t c0 = a.contact[b], c1 = a.contact[b + 1];
+    const __m128d touch = _mm_cmpgt_pd(OV, zero);
+    const __m128d PS = _mm_set_pd(c1 != none ? cs[c1].shear : 0.0, c0 != none ? cs[c0].shear : 0.0);
+    const __m128d PR = _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
+    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 on touching lanes: max(F_n, 0) is F_n
+    __m128d S = _mm_sub_pd(PS, _mm_mul_pd(ks_dt, VS));
+    const __m128d LIM = _mm_mul_pd(mu, FN);
+    const __m128d MAG = _mm_and_pd(S, abs_mask);
+    const __m128d slip = _mm_and_pd(_mm_cmpgt_pd(MAG, LIM), touch);
+    if (_mm_movemask_pd(slip) != 0)
+      S = _mm_or_pd(_mm_and_pd(slip, _mm_mul_pd(S, _mm_div_pd(LIM, MAG))), _mm_andnot_pd(slip, S));
+    const __m128d KR = _mm_mul_pd(_mm_mul_pd(kr_r2, RC), RC);
+    __m128d MR = _mm_sub_pd(PR, _mm_mul_pd(_mm_mul_pd(KR, dt), WREL));
+    const __m128d MLIM = _mm_mul_pd(_mm_mul_pd(FN, _mm_mul_pd(beta, RC)), lf);
+    const __m128d MMAG = _mm_and_pd(MR, abs_mask);
+    const __m128d rslip = _mm_and_pd(_mm_cmpgt_pd(MMAG, MLIM), touch);
+    if (_mm_movemask_pd(rslip) != 0)
+      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))), _mm_andnot_pd(rslip, MR));
+    S = _mm_and_pd(touch, S);
+    MR = _mm_and_pd(touch, MR);
+    const __m128d CFX = _mm_and_pd(touch, _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY)));
+    const __m128d CFY = _mm_and_pd(touch, _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX)));
+
+    // Bond part.
+    const __m128d REF = _mm_set_pd(bs[b + 1].reference_distance, bs[b].reference_distance);
+    const __m128d BS = _mm_set_pd(bs[b + 1].shear, bs[b].shear);
+    const __m128d BM = _mm_set_pd(bs[b + 1].moment, bs[b].moment);
+    const __m128d KRB = _mm_mul_pd(_mm_mul_pd(krb_r2, RC), RC);
+    const __m128d FNB = _mm_mul_pd(kn_b, _mm_sub_pd(REF, D));
+    const __m128d NBS = _mm_sub_pd(BS, _mm_mul_pd(_mm_mul_pd(ks_b, VS), dt));
+    const __m128d NBM = _mm_sub_pd(BM, _mm_mul_pd(_mm_mul_pd(KRB, WREL), dt));
+    __m128d EFN = FNB, EFS = NBS, EM = NBM;
+    if (p.total) {
+      EFN = _mm_add_pd(EFN, _mm_add_pd(_mm_mul_pd(CFX, NX), _mm_mul_pd(CFY, NY)));
+      EFS = _mm_add_pd(EFS, _mm_sub_pd(_mm_mul_pd(CFY, NX), _mm_mul_pd(CFX, NY)));
+      EM = _mm_add_pd(EM, MR);
+    }
+    alignas(16) double efn[2], efs[2], em[2], rc[2];
+    _mm_store_pd(efn, EFN);
+    _mm_store_pd(efs, EFS);
+    _mm_store_pd(em, EM);
+    _mm_store_pd(rc, RC);
+    if (LITHODEM_UNLIKELY(envelope.mode_of(efn[0], efs[0], em[0], rc[0]) != failure_mode::none ||
+                          envelope.mode_of(efn[1], efs[1], em[1], rc[1]) != failure_mode::none)) {
+      // A bond breaks: the scalar path records the event in bond order.
+      touching += static_cast<std::size_t>(scalar_bond(b));
+      touching += static_cast<std::size_t>(scalar_bond(b + 1));
+      continue;
+    }
+
+    // Commit: the contact part's next state (where the bond has a contact entry), the bond's.
+    alignas(16) double s_out[2], m_out[2], bs_out[2], bm_out[2];
+    _mm_store_pd(s_out, S);
+    _mm_store_pd(m_out, MR);
+    _mm_store_pd(bs_out, NBS);
+    _mm_store_pd(bm_out, NBM);
+    if (c0 != none) {
+      cs[c0].shear = s_out[0];
+      cs[c0].rolling = m_out[0];
+    }
+    if (c1 != none) {
+      cs[c1].shear = s_out[1];
+      cs[c1].rolling = m_out[1];
+    }
+    bs[b].shear = bs_out[0];
+    bs[b].moment = bm_out[0];
+    bs[b + 1].shear = bs_out[1];
+    bs[b + 1].moment = bm_out[1];
+
+    // Total action on j: (contact force + F_n^b n) + F_s^b t, moment M_c + M_b.
+    const __m128d FX = _mm_sub_pd(_mm_add_pd(CFX, _mm_mul_pd(FNB, NX)), _mm_mul_pd(NBS, NY));
+    const __m128d FY = _mm_add_pd(_mm_add_pd(CFY, _mm_mul_pd(FNB, NY)), _mm_mul_pd(NBS, NX));
+    const __m128d M = _mm_add_pd(MR, NBM);
+    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));  // n x F
+    alignas(16) double ti[2], tj[2];
+    _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
+    _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
+    if constexpr (Mixed) {
+      if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
+        // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
+        const __m128d TI = _mm_load_pd(ti);
+        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
+        alignas(16) double fx[2], fy[2];
+        _mm_store_pd(fx, FX);
+        _mm_store_pd(fy, FY);
+        const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
+        for (int l = 0; l < 2; ++l) {
+          if (!a.shared[jj[l]]) {
+            F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
+            T[jj[l]] += tj[l];
+          }
+          if (!a.shared[ii[l]]) {
+            F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
+            T[ii[l]] -= ti[l];
+          }
+        }
+        touching += 2;
+        continue;
+      }
+    }
+    detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
+    T[i0] -= ti[0];
+    T[j0] += tj[0];
+    detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
+    T[i1] -= ti[1];
+    T[j1] += tj[1];
+    touching += 2;
+  }
+  if (b < end) touching += static_cast<std::size_t>(scalar_bond(b));
+  return touching;
+}
+
+/// The bond kernel of jiang_bond_law<space<2, double>, Shape, Interaction> (its member
+/// bond_kernel): the laws' parameters for the step from the law and its contact part, the
+/// arrays from the engine's batch.
+struct jiang_bonds_2d_kernel {
+  /// A contact part with dashpots stays on the scalar path.
+  template <class Law>
+  static bool applies(const Law& law) noexcept {
+    return !law.contact_law().damped();
+  }
+  template <bool Mixed, class Law, class ScalarBond>
+  LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
+      const Law& law,
+      const kernel::bond_batch<space<2, double>, typename Law::contact_state,
+                               typename Law::bond_state>& b,
+      std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
+    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
+    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
+                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
+                      kernel::pair_record<space<2, double>>::torque_j == 3,
+                  "jiang_bonds_2d_kernel: the pair record layout changed");
+    jiang_bonds_2d_view<typename Law::contact_state, typename Law::bond_state> a;
+    a.x = b.x;
+    a.v = b.v;
+    a.w = b.w;
+    a.r = b.r;
+    a.si = b.si;
+    a.sj = b.sj;
+    a.contact = b.contact;
+    a.contacts = b.contacts;
+    a.bonds = b.bonds;
+    a.F = b.F;
+    a.T = b.T;
+    if constexpr (Mixed) {
+      a.rec = b.rec;
+      a.shared = b.shared;
+    }
+    const auto& cl = law.contact_law();
+    jiang_bonds_2d_params p;
+    p.kn = cl.params().kn;
+    p.ks_dt = cl.params().ks * b.dt;  // the contact part forms (k_s dt) v_s
+    p.mu = cl.params().friction;
+    p.beta = cl.params().rolling_coefficient;
+    p.kr_per_r2 = cl.rolling_stiffness_per_r2();
+    p.limit_factor = cl.rolling_limit_factor();
+    p.kn_b = law.bond_normal_stiffness();
+    p.ks_b = law.bond_shear_stiffness();
+    p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
+    p.dt = b.dt;
+    p.guard = b.guard;
+    p.total = law.envelope_on_total();
+    p.no_contact = b.no_contact;
+    return jiang_bonds_2d<Mixed>(a, p, law.envelope(), begin, end, scalar_bond);
+  }
+};
+
+#else
+
+using jiang_bonds_2d_kernel = kernel::none;
+
+#endif  // LITHODEM_HAS_SSE2
+
+}  // namespace lithodem::contact::simd
+
+#endif
+// ---- end include/lithodem/contact/jiang_bond_simd.hpp
 // ---- begin include/lithodem/contact/linear.hpp
 /// \file linear.hpp
 /// \brief Linear spring-dashpot contact with Coulomb friction, and the same with rolling
@@ -1296,8 +2542,8 @@ consteval bool diagnose_contact_law() {
 ///   scalar along t = z x n, so it rotates with the contact automatically; in 3D the spring
 ///   vector is projected onto the current tangent plane and rescaled every step (LAMMPS
 ///   GRANULAR, rotate_rescale).
-/// - Rolling (linear_rolling only), Jiang, Yu & Harris (2005), reconstructed in
-///   shared/reference/bond-models.md section 2.2: contact width B = beta * r_common with
+/// - Rolling (linear_rolling only), Jiang, Yu & Harris (2005), reconstructed as explained in
+///   docs/reconstructions.md, 'Rolling resistance': contact width B = beta * r_common with
 ///   r_common = 2 r_i r_j / (r_i + r_j); rolling stiffness k_r = k_n B^2 / 12; rolling limit
 ///   M* = F_n B / 6 (2D). In 3D the circular-contact analogues k_r = k_n B^2 / 16 and
 ///   M* = F_n B / 8 are used (I/A and I/(A B/2) of a disc of diameter B).
@@ -1438,6 +2684,10 @@ class basic_linear_law {
   static constexpr bool has_rolling = Rolling;
   /// Without the rolling spring the law applies no pure moment (contact/concepts.hpp).
   static constexpr bool moment_free = !Rolling;
+  /// The two-pair SSE2 kernel (contact/linear_simd.hpp) for contact::linear in 2D, double;
+  /// none otherwise.
+  using pair_kernel = std::conditional_t<!Rolling && std::is_same_v<Space, space<2, double>>,
+                                         simd::linear_pairs_2d_kernel, kernel::none>;
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
@@ -1693,800 +2943,1645 @@ struct linear_rolling {
 
 #endif
 // ---- end include/lithodem/contact/linear.hpp
-// ---- begin include/lithodem/contact/jiang_bond_simd.hpp
-/// \file jiang_bond_simd.hpp
-/// \brief The Jiang bond (2D, double, contact part without dashpots) on two bonds at a time
-/// (SSE2), for the engine's bond loop.
-///
-/// The same arithmetic as jiang_bond_law<space<2, double>, ...>::bonded() (its unbonded
-/// contact part, basic_linear_law<space<2, double>, true>::contact(), included) followed by
-/// the engine's pair geometry, kinematics, commit and force accumulation
-/// (core/simulation.hpp), done in the two lanes of an SSE2 register, one bond per lane. As in
-/// contact/linear_simd.hpp every lane operation is the scalar path's IEEE operation in the same
-/// order (note the two orders of the tangential increments: (k_s dt) v_s for the contact part,
-/// (k_s^b v_s) dt for the bond, as the laws write them), so the results are the same bits
-/// where the compiler forms no fused multiply-add. The envelope check runs per lane on the
-/// law's own envelope (bond_envelope::mode_of), so every shape and interaction policy is
-/// served.
-///
-/// Only intact bonds that stay intact are vectorised: a group of two bonds where one breaks
-/// this step, sits at zero distance or exceeds the overlap guard is handed back, untouched, to
-/// the scalar path (which records the break or reports the guard), as is the last bond of an
-/// odd range. Sign conventions are the laws': n from i to j, forces and moments on j,
-/// tangential quantities along t = (-n_y, n_x), bond normal force compression positive.
-#ifndef LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
-#define LITHODEM_CONTACT_JIANG_BOND_SIMD_HPP
 
-// ---- begin include/lithodem/contact/bond_envelope.hpp
-/// \file bond_envelope.hpp
-/// \brief Peak strength envelope of a Jiang bond: the shape policies (logarithmic, parabolic),
-/// the shear-rolling interaction policies (separate, elliptical) and the envelope that
-/// combines them with the tension and compression cut-offs.
+#include <cstdint>
+#include <string>
+#include <type_traits>
+
+namespace lithodem::contact {
+
+/// Which action of a bonded pair is checked against the Jiang strength envelope.
+enum class envelope_force : std::uint8_t {
+  bond,   ///< the bond part alone (default; see the file comment)
+  total,  ///< bond part plus particle contact part
+};
+
+/// Parameters of the Jiang bond model (SI; 2D, per unit thickness). The defaults of the four
+/// coefficients are the fixed micro-parameters of Table 3 of the weathering paper
+/// (mu_p = 1, beta_p = 1.5, mu_b = 0.5, beta_b = 0.5). The paper's weathering chain
+/// (Eqs. 11-14) supplies k_n, k_s, R_t and R_c: assign them to kn, ks, tensile_strength and
+/// compressive_strength; with the default stiffness ratios of 1 the bond springs are as stiff
+/// as the particle springs (see docs/contact-laws.md for this mapping).
+struct jiang_bond_params {
+  // Particle contact (the unbonded Jiang contact).
+  double kn = 1.0e8;                 ///< particle normal stiffness k_n (N/m), > 0
+  double ks = 5.0e7;                 ///< particle tangential stiffness k_s (N/m), >= 0
+  double friction = 1.0;             ///< inter-particle friction mu_p (-), >= 0
+  double rolling_coefficient = 1.5;  ///< inter-particle rolling coefficient beta_p (-), >= 0
+  double normal_damping = 0.0;       ///< critical damping ratio of the particle normal dashpot, [0, 1)
+  double tangential_damping = 0.0;   ///< critical damping ratio of the tangential dashpot, [0, 1)
+  rolling_angle convention = rolling_angle::jiang;  ///< rolling angle of contact and bond
+  // Bond.
+  double bond_normal_stiffness_ratio = 1.0;  ///< k_n^b / k_n (-), > 0
+  double bond_shear_stiffness_ratio = 1.0;   ///< k_s^b / k_s (-), > 0
+  double bond_width_ratio = 1.5;             ///< B_b / r_common (-), > 0
+  double tensile_strength = 1.0e4;           ///< tensile cut-off R_t (N), > 0
+  double compressive_strength = 1.0e5;       ///< compressive cut-off R_c (N), > R_t
+  double bond_friction = 0.5;                ///< inter-bond friction coefficient mu_b (-), > 0
+  double bond_rolling_coefficient = 0.5;     ///< inter-bond rolling coefficient beta_b (-), > 0
+  envelope_force envelope_input = envelope_force::bond;  ///< action checked against the envelope
+};
+
+/// Per-bond state of the Jiang bond (2D).
+template <class Space>
+struct jiang_bond_state {
+  using scalar = typename Space::scalar;
+  scalar reference_distance = 0;  ///< centre distance d_0 at installation (m)
+  scalar shear = 0;               ///< bond shear force on j along t = z x n (N)
+  scalar moment = 0;              ///< bond rolling moment on j (N m)
+};
+
+/// Action of a bond on j in the local frame (compression positive).
+template <class S>
+struct bond_action_2d {
+  S normal = 0;  ///< normal force, compression positive (N)
+  S shear = 0;   ///< shear force along t = z x n (N)
+  S moment = 0;  ///< moment, counter-clockwise positive (N m)
+};
+
+/// The Jiang bond law for a 2D space.
+/// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
+/// \tparam Interaction interaction::elliptical (default) or interaction::separate
+template <class Space, class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
+class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params> {
+  static_assert(Space::dim == 2,
+                "contact::jiang_bond is a 2D model (discs, per unit thickness); use "
+                "contact::parallel_bond for a 3D scene");
+  using base = bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params>;
+
+ public:
+  using space_type = Space;
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  using params_type = jiang_bond_params;
+  /// The unbonded Jiang contact that acts in parallel with the bond and survives it.
+  using contact_law_type = basic_linear_law<Space, true>;
+  using contact_state = typename contact_law_type::contact_state;
+  using bond_state = jiang_bond_state<Space>;
+  /// The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp) in 2D, double; none otherwise.
+  using bond_kernel = std::conditional_t<std::is_same_v<Space, space<2, double>>,
+                                         simd::jiang_bonds_2d_kernel, kernel::none>;
+  using envelope_type = bond_envelope<Shape, Interaction, scalar>;
+
+  /// Validates and stores the parameters.
+  /// \throws invalid_parameter naming the first parameter out of range.
+  explicit jiang_bond_law(const params_type& p = {})
+      : base{validated(p), contact_params(p)}, m_envelope(strength_params(p), "jiang_bond") {
+    m_kn_b = static_cast<scalar>(p.bond_normal_stiffness_ratio * p.kn);
+    m_ks_b = static_cast<scalar>(p.bond_shear_stiffness_ratio * p.ks);
+    m_lambda = static_cast<scalar>(p.bond_width_ratio);
+    m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
+    m_kr_b_per_r2 = m_kn_b * m_lambda * m_lambda / scalar(12) * m_angle_factor;
+    m_total = p.envelope_input == envelope_force::total;
+  }
+
+  // params() and contact_law() (the unbonded Jiang contact): contact/bonded_law.hpp.
+  /// The strength envelope.
+  const envelope_type& envelope() const noexcept { return m_envelope; }
+
+  /// Bond normal stiffness k_n^b (N/m).
+  scalar bond_normal_stiffness() const noexcept { return m_kn_b; }
+  /// Bond shear stiffness k_s^b (N/m).
+  scalar bond_shear_stiffness() const noexcept { return m_ks_b; }
+  /// Bond rolling stiffness / r_common^2 (N m/rad/m^2): bond_rolling_stiffness(g) is this x
+  /// r_common x r_common.
+  scalar bond_rolling_stiffness_per_r2() const noexcept { return m_kr_b_per_r2; }
+  /// True when the envelope is checked against the total action (envelope_force::total).
+  bool envelope_on_total() const noexcept { return m_total; }
+  /// Bond width B_b = bond_width_ratio r_common (m).
+  scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
+  /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
+  scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
+    // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
+    // factor of r_common^2 is kept from the constructor (no division per bond).
+    return m_kr_b_per_r2 * g.radius_common * g.radius_common;
+  }
+
+  // contact_law: contact(), stiffness() and elastic_energy() are the particle part's
+  // (contact/bonded_law.hpp).
+
+  // ------------------------------------------------------------------ bonded_law
+
+  /// Stress-free bond at the current geometry.
+  bond_state install(const pair_geometry<Space>& g) const noexcept {
+    bond_state b;
+    b.reference_distance = g.distance;
+    return b;
+  }
+
+  /// The bond's action on j for state b at geometry g (without advancing it).
+  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+    return {m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment};
+  }
+
+  /// One step of a bonded pair: particle part and bond part in parallel, envelope check.
+  bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
+                                                         const pair_kinematics<Space>& k,
+                                                         scalar dt, const contact_state& c,
+                                                         const bond_state& b) const noexcept {
+    bonded_result<Space, contact_state, bond_state> r;
+    const auto cr = this->contact_part(r, g, k, dt, c);
+
+    const vec& n = g.normal;
+    const vec t(-n[1], n[0]);
+    const scalar kr = bond_rolling_stiffness(g);
+    bond_state nb = b;
+    const scalar fn = m_kn_b * (b.reference_distance - g.distance);
+    nb.shear = b.shear - m_ks_b * k.v_rel.dot(t) * dt;
+    nb.moment = b.moment - kr * k.omega_rel * dt;
+
+    scalar efn = fn, efs = nb.shear, em = nb.moment;
+    if (m_total) {
+      efn += cr.f.force.dot(n);
+      efs += cr.f.force.dot(t);
+      em += cr.f.moment;
+    }
+    const failure_mode mode = m_envelope.mode_of(efn, efs, em, g.radius_common);
+    if (mode != failure_mode::none)
+      return this->broken_bond(r, cr, b, mode, strain_energy(fn, nb.shear, nb.moment, kr));
+    r.next_bond = nb;
+    r.f.force = cr.f.force + fn * n + nb.shear * t;
+    r.f.moment = cr.f.moment + nb.moment;
+    return r;
+  }
+
+  /// Bond stiffness for the critical time step (added to the particle part by the engine).
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+    pair_stiffness<scalar> s;
+    s.normal = m_kn_b;
+    s.tangential = m_ks_b;
+    s.rolling = bond_rolling_stiffness(g);
+    return s;
+  }
+
+  /// Strain energy stored in the bond (J).
+  scalar bond_energy(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+    return strain_energy(m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment,
+                         bond_rolling_stiffness(g));
+  }
+
+ private:
+  // Every check names the jiang_bond parameter (the particle-part law would name its own).
+  static const params_type& validated(const params_type& p) {
+    check::positive("jiang_bond.kn", p.kn);
+    check::non_negative("jiang_bond.ks", p.ks);
+    check::non_negative("jiang_bond.friction", p.friction);
+    check::non_negative("jiang_bond.rolling_coefficient", p.rolling_coefficient);
+    check::in_half_open("jiang_bond.normal_damping", p.normal_damping, 0.0, 1.0);
+    check::in_half_open("jiang_bond.tangential_damping", p.tangential_damping, 0.0, 1.0);
+    check::positive("jiang_bond.bond_normal_stiffness_ratio", p.bond_normal_stiffness_ratio);
+    check::positive("jiang_bond.bond_shear_stiffness_ratio", p.bond_shear_stiffness_ratio);
+    check::positive("jiang_bond.bond_width_ratio", p.bond_width_ratio);
+    check::positive("jiang_bond.tensile_strength", p.tensile_strength);
+    check::positive("jiang_bond.compressive_strength", p.compressive_strength);
+    check::less_than("jiang_bond.tensile_strength", p.tensile_strength,
+                     "jiang_bond.compressive_strength", p.compressive_strength);
+    check::positive("jiang_bond.bond_friction", p.bond_friction);
+    check::positive("jiang_bond.bond_rolling_coefficient", p.bond_rolling_coefficient);
+    return p;
+  }
+  static linear_rolling_params contact_params(const params_type& p) {
+    linear_rolling_params c;
+    c.kn = p.kn;
+    c.ks = p.ks;
+    c.friction = p.friction;
+    c.normal_damping = p.normal_damping;
+    c.tangential_damping = p.tangential_damping;
+    c.dashpot_tension = false;
+    c.rolling_coefficient = p.rolling_coefficient;
+    c.convention = p.convention;
+    return c;
+  }
+  static bond_strength strength_params(const params_type& p) {
+    return {p.tensile_strength, p.compressive_strength, p.bond_friction, p.bond_rolling_coefficient};
+  }
+  scalar strain_energy(scalar fn, scalar fs, scalar m, scalar kr) const noexcept {
+    scalar e = scalar(0.5) * fn * fn / m_kn_b;
+    if (m_ks_b > 0) e += scalar(0.5) * fs * fs / m_ks_b;
+    if (kr > 0) e += scalar(0.5) * m * m / kr;
+    return e;
+  }
+
+  envelope_type m_envelope;
+  scalar m_kn_b = 0, m_ks_b = 0, m_lambda = 0, m_angle_factor = 1;
+  scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
+  bool m_total = false;
+};
+
+/// Policy: the Jiang bond model (2D only).
+/// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
+/// \tparam Interaction interaction::elliptical (default) or interaction::separate
+template <class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
+struct jiang_bond {
+  template <class Space>
+  using bind = jiang_bond_law<Space, Shape, Interaction>;
+};
+
+}  // namespace lithodem::contact
+
+#endif
+// ---- end include/lithodem/contact/jiang_bond.hpp
+// ---- begin include/lithodem/contact/parallel_bond.hpp
+/// \file parallel_bond.hpp
+/// \brief The bonded-particle model of Potyondy & Cundall (2004): a parallel bond (an elastic
+/// beam of radius R_bar = lambda min(R_i, R_j) across the contact) in parallel with the linear
+/// contact (contact::linear), in 2D and 3D.
 ///
-/// The envelope lives in the space (F_n, F_s, M) of a bond's normal force (compression
-/// positive), shear force and rolling moment (2D, per unit thickness). Sources and
-/// reconstruction status (shared/reference/bond-models.md section 3.5; docs/contact-laws.md):
-/// - Tension cut-off at F_n = -R_t and compression cut-off at F_n = R_c: Jiang et al. (2015),
-///   IJRMMS 78, as summarised by the weathering paper (Jiang et al., "DEM investigation of
-///   weathered rocks using a novel bond contact model", section 3.1 and Fig. 6).
-/// - Between the cut-offs the peak shear strength R_s and peak rolling strength R_r "increase
-///   with the normal force at first, and then decrease" (Jiang, Sun, Li & Zhu 2012, Mech.
-///   Mater., abstract). Both are written R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n) / 6
-///   with one shape function S (N):
-///   * logarithmic (default), bond-models.md 3.5 item 3 [reconstructed]:
-///       S(F_n) = (F_n + R_t) ln[(R_c + R_t) / (F_n + R_t)],
-///     peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e. At F_n = 0 it gives
-///     S = R_t ln(1 + R_c/R_t) ~ -R_t ln(R_t/R_c) for R_c >> R_t: the ln(R_t/R_c) dependence
-///     of the unconfined strength in Eqs. (8)-(10) of the weathering paper.
-///   * parabolic, bond-models.md 3.5 item 3 [reconstructed]:
-///       S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n) / (R_c + R_t)^2,  S_max = (R_c + R_t)/e,
-///     i.e. the same peak value as the logarithmic form (so mu_b and beta_b keep their
-///     meaning when the shape is swapped), reached at the mid-point (R_c - R_t)/2.
-///   The rolling strength carries the same 1/6 as the residual rolling limit of the Jiang
-///   contact (M* = F_n beta_p r_common / 6, contact/linear.hpp), so beta_b is a width ratio
-///   like beta_p: a bond of width beta_b r_common whose normal capacity is S [reconstructed].
-/// - Shear-rolling interaction: either separate checks (|F_s| >= R_s or |M| >= R_r) or the
-///   elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1 which, with a curved S, makes the
-///   "elliptical paraboloid" surface of Jiang et al. (2012, abstract). bond-models.md 3.5
-///   item 4 [reconstructed]. The failure mode on the peak section is tension when the bond
-///   normal force is tensile, otherwise the larger of the two ratios (shear or rolling).
-#ifndef LITHODEM_CONTACT_BOND_ENVELOPE_HPP
-#define LITHODEM_CONTACT_BOND_ENVELOPE_HPP
+/// Equations (Potyondy & Cundall 2004, Int. J. Rock Mech. Min. Sci. 41, section 2.2, as
+/// reconstructed in docs/reconstructions.md, 'Parallel-bond equations'; conventions of
+/// contact/pair.hpp):
+/// - Section: 2D (thickness t = units::unit_thickness) A = 2 R_bar t, I = (2/3) t R_bar^3;
+///   3D A = pi R_bar^2, I = pi R_bar^4 / 4, J = pi R_bar^4 / 2.
+/// - Bond springs with normal and shear stiffness per area k_n_bar, k_s_bar (Pa/m).
+///   Normal force from the stress-free reference distance d_0 of installation,
+///   F_n = k_n_bar A (d_0 - d) (absolute form; equal to P&C's increments
+///   dF_n = k_n_bar A dU_n for constant stiffness, without drift), compression positive.
+///   Shear force dF_s = -k_s_bar A v_s dt, bending moment dM_b = -k_n_bar I dtheta_b and, in
+///   3D, twisting moment dM_t = -k_s_bar J dtheta_t, with dtheta = (omega_j - omega_i) dt split
+///   into its twist (along n) and bending parts (P&C Eq. 5 ff.).
+/// - Frame: in 2D F_s and M_b are scalars of the co-rotating (n, t) frame. In 3D the stored
+///   shear force and bending moment are rotated every step by the rotation that takes the
+///   normal of the previous step to the current one (no spurious forces under a rigid
+///   rotation); the twist
+///   moment is a scalar along n. The spin of the pair about n itself does not rotate them
+///   (the kinematics handed to a law carry the relative rotation only).
+/// - Maximum stresses at the bond periphery (P&C Eqs. 11-12, moment-contribution factor
+///   beta_bar of PFC 5 "linearpbond", 1 in P&C 2004):
+///   sigma_max = -F_n/A + beta_bar |M_b| R_bar / I   (tension positive),
+///   tau_max   = |F_s|/A + beta_bar |M_t| R_bar / J  (no twist term in 2D).
+///   The bond breaks in tension when sigma_max >= sigma_c and in shear when
+///   tau_max >= tau_c = c - sigma tan(phi), sigma = -F_n/A (PFC 5 "linearpbond" shear
+///   strength; phi = 0 gives P&C 2004's constant tau_c = c). Where both are reached the mode
+///   is the larger ratio. On breakage the bond part is excluded from that step's force and its
+///   strain energy F_n^2/(2 k_n A) + |F_s|^2/(2 k_s A) + |M_b|^2/(2 k_n I) + M_t^2/(2 k_s J)
+///   is released; the linear contact (no tension, Coulomb friction) remains.
+#ifndef LITHODEM_CONTACT_PARALLEL_BOND_HPP
+#define LITHODEM_CONTACT_PARALLEL_BOND_HPP
 
 
 #include <algorithm>
 #include <cmath>
-#include <concepts>
+#include <limits>
 #include <numbers>
-#include <string>
+#include <type_traits>
 
 namespace lithodem::contact {
 
-/// Shape policies of the peak strength between the tension and compression cut-offs.
-namespace envelope {
-
-/// S(F_n) = (F_n + R_t) ln[(R_c + R_t)/(F_n + R_t)] (bond-models.md 3.5, reconstructed).
-struct logarithmic {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "logarithmic";
-  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
-  template <class S>
-  static S strength(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * std::log((rc + rt) / x);
-  }
-  /// A lower bound of strength() without a logarithm: ln y >= 1 - 1/y with y = W / x,
-  /// W = R_c + R_t, gives S >= x (W - x) / W. Lets mode_of() skip the logarithm for a bond
-  /// far inside the envelope (most bonds at most steps).
-  template <class S>
-  static S lower_bound(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, w = rc + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * (w - x) / w;
-  }
-  /// The same bound times W, x (W - x): no division either (mode_of() folds W into its
-  /// other factors).
-  template <class S>
-  static S scaled_lower_bound(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, w = rc + rt;
-    if (!(x > S(0)) || !(fn < rc)) return S(0);
-    return x * (w - x);
-  }
+/// Parameters of the parallel-bond model (SI; 2D per unit thickness). The bond defaults are
+/// placeholders of consistent magnitude for millimetre discs with the linear defaults
+/// (k_n_bar A ~ k_n); calibrate them. P&C 2004 derive k_n_bar = E_c / (R_i + R_j) from a
+/// bond modulus E_c and use k_n_bar / k_s_bar = 2.5, lambda = 1.
+struct parallel_bond_params {
+  // Linear contact (contact::linear).
+  double kn = 1.0e8;                ///< contact normal stiffness k_n (N/m), > 0
+  double ks = 4.0e7;                ///< contact tangential stiffness k_s (N/m), >= 0
+  double friction = 0.5;            ///< contact friction coefficient mu (-), >= 0
+  double normal_damping = 0.0;      ///< critical damping ratio of the normal dashpot, [0, 1)
+  double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
+  // Parallel bond.
+  double radius_multiplier = 1.0;      ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
+  double bond_normal_stiffness = 5.0e10;  ///< k_n_bar, normal stiffness per area (Pa/m), > 0
+  double bond_shear_stiffness = 2.0e10;   ///< k_s_bar, shear stiffness per area (Pa/m), > 0
+  double tensile_strength = 1.0e7;     ///< sigma_c_bar (Pa), > 0
+  double shear_strength = 1.0e7;       ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
+  double friction_angle = 0.0;         ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
+  double moment_factor = 1.0;          ///< beta_bar, moment contribution to the stresses, [0, 1]
 };
-
-/// S(F_n) = 4 S_max (F_n + R_t)(R_c - F_n)/(R_c + R_t)^2 with S_max = (R_c + R_t)/e, the
-/// peak of the logarithmic form (bond-models.md 3.5, reconstructed).
-struct parabolic {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "parabolic";
-  /// Shape function S (N) at normal force fn in (-rt, rc); 0 at both ends.
-  template <class S>
-  static S strength(S fn, S rt, S rc) noexcept {
-    const S x = fn + rt, y = rc - fn;
-    if (!(x > S(0)) || !(y > S(0))) return S(0);
-    const S w = rc + rt;
-    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
-  }
-};
-
-}  // namespace envelope
-
-/// Policies for the interaction of shear and rolling in the peak envelope.
-namespace interaction {
-
-/// Shear and rolling are checked separately: utilisation max(a, b).
-struct separate {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "separate";
-  /// Utilisation from the shear ratio a = |F_s|/R_s and rolling ratio b = |M|/R_r (>= 1:
-  /// broken).
-  template <class S>
-  static S utilisation(S a, S b) noexcept {
-    return std::max(a, b);
-  }
-  /// utilisation(a / l, b / l) < u for l > 0, without the divisions.
-  template <class S>
-  static bool below(S a, S b, S l, S u) noexcept {
-    return std::max(a, b) < u * l;
-  }
-};
-
-/// Elliptical coupling (F_s/R_s)^2 + (M/R_r)^2 >= 1: utilisation sqrt(a^2 + b^2).
-struct elliptical {
-  /// Name used in messages and tables.
-  static constexpr const char* name = "elliptical";
-  /// Utilisation from the shear and rolling ratios (>= 1: broken).
-  template <class S>
-  static S utilisation(S a, S b) noexcept {
-    return std::sqrt(a * a + b * b);
-  }
-  /// utilisation(a / l, b / l) < u for l > 0, without the divisions and the root.
-  template <class S>
-  static bool below(S a, S b, S l, S u) noexcept {
-    const S ul = u * l;
-    return a * a + b * b < ul * ul;
-  }
-};
-
-}  // namespace interaction
-
-/// An envelope shape policy: `static S strength(S fn, S rt, S rc)` and a name.
-template <class P>
-concept envelope_shape = requires(double fn) {
-  { P::strength(fn, fn, fn) } -> std::same_as<double>;
-  { P::name } -> std::convertible_to<const char*>;
-};
-
-/// A shear-rolling interaction policy: `static S utilisation(S a, S b)` and a name.
-template <class P>
-concept shear_rolling_interaction = requires(double a) {
-  { P::utilisation(a, a) } -> std::same_as<double>;
-  { P::name } -> std::convertible_to<const char*>;
-};
-
-/// Strength parameters of a Jiang bond envelope (SI; 2D per unit thickness).
-struct bond_strength {
-  double tensile = 1.0e4;      ///< tensile cut-off R_t (N), > 0
-  double compressive = 1.0e5;  ///< compressive cut-off R_c (N), > R_t
-  double shear = 0.5;          ///< shear coefficient mu_b (-), > 0
-  double rolling = 0.5;        ///< rolling coefficient beta_b (-), > 0
-};
-
-/// Result of an envelope check.
-template <class S>
-struct envelope_check {
-  failure_mode mode = failure_mode::none;  ///< none while inside the envelope
-  S utilisation = 0;  ///< >= 1 on or outside the envelope; the larger cut-off ratio otherwise
-};
-
-/// The full peak envelope: tension and compression cut-offs and the curved shear-rolling
-/// section in between.
-/// \tparam Shape       envelope::logarithmic or envelope::parabolic
-/// \tparam Interaction interaction::separate or interaction::elliptical
-/// \tparam S           scalar type
-template <class Shape, class Interaction, class S = double>
-class bond_envelope {
-  static_assert(envelope_shape<Shape>,
-                "bond_envelope: Shape needs 'static S strength(S fn, S rt, S rc)' and a name "
-                "(use envelope::logarithmic or envelope::parabolic)");
-  static_assert(shear_rolling_interaction<Interaction>,
-                "bond_envelope: Interaction needs 'static S utilisation(S a, S b)' and a name "
-                "(use interaction::separate or interaction::elliptical)");
-
- public:
-  /// Validates and stores the strengths; \p prefix names the law in error messages.
-  /// \throws invalid_parameter for non-positive strengths or R_t >= R_c.
-  explicit bond_envelope(const bond_strength& p = {}, const std::string& prefix = "bond_envelope")
-      : m_params(p) {
-    check::positive(prefix + ".tensile_strength", p.tensile);
-    check::positive(prefix + ".compressive_strength", p.compressive);
-    check::less_than(prefix + ".tensile_strength", p.tensile, prefix + ".compressive_strength",
-                     p.compressive);
-    check::positive(prefix + ".bond_friction", p.shear);
-    check::positive(prefix + ".bond_rolling_coefficient", p.rolling);
-    m_rt = static_cast<S>(p.tensile);
-    m_rc = static_cast<S>(p.compressive);
-    m_mu = static_cast<S>(p.shear);
-    m_beta = static_cast<S>(p.rolling);
-    m_w_over_mu = static_cast<S>((p.compressive + p.tensile) / p.shear);
-    m_6w_over_beta = static_cast<S>(6 * (p.compressive + p.tensile) / p.rolling);
-  }
-
-  /// The strengths as given.
-  const bond_strength& params() const noexcept { return m_params; }
-
-  /// Shape function S(F_n) (N).
-  S shape(S fn) const noexcept { return Shape::strength(fn, m_rt, m_rc); }
-  /// Peak shear strength R_s = mu_b S(F_n) (N).
-  S shear_strength(S fn) const noexcept { return m_mu * shape(fn); }
-  /// Peak rolling strength R_r = beta_b r_common S(F_n) / 6 (N m).
-  S rolling_strength(S fn, S r_common) const noexcept {
-    return m_beta * r_common * shape(fn) / S(6);
-  }
-
-  /// Checks the action (fn, fs, m) of a bond between discs of common radius r_common.
-  envelope_check<S> check(S fn, S fs, S m, S r_common) const noexcept {
-    envelope_check<S> c;
-    if (fn <= -m_rt) {
-      c.mode = failure_mode::tension;
-      c.utilisation = -fn / m_rt;
-      return c;
-    }
-    if (fn >= m_rc) {
-      c.mode = failure_mode::compression;
-      c.utilisation = fn / m_rc;
-      return c;
-    }
-    const S rs = shear_strength(fn), rr = rolling_strength(fn, r_common);
-    // Inside (-R_t, R_c) S > 0 up to rounding at the very ends; a vanishing strength with a
-    // non-zero action is a failure.
-    const S a = ratio(std::abs(fs), rs), b = ratio(std::abs(m), rr);
-    c.utilisation = Interaction::utilisation(a, b);
-    // Mode label on the peak section: a bond that fails while pulled apart (F_n < 0) is a
-    // tension failure, one that fails while pressed a shear or rolling failure (the larger
-    // ratio). The paper counts "tension" against "shear-rolling" failures (Fig. 15b); since
-    // both peak strengths vanish at -R_t, labelling by the larger ratio alone would call
-    // almost every tensile failure a shear failure [reconstructed, docs/contact-laws.md].
-    if (c.utilisation >= S(1))
-      c.mode = fn < S(0) ? failure_mode::tension
-                         : (a >= b ? failure_mode::shear : failure_mode::rolling);
-    return c;
-  }
-
-  /// The failure mode of the action (fn, fs, m): always check(fn, fs, m, r_common).mode, but
-  /// cheaper. With a shape's lower bound of the strength (Shape::lower_bound, where it has
-  /// one) the utilisation computed from the bound is an upper bound of the true one (both
-  /// interaction policies grow with either ratio); below 0.999, which leaves room for the
-  /// rounding of both computations, the bond is inside and the exact check is skipped.
-  failure_mode mode_of(S fn, S fs, S m, S r_common) const noexcept {
-    if constexpr (requires {
-                    Shape::scaled_lower_bound(fn, m_rt, m_rc);
-                    { Interaction::below(fn, fn, fn, fn) } -> std::same_as<bool>;
-                  }) {
-      // The same test without division, logarithm or root: with L = W S_lb (the shape's
-      // scaled bound) the ratios |F_s| / (mu_b S_lb) and 6 |M| / (beta_b r_common S_lb) are
-      // A / (L r_common) and B / (L r_common) with A = |F_s| r_common W / mu_b and
-      // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
-      if (fn > -m_rt && fn < m_rc) {
-        const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
-        if (l > S(0) &&
-            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
-          return failure_mode::none;
-      }
-    } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
-      if (fn > -m_rt && fn < m_rc) {
-        const S lb = Shape::lower_bound(fn, m_rt, m_rc);
-        if (lb > S(0)) {
-          const S a = std::abs(fs) / (m_mu * lb), b = std::abs(m) * S(6) / (m_beta * r_common * lb);
-          if (Interaction::utilisation(a, b) < S(0.999)) return failure_mode::none;
-        }
-      }
-    }
-    return check(fn, fs, m, r_common).mode;
-  }
-
- private:
-  static S ratio(S v, S cap) noexcept {
-    if (cap > S(0)) return v / cap;
-    return v > S(0) ? S(1) : S(0);
-  }
-
-  bond_strength m_params;
-  S m_rt = 0, m_rc = 0, m_mu = 0, m_beta = 0;
-  S m_w_over_mu = 0, m_6w_over_beta = 0;  // (R_c + R_t) / mu_b and 6 (R_c + R_t) / beta_b (mode_of)
-};
-
-}  // namespace lithodem::contact
-
-#endif
-// ---- end include/lithodem/contact/bond_envelope.hpp
-// ---- begin include/lithodem/contact/linear_simd.hpp
-/// \file linear_simd.hpp
-/// \brief The 2D linear law without dashpots on two pairs at a time (SSE2), for the engine's
-/// contact loop.
-///
-/// The same arithmetic as basic_linear_law<space<2, double>, false>::contact() followed by the
-/// engine's pair geometry, kinematics and force accumulation (core/simulation.hpp), done in the
-/// two lanes of an SSE2 register, one pair per lane. Every lane operation is the IEEE operation
-/// of the scalar path, in the same order, so the results are the same bits wherever the
-/// compiler does not contract a x b + c into a fused multiply-add (generic x86-64 builds; with
-/// -march=native and FMA both paths still agree to rounding). The forces are added pair by pair
-/// in list order, as in the scalar loop: pairs that share a particle see the same sums.
-///
-/// Only the common case is vectorised: a group of two pairs that holds a touching pair at zero
-/// distance, with no overlap left after the square root, or with an overlap above the guard
-/// is handed back to the scalar path (which reports the guard), as is the last pair of an odd
-/// range. Sign conventions are the law's: the normal n points from i to j, the force is the
-/// force on j, the tangential spring is a scalar along t = (-n_y, n_x).
-#ifndef LITHODEM_CONTACT_LINEAR_SIMD_HPP
-#define LITHODEM_CONTACT_LINEAR_SIMD_HPP
-
-
-#include <Eigen/Core>
-
-#include <cstddef>
-#include <cstdint>
-
-#if defined(__SSE2__) || defined(_M_X64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
-#include <emmintrin.h>
-#define LITHODEM_HAS_SSE2 1
-#else
-#define LITHODEM_HAS_SSE2 0
-#endif
-
-namespace lithodem::contact::simd {
-
-/// True where the two-pair kernel is compiled (x86-64 and any target with SSE2).
-inline constexpr bool has_linear_pairs_2d = LITHODEM_HAS_SSE2 != 0;
-
-/// The arrays the kernel reads and writes, indexed by particle slot (x, v, w, r, F, T) and by
-/// pair (si, sj: slots of the lower and the higher id; shear: the tangential spring, N).
-struct linear_pairs_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each pair's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each pair's higher id
-  double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
-  double* T = nullptr;                 ///< torque accumulators (N m)
-  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
-  /// records afterwards (a particle shared between threads). A pair with such an end writes
-  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
-  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;  ///< pair records (mixed variant)
-};
-
-/// The law's parameters for one step.
-struct linear_pairs_2d_params {
-  double kn = 0;     ///< normal stiffness (N/m)
-  double ks_dt = 0;  ///< tangential stiffness x time step, k_s dt (N s/m), as the law forms it
-  double mu = 0;     ///< friction coefficient (-)
-  double guard = 0;  ///< overlap guard: overlap / smaller radius above it goes to the scalar path
-};
-
-#if LITHODEM_HAS_SSE2
 
 namespace detail {
 
-// The pieces both two-pair kernels (this file and jiang_bond_simd.hpp) share. Lane k holds
-// pair k of the group: (i0, j0) and (i1, j1).
+template <class Space>
+struct parallel_bond_state;
 
-/// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
-LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0, std::uint32_t i1,
-                                             std::uint32_t j0, std::uint32_t j1, __m128d& X, __m128d& Y) {
-  const __m128d d0 = _mm_sub_pd(_mm_loadu_pd(a[j0].data()), _mm_loadu_pd(a[i0].data()));
-  const __m128d d1 = _mm_sub_pd(_mm_loadu_pd(a[j1].data()), _mm_loadu_pd(a[i1].data()));
-  X = _mm_unpacklo_pd(d0, d1);
-  Y = _mm_unpackhi_pd(d0, d1);
-}
+template <class S>
+struct parallel_bond_state<space<2, S>> {
+  S reference_distance = 0;  ///< centre distance d_0 at installation (m)
+  S shear = 0;               ///< bond shear force on j along t = z x n (N)
+  S bending = 0;             ///< bond bending moment on j (N m)
+};
 
-/// s[k0] in lane 0, s[k1] in lane 1.
-LITHODEM_ALWAYS_INLINE __m128d lanes(const double* s, std::uint32_t k0, std::uint32_t k1) {
-  return _mm_set_pd(s[k1], s[k0]);
-}
+template <class S>
+struct parallel_bond_state<space<3, S>> {
+  S reference_distance = 0;            ///< centre distance d_0 at installation (m)
+  Eigen::Matrix<S, 3, 1> normal;       ///< contact normal of the last committed step
+  Eigen::Matrix<S, 3, 1> shear;        ///< bond shear force on j, tangent to the contact plane (N)
+  Eigen::Matrix<S, 3, 1> bending;      ///< bond bending moment on j, in the contact plane (N m)
+  S twist = 0;                         ///< bond twisting moment on j along n (N m)
+  parallel_bond_state() : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
+                          bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
+};
 
-/// Tangential relative velocity of the contact points, v_rel . t with t = (-n_y, n_x), where
-/// v_rel = (v_j - v_i) + (w_i l_i + w_j l_j) (n_y, -n_x), as the engine's pair kinematics form
-/// it; v_x (-n_y) + v_y n_x is written as a difference (the same IEEE result).
-LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0, std::uint32_t i1,
-                                                   std::uint32_t j0, std::uint32_t j1, __m128d WI, __m128d WJ,
-                                                   __m128d LI, __m128d LJ, __m128d NX, __m128d NY) {
-  __m128d DVX, DVY;
-  lane_differences(v, i0, i1, j0, j1, DVX, DVY);
-  const __m128d SPIN = _mm_add_pd(_mm_mul_pd(WI, LI), _mm_mul_pd(WJ, LJ));
-  const __m128d VX = _mm_add_pd(DVX, _mm_mul_pd(SPIN, NY));
-  const __m128d VY = _mm_sub_pd(DVY, _mm_mul_pd(SPIN, NX));
-  return _mm_sub_pd(_mm_mul_pd(VY, NX), _mm_mul_pd(VX, NY));
-}
-
-/// F_j += f, F_i -= f (f packed as (f_x, f_y)).
-LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j, __m128d f) {
-  _mm_storeu_pd(F[j].data(), _mm_add_pd(_mm_loadu_pd(F[j].data()), f));
-  _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
-}
-
-/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
-LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
-                                               __m128d TJ) {
-  double* const q = rec + 4 * k;
-  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
-  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
-  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
-  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+/// Rotates v by the minimal rotation taking unit a to unit b (Rodrigues, axis a x b).
+template <class S>
+LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_between(const Eigen::Matrix<S, 3, 1>& v,
+                                                            const Eigen::Matrix<S, 3, 1>& a,
+                                                            const Eigen::Matrix<S, 3, 1>& b) {
+  const Eigen::Matrix<S, 3, 1> w = a.cross(b);
+  const S c = a.dot(b);
+  if (c <= S(-1) + std::numeric_limits<S>::epsilon()) return v - v.dot(b) * b;  // reversal
+  return v + w.cross(v) + w.cross(w.cross(v)) / (S(1) + c);
 }
 
 }  // namespace detail
 
-/// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
-/// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
-/// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
-/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
-template <bool Mixed = false, class ScalarPair>
-inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
-                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
-  const __m128d zero = _mm_setzero_pd();
-  const __m128d half = _mm_set1_pd(0.5);
-  const __m128d kn = _mm_set1_pd(p.kn);
-  const __m128d ks_dt = _mm_set1_pd(p.ks_dt);
-  const __m128d mu = _mm_set1_pd(p.mu);
-  const __m128d guard = _mm_set1_pd(p.guard);
-  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
-  const Eigen::Vector2d* const x = a.x;
-  const Eigen::Vector2d* const v = a.v;
-  const double* const w = a.w;
-  const double* const r = a.r;
-  double* const shear = a.shear;
-  Eigen::Vector2d* const F = a.F;
-  double* const T = a.T;
-  std::size_t touching = 0;
-  std::size_t c = begin;
-  for (; c + 2 <= end; c += 2) {
-    const std::uint32_t i0 = a.si[c], i1 = a.si[c + 1];
-    const std::uint32_t j0 = a.sj[c], j1 = a.sj[c + 1];
-    // Lane k holds pair c + k; DX, DY: the components of x_j - x_i.
-    __m128d DX, DY;
-    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
-    const __m128d D2 = _mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY));
-    const __m128d RI = detail::lanes(r, i0, i1);
-    const __m128d RJ = detail::lanes(r, j0, j1);
-    const __m128d RS = _mm_add_pd(RI, RJ);
-    // Touching as the scalar loop decides it: not (d^2 >= (r_i + r_j)^2), true for a NaN.
-    const __m128d touch = _mm_cmpnge_pd(D2, _mm_mul_pd(RS, RS));
-    const int tmask = _mm_movemask_pd(touch);
-    bool sh = false;  // an end of either pair is shared (mixed variant)
-    if constexpr (Mixed) sh = (a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0;
-    if (tmask == 0) {
-      // Both open: the history is reset (the law's default state).
-      _mm_storeu_pd(shear + c, zero);
-      if (LITHODEM_UNLIKELY(sh)) detail::store_pair_records(a.rec, c, zero, zero, zero, zero);
-      continue;
-    }
-    const __m128d D = _mm_sqrt_pd(D2);
-    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d
-    // Lanes left to the scalar path: d not > 0 (normal undefined), overlap not > 0 (the law's
-    // open branch), overlap > guard x min(r_i, r_j) (reported there).
-    const __m128d odd = _mm_or_pd(_mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpngt_pd(OV, zero)),
-                                  _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
-    if (LITHODEM_UNLIKELY(_mm_movemask_pd(_mm_and_pd(odd, touch)) != 0)) {
-      touching += static_cast<std::size_t>(scalar_pair(c));
-      touching += static_cast<std::size_t>(scalar_pair(c + 1));
-      continue;
-    }
-    const __m128d NX = _mm_div_pd(DX, D);
-    const __m128d NY = _mm_div_pd(DY, D);
-    const __m128d H = _mm_mul_pd(half, OV);
-    const __m128d LI = _mm_sub_pd(RI, H);  // lever of i: r_i - overlap / 2
-    const __m128d LJ = _mm_sub_pd(RJ, H);
-    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, detail::lanes(w, i0, i1),
-                                                   detail::lanes(w, j0, j1), LI, LJ, NX, NY);
-    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 here: max(F_n, 0) is F_n
-    __m128d S = _mm_sub_pd(_mm_loadu_pd(shear + c), _mm_mul_pd(ks_dt, VS));
-    const __m128d LIM = _mm_mul_pd(mu, FN);
-    const __m128d MAG = _mm_and_pd(S, abs_mask);
-    const __m128d slip = _mm_cmpgt_pd(MAG, LIM);
-    if (_mm_movemask_pd(_mm_and_pd(slip, touch)) != 0) {
-      // Sliding lanes: the spring sits on the Coulomb limit, s (mu F_n / |s|) (|s| > 0 there).
-      const __m128d SL = _mm_mul_pd(S, _mm_div_pd(LIM, MAG));
-      S = _mm_or_pd(_mm_and_pd(slip, SL), _mm_andnot_pd(slip, S));
-    }
-    // The next history: the spring of a touching lane, the default (0) of an open one.
-    _mm_storeu_pd(shear + c, _mm_and_pd(touch, S));
-    // Force on j: F_n n + F_s t, t = (-n_y, n_x).
-    const __m128d FX = _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY));
-    const __m128d FY = _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX));
-    // Torque lever x force: n x F (scalar z component), times each lever.
-    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));
-    alignas(16) double ti[2], tj[2];
-    _mm_store_pd(ti, _mm_mul_pd(LI, C));
-    _mm_store_pd(tj, _mm_mul_pd(LJ, C));
-    if (LITHODEM_UNLIKELY(sh)) {
-      // T_i -= l_i c is recorded as +(-(l_i c)) (the same bits); an open lane records zeros.
-      const __m128d sign = _mm_set1_pd(-0.0);
-      detail::store_pair_records(a.rec, c, _mm_and_pd(touch, FX), _mm_and_pd(touch, FY),
-                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LI, C))),
-                                 _mm_and_pd(touch, _mm_xor_pd(sign, _mm_mul_pd(LJ, C))));
-      // The ends that are not shared get their share straight.
-      alignas(16) double fx[2], fy[2];
-      _mm_store_pd(fx, FX);
-      _mm_store_pd(fy, FY);
-      const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
-      for (int l = 0; l < 2; ++l) {
-        if (!(tmask & (1 << l))) continue;
-        if (!a.shared[jj[l]]) {
-          F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
-          T[jj[l]] -= tj[l];
-        }
-        if (!a.shared[ii[l]]) {
-          F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
-          T[ii[l]] -= ti[l];
-        }
-        ++touching;
-      }
-      continue;
-    }
-    // In pair order: F_j += f, F_i -= f, T_i -= l_i c, T_j -= l_j c (as the scalar loop).
-    if (tmask & 1) {
-      detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
-      T[i0] -= ti[0];
-      T[j0] -= tj[0];
-      ++touching;
-    }
-    if (tmask & 2) {
-      detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
-      T[i1] -= ti[1];
-      T[j1] -= tj[1];
-      ++touching;
+/// Action of a parallel bond on j (compression positive): scalars in 2D, vectors in 3D.
+template <class Space>
+struct parallel_bond_action {
+  using scalar = typename Space::scalar;
+  scalar normal = 0;  ///< normal force, compression positive (N)
+  std::conditional_t<Space::dim == 2, scalar, typename Space::vec> shear{};  ///< shear force (N)
+  typename Space::angvel bending{};  ///< bending moment (N m)
+  scalar twist = 0;                  ///< twisting moment about n (N m), 0 in 2D
+  parallel_bond_action() {
+    if constexpr (Space::dim == 3) {
+      shear.setZero();
+      bending.setZero();
     }
   }
-  if (c < end) touching += static_cast<std::size_t>(scalar_pair(c));
-  return touching;
-}
+};
 
-#endif  // LITHODEM_HAS_SSE2
+/// Maximum periphery stresses of a parallel bond.
+template <class S>
+struct parallel_bond_stress {
+  S tensile = 0;         ///< sigma_max = -F_n/A + beta |M_b| R/I (Pa), tension positive
+  S shear = 0;           ///< tau_max = |F_s|/A + beta |M_t| R/J (Pa)
+  S shear_strength = 0;  ///< tau_c = c - sigma tan(phi) at the current normal stress (Pa)
+};
 
-}  // namespace lithodem::contact::simd
+/// The parallel-bond law (Potyondy & Cundall 2004) for a 2D or 3D space.
+template <class Space>
+class parallel_bond_law
+    : public bonded_law_base<basic_linear_law<Space, false>, parallel_bond_params> {
+  using base = bonded_law_base<basic_linear_law<Space, false>, parallel_bond_params>;
 
-#endif
-// ---- end include/lithodem/contact/linear_simd.hpp
+ public:
+  using space_type = Space;
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  using params_type = parallel_bond_params;
+  /// The linear contact that acts in parallel with the bond and survives it.
+  using contact_law_type = basic_linear_law<Space, false>;
+  using contact_state = typename contact_law_type::contact_state;
+  using bond_state = detail::parallel_bond_state<space<Space::dim, scalar>>;
+  using action_type = parallel_bond_action<Space>;
 
-#include <Eigen/Core>
+  /// Section of a bond: radius, area, second moment, polar moment.
+  struct section {
+    scalar radius = 0;   ///< R_bar (m)
+    scalar area = 0;     ///< A (m^2; 2 R_bar x unit thickness in 2D)
+    scalar inertia = 0;  ///< I (m^4)
+    scalar polar = 0;    ///< J (m^4), 0 in 2D
+  };
 
-#include <cstddef>
-#include <cstdint>
+  /// Validates and stores the parameters.
+  /// \throws invalid_parameter naming the first parameter out of range.
+  explicit parallel_bond_law(const params_type& p = {})
+      : base{validated(p), contact_params(p)} {
+    m_knb = static_cast<scalar>(p.bond_normal_stiffness);
+    m_ksb = static_cast<scalar>(p.bond_shear_stiffness);
+    m_lambda = static_cast<scalar>(p.radius_multiplier);
+    m_sigma_c = static_cast<scalar>(p.tensile_strength);
+    m_coh = static_cast<scalar>(p.shear_strength);
+    m_tan_phi = static_cast<scalar>(std::tan(p.friction_angle));
+    m_beta = static_cast<scalar>(p.moment_factor);
+  }
 
-namespace lithodem::contact {
+  // params() and contact_law() (the linear contact): contact/bonded_law.hpp.
 
-/// True for jiang_bond_law<Space, Shape, Interaction> (contact/jiang_bond.hpp specialises it):
-/// the engine then offers the two-bond kernel.
-template <class Law>
-inline constexpr bool is_jiang_bond_law = false;
+  /// Section of the bond between the discs/spheres of geometry g.
+  section bond_section(const pair_geometry<Space>& g) const noexcept {
+    section s;
+    const scalar r = m_lambda * g.radius_min;
+    s.radius = r;
+    if constexpr (Space::dim == 2) {
+      const scalar th = static_cast<scalar>(units::unit_thickness);
+      s.area = scalar(2) * r * th;
+      s.inertia = scalar(2) / scalar(3) * th * r * r * r;
+    } else {
+      const scalar pi = std::numbers::pi_v<scalar>;
+      s.area = pi * r * r;
+      s.inertia = pi * r * r * r * r / scalar(4);
+      s.polar = scalar(2) * s.inertia;
+    }
+    return s;
+  }
+
+  // contact_law: contact(), stiffness() and elastic_energy() are the linear contact's
+  // (contact/bonded_law.hpp).
+
+  // ------------------------------------------------------------------ bonded_law
+
+  /// Stress-free bond at the current geometry.
+  bond_state install(const pair_geometry<Space>& g) const noexcept {
+    bond_state b;
+    b.reference_distance = g.distance;
+    if constexpr (Space::dim == 3) b.normal = g.normal;
+    return b;
+  }
+
+  /// The bond's action on j for state b at geometry g (without advancing it).
+  action_type bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+    const section s = bond_section(g);
+    action_type a;
+    a.normal = m_knb * s.area * (b.reference_distance - g.distance);
+    a.shear = b.shear;
+    a.bending = b.bending;
+    if constexpr (Space::dim == 3) a.twist = b.twist;
+    return a;
+  }
+
+  /// Maximum periphery stresses for state b at geometry g.
+  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+    return stresses(bond_section(g), bond_forces(g, b));
+  }
+
+  /// One step of a bonded pair: linear contact and parallel bond, strength check.
+  bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
+                                                         const pair_kinematics<Space>& k,
+                                                         scalar dt, const contact_state& c,
+                                                         const bond_state& b) const noexcept {
+    bonded_result<Space, contact_state, bond_state> r;
+    const auto cr = this->contact_part(r, g, k, dt, c);
+
+    const section s = bond_section(g);
+    const vec& n = g.normal;
+    const scalar kna = m_knb * s.area, ksa = m_ksb * s.area, kni = m_knb * s.inertia;
+    bond_state nb = b;
+    action_type a;
+    a.normal = kna * (b.reference_distance - g.distance);
+    if constexpr (Space::dim == 2) {
+      const vec t(-n[1], n[0]);
+      nb.shear = b.shear - ksa * k.v_rel.dot(t) * dt;
+      nb.bending = b.bending - kni * k.omega_rel * dt;
+      a.shear = nb.shear;
+      a.bending = nb.bending;
+    } else {
+      const scalar ksj = m_ksb * s.polar;
+      const vec vs = k.v_rel - k.v_rel.dot(n) * n;
+      const scalar wt = k.omega_rel.dot(n);
+      const vec wb = k.omega_rel - wt * n;
+      vec fs = detail::rotate_between(b.shear, b.normal, n);
+      vec mb = detail::rotate_between(b.bending, b.normal, n);
+      fs -= fs.dot(n) * n;  // keep them exactly in the contact plane
+      mb -= mb.dot(n) * n;
+      nb.shear = fs - ksa * dt * vs;
+      nb.bending = mb - kni * dt * wb;
+      nb.twist = b.twist - ksj * wt * dt;
+      nb.normal = n;
+      a.shear = nb.shear;
+      a.bending = nb.bending;
+      a.twist = nb.twist;
+    }
+
+    const auto st = stresses(s, a);
+    const scalar rt = st.tensile / m_sigma_c;
+    // A shear strength driven to zero by tension (phi > 0) fails at any shear stress.
+    const scalar rs = st.shear_strength > scalar(0) ? st.shear / st.shear_strength : scalar(1);
+    if (rt >= scalar(1) || rs >= scalar(1))
+      return this->broken_bond(r, cr, b, rt >= rs ? failure_mode::tension : failure_mode::shear,
+                               strain_energy(s, a));
+    r.next_bond = nb;
+    if constexpr (Space::dim == 2) {
+      r.f.force = cr.f.force + a.normal * n + a.shear * vec(-n[1], n[0]);
+      r.f.moment = cr.f.moment + a.bending;
+    } else {
+      r.f.force = cr.f.force + a.normal * n + a.shear;
+      r.f.moment = cr.f.moment + a.bending + a.twist * n;
+    }
+    return r;
+  }
+
+  /// Bond stiffness for the critical time step: k_n_bar A, k_s_bar A and the bending stiffness
+  /// k_n_bar I (the larger of bending and twisting in 3D).
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+    const section s = bond_section(g);
+    pair_stiffness<scalar> p;
+    p.normal = m_knb * s.area;
+    p.tangential = m_ksb * s.area;
+    p.rolling = std::max(m_knb * s.inertia, m_ksb * s.polar);
+    return p;
+  }
+
+  /// Strain energy stored in the bond (J).
+  scalar bond_energy(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+    return strain_energy(bond_section(g), bond_forces(g, b));
+  }
+
+ private:
+  static const params_type& validated(const params_type& p) {
+    check::positive("parallel_bond.kn", p.kn);
+    check::non_negative("parallel_bond.ks", p.ks);
+    check::non_negative("parallel_bond.friction", p.friction);
+    check::in_half_open("parallel_bond.normal_damping", p.normal_damping, 0.0, 1.0);
+    check::in_half_open("parallel_bond.tangential_damping", p.tangential_damping, 0.0, 1.0);
+    check::positive("parallel_bond.radius_multiplier", p.radius_multiplier);
+    check::positive("parallel_bond.bond_normal_stiffness", p.bond_normal_stiffness);
+    check::positive("parallel_bond.bond_shear_stiffness", p.bond_shear_stiffness);
+    check::positive("parallel_bond.tensile_strength", p.tensile_strength);
+    check::positive("parallel_bond.shear_strength", p.shear_strength);
+    check::in_half_open("parallel_bond.friction_angle", p.friction_angle, 0.0,
+                        std::numbers::pi / 2);
+    check::in_closed("parallel_bond.moment_factor", p.moment_factor, 0.0, 1.0);
+    return p;
+  }
+  static linear_params contact_params(const params_type& p) {
+    linear_params c;
+    c.kn = p.kn;
+    c.ks = p.ks;
+    c.friction = p.friction;
+    c.normal_damping = p.normal_damping;
+    c.tangential_damping = p.tangential_damping;
+    c.dashpot_tension = false;
+    return c;
+  }
+
+  parallel_bond_stress<scalar> stresses(const section& s, const action_type& a) const noexcept {
+    parallel_bond_stress<scalar> st;
+    const scalar sigma = -a.normal / s.area;  // average normal stress, tension positive
+    st.tensile = sigma + m_beta * detail::mag(a.bending) * s.radius / s.inertia;
+    st.shear = detail::mag(a.shear) / s.area;
+    if constexpr (Space::dim == 3) st.shear += m_beta * std::abs(a.twist) * s.radius / s.polar;
+    st.shear_strength = m_coh - sigma * m_tan_phi;
+    return st;
+  }
+
+  scalar strain_energy(const section& s, const action_type& a) const noexcept {
+    scalar e = scalar(0.5) * a.normal * a.normal / (m_knb * s.area);
+    e += scalar(0.5) * detail::dotp(a.shear, a.shear) / (m_ksb * s.area);
+    e += scalar(0.5) * detail::dotp(a.bending, a.bending) / (m_knb * s.inertia);
+    if constexpr (Space::dim == 3) e += scalar(0.5) * a.twist * a.twist / (m_ksb * s.polar);
+    return e;
+  }
+
+  scalar m_knb = 0, m_ksb = 0, m_lambda = 0, m_sigma_c = 0, m_coh = 0, m_tan_phi = 0, m_beta = 0;
+};
+
+/// Policy: the parallel-bond model (2D and 3D).
+struct parallel_bond {
+  template <class Space>
+  using bind = parallel_bond_law<Space>;
+};
 
 }  // namespace lithodem::contact
 
-namespace lithodem::contact::simd {
+#endif
+// ---- end include/lithodem/contact/parallel_bond.hpp
 
-/// True where the two-bond kernel is compiled (x86-64 and any target with SSE2).
-inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
+// ---- begin include/lithodem/detect/brute_force.hpp
+/// \file brute_force.hpp
+/// \brief O(N^2) detection: the reference the other detectors are tested against.
+#ifndef LITHODEM_DETECT_BRUTE_FORCE_HPP
+#define LITHODEM_DETECT_BRUTE_FORCE_HPP
 
-/// The arrays the kernel reads and writes. \tparam ContactState the unbonded contact's state
-/// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
-template <class ContactState, class BondState>
-struct jiang_bonds_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each bond's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each bond's higher id
-  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
-  ContactState* contacts = nullptr;    ///< contact states (in and out)
-  BondState* bonds = nullptr;          ///< bond states (in and out)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
-  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;
-  double* T = nullptr;                 ///< torque accumulators (N m)
+// ---- begin include/lithodem/detect/concepts.hpp
+/// \file concepts.hpp
+/// \brief The detection policy slot (broad phase).
+///
+/// A detection policy is a tag type with `template <class Space> using bind = ...;`. The bound
+/// detector appends to `out` every pair of slots (a, b), a != b, each pair once, whose centre
+/// distance is below r_a + r_b + skin, for the particles inside `domain`. The engine turns the
+/// pairs into keys, sorts them and merges them with the persistent contact store, and rebuilds
+/// only when some particle may have moved by more than skin/2 (Verlet skin).
+#ifndef LITHODEM_DETECT_CONCEPTS_HPP
+#define LITHODEM_DETECT_CONCEPTS_HPP
+
+
+#include <concepts>
+#include <vector>
+
+namespace lithodem::detect {
+
+/// Two slots whose particles are closer than r_a + r_b + skin.
+struct slot_pair {
+  slot_index a;  ///< one slot
+  slot_index b;  ///< the other slot
 };
 
-/// The laws' parameters for one step.
-struct jiang_bonds_2d_params {
-  double kn = 0;              ///< particle normal stiffness k_n (N/m)
-  double ks_dt = 0;           ///< particle tangential stiffness x dt, k_s dt
-  double mu = 0;              ///< particle friction coefficient
-  double beta = 0;            ///< particle rolling coefficient (contact width B = beta r_c)
-  double kr_per_r2 = 0;       ///< particle rolling stiffness / r_c^2
-  double limit_factor = 0;    ///< M* / (F_n B) of the particle rolling limit
-  double kn_b = 0;            ///< bond normal stiffness (N/m)
-  double ks_b = 0;            ///< bond shear stiffness (N/m)
-  double kr_b_per_r2 = 0;     ///< bond rolling stiffness / r_c^2
-  double dt = 0;              ///< time step (s)
-  double guard = 0;           ///< overlap guard ratio
-  bool total = false;         ///< the envelope sees the total action (bond + contact part)
-  std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
-};
+/// The policy names a detector for a space through `bind<Space>`.
+template <class P, class Space>
+concept detector_policy_binds = requires { typename P::template bind<Space>; };
 
-#if LITHODEM_HAS_SSE2
+/// A bound detector.
+template <class D, class Space>
+concept detector = std::default_initializable<D> &&
+    requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
+             typename Space::scalar skin, std::vector<slot_pair>& out) {
+      d.find_pairs(p, domain, skin, out);
+    };
 
-/// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
-/// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
-/// when it counts as touching; it is called, in bond order, for both bonds of a group the
-/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
-/// view::shared (\p scalar_bond must do the same).
-template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
-inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
-                                  const Envelope& envelope, std::size_t begin, std::size_t end,
-                                  ScalarBond&& scalar_bond) {
-  const __m128d zero = _mm_setzero_pd();
-  const __m128d half = _mm_set1_pd(0.5);
-  const __m128d two = _mm_set1_pd(2.0);
-  const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
-  const __m128d kn = _mm_set1_pd(p.kn), ks_dt = _mm_set1_pd(p.ks_dt), mu = _mm_set1_pd(p.mu);
-  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2), lf = _mm_set1_pd(p.limit_factor);
-  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b), krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
-  const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
-  const Eigen::Vector2d* const x = a.x;
-  const Eigen::Vector2d* const v = a.v;
-  const double* const w = a.w;
-  const double* const r = a.r;
-  ContactState* const cs = a.contacts;
-  BondState* const bs = a.bonds;
-  Eigen::Vector2d* const F = a.F;
-  double* const T = a.T;
-  const std::uint32_t none = p.no_contact;
-  std::size_t touching = 0;
-  std::size_t b = begin;
-  for (; b + 2 <= end; b += 2) {
-    const std::uint32_t i0 = a.si[b], i1 = a.si[b + 1];
-    const std::uint32_t j0 = a.sj[b], j1 = a.sj[b + 1];
-    __m128d DX, DY;
-    detail::lane_differences(x, i0, i1, j0, j1, DX, DY);
-    const __m128d D = _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(DX, DX), _mm_mul_pd(DY, DY)));
-    const __m128d RI = detail::lanes(r, i0, i1);
-    const __m128d RJ = detail::lanes(r, j0, j1);
-    const __m128d RS = _mm_add_pd(RI, RJ);
-    const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
-    // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
-    const __m128d odd = _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
-    if (LITHODEM_UNLIKELY(_mm_movemask_pd(odd) != 0)) {
-      touching += static_cast<std::size_t>(scalar_bond(b));
-      touching += static_cast<std::size_t>(scalar_bond(b + 1));
-      continue;
-    }
-    const __m128d NX = _mm_div_pd(DX, D);
-    const __m128d NY = _mm_div_pd(DY, D);
-    const __m128d RC = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
-    const __m128d H = _mm_mul_pd(half, OV);
-    const __m128d LI = _mm_sub_pd(RI, H);
-    const __m128d LJ = _mm_sub_pd(RJ, H);
-    const __m128d WI = detail::lanes(w, i0, i1);
-    const __m128d WJ = detail::lanes(w, j0, j1);
-    const __m128d WREL = _mm_sub_pd(WJ, WI);  // omega_j - omega_i
-    const __m128d VS = detail::tangential_velocity(v, i0, i1, j0, j1, WI, WJ, LI, LJ, NX, NY);
+/// A detection policy for a space.
+template <class P, class Space>
+concept detector_policy = detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
 
-    // Unbonded contact part (basic_linear_law<.., true>::contact without dashpots); lanes
-    // without overlap give no force and the default state.
-    const std::uint32_t c0 = a.contact[b], c1 = a.contact[b + 1];
-    const __m128d touch = _mm_cmpgt_pd(OV, zero);
-    const __m128d PS = _mm_set_pd(c1 != none ? cs[c1].shear : 0.0, c0 != none ? cs[c0].shear : 0.0);
-    const __m128d PR = _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
-    const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 on touching lanes: max(F_n, 0) is F_n
-    __m128d S = _mm_sub_pd(PS, _mm_mul_pd(ks_dt, VS));
-    const __m128d LIM = _mm_mul_pd(mu, FN);
-    const __m128d MAG = _mm_and_pd(S, abs_mask);
-    const __m128d slip = _mm_and_pd(_mm_cmpgt_pd(MAG, LIM), touch);
-    if (_mm_movemask_pd(slip) != 0)
-      S = _mm_or_pd(_mm_and_pd(slip, _mm_mul_pd(S, _mm_div_pd(LIM, MAG))), _mm_andnot_pd(slip, S));
-    const __m128d KR = _mm_mul_pd(_mm_mul_pd(kr_r2, RC), RC);
-    __m128d MR = _mm_sub_pd(PR, _mm_mul_pd(_mm_mul_pd(KR, dt), WREL));
-    const __m128d MLIM = _mm_mul_pd(_mm_mul_pd(FN, _mm_mul_pd(beta, RC)), lf);
-    const __m128d MMAG = _mm_and_pd(MR, abs_mask);
-    const __m128d rslip = _mm_and_pd(_mm_cmpgt_pd(MMAG, MLIM), touch);
-    if (_mm_movemask_pd(rslip) != 0)
-      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))), _mm_andnot_pd(rslip, MR));
-    S = _mm_and_pd(touch, S);
-    MR = _mm_and_pd(touch, MR);
-    const __m128d CFX = _mm_and_pd(touch, _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY)));
-    const __m128d CFY = _mm_and_pd(touch, _mm_add_pd(_mm_mul_pd(FN, NY), _mm_mul_pd(S, NX)));
-
-    // Bond part.
-    const __m128d REF = _mm_set_pd(bs[b + 1].reference_distance, bs[b].reference_distance);
-    const __m128d BS = _mm_set_pd(bs[b + 1].shear, bs[b].shear);
-    const __m128d BM = _mm_set_pd(bs[b + 1].moment, bs[b].moment);
-    const __m128d KRB = _mm_mul_pd(_mm_mul_pd(krb_r2, RC), RC);
-    const __m128d FNB = _mm_mul_pd(kn_b, _mm_sub_pd(REF, D));
-    const __m128d NBS = _mm_sub_pd(BS, _mm_mul_pd(_mm_mul_pd(ks_b, VS), dt));
-    const __m128d NBM = _mm_sub_pd(BM, _mm_mul_pd(_mm_mul_pd(KRB, WREL), dt));
-    __m128d EFN = FNB, EFS = NBS, EM = NBM;
-    if (p.total) {
-      EFN = _mm_add_pd(EFN, _mm_add_pd(_mm_mul_pd(CFX, NX), _mm_mul_pd(CFY, NY)));
-      EFS = _mm_add_pd(EFS, _mm_sub_pd(_mm_mul_pd(CFY, NX), _mm_mul_pd(CFX, NY)));
-      EM = _mm_add_pd(EM, MR);
-    }
-    alignas(16) double efn[2], efs[2], em[2], rc[2];
-    _mm_store_pd(efn, EFN);
-    _mm_store_pd(efs, EFS);
-    _mm_store_pd(em, EM);
-    _mm_store_pd(rc, RC);
-    if (LITHODEM_UNLIKELY(envelope.mode_of(efn[0], efs[0], em[0], rc[0]) != failure_mode::none ||
-                          envelope.mode_of(efn[1], efs[1], em[1], rc[1]) != failure_mode::none)) {
-      // A bond breaks: the scalar path records the event in bond order.
-      touching += static_cast<std::size_t>(scalar_bond(b));
-      touching += static_cast<std::size_t>(scalar_bond(b + 1));
-      continue;
-    }
-
-    // Commit: the contact part's next state (where the bond has a contact entry), the bond's.
-    alignas(16) double s_out[2], m_out[2], bs_out[2], bm_out[2];
-    _mm_store_pd(s_out, S);
-    _mm_store_pd(m_out, MR);
-    _mm_store_pd(bs_out, NBS);
-    _mm_store_pd(bm_out, NBM);
-    if (c0 != none) {
-      cs[c0].shear = s_out[0];
-      cs[c0].rolling = m_out[0];
-    }
-    if (c1 != none) {
-      cs[c1].shear = s_out[1];
-      cs[c1].rolling = m_out[1];
-    }
-    bs[b].shear = bs_out[0];
-    bs[b].moment = bm_out[0];
-    bs[b + 1].shear = bs_out[1];
-    bs[b + 1].moment = bm_out[1];
-
-    // Total action on j: (contact force + F_n^b n) + F_s^b t, moment M_c + M_b.
-    const __m128d FX = _mm_sub_pd(_mm_add_pd(CFX, _mm_mul_pd(FNB, NX)), _mm_mul_pd(NBS, NY));
-    const __m128d FY = _mm_add_pd(_mm_add_pd(CFY, _mm_mul_pd(FNB, NY)), _mm_mul_pd(NBS, NX));
-    const __m128d M = _mm_add_pd(MR, NBM);
-    const __m128d C = _mm_sub_pd(_mm_mul_pd(NX, FY), _mm_mul_pd(NY, FX));  // n x F
-    alignas(16) double ti[2], tj[2];
-    _mm_store_pd(ti, _mm_add_pd(_mm_mul_pd(LI, C), M));  // l_i c + M
-    _mm_store_pd(tj, _mm_sub_pd(M, _mm_mul_pd(LJ, C)));  // M - l_j c
-    if constexpr (Mixed) {
-      if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
-        // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
-        const __m128d TI = _mm_load_pd(ti);
-        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
-        alignas(16) double fx[2], fy[2];
-        _mm_store_pd(fx, FX);
-        _mm_store_pd(fy, FY);
-        const std::uint32_t ii[2] = {i0, i1}, jj[2] = {j0, j1};
-        for (int l = 0; l < 2; ++l) {
-          if (!a.shared[jj[l]]) {
-            F[jj[l]] += Eigen::Vector2d(fx[l], fy[l]);
-            T[jj[l]] += tj[l];
-          }
-          if (!a.shared[ii[l]]) {
-            F[ii[l]] -= Eigen::Vector2d(fx[l], fy[l]);
-            T[ii[l]] -= ti[l];
-          }
-        }
-        touching += 2;
-        continue;
-      }
-    }
-    detail::add_pair_force(F, i0, j0, _mm_unpacklo_pd(FX, FY));
-    T[i0] -= ti[0];
-    T[j0] += tj[0];
-    detail::add_pair_force(F, i1, j1, _mm_unpackhi_pd(FX, FY));
-    T[i1] -= ti[1];
-    T[j1] += tj[1];
-    touching += 2;
+/// Checks a detection policy, one static_assert line per unmet requirement.
+template <class P, class Space>
+consteval bool diagnose_detector() {
+  if constexpr (!detector_policy_binds<P, Space>) {
+    static_assert(detector_policy_binds<P, Space>,
+                  "detection policy: needs a member 'template <class Space> using bind = "
+                  "your_detector<Space>;'");
+    return false;
+  } else {
+    using D = typename P::template bind<Space>;
+    static_assert(std::default_initializable<D>,
+                  "detector: must be default-constructible");
+    static_assert(requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
+                           typename Space::scalar skin, std::vector<slot_pair>& out) {
+                    d.find_pairs(p, domain, skin, out);
+                  },
+                  "detector: needs 'void find_pairs(const particle_store<Space>&, const "
+                  "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
+                  "appends every pair closer than r_a + r_b + skin");
+    return detector<D, Space>;
   }
-  if (b < end) touching += static_cast<std::size_t>(scalar_bond(b));
-  return touching;
 }
 
-#endif  // LITHODEM_HAS_SSE2
-
-}  // namespace lithodem::contact::simd
+}  // namespace lithodem::detect
 
 #endif
-// ---- end include/lithodem/contact/jiang_bond_simd.hpp
+// ---- end include/lithodem/detect/concepts.hpp
+
+namespace lithodem::detect {
+
+/// Every pair is tested. Exact and simple; use for small scenes and as the reference.
+template <class Space>
+class brute_force_detector {
+ public:
+  using scalar = typename Space::scalar;
+  /// Appends every pair closer than r_a + r_b + skin.
+  void find_pairs(const particle_store<Space>& p, const box<Space>& /*domain*/, scalar skin,
+                  std::vector<slot_pair>& out) const {
+    const auto& x = p.positions();
+    const auto& r = p.radii();
+    const std::size_t n = p.size();
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n; ++b) {
+        const scalar cut = r[a] + r[b] + skin;
+        if ((x[b] - x[a]).squaredNorm() < cut * cut) {
+          out.push_back({static_cast<slot_index>(a), static_cast<slot_index>(b)});
+        }
+      }
+    }
+  }
+};
+
+/// Policy: brute-force O(N^2) detection.
+struct brute_force {
+  template <class Space>
+  using bind = brute_force_detector<Space>;
+};
+
+}  // namespace lithodem::detect
+
+#endif
+// ---- end include/lithodem/detect/brute_force.hpp
+// ---- begin include/lithodem/detect/cell_grid.hpp
+/// \file cell_grid.hpp
+/// \brief Linked-cell detection on a uniform grid over the domain.
+///
+/// Cell edge h >= 2 r_max + skin, so every candidate pair lies in the same or a neighbouring
+/// cell. Particles are binned by a counting sort (no allocation once the buffers have grown),
+/// and each cell is compared with itself and half of its neighbours, so each pair is found
+/// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
+/// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
+/// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
+/// (equal numbers of particles) into its own list and the lists are joined in block order:
+/// the pairs come out in the same order as on one thread.
+#ifndef LITHODEM_DETECT_CELL_GRID_HPP
+#define LITHODEM_DETECT_CELL_GRID_HPP
+
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace lithodem::detect {
+
+// The pair search is threaded with OpenMP: its own inline namespace (core/config.hpp).
+inline namespace LITHODEM_ABI_NAMESPACE {
+
+/// Linked-cell detector.
+template <class Space>
+class cell_grid_detector {
+ public:
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  static constexpr int D = Space::dim;
+
+  /// Threads of the pair search (the engine passes its own; 1 without OpenMP).
+  void set_threads(int n) noexcept { m_threads = std::max(1, n); }
+
+  /// Appends every pair closer than r_a + r_b + skin. Particles must lie inside the domain
+  /// (the engine checks this before calling).
+  void find_pairs(const particle_store<Space>& p, const box<Space>& domain, scalar skin,
+                  std::vector<slot_pair>& out) {
+    const std::size_t n = p.size();
+    if (n < 2) return;
+    const auto& x = p.positions();
+    const auto& r = p.radii();
+    scalar h = scalar(2) * p.max_radius() + skin;
+    const vec ext = domain.extent();
+    // Keep the number of cells at most ~2N (memory and the cost of empty cells).
+    std::array<std::int64_t, 3> dims{1, 1, 1};
+    for (;;) {
+      std::int64_t total = 1;
+      for (int d = 0; d < D; ++d) {
+        dims[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(ext[d] / h)));
+        total *= dims[d];
+      }
+      if (total <= static_cast<std::int64_t>(2 * n + 8)) break;
+      h *= scalar(1.25);
+    }
+    std::int64_t ncell = 1;
+    for (int d = 0; d < D; ++d) ncell *= dims[d];
+    // A flat domain (zero extent along d: all centres in one plane) has one cell along d;
+    // 0 instead of dims/0 keeps the cell index 0 * inf = NaN out of the integer conversion.
+    vec inv_h;
+    for (int d = 0; d < D; ++d)
+      inv_h[d] = ext[d] > scalar(0) ? static_cast<scalar>(dims[d]) / ext[d] : scalar(0);
+
+    m_cell_of.resize(n);
+    m_start.assign(static_cast<std::size_t>(ncell) + 1, 0);
+    for (std::size_t s = 0; s < n; ++s) {
+      std::int64_t c = 0, stride = 1;
+      for (int d = 0; d < D; ++d) {
+        // Clamped in floating point before the conversion, so that a particle far outside
+        // the domain lands in a border cell instead of overflowing the integer. Clamping keeps
+        // neighbouring cells neighbouring, so outsiders still find all their pairs.
+        const scalar u = (x[s][d] - domain.lo[d]) * inv_h[d];
+        const std::int64_t k =
+            !(u > scalar(0)) ? 0
+            : u >= static_cast<scalar>(dims[d])
+                ? dims[d] - 1
+                : std::min<std::int64_t>(static_cast<std::int64_t>(u), dims[d] - 1);
+        c += k * stride;
+        stride *= dims[d];
+      }
+      m_cell_of[s] = static_cast<std::uint32_t>(c);
+      ++m_start[static_cast<std::size_t>(c) + 1];
+    }
+    for (std::int64_t c = 0; c < ncell; ++c) m_start[c + 1] += m_start[c];
+    m_sorted.resize(n);
+    m_fill.assign(m_start.begin(), m_start.end() - 1);
+    for (std::size_t s = 0; s < n; ++s) m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
+
+    // Half stencil: offsets whose first non-zero component is positive (plus the cell itself).
+    std::vector<std::array<int, 3>>& stencil = m_stencil;
+    stencil.clear();
+    for (int dz = (D == 3 ? -1 : 0); dz <= (D == 3 ? 1 : 0); ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::array<int, 3> o{dx, dy, dz};
+          int first = 0;
+          for (int d = D - 1; d >= 0; --d)
+            if (o[d] != 0) first = o[d];
+          if (first > 0) stencil.push_back(o);
+        }
+
+    // The cells [c_begin, c_end), pairs appended to list in cell order.
+    auto scan = [&](std::int64_t c_begin, std::int64_t c_end, std::vector<slot_pair>& list) {
+      auto emit = [&](slot_index a, slot_index b) {
+        const scalar cut = r[a] + r[b] + skin;
+        if ((x[b] - x[a]).squaredNorm() < cut * cut) list.push_back({a, b});
+      };
+      std::array<std::int64_t, 3> k{0, 0, 0};
+      for (std::int64_t c = c_begin; c < c_end; ++c) {
+        {
+          std::int64_t rem = c;
+          for (int d = 0; d < D; ++d) {
+            k[d] = rem % dims[d];
+            rem /= dims[d];
+          }
+        }
+        const auto b0 = m_start[c], b1 = m_start[c + 1];
+        if (b0 == b1) continue;
+        for (auto u = b0; u < b1; ++u)
+          for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
+        for (const auto& o : stencil) {
+          std::int64_t cc = 0, stride = 1;
+          bool inside = true;
+          for (int d = 0; d < D; ++d) {
+            const std::int64_t kk = k[d] + o[d];
+            if (kk < 0 || kk >= dims[d]) {
+              inside = false;
+              break;
+            }
+            cc += kk * stride;
+            stride *= dims[d];
+          }
+          if (!inside) continue;
+          const auto e0 = m_start[cc], e1 = m_start[cc + 1];
+          for (auto u = b0; u < b1; ++u)
+            for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
+        }
+      }
+    };
+#if LITHODEM_HAS_OPENMP
+    if (m_threads > 1 && n >= 4096) {
+      m_part.resize(static_cast<std::size_t>(m_threads));
+      for (auto& l : m_part) l.pairs.clear();
+#pragma omp parallel num_threads(m_threads)
+      {
+        // The team may be smaller than asked for: split by the team that runs. Blocks of
+        // cells holding equal numbers of particles (a settled packing fills only the lower
+        // cells of its domain).
+        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+        const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+        auto first_cell = [&](std::size_t k) -> std::int64_t {
+          if (k >= team) return ncell;
+          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
+                 m_start.begin();
+        };
+        scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
+      }
+      for (const auto& l : m_part) out.insert(out.end(), l.pairs.begin(), l.pairs.end());
+      return;
+    }
+#endif
+    scan(0, ncell, out);
+  }
+
+ private:
+  std::vector<std::uint32_t> m_cell_of;
+  std::vector<std::uint32_t> m_start, m_fill;
+  std::vector<slot_index> m_sorted;
+  std::vector<std::array<int, 3>> m_stencil;
+  // Per-thread lists of the pair search, a cache line each: the vectors' end pointers change
+  // at every pair found, and two of them in one line made two threads slower than one.
+  struct alignas(64) thread_list {
+    std::vector<slot_pair> pairs;
+  };
+  std::vector<thread_list> m_part;
+  int m_threads = 1;
+};
+
+}  // inline namespace LITHODEM_ABI_NAMESPACE
+
+/// Policy: linked-cell grid with a Verlet skin.
+struct cell_grid {
+  template <class Space>
+  using bind = cell_grid_detector<Space>;
+};
+
+}  // namespace lithodem::detect
+
+#endif
+// ---- end include/lithodem/detect/cell_grid.hpp
+// ---- begin include/lithodem/detect/rtree.hpp
+/// \file rtree.hpp
+/// \brief Detection with a Boost.Geometry R-tree of particle bounding boxes.
+///
+/// The tree is bulk-loaded (packing algorithm) at each rebuild; each particle queries the
+/// boxes intersecting its own box grown by its radius plus the skin, and the exact distance
+/// test keeps pairs closer than r_a + r_b + skin. Robust to very wide size distributions,
+/// where a uniform grid is a poor fit. This is the only header that includes
+/// boost/geometry/index.
+#ifndef LITHODEM_DETECT_RTREE_HPP
+#define LITHODEM_DETECT_RTREE_HPP
+
+
+// Only what the tree needs: the whole <boost/geometry.hpp> triples the compile time of every
+// translation unit that includes lithodem.hpp.
+#include <boost/geometry/core/cs.hpp>
+#include <boost/geometry/geometries/box.hpp>
+#include <boost/geometry/geometries/point.hpp>
+#include <boost/geometry/index/rtree.hpp>
+
+#include <iterator>
+#include <utility>
+#include <vector>
+
+namespace lithodem::detect {
+
+/// R-tree detector.
+template <class Space>
+class rtree_detector {
+ public:
+  using scalar = typename Space::scalar;
+  static constexpr int D = Space::dim;
+  using point = boost::geometry::model::point<scalar, D, boost::geometry::cs::cartesian>;
+  using bbox = boost::geometry::model::box<point>;
+  using value = std::pair<bbox, slot_index>;
+
+  /// Appends every pair closer than r_a + r_b + skin.
+  void find_pairs(const particle_store<Space>& p, const box<Space>& /*domain*/, scalar skin,
+                  std::vector<slot_pair>& out) {
+    namespace bgi = boost::geometry::index;
+    const auto& x = p.positions();
+    const auto& r = p.radii();
+    const std::size_t n = p.size();
+    m_values.clear();
+    m_values.reserve(n);
+    for (std::size_t s = 0; s < n; ++s) m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
+    bgi::rtree<value, bgi::quadratic<16>> tree(m_values.begin(), m_values.end());
+    for (std::size_t s = 0; s < n; ++s) {
+      m_hits.clear();
+      tree.query(bgi::intersects(box_of(x[s], r[s] + skin)), std::back_inserter(m_hits));
+      for (const auto& h : m_hits) {
+        const slot_index b = h.second;
+        if (b <= s) continue;
+        const scalar cut = r[s] + r[b] + skin;
+        if ((x[b] - x[s]).squaredNorm() < cut * cut) out.push_back({static_cast<slot_index>(s), b});
+      }
+    }
+  }
+
+ private:
+  static bbox box_of(const typename Space::vec& c, scalar half) {
+    point lo, hi;
+    lo.template set<0>(c[0] - half);
+    hi.template set<0>(c[0] + half);
+    lo.template set<1>(c[1] - half);
+    hi.template set<1>(c[1] + half);
+    if constexpr (D == 3) {
+      lo.template set<2>(c[2] - half);
+      hi.template set<2>(c[2] + half);
+    }
+    return bbox(lo, hi);
+  }
+  std::vector<value> m_values;
+  std::vector<value> m_hits;
+};
+
+/// Policy: Boost.Geometry R-tree detection.
+struct rtree {
+  template <class Space>
+  using bind = rtree_detector<Space>;
+};
+
+}  // namespace lithodem::detect
+
+#endif
+// ---- end include/lithodem/detect/rtree.hpp
+
+// ---- begin include/lithodem/integrate/concepts.hpp
+/// \file concepts.hpp
+/// \brief The integrator and damping policy slots.
+///
+/// An integrator is a type with `static constexpr int order` (its nominal global order of
+/// accuracy, checked by the convergence tests) and a member template
+/// `template <class System> void step(System& sys)` that advances the scene by one time step
+/// through the system interface, the lithodem::step_view (scene/step_view.hpp) the scene hands
+/// it (the scene's own protocol members are private):
+///
+/// | call                         | does                                                        |
+/// |------------------------------|-------------------------------------------------------------|
+/// | `sys.begin_step()`           | makes the forces of the current state available              |
+/// | `sys.kick(h)`                | v += h F/m, omega += h T/I on the free degrees of freedom    |
+/// | `sys.drift(h)`               | x += h v, rotation += h omega, walls move; instability guard |
+/// | `sys.evaluate_forces()`      | forces at the current state, contact states committed       |
+/// | `sys.end_step()`             | time and step counter advance, servo walls update           |
+///
+/// The view also offers two fused calls with the same results as their parts, in
+/// fewer passes: `sys.kick_drift(hk, hd)` (kick(hk) then drift(hd)) and
+/// `sys.evaluate_forces_and_kick(h)` (evaluate_forces() then kick(h)); velocity Verlet uses
+/// them where present.
+///
+/// An integrator that needs the space's scalar (e.g. to own a Boost.Odeint stepper) may instead
+/// provide `template <class Space> using bind = ...;` naming the bound integrator.
+///
+/// A damping policy provides `template <class Space> scalar apply(particle_store<Space>&) const`
+/// that adds the damping forces to the resultant forces and torques and returns their power
+/// (W, <= 0), and `void validate() const`.
+#ifndef LITHODEM_INTEGRATE_CONCEPTS_HPP
+#define LITHODEM_INTEGRATE_CONCEPTS_HPP
+
+
+#include <concepts>
+#include <type_traits>
+
+namespace lithodem::integrate {
+
+namespace detail {
+template <class I, class Space>
+struct bound_integrator {
+  using type = I;
+};
+template <class I, class Space>
+  requires requires { typename I::template bind<Space>; }
+struct bound_integrator<I, Space> {
+  using type = typename I::template bind<Space>;
+};
+}  // namespace detail
+
+/// The integrator actually stored by a scene: I::bind<Space> if present, else I.
+template <class I, class Space>
+using bound_integrator_t = typename detail::bound_integrator<I, Space>::type;
+
+/// The integrator declares its nominal order.
+template <class I, class Space>
+concept integrator_has_order = requires {
+  { bound_integrator_t<I, Space>::order } -> std::convertible_to<int>;
+};
+
+/// An integrator policy (the step() member template is checked when the scene steps).
+template <class I, class Space>
+concept integrator_policy = std::default_initializable<bound_integrator_t<I, Space>> &&
+                            integrator_has_order<I, Space>;
+
+/// Checks an integrator policy, one static_assert line per unmet requirement.
+template <class I, class Space>
+consteval bool diagnose_integrator() {
+  static_assert(std::default_initializable<bound_integrator_t<I, Space>>,
+                "integrator: must be default-constructible");
+  static_assert(integrator_has_order<I, Space>,
+                "integrator: needs 'static constexpr int order = ...;' (nominal order of accuracy)");
+  return integrator_policy<I, Space>;
+}
+
+/// Checks that an integrator can step a system (used inside simulation::step()).
+template <class I, class System>
+concept integrator_steps = requires(I& i, System& s) { i.step(s); };
+
+/// A damping policy for a space.
+template <class P, class Space>
+concept damping_policy = std::default_initializable<P> &&
+    requires(const P& d, particle_store<Space>& p) {
+      { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+      d.validate();
+    };
+
+/// Checks a damping policy, one static_assert line per unmet requirement.
+template <class P, class Space>
+consteval bool diagnose_damping() {
+  static_assert(std::default_initializable<P>, "damping: must be default-constructible");
+  static_assert(requires(const P& d, particle_store<Space>& p) {
+                  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+                },
+                "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
+                "const' returning the power of the damping forces (W)");
+  static_assert(requires(const P& d) { d.validate(); },
+                "damping: needs 'void validate() const' that throws on bad parameters");
+  return damping_policy<P, Space>;
+}
+
+}  // namespace lithodem::integrate
+
+#endif
+// ---- end include/lithodem/integrate/concepts.hpp
+// ---- begin include/lithodem/integrate/damping.hpp
+/// \file damping.hpp
+/// \brief Damping policies: none, and local non-viscous damping (Cundall; PFC).
+///
+/// Local damping adds to each degree of freedom k of each particle the force
+/// F_k^d = -alpha |F_k| sign(v_k) (PFC "local damping", Itasca documentation; Potyondy &
+/// Cundall 2004 use alpha = 0.7). It vanishes at equilibrium, does not depend on the mass
+/// (so it is insensitive to density scaling) and damps the free flight as well: use it for
+/// quasi-static phases and report alpha. Viscous damping lives in the contact laws (dashpots).
+/// Components with a prescribed velocity (particle_store fixities) are not damped: their
+/// velocity does not respond to the force, and their force must stay the constraint's reaction
+/// (the grip force of a direct tension test is read from it) and its work the fixity work.
+#ifndef LITHODEM_INTEGRATE_DAMPING_HPP
+#define LITHODEM_INTEGRATE_DAMPING_HPP
+
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace lithodem::integrate {
+
+/// No damping.
+struct no_damping {
+  /// Adds nothing; returns 0.
+  template <class Space>
+  typename Space::scalar apply(particle_store<Space>&) const noexcept {
+    return 0;
+  }
+  /// Nothing to validate.
+  void validate() const noexcept {}
+};
+
+/// Local non-viscous damping with coefficient alpha in [0, 1).
+struct local_damping {
+  double alpha = 0.7;  ///< damping coefficient (-), [0, 1)
+
+  /// Throws invalid_parameter if alpha is outside [0, 1).
+  void validate() const { check::in_half_open("local_damping.alpha", alpha, 0.0, 1.0); }
+  /// False for alpha = 0: the engine then skips the pass (on several threads it would still
+  /// fork a team for nothing).
+  bool active() const noexcept { return alpha != 0; }
+
+  /// Adds -alpha |F_k| sign(v_k) to the free force and torque components (fixed ones are
+  /// left as the constraint reaction); returns the damping power (W, <= 0).
+  template <class Space>
+  typename Space::scalar apply(particle_store<Space>& p) const noexcept {
+    return apply(p, 0, p.size());
+  }
+
+  /// The same on the particle slots [begin, end) (the engine splits the particles over its
+  /// threads; each slot is damped independently of the others).
+  template <class Space>
+  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
+    using S = typename Space::scalar;
+    const S a = static_cast<S>(alpha);
+    if (a == S(0)) return S(0);
+    auto* const f = p.forces().data();
+    auto* const t = p.torques().data();
+    const auto* const v = p.velocities().data();
+    const auto* const w = p.omegas().data();
+    const std::uint8_t* const fx = p.fixities().data();
+    // One power accumulator per component: independent addition chains (the sum over
+    // particles is otherwise one long chain of dependent additions).
+    S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<S, double> && Space::dim == 2) {
+      // The force of a 2D double particle is two adjacent doubles: one SSE2 register. The
+      // same operations as damping_force, lane by lane (|f| by clearing the sign bit, the
+      // sign of -v by flipping and keeping v's, zero where v == 0 by the compare mask), and
+      // the x and y power sums as the two lanes of one accumulator: the same bits as the
+      // scalar loop below, 19 fewer instructions per particle (docs/performance.md).
+      const __m128d sign_bit = _mm_set1_pd(-0.0);
+      const __m128d av = _mm_set1_pd(a);
+      const __m128d zero = _mm_setzero_pd();
+      __m128d pf = zero;
+      for (std::size_t s = begin; s < end; ++s) {
+        if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+          alignas(16) double lanes[2];
+          _mm_store_pd(lanes, pf);
+          apply_partial(f[s], t[s], v[s], w[s], fx[s], a, lanes[0]);
+          pf = _mm_load_pd(lanes);
+          continue;
+        }
+        const __m128d vv = _mm_loadu_pd(v[s].data());
+        const __m128d ff = _mm_loadu_pd(f[s].data());
+        __m128d fd = _mm_or_pd(_mm_mul_pd(av, _mm_andnot_pd(sign_bit, ff)),
+                               _mm_and_pd(sign_bit, _mm_xor_pd(vv, sign_bit)));
+        fd = _mm_and_pd(fd, _mm_cmpneq_pd(vv, zero));
+        _mm_storeu_pd(f[s].data(), _mm_add_pd(ff, fd));
+        pf = _mm_add_pd(pf, _mm_mul_pd(fd, vv));
+        const S td = damping_force(a, t[s], w[s]);
+        t[s] += td;
+        power[2] += td * w[s];
+      }
+      alignas(16) double lanes[2];
+      _mm_store_pd(lanes, pf);
+      power[0] = lanes[0];
+      power[1] = lanes[1];
+      S total = 0;
+      for (const S q : power) total += q;
+      return total;
+    }
+#endif
+    for (std::size_t s = begin; s < end; ++s) {
+      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
+        continue;
+      }
+      for (int d = 0; d < Space::dim; ++d) {
+        const S fd = damping_force(a, f[s][d], v[s][d]);
+        f[s][d] += fd;
+        power[d] += fd * v[s][d];
+      }
+      if constexpr (Space::dim == 2) {
+        const S td = damping_force(a, t[s], w[s]);
+        t[s] += td;
+        power[2] += td * w[s];
+      } else {
+        for (int d = 0; d < 3; ++d) {
+          const S td = damping_force(a, t[s][d], w[s][d]);
+          t[s][d] += td;
+          power[3 + d] += td * w[s][d];
+        }
+      }
+    }
+    S total = 0;
+    for (const S q : power) total += q;
+    return total;
+  }
+
+ private:
+  // Damps only the free components of a particle with some fixity bits set.
+  template <class V, class W, class S>
+  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a, S& power) noexcept {
+    for (int d = 0; d < static_cast<int>(V::RowsAtCompileTime); ++d) {
+      if (fx & (1u << d)) continue;
+      const S fd = -a * std::abs(f[d]) * sign(v[d]);
+      f[d] += fd;
+      power += fd * v[d];
+    }
+    if (fx & fix_rotation) return;
+    if constexpr (std::is_arithmetic_v<W>) {
+      const S td = -a * std::abs(t) * sign(w);
+      t += td;
+      power += td * w;
+    } else {
+      for (int d = 0; d < 3; ++d) {
+        const S td = -a * std::abs(t[d]) * sign(w[d]);
+        t[d] += td;
+        power += td * w[d];
+      }
+    }
+  }
+  template <class S>
+  static S sign(S v) noexcept {
+    return static_cast<S>((v > S(0)) - (v < S(0)));
+  }
+  // -alpha |f| sign(v): the magnitude with the sign of -v, zero for v == 0 (bit operations
+  // instead of the integer conversions of sign()).
+  template <class S>
+  LITHODEM_ALWAYS_INLINE static S damping_force(S a, S f, S v) noexcept {
+    return v != S(0) ? std::copysign(a * std::abs(f), -v) : S(0);
+  }
+};
+
+}  // namespace lithodem::integrate
+
+namespace lithodem::damping {
+/// Alias: no damping.
+using none = integrate::no_damping;
+/// Alias: local non-viscous damping.
+using local = integrate::local_damping;
+}  // namespace lithodem::damping
+
+#endif
+// ---- end include/lithodem/integrate/damping.hpp
+// ---- begin include/lithodem/integrate/odeint.hpp
+/// \file odeint.hpp
+/// \brief Adapter that advances a scene with a Boost.Odeint explicit stepper.
+///
+/// The scene state (positions, orientations, velocities, angular velocities) is packed into
+/// one std::vector<scalar> and the stepper calls the scene's force evaluation at each stage.
+/// Stage evaluations do not commit contact states: an incremental spring sees the displacement
+/// since the committed state (v_rel * (t_stage - t_0)), and the state is committed once, at
+/// the end of the step, from the final positions. The translational and rotational dynamics
+/// of frictionless or absolute-force contacts are therefore integrated at the stepper's full
+/// order (e.g. 4 for runge_kutta4); the history of incremental tangential and rolling springs
+/// is integrated at first order. Use these steppers for accuracy studies; they cost several
+/// force evaluations per step (runge_kutta4: 4 + 1 commit).
+///
+/// The steppers resize their internal buffers at every step (odeint's always_resizer, a size
+/// comparison when nothing changed): the default initially_resizer sizes them once, at the
+/// first step, and a scene that gains or loses particles afterwards would overrun them.
+/// The stepper runs on a local clock that starts at 0 each step, so that a stage offset
+/// t - t0 is exact even in single precision after a long run.
+///
+/// Only this header includes Boost.Odeint.
+#ifndef LITHODEM_INTEGRATE_ODEINT_HPP
+#define LITHODEM_INTEGRATE_ODEINT_HPP
+
+#include <boost/numeric/odeint/algebra/default_operations.hpp>
+#include <boost/numeric/odeint/algebra/range_algebra.hpp>
+#include <boost/numeric/odeint/stepper/euler.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta_cash_karp54.hpp>
+#include <boost/numeric/odeint/util/resizer.hpp>
+
+#include <vector>
+
+namespace lithodem::integrate {
+
+/// Runs a Boost.Odeint explicit stepper. \tparam StepperOf maps a state type to the stepper
+/// type; \tparam Order is the stepper's nominal order.
+template <template <class State> class StepperOf, int Order>
+struct odeint_stepper {
+  /// Nominal global order of accuracy.
+  static constexpr int order = Order;
+
+  /// The stepper bound to a space (owns the Odeint stepper and the packed state).
+  template <class Space>
+  struct bound {
+    static constexpr int order = Order;
+    using scalar = typename Space::scalar;
+    using state_type = std::vector<scalar>;
+
+    /// Advances the system by one time step.
+    template <class System>
+    void step(System& sys) {
+      const scalar dt = sys.time_step();
+      sys.begin_step();
+      sys.pack_state(m_y0);
+      m_y = m_y0;
+      // t is the time since the start of the step (the stage offset).
+      auto rhs = [&](const state_type& y, state_type& dydt, scalar t) {
+        sys.unpack_state(y);
+        sys.evaluate_trial_forces(t);
+        sys.state_derivative(dydt);
+      };
+      m_stepper.do_step(rhs, m_y, scalar(0), dt);
+      sys.unpack_state(m_y);
+      sys.finish_external_step(m_y0, dt);
+      sys.evaluate_forces();
+      sys.end_step();
+    }
+
+    StepperOf<state_type> m_stepper;
+    state_type m_y, m_y0;
+  };
+
+  template <class Space>
+  using bind = bound<Space>;
+};
+
+namespace detail {
+namespace odeint = boost::numeric::odeint;
+// Full parameter lists only to name always_resizer (see the file comment).
+template <class State>
+using odeint_euler_of =
+    odeint::euler<State, typename State::value_type, State, typename State::value_type,
+                  odeint::range_algebra, odeint::default_operations, odeint::always_resizer>;
+template <class State>
+using odeint_rk4_of =
+    odeint::runge_kutta4<State, typename State::value_type, State, typename State::value_type,
+                         odeint::range_algebra, odeint::default_operations,
+                         odeint::always_resizer>;
+template <class State>
+using odeint_cash_karp54_of = odeint::runge_kutta_cash_karp54<
+    State, typename State::value_type, State, typename State::value_type, odeint::range_algebra,
+    odeint::default_operations, odeint::always_resizer>;
+}  // namespace detail
+
+/// Odeint explicit Euler (order 1).
+using odeint_euler = odeint_stepper<detail::odeint_euler_of, 1>;
+/// Odeint classical Runge-Kutta (order 4).
+using odeint_rk4 = odeint_stepper<detail::odeint_rk4_of, 4>;
+/// Odeint Cash-Karp 5(4) used at fixed step (order 5).
+using odeint_cash_karp54 = odeint_stepper<detail::odeint_cash_karp54_of, 5>;
+
+}  // namespace lithodem::integrate
+
+#endif
+// ---- end include/lithodem/integrate/odeint.hpp
+// ---- begin include/lithodem/integrate/symplectic_euler.hpp
+/// \file symplectic_euler.hpp
+/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt).
+///
+/// First order, symplectic for conservative forces; one force evaluation per step like
+/// velocity Verlet, with the velocity and position at the same time level.
+#ifndef LITHODEM_INTEGRATE_SYMPLECTIC_EULER_HPP
+#define LITHODEM_INTEGRATE_SYMPLECTIC_EULER_HPP
+
+namespace lithodem::integrate {
+
+/// Symplectic Euler with rotation.
+struct symplectic_euler {
+  /// Nominal global order of accuracy.
+  static constexpr int order = 1;
+  /// Advances the system by one time step.
+  template <class System>
+  void step(System& sys) const {
+    const auto dt = sys.time_step();
+    sys.begin_step();
+    sys.kick(dt);
+    sys.drift(dt);
+    sys.evaluate_forces();
+    sys.end_step();
+  }
+};
+
+}  // namespace lithodem::integrate
+
+#endif
+// ---- end include/lithodem/integrate/symplectic_euler.hpp
+// ---- begin include/lithodem/integrate/velocity_verlet.hpp
+/// \file velocity_verlet.hpp
+/// \brief Velocity Verlet with rotation (kick-drift-kick), the scheme of LAMMPS fix nve/sphere.
+///
+/// v(t+dt/2) = v(t) + dt/2 F(t)/m;  x(t+dt) = x(t) + dt v(t+dt/2);  F(t+dt);
+/// v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m, and the same for rotation. Positions coincide with
+/// those of the central-difference (leap-frog) scheme of PFC; velocity-dependent forces
+/// (dashpots, local damping) see the half-step velocity. Second order, symplectic for
+/// conservative forces.
+#ifndef LITHODEM_INTEGRATE_VELOCITY_VERLET_HPP
+#define LITHODEM_INTEGRATE_VELOCITY_VERLET_HPP
+
+namespace lithodem::integrate {
+
+/// Velocity Verlet (kick-drift-kick) with rotation.
+struct velocity_verlet {
+  /// Nominal global order of accuracy.
+  static constexpr int order = 2;
+  /// Advances the system by one time step.
+  template <class System>
+  void step(System& sys) const {
+    const auto dt = sys.time_step();
+    sys.begin_step();
+    // One pass for the first half kick and the drift where the system offers it (the same
+    // result as kick then drift).
+    if constexpr (requires { sys.kick_drift(dt / 2, dt); }) {
+      sys.kick_drift(dt / 2, dt);
+    } else {
+      sys.kick(dt / 2);
+      sys.drift(dt);
+    }
+    // The forces and the second half kick in one pass where the system offers it (the same
+    // result).
+    if constexpr (requires { sys.evaluate_forces_and_kick(dt / 2); }) {
+      sys.evaluate_forces_and_kick(dt / 2);
+    } else {
+      sys.evaluate_forces();
+      sys.kick(dt / 2);
+    }
+    sys.end_step();
+  }
+};
+
+}  // namespace lithodem::integrate
+
+#endif
+// ---- end include/lithodem/integrate/velocity_verlet.hpp
+
+// ---- begin include/lithodem/boundary/wall.hpp
+/// \file wall.hpp
+/// \brief Rigid walls (lines in 2D, planes in 3D) with velocity or servo (stress) control.
+///
+/// A wall is the infinite line or plane through `point` with unit `normal` pointing into the
+/// region where the particles are. A particle touches the wall when its centre is closer than
+/// its radius. Walls are kinematic: they move with their velocity and are not pushed by the
+/// particles; the force the particles exert on a wall is measured every step.
+///
+/// Stress sign: compression positive, stress = -(force . normal) / area, where `area` is the
+/// wall length times the unit thickness in 2D (m x 1 m) or its area in 3D, set by the user
+/// (for a box, the current width of the sample).
+///
+/// Servo control (PFC servo mechanism): each step the normal velocity becomes
+///   v_n = relaxation * area * (target - stress) / (K * dt),
+/// K being the summed normal stiffness of the wall's current contacts, clamped to
+/// |v_n| <= max_speed. With relaxation = 0.5 the stress error is halved per step if the
+/// packing were rigid; smaller values are smoother. A servo wall that touches nothing
+/// (K = 0) moves at max_speed towards (or away from) the particles, which is why a servo wall
+/// needs a finite max_speed. The velocity set at the end of one step is used in the next.
+#ifndef LITHODEM_BOUNDARY_WALL_HPP
+#define LITHODEM_BOUNDARY_WALL_HPP
+
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace lithodem::boundary {
+
+/// How a wall moves.
+enum class wall_control : std::uint8_t {
+  velocity,  ///< moves with its prescribed velocity
+  servo,     ///< normal velocity adjusted to hold target_stress
+};
+
+/// A rigid wall.
+template <class Space>
+struct wall {
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+
+  vec point = vec::Zero();       ///< a point of the wall (m)
+  vec normal = vec::UnitY();     ///< unit normal pointing towards the particles
+  vec velocity = vec::Zero();    ///< velocity (m/s); the servo sets its normal component
+  wall_control control = wall_control::velocity;  ///< velocity or servo control
+  scalar target_stress = 0;      ///< servo target (Pa), compression positive
+  scalar relaxation = scalar(0.5);  ///< servo relaxation factor, (0, 1]
+  /// Servo speed limit (m/s): finite and > 0 for a servo wall (its approach speed while it
+  /// touches nothing); unused by velocity-controlled walls.
+  scalar max_speed = std::numeric_limits<scalar>::infinity();
+  scalar area = 1;               ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
+
+  // Measured at every force evaluation (read them, do not set them).
+  vec force = vec::Zero();       ///< force exerted by the particles on the wall (N)
+  scalar stiffness = 0;          ///< summed normal stiffness of the touching contacts (N/m)
+  std::uint32_t contacts = 0;    ///< number of touching particles
+  vec displacement = vec::Zero(); ///< displacement since the wall was added (m)
+
+  /// A velocity-controlled wall through \p p with normal \p n (normalised here).
+  static wall plane(const vec& p, const vec& n, const vec& v = vec::Zero()) {
+    wall w;
+    w.point = p;
+    w.normal = n.normalized();
+    w.velocity = v;
+    return w;
+  }
+  /// Normal stress on the wall (Pa), compression positive.
+  scalar stress() const noexcept { return -force.dot(normal) / area; }
+  /// Signed distance of a point from the wall plane, positive on the particle side (m).
+  scalar distance(const vec& x) const noexcept { return (x - point).dot(normal); }
+
+  /// Checks the wall's parameters.
+  void validate() const {
+    check::finite_vector("wall.point", point);
+    check::finite_vector("wall.normal", normal);
+    check::finite_vector("wall.velocity", velocity);
+    if (std::abs(static_cast<double>(normal.norm()) - 1.0) > 1e-6)
+      throw invalid_parameter("wall.normal.norm", static_cast<double>(normal.norm()),
+                              "1 (a unit vector; use wall::plane to normalise)");
+    check::positive("wall.area", area);
+    if (control == wall_control::servo) {
+      check::finite("wall.target_stress", target_stress);
+      if (!(relaxation > 0 && relaxation <= 1))
+        throw invalid_parameter("wall.relaxation", static_cast<double>(relaxation), "(0, 1]");
+      // An infinite limit would leave a wall without contacts standing still (its servo speed
+      // A * error / (K dt) is undefined for K = 0).
+      if (!(std::isfinite(static_cast<double>(max_speed)) && max_speed > 0))
+        throw invalid_parameter("wall.max_speed", static_cast<double>(max_speed),
+                                "finite and > 0 for a servo wall (its approach speed when it "
+                                "touches nothing)");
+    }
+  }
+};
+
+/// Policy: the scene has rigid walls.
+struct rigid_walls {
+  static constexpr bool enabled = true;
+};
+/// Policy: the scene has no walls (no storage, no wall loop).
+struct no_walls {
+  static constexpr bool enabled = false;
+};
+
+}  // namespace lithodem::boundary
+
+#endif
+// ---- end include/lithodem/boundary/wall.hpp
+
+// ---- begin include/lithodem/scene/event_log.hpp
+/// \file event_log.hpp
+/// \brief Bond breakage events, collected by the engine in a deterministic order.
+#ifndef LITHODEM_SCENE_EVENT_LOG_HPP
+#define LITHODEM_SCENE_EVENT_LOG_HPP
+
+
+#include <cstdint>
+#include <vector>
+
+namespace lithodem {
+
+/// One bond breakage.
+template <class Space>
+struct break_event {
+  std::uint64_t step = 0;                    ///< step at which the bond broke
+  double time = 0;                           ///< simulated time (s)
+  particle_id id_i = 0;                      ///< smaller particle id
+  particle_id id_j = 0;                      ///< larger particle id
+  typename Space::vec position;              ///< contact point (m)
+  contact::failure_mode mode = contact::failure_mode::none;  ///< how it broke
+  double released_energy = 0;                ///< bond strain energy released (J)
+};
+
+/// Breakage events in the order they happened; within a step, in bond-key order.
+template <class Space>
+class event_log {
+ public:
+  /// All events so far.
+  const std::vector<break_event<Space>>& events() const noexcept { return m_events; }
+  /// Number of events.
+  std::size_t size() const noexcept { return m_events.size(); }
+  /// Appends one event.
+  void push(const break_event<Space>& e) {
+    m_events.push_back(e);
+    ++m_counts[static_cast<std::size_t>(e.mode)];
+  }
+  /// Number of breaks of one mode.
+  std::size_t count(contact::failure_mode m) const noexcept {
+    return m_counts[static_cast<std::size_t>(m)];
+  }
+  /// Removes every event.
+  void clear() noexcept {
+    m_events.clear();
+    m_counts.assign(5, 0);
+  }
+  /// Visits the stored arrays (checkpointing).
+  template <class Visitor>
+  void visit_arrays(Visitor&& visit) {
+    visit("events", m_events);
+    visit("event_counts", m_counts);
+  }
+
+ private:
+  std::vector<break_event<Space>> m_events;
+  std::vector<std::uint64_t> m_counts = std::vector<std::uint64_t>(5, 0);
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/event_log.hpp
+// ---- begin include/lithodem/scene/simulation.hpp
+/// \file simulation.hpp
+/// \brief lithodem::simulation: a DEM scene composed at compile time from policies.
+///
+///     using scene = lithodem::simulation<lithodem::dim2,          // space: dimension, scalar
+///                                        lithodem::detect::cell_grid,       // detection
+///                                        lithodem::contact::linear_rolling, // contact law
+///                                        lithodem::integrate::velocity_verlet,
+///                                        lithodem::damping::local>;         // damping
+///
+/// Swapping any argument for another policy of the same slot compiles and runs unchanged.
+/// A sixth argument, boundary::rigid_walls (default) or boundary::no_walls, decides whether
+/// the scene stores and computes walls at all.
+///
+/// One step (velocity Verlet): kick, drift (walls move, instability guard), force evaluation
+/// (detection rebuild when some particle may have moved by more than skin/2; contact loop over
+/// the persistent contact store; bond loop over the persistent bond store; wall loop; damping;
+/// commit of contact states and breakage events in bond-key order), kick, end of step (time,
+/// servo walls).
+#ifndef LITHODEM_SCENE_SIMULATION_HPP
+#define LITHODEM_SCENE_SIMULATION_HPP
+
 // ---- begin include/lithodem/core/bond_store.hpp
 /// \file bond_store.hpp
 /// \brief Persistent store of bonds, independent of the detection range.
@@ -2801,446 +4896,510 @@ class bond_store {
 
 #endif
 // ---- end include/lithodem/core/bond_store.hpp
-// ---- begin include/lithodem/detect/brute_force.hpp
-/// \file brute_force.hpp
-/// \brief O(N^2) detection: the reference the other detectors are tested against.
-#ifndef LITHODEM_DETECT_BRUTE_FORCE_HPP
-#define LITHODEM_DETECT_BRUTE_FORCE_HPP
-
-// ---- begin include/lithodem/detect/concepts.hpp
-/// \file concepts.hpp
-/// \brief The detection policy slot (broad phase).
+// ---- begin include/lithodem/scene/critical_step.hpp
+/// \file critical_step.hpp
+/// \brief The critical time-step estimate of a scene: a Gershgorin bound on the largest
+/// eigenvalue of the mass-normalised stiffness matrix of its pairs, walls and bonds
+/// (docs/conventions.md, "The critical time step"). Used by lithodem::simulation.
 ///
-/// A detection policy is a tag type with `template <class Space> using bind = ...;`. The bound
-/// detector appends to `out` every pair of slots (a, b), a != b, each pair once, whose centre
-/// distance is below r_a + r_b + skin, for the particles inside `domain`. The engine turns the
-/// pairs into keys, sorts them and merges them with the persistent contact store, and rebuilds
-/// only when some particle may have moved by more than skin/2 (Verlet skin).
-#ifndef LITHODEM_DETECT_CONCEPTS_HPP
-#define LITHODEM_DETECT_CONCEPTS_HPP
+/// Each pair adds the rank-one contributions of its normal, tangential and rolling springs to
+/// the rows of its two particles (translation and rotation rows apart), in mass-normalised
+/// coordinates; a particle without any pair is estimated against an identical partner, since
+/// it may get one. The largest row sum bounds omega_max^2, and dt_crit = 2 / omega_max
+/// (sqrt(1 + zeta^2) - zeta) with zeta the largest damping ratio of the springs.
+#ifndef LITHODEM_SCENE_CRITICAL_STEP_HPP
+#define LITHODEM_SCENE_CRITICAL_STEP_HPP
 
 
-#include <concepts>
-#include <vector>
-
-namespace lithodem::detect {
-
-/// Two slots whose particles are closer than r_a + r_b + skin.
-struct slot_pair {
-  slot_index a;  ///< one slot
-  slot_index b;  ///< the other slot
-};
-
-/// The policy names a detector for a space through `bind<Space>`.
-template <class P, class Space>
-concept detector_policy_binds = requires { typename P::template bind<Space>; };
-
-/// A bound detector.
-template <class D, class Space>
-concept detector = std::default_initializable<D> &&
-    requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
-             typename Space::scalar skin, std::vector<slot_pair>& out) {
-      d.find_pairs(p, domain, skin, out);
-    };
-
-/// A detection policy for a space.
-template <class P, class Space>
-concept detector_policy = detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
-
-/// Checks a detection policy, one static_assert line per unmet requirement.
-template <class P, class Space>
-consteval bool diagnose_detector() {
-  if constexpr (!detector_policy_binds<P, Space>) {
-    static_assert(detector_policy_binds<P, Space>,
-                  "detection policy: needs a member 'template <class Space> using bind = "
-                  "your_detector<Space>;'");
-    return false;
-  } else {
-    using D = typename P::template bind<Space>;
-    static_assert(std::default_initializable<D>,
-                  "detector: must be default-constructible");
-    static_assert(requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
-                           typename Space::scalar skin, std::vector<slot_pair>& out) {
-                    d.find_pairs(p, domain, skin, out);
-                  },
-                  "detector: needs 'void find_pairs(const particle_store<Space>&, const "
-                  "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
-                  "appends every pair closer than r_a + r_b + skin");
-    return detector<D, Space>;
-  }
-}
-
-}  // namespace lithodem::detect
-
-#endif
-// ---- end include/lithodem/detect/concepts.hpp
-
-namespace lithodem::detect {
-
-/// Every pair is tested. Exact and simple; use for small scenes and as the reference.
-template <class Space>
-class brute_force_detector {
- public:
-  using scalar = typename Space::scalar;
-  /// Appends every pair closer than r_a + r_b + skin.
-  void find_pairs(const particle_store<Space>& p, const box<Space>& /*domain*/, scalar skin,
-                  std::vector<slot_pair>& out) const {
-    const auto& x = p.positions();
-    const auto& r = p.radii();
-    const std::size_t n = p.size();
-    for (std::size_t a = 0; a < n; ++a) {
-      for (std::size_t b = a + 1; b < n; ++b) {
-        const scalar cut = r[a] + r[b] + skin;
-        if ((x[b] - x[a]).squaredNorm() < cut * cut) {
-          out.push_back({static_cast<slot_index>(a), static_cast<slot_index>(b)});
-        }
-      }
-    }
-  }
-};
-
-/// Policy: brute-force O(N^2) detection.
-struct brute_force {
-  template <class Space>
-  using bind = brute_force_detector<Space>;
-};
-
-}  // namespace lithodem::detect
-
-#endif
-// ---- end include/lithodem/detect/brute_force.hpp
-// ---- begin include/lithodem/integrate/concepts.hpp
-/// \file concepts.hpp
-/// \brief The integrator and damping policy slots.
-///
-/// An integrator is a type with `static constexpr int order` (its nominal global order of
-/// accuracy, checked by the convergence tests) and a member template
-/// `template <class System> void step(System& sys)` that advances the scene by one time step
-/// through the system interface of lithodem::simulation:
-///
-/// | call                         | does                                                        |
-/// |------------------------------|-------------------------------------------------------------|
-/// | `sys.begin_step()`           | makes the forces of the current state available              |
-/// | `sys.kick(h)`                | v += h F/m, omega += h T/I on the free degrees of freedom    |
-/// | `sys.drift(h)`               | x += h v, rotation += h omega, walls move; instability guard |
-/// | `sys.evaluate_forces()`      | forces at the current state, contact states committed       |
-/// | `sys.end_step()`             | time and step counter advance, servo walls update           |
-///
-/// lithodem::simulation also offers two fused calls with the same results as their parts, in
-/// fewer passes: `sys.kick_drift(hk, hd)` (kick(hk) then drift(hd)) and
-/// `sys.evaluate_forces_and_kick(h)` (evaluate_forces() then kick(h)); velocity Verlet uses
-/// them where present.
-///
-/// An integrator that needs the space's scalar (e.g. to own a Boost.Odeint stepper) may instead
-/// provide `template <class Space> using bind = ...;` naming the bound integrator.
-///
-/// A damping policy provides `template <class Space> scalar apply(particle_store<Space>&) const`
-/// that adds the damping forces to the resultant forces and torques and returns their power
-/// (W, <= 0), and `void validate() const`.
-#ifndef LITHODEM_INTEGRATE_CONCEPTS_HPP
-#define LITHODEM_INTEGRATE_CONCEPTS_HPP
-
-
-#include <concepts>
-#include <type_traits>
-
-namespace lithodem::integrate {
-
-namespace detail {
-template <class I, class Space>
-struct bound_integrator {
-  using type = I;
-};
-template <class I, class Space>
-  requires requires { typename I::template bind<Space>; }
-struct bound_integrator<I, Space> {
-  using type = typename I::template bind<Space>;
-};
-}  // namespace detail
-
-/// The integrator actually stored by a scene: I::bind<Space> if present, else I.
-template <class I, class Space>
-using bound_integrator_t = typename detail::bound_integrator<I, Space>::type;
-
-/// The integrator declares its nominal order.
-template <class I, class Space>
-concept integrator_has_order = requires {
-  { bound_integrator_t<I, Space>::order } -> std::convertible_to<int>;
-};
-
-/// An integrator policy (the step() member template is checked when the scene steps).
-template <class I, class Space>
-concept integrator_policy = std::default_initializable<bound_integrator_t<I, Space>> &&
-                            integrator_has_order<I, Space>;
-
-/// Checks an integrator policy, one static_assert line per unmet requirement.
-template <class I, class Space>
-consteval bool diagnose_integrator() {
-  static_assert(std::default_initializable<bound_integrator_t<I, Space>>,
-                "integrator: must be default-constructible");
-  static_assert(integrator_has_order<I, Space>,
-                "integrator: needs 'static constexpr int order = ...;' (nominal order of accuracy)");
-  return integrator_policy<I, Space>;
-}
-
-/// Checks that an integrator can step a system (used inside simulation::step()).
-template <class I, class System>
-concept integrator_steps = requires(I& i, System& s) { i.step(s); };
-
-/// A damping policy for a space.
-template <class P, class Space>
-concept damping_policy = std::default_initializable<P> &&
-    requires(const P& d, particle_store<Space>& p) {
-      { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-      d.validate();
-    };
-
-/// Checks a damping policy, one static_assert line per unmet requirement.
-template <class P, class Space>
-consteval bool diagnose_damping() {
-  static_assert(std::default_initializable<P>, "damping: must be default-constructible");
-  static_assert(requires(const P& d, particle_store<Space>& p) {
-                  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-                },
-                "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
-                "const' returning the power of the damping forces (W)");
-  static_assert(requires(const P& d) { d.validate(); },
-                "damping: needs 'void validate() const' that throws on bad parameters");
-  return damping_policy<P, Space>;
-}
-
-}  // namespace lithodem::integrate
-
-#endif
-// ---- end include/lithodem/integrate/concepts.hpp
-// ---- begin include/lithodem/integrate/damping.hpp
-/// \file damping.hpp
-/// \brief Damping policies: none, and local non-viscous damping (Cundall; PFC).
-///
-/// Local damping adds to each degree of freedom k of each particle the force
-/// F_k^d = -alpha |F_k| sign(v_k) (PFC "local damping", Itasca documentation; Potyondy &
-/// Cundall 2004 use alpha = 0.7). It vanishes at equilibrium, does not depend on the mass
-/// (so it is insensitive to density scaling) and damps the free flight as well: use it for
-/// quasi-static phases and report alpha. Viscous damping lives in the contact laws (dashpots).
-/// Components with a prescribed velocity (particle_store fixities) are not damped: their
-/// velocity does not respond to the force, and their force must stay the constraint's reaction
-/// (the grip force of a direct tension test is read from it) and its work the fixity work.
-#ifndef LITHODEM_INTEGRATE_DAMPING_HPP
-#define LITHODEM_INTEGRATE_DAMPING_HPP
-
-
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include <limits>
+#include <utility>
+#include <vector>
 
-namespace lithodem::integrate {
+namespace lithodem {
 
-/// No damping.
-struct no_damping {
-  /// Adds nothing; returns 0.
-  template <class Space>
-  typename Space::scalar apply(particle_store<Space>&) const noexcept {
-    return 0;
-  }
-  /// Nothing to validate.
-  void validate() const noexcept {}
-};
+/// Accumulates the Gershgorin rows of one estimate (see the file comment).
+template <class Space>
+class critical_step_estimate {
+ public:
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  static constexpr int dim = Space::dim;
 
-/// Local non-viscous damping with coefficient alpha in [0, 1).
-struct local_damping {
-  double alpha = 0.7;  ///< damping coefficient (-), [0, 1)
+  /// The estimate: dt_crit (s; infinite when nothing is stiff) and the slot of the particle
+  /// whose row gave it.
+  struct result {
+    scalar dt;
+    slot_index slot;
+  };
 
-  /// Throws invalid_parameter if alpha is outside [0, 1).
-  void validate() const { check::in_half_open("local_damping.alpha", alpha, 0.0, 1.0); }
-  /// False for alpha = 0: the engine then skips the pass (on several threads it would still
-  /// fork a team for nothing).
-  bool active() const noexcept { return alpha != 0; }
+  explicit critical_step_estimate(const particle_store<Space>& p)
+      : m_p(p), m_row_t(p.size(), 0.0), m_row_r(p.size(), 0.0), m_touched(p.size(), 0) {}
 
-  /// Adds -alpha |F_k| sign(v_k) to the free force and torque components (fixed ones are
-  /// left as the constraint reaction); returns the damping power (W, <= 0).
-  template <class Space>
-  typename Space::scalar apply(particle_store<Space>& p) const noexcept {
-    return apply(p, 0, p.size());
-  }
-
-  /// The same on the particle slots [begin, end) (the engine splits the particles over its
-  /// threads; each slot is damped independently of the others).
-  template <class Space>
-  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
-    using S = typename Space::scalar;
-    const S a = static_cast<S>(alpha);
-    if (a == S(0)) return S(0);
-    auto* const f = p.forces().data();
-    auto* const t = p.torques().data();
-    const auto* const v = p.velocities().data();
-    const auto* const w = p.omegas().data();
-    const std::uint8_t* const fx = p.fixities().data();
-    // One power accumulator per component: independent addition chains (the sum over
-    // particles is otherwise one long chain of dependent additions).
-    S power[Space::dim + (Space::dim == 2 ? 1 : 3)] = {};
-#if defined(__SSE2__)
-    if constexpr (std::is_same_v<S, double> && Space::dim == 2) {
-      // The force of a 2D double particle is two adjacent doubles: one SSE2 register. The
-      // same operations as damping_force, lane by lane (|f| by clearing the sign bit, the
-      // sign of -v by flipping and keeping v's, zero where v == 0 by the compare mask), and
-      // the x and y power sums as the two lanes of one accumulator: the same bits as the
-      // scalar loop below, 19 fewer instructions per particle (docs/performance.md).
-      const __m128d sign_bit = _mm_set1_pd(-0.0);
-      const __m128d av = _mm_set1_pd(a);
-      const __m128d zero = _mm_setzero_pd();
-      __m128d pf = zero;
-      for (std::size_t s = begin; s < end; ++s) {
-        if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-          alignas(16) double lanes[2];
-          _mm_store_pd(lanes, pf);
-          apply_partial(f[s], t[s], v[s], w[s], fx[s], a, lanes[0]);
-          pf = _mm_load_pd(lanes);
-          continue;
-        }
-        const __m128d vv = _mm_loadu_pd(v[s].data());
-        const __m128d ff = _mm_loadu_pd(f[s].data());
-        __m128d fd = _mm_or_pd(_mm_mul_pd(av, _mm_andnot_pd(sign_bit, ff)),
-                               _mm_and_pd(sign_bit, _mm_xor_pd(vv, sign_bit)));
-        fd = _mm_and_pd(fd, _mm_cmpneq_pd(vv, zero));
-        _mm_storeu_pd(f[s].data(), _mm_add_pd(ff, fd));
-        pf = _mm_add_pd(pf, _mm_mul_pd(fd, vv));
-        const S td = damping_force(a, t[s], w[s]);
-        t[s] += td;
-        power[2] += td * w[s];
-      }
-      alignas(16) double lanes[2];
-      _mm_store_pd(lanes, pf);
-      power[0] = lanes[0];
-      power[1] = lanes[1];
-      S total = 0;
-      for (const S q : power) total += q;
-      return total;
+  /// Adds the springs st of a pair (i, j) with geometry g; a wall contact (wall = true)
+  /// has particle i only.
+  void add(slot_index i, slot_index j, bool wall, const contact::pair_geometry<Space>& g,
+           const contact::pair_stiffness<scalar>& st) {
+    // Rank-one Gershgorin contributions in mass-normalised coordinates: for a mode with
+    // kinematic vector g over the blocks (translation i, translation j, rotation i, rotation j)
+    // the stiffness k adds k |g_p| sum_q |g_q| to row p.
+    const double ti = gt(i), tj = wall ? 0.0 : gt(j);
+    const double hi = static_cast<double>(g.lever_i) * gr(i);
+    const double hj = wall ? 0.0 : static_cast<double>(g.lever_j) * gr(j);
+    const double ri = gr(i), rj = wall ? 0.0 : gr(j);
+    const double kn = st.normal, ks = st.tangential, kr = st.rolling;
+    const double kt = std::max(kn, ks);  // n n^T kn + t t^T ks has norm max(kn, ks)
+    m_row_t[i] += kt * ti * (ti + tj) + ks * ti * (hi + hj);
+    m_row_r[i] += ks * hi * (ti + tj + hi + hj) + kr * ri * (ri + rj);
+    if (!wall) {
+      m_row_t[j] += kt * tj * (ti + tj) + ks * tj * (hi + hj);
+      m_row_r[j] += ks * hj * (ti + tj + hi + hj) + kr * rj * (ri + rj);
+      m_touched[j] = 1;
     }
-#endif
-    for (std::size_t s = begin; s < end; ++s) {
-      if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-        apply_partial(f[s], t[s], v[s], w[s], fx[s], a, power[0]);
-        continue;
-      }
-      for (int d = 0; d < Space::dim; ++d) {
-        const S fd = damping_force(a, f[s][d], v[s][d]);
-        f[s][d] += fd;
-        power[d] += fd * v[s][d];
-      }
-      if constexpr (Space::dim == 2) {
-        const S td = damping_force(a, t[s], w[s]);
-        t[s] += td;
-        power[2] += td * w[s];
-      } else {
-        for (int d = 0; d < 3; ++d) {
-          const S td = damping_force(a, t[s][d], w[s][d]);
-          t[s][d] += td;
-          power[3 + d] += td * w[s][d];
-        }
-      }
+    m_touched[i] = 1;
+    m_zeta = std::max(m_zeta, static_cast<double>(st.damping_ratio));
+  }
+
+  /// Adds, for every particle without a pair, the springs stiffness_of(g) of a contact with
+  /// an identical partner at touching.
+  template <class StiffnessOf>
+  void add_untouched(StiffnessOf&& stiffness_of) {
+    const auto& r = m_p.radii();
+    const auto& im = m_p.inverse_inertial_masses();
+    for (std::size_t s = 0; s < m_p.size(); ++s) {
+      if (m_touched[s]) continue;
+      contact::pair_geometry<Space> g;
+      g.normal = vec::UnitX();
+      g.distance = 2 * r[s];
+      g.overlap = 0;
+      g.radius_i = g.radius_j = r[s];
+      g.radius_common = r[s];
+      g.radius_min = r[s];
+      g.lever_i = g.lever_j = r[s];
+      g.mass_eff = scalar(0.5) / im[s];
+      const auto st = stiffness_of(g);
+      const slot_index k = static_cast<slot_index>(s);
+      const double t = gt(k), h = static_cast<double>(r[s]) * gr(k), q = gr(k);
+      const double kt = std::max<double>(st.normal, st.tangential);
+      m_row_t[s] += kt * t * (2 * t) + st.tangential * t * (2 * h);
+      m_row_r[s] += st.tangential * h * (2 * t + 2 * h) + st.rolling * q * (2 * q);
+      m_zeta = std::max(m_zeta, static_cast<double>(st.damping_ratio));
     }
-    S total = 0;
-    for (const S q : power) total += q;
-    return total;
+  }
+
+  /// True when some row is stiff (the estimate is finite).
+  bool finite() const noexcept { return worst().second > 0; }
+  /// The estimate from the rows so far.
+  result finish() const {
+    const auto [slot, w2] = worst();
+    if (!(w2 > 0)) return {std::numeric_limits<scalar>::infinity(), 0};
+    const double dt = 2.0 / std::sqrt(w2) * (std::sqrt(1.0 + m_zeta * m_zeta) - m_zeta);
+    return {static_cast<scalar>(dt), slot};
   }
 
  private:
-  // Damps only the free components of a particle with some fixity bits set.
-  template <class V, class W, class S>
-  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a, S& power) noexcept {
-    for (int d = 0; d < static_cast<int>(V::RowsAtCompileTime); ++d) {
-      if (fx & (1u << d)) continue;
-      const S fd = -a * std::abs(f[d]) * sign(v[d]);
-      f[d] += fd;
-      power += fd * v[d];
-    }
-    if (fx & fix_rotation) return;
-    if constexpr (std::is_arithmetic_v<W>) {
-      const S td = -a * std::abs(t) * sign(w);
-      t += td;
-      power += td * w;
-    } else {
-      for (int d = 0; d < 3; ++d) {
-        const S td = -a * std::abs(t[d]) * sign(w[d]);
-        t[d] += td;
-        power += td * w[d];
+  // A particle is translationally fixed when all of its dimension's translation bits are set.
+  static constexpr std::uint8_t all_translation = dim == 2 ? (fix_x | fix_y) : fix_translation;
+  double gt(slot_index s) const {
+    const auto& fx = m_p.fixities();
+    return (fx[s] & all_translation) == all_translation
+               ? 0.0
+               : std::sqrt(static_cast<double>(m_p.inverse_inertial_masses()[s]));
+  }
+  double gr(slot_index s) const {
+    return (m_p.fixities()[s] & fix_rotation)
+               ? 0.0
+               : std::sqrt(static_cast<double>(m_p.inverse_inertial_inertias()[s]));
+  }
+  std::pair<slot_index, double> worst() const {
+    double w2 = 0;
+    slot_index worst = 0;
+    for (std::size_t s = 0; s < m_row_t.size(); ++s) {
+      const double rs = std::max(m_row_t[s], m_row_r[s]);
+      if (rs > w2) {
+        w2 = rs;
+        worst = static_cast<slot_index>(s);
       }
     }
+    return {worst, w2};
   }
-  template <class S>
-  static S sign(S v) noexcept {
-    return static_cast<S>((v > S(0)) - (v < S(0)));
-  }
-  // -alpha |f| sign(v): the magnitude with the sign of -v, zero for v == 0 (bit operations
-  // instead of the integer conversions of sign()).
-  template <class S>
-  LITHODEM_ALWAYS_INLINE static S damping_force(S a, S f, S v) noexcept {
-    return v != S(0) ? std::copysign(a * std::abs(f), -v) : S(0);
-  }
+
+  const particle_store<Space>& m_p;
+  std::vector<double> m_row_t, m_row_r;
+  std::vector<char> m_touched;
+  double m_zeta = 0;
 };
 
-}  // namespace lithodem::integrate
-
-namespace lithodem::damping {
-/// Alias: no damping.
-using none = integrate::no_damping;
-/// Alias: local non-viscous damping.
-using local = integrate::local_damping;
-}  // namespace lithodem::damping
+}  // namespace lithodem
 
 #endif
-// ---- end include/lithodem/integrate/damping.hpp
-// ---- begin include/lithodem/integrate/velocity_verlet.hpp
-/// \file velocity_verlet.hpp
-/// \brief Velocity Verlet with rotation (kick-drift-kick), the scheme of LAMMPS fix nve/sphere.
+// ---- end include/lithodem/scene/critical_step.hpp
+// ---- begin include/lithodem/scene/step_view.hpp
+/// \file step_view.hpp
+/// \brief lithodem::step_view: what an integrator sees of a scene. The scene hands one to its
+/// integrator's `step(System& sys)` each step; the calls it forwards (the integrator
+/// protocol of integrate/concepts.hpp) are private to the scene, so users of the scene do not
+/// see them.
 ///
-/// v(t+dt/2) = v(t) + dt/2 F(t)/m;  x(t+dt) = x(t) + dt v(t+dt/2);  F(t+dt);
-/// v(t+dt) = v(t+dt/2) + dt/2 F(t+dt)/m, and the same for rotation. Positions coincide with
-/// those of the central-difference (leap-frog) scheme of PFC; velocity-dependent forces
-/// (dashpots, local damping) see the half-step velocity. Second order, symplectic for
-/// conservative forces.
-#ifndef LITHODEM_INTEGRATE_VELOCITY_VERLET_HPP
-#define LITHODEM_INTEGRATE_VELOCITY_VERLET_HPP
+/// | call                              | does                                                   |
+/// |-----------------------------------|--------------------------------------------------------|
+/// | `begin_step()`                    | makes the forces of the current state available         |
+/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom |
+/// | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard          |
+/// | `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
+/// | `evaluate_forces()`               | forces at the current state, contact states committed   |
+/// | `evaluate_forces_and_kick(h)`     | evaluate_forces() then kick(h), one pass                 |
+/// | `end_step()`                      | time and step counter advance, servo walls update        |
+/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed state (x, rotation, v, omega) for multi-stage integrators |
+/// | `evaluate_trial_forces(offset)`   | forces at a trial state, nothing committed               |
+/// | `finish_external_step(y0, h)`     | book-keeping after the integrator moved the particles    |
+/// | `time_step()`, `time()`, `scene()` | the step (s), the simulated time (s), the scene (read only) |
+#ifndef LITHODEM_SCENE_STEP_VIEW_HPP
+#define LITHODEM_SCENE_STEP_VIEW_HPP
 
-namespace lithodem::integrate {
+#include <cstddef>
 
-/// Velocity Verlet (kick-drift-kick) with rotation.
-struct velocity_verlet {
-  /// Nominal global order of accuracy.
-  static constexpr int order = 2;
-  /// Advances the system by one time step.
-  template <class System>
-  void step(System& sys) const {
-    const auto dt = sys.time_step();
-    sys.begin_step();
-    // One pass for the first half kick and the drift where the system offers it (the same
-    // result as kick then drift).
-    if constexpr (requires { sys.kick_drift(dt / 2, dt); }) {
-      sys.kick_drift(dt / 2, dt);
-    } else {
-      sys.kick(dt / 2);
-      sys.drift(dt);
-    }
-    // The forces and the second half kick in one pass where the system offers it (the same
-    // result).
-    if constexpr (requires { sys.evaluate_forces_and_kick(dt / 2); }) {
-      sys.evaluate_forces_and_kick(dt / 2);
-    } else {
-      sys.evaluate_forces();
-      sys.kick(dt / 2);
-    }
-    sys.end_step();
+namespace lithodem {
+
+/// The integrator's view of a scene (see the file comment). Cheap to copy: one reference.
+template <class Scene>
+class step_view {
+ public:
+  using scene_type = Scene;
+  using scalar = typename Scene::scalar;
+
+  explicit step_view(Scene& scene) noexcept : m_scene(scene) {}
+
+  /// The time step (s).
+  scalar time_step() const noexcept { return m_scene.time_step(); }
+  /// Simulated time (s).
+  double time() const noexcept { return m_scene.time(); }
+  /// The scene, read only (particles, contacts, walls, settings).
+  const Scene& scene() const noexcept { return m_scene; }
+
+  /// Makes the forces of the current state available (evaluates them, without advancing the
+  /// contact history, if the scene changed since the last evaluation).
+  void begin_step() { m_scene.begin_step(); }
+  /// v += h F / m and omega += h T / I on the free degrees of freedom.
+  void kick(scalar h) { m_scene.kick(h); }
+  /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
+  /// schedules a detection rebuild when needed.
+  void drift(scalar h) { m_scene.drift(h); }
+  /// kick(hk) then drift(hd) in one pass (the same bits).
+  void kick_drift(scalar hk, scalar hd) { m_scene.kick_drift(hk, hd); }
+  /// Forces at the current state; contact states are committed (the step's evaluation).
+  void evaluate_forces() { m_scene.evaluate_forces(); }
+  /// evaluate_forces() then kick(h) in one pass (the same bits).
+  void evaluate_forces_and_kick(scalar h) { m_scene.evaluate_forces_and_kick(h); }
+  /// Advances time and the step counter, updates servo walls.
+  void end_step() { m_scene.end_step(); }
+
+  /// Number of scalars in the packed state (x, rotation, v, omega).
+  std::size_t state_size() const noexcept { return m_scene.state_size(); }
+  /// Packs positions, orientations, velocities and angular velocities into y.
+  template <class Vector>
+  void pack_state(Vector& y) const {
+    m_scene.pack_state(y);
   }
+  /// Writes a packed state back into the particle store (quaternions normalised).
+  template <class Vector>
+  void unpack_state(const Vector& y) {
+    m_scene.unpack_state(y);
+  }
+  /// Forces at a trial state without committing contact states: incremental springs see
+  /// the motion of the last `offset` seconds, walls sit at their committed position plus
+  /// velocity x offset.
+  void evaluate_trial_forces(scalar offset) { m_scene.evaluate_trial_forces(offset); }
+  /// Time derivative of the packed state from the forces in the store.
+  template <class Vector>
+  void state_derivative(Vector& dydt) const {
+    m_scene.state_derivative(dydt);
+  }
+  /// Book-keeping after the integrator moved the particles itself from y0 over one step of
+  /// h: walls move, displacement is accounted for detection, the instability guard runs.
+  template <class Vector>
+  void finish_external_step(const Vector& y0, scalar h) {
+    m_scene.finish_external_step(y0, h);
+  }
+
+ private:
+  Scene& m_scene;
 };
 
-}  // namespace lithodem::integrate
+}  // namespace lithodem
 
 #endif
-// ---- end include/lithodem/integrate/velocity_verlet.hpp
+// ---- end include/lithodem/scene/step_view.hpp
+// ---- begin include/lithodem/scene/thread_team.hpp
+/// \file thread_team.hpp
+/// \brief How a thread team shares a scene's force pass: the split of the pair stores and of
+/// the particles, the shared particles, their pair records and gather lists, and the shares
+/// that follow the threads' measured speeds. Used by lithodem::simulation.
+///
+/// Thread t evaluates the contacts [c0, c1) and bonds [b0, b1), one contiguous range of each
+/// in list order, and integrates the particles [p0, p1). A particle all of whose pairs lie in
+/// one thread's ranges (nearly all when ids follow space, as sample preparation numbers them)
+/// gets its pair forces straight from that thread, in pair order. A shared particle (pairs in
+/// two threads' ranges: a band at each boundary) gets nothing straight: the pairs write their
+/// records (contact/kernel.hpp, pair_record), and after a barrier the thread that integrates
+/// it adds them in pair order (gather). Either way every particle sees the one-thread order
+/// (pairs, contacts before bonds, then its wall contacts in store order), so the forces do not
+/// depend on the split nor on the team size, and the split may follow the threads' speeds.
+#ifndef LITHODEM_SCENE_THREAD_TEAM_HPP
+#define LITHODEM_SCENE_THREAD_TEAM_HPP
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace lithodem {
+
+/// The plan of a thread team's force pass (see the file comment).
+template <class Space>
+class thread_team {
+ public:
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  static constexpr int dim = Space::dim;
+  static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
+  static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
+
+  /// One thread's ranges: contacts [c0, c1), bonds [b0, b1), particles [p0, p1).
+  struct range {
+    std::size_t c0 = 0, c1 = 0, b0 = 0, b1 = 0, p0 = 0, p1 = 0;
+  };
+
+  /// Each thread's share of the last plan (fractions summing to 1; empty before one).
+  std::vector<double> shares() const {
+    std::vector<double> out;
+    for (std::size_t t = 0; t + 1 < m_cum.size(); ++t) out.push_back(m_cum[t + 1] - m_cum[t]);
+    return out;
+  }
+  /// Fixes the shares (one positive weight per thread, checked by the caller), or, given an
+  /// empty vector, returns to shares that follow the measured speeds; replans at the next
+  /// pass.
+  void fix_shares(std::vector<double> shares) {
+    m_fixed_shares = std::move(shares);
+    m_share.clear();
+    m_cum.clear();
+  }
+  /// True when the last plan was made for a team of nteam threads.
+  bool planned_for(std::size_t nteam) const noexcept { return m_cum.size() == nteam + 1; }
+  /// First slot of block t of n slots under the current split.
+  std::size_t share_bound(std::size_t t, std::size_t n) const noexcept {
+    const std::size_t team = m_cum.size() - 1;
+    if (t >= team) return n;
+    return std::min(n, static_cast<std::size_t>(m_cum[t] * static_cast<double>(n)));
+  }
+
+  /// Plans a pass of `team` threads over n particles, nc contacts and nb bonds. The split:
+  /// fixed shares (fix_shares), even ones while `even` (the energy ledger's sums are per
+  /// thread: a fixed split keeps them reproducible), or the measured ones (update_shares).
+  /// It is replanned when the pair stores changed (`topology` counts the scene's changes of
+  /// the stores' slots; the sizes guard the rest) or a bound would move by more than
+  /// replan_tolerance. each_pair(f) calls f(k, i, j) for every pair the pass evaluates, in
+  /// pair order: contacts k < nc (those evaluated with a bond left out), then bonds at
+  /// k = nc + b.
+  template <class EachPair>
+  void plan(int team, bool even, std::size_t n, std::size_t nc, std::size_t nb,
+            std::uint64_t topology, EachPair&& each_pair) {
+    plan_gather(n, nc, nb, topology, each_pair);
+    const std::size_t nteam = static_cast<std::size_t>(team);
+    const bool adaptive = m_fixed_shares.size() != nteam && !even;
+    if (!adaptive && m_fixed_shares.size() == nteam) {
+      m_share = m_fixed_shares;
+    } else if (!adaptive || m_share.size() != nteam) {
+      m_share.assign(nteam, 1.0 / static_cast<double>(team));
+    }
+    double sum = 0;
+    for (double x : m_share) sum += x;
+    m_want.resize(nteam + 1);
+    double acc = 0;
+    m_want[0] = 0;
+    for (std::size_t t = 0; t < nteam; ++t) {
+      acc += m_share[t];
+      m_want[t + 1] = acc / sum;
+    }
+    m_want[nteam] = 1;
+    bool replan = m_plan_topology != m_gather_topology || m_cum.size() != nteam + 1;
+    const double tolerance = adaptive ? replan_tolerance : 0.0;
+    for (std::size_t t = 0; !replan && t <= nteam; ++t) {
+      replan = std::abs(m_want[t] - m_cum[t]) > tolerance;
+    }
+    if (!replan) return;
+    m_cum = m_want;
+    m_plan_topology = m_gather_topology;
+    m_ranges.resize(nteam);
+    for (std::size_t t = 0; t < nteam; ++t) {
+      range& rg = m_ranges[t];
+      rg.c0 = share_bound(t, nc), rg.c1 = share_bound(t + 1, nc);
+      rg.b0 = share_bound(t, nb), rg.b1 = share_bound(t + 1, nb);
+      rg.p0 = share_bound(t, n), rg.p1 = share_bound(t + 1, n);
+    }
+    // The shared particles, listed by the block that integrates them (slot order).
+    m_shared.assign(n, 0);
+    m_shared_list.clear();
+    m_shared_off.assign(nteam + 1, 0);
+    auto thread_of = [&](std::size_t k, std::size_t range::*lo) {
+      std::size_t t = 0;
+      while (t + 1 < nteam && k >= m_ranges[t + 1].*lo) ++t;
+      return t;
+    };
+    std::size_t block = 0;
+    for (std::size_t s = 0; s < n; ++s) {
+      while (block + 1 < nteam && s >= m_ranges[block + 1].p0) {
+        m_shared_off[++block] = m_shared_list.size();
+      }
+      const pair_span& sp = m_span[s];
+      if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
+      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &range::c0)
+                                        : thread_of(sp.b_lo, &range::b0);
+      const range& rg = m_ranges[t];
+      const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
+                          (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));
+      if (!inside) {
+        m_shared[s] = 1;
+        m_shared_list.push_back(static_cast<std::uint32_t>(s));
+      }
+    }
+    while (block + 1 <= nteam) m_shared_off[++block] = m_shared_list.size();
+  }
+
+  /// After a pass: moves each thread's share towards its measured speed (work share over
+  /// busy time), a twentieth of the way per pass, so that a core that runs slower for a
+  /// while (a shared machine, a busy sibling) gets less. Results do not depend on the shares.
+  void update_shares(int team, bool even) {
+    const std::size_t nteam = static_cast<std::size_t>(team);
+    if (m_fixed_shares.size() == nteam || even || m_share.size() != nteam) return;
+    double speed_sum = 0;
+    for (std::size_t t = 0; t < nteam; ++t) speed_sum += m_share[t] / std::max(m_busy[t], 1e-9);
+    const double floor = 0.1 / static_cast<double>(team);
+    double sum = 0;
+    for (std::size_t t = 0; t < nteam; ++t) {
+      const double target = m_share[t] / std::max(m_busy[t], 1e-9) / speed_sum;
+      m_share[t] = std::max(floor, m_share[t] + 0.05 * (target - m_share[t]));
+      sum += m_share[t];
+    }
+    for (double& x : m_share) x /= sum;
+  }
+
+  /// Makes room for the busy times of nt threads.
+  void reserve_threads(int nt) {
+    if (static_cast<int>(m_busy.size()) < nt) m_busy.resize(static_cast<std::size_t>(nt));
+  }
+  /// Thread t's busy time in the last pass (s), written by thread t.
+  double& busy(std::size_t t) noexcept { return m_busy[t]; }
+  /// Thread t's ranges under the current plan.
+  const range& range_of(std::size_t t) const noexcept { return m_ranges[t]; }
+  /// The pair records (record_stride scalars per pair: contacts, then bonds at nc + b).
+  scalar* records() noexcept { return m_records.data(); }
+  /// Per particle slot: 1 where the forces are gathered from the records.
+  const std::uint8_t* shared() const noexcept { return m_shared.data(); }
+  /// Number of shared particles under the current plan.
+  std::size_t shared_count() const noexcept { return m_shared_list.size(); }
+
+  /// Adds the pair records of the shared particles that thread t integrates to F and T,
+  /// each in its gather list's order.
+  void gather(std::size_t t, vec* F, angvel* T) const {
+    const std::size_t l0 = m_shared_off[t], l1 = m_shared_off[t + 1];
+    const std::uint32_t* const off = m_gather_off.data();
+    const std::uint32_t* const e = m_gather.data();
+    const scalar* const rec = m_records.data();
+    // The force on i is minus the force on j: -1 x f is exact, and x + (-f) is x - f.
+    const scalar sign[2] = {scalar(-1), scalar(1)};
+    for (std::size_t l = l0; l < l1; ++l) {
+      const std::uint32_t p = m_shared_list[l];
+      vec f = F[p];
+      angvel tq = T[p];
+      for (std::uint32_t k = off[p]; k < off[p + 1]; ++k) {
+        const std::uint32_t role = e[k] & 1u;
+        const scalar* const q = rec + record_stride * (e[k] >> 1);
+        f += sign[role] * Eigen::Map<const vec>(q);
+        if constexpr (dim == 2) {
+          tq += q[dim + role];
+        } else {
+          tq += Eigen::Map<const angvel>(q + dim + ang_dim * role);
+        }
+      }
+      F[p] = f;
+      T[p] = tq;
+    }
+  }
+
+ private:
+  static constexpr double replan_tolerance = 0.02;
+
+  // Each particle's pairs: contact indices [c_lo, c_hi) and bond indices [b_lo, b_hi) span
+  // them (hi = 0: none), and its gather list holds them in pair order (contacts, then bonds
+  // at nc + bond), each entry 2 k + 1 where the particle is j of pair k and 2 k where it is
+  // i. Rebuilt when the stores change.
+  struct pair_span {
+    std::uint32_t c_lo = 0, c_hi = 0, b_lo = 0, b_hi = 0;
+  };
+  template <class EachPair>
+  void plan_gather(std::size_t n, std::size_t nc, std::size_t nb, std::uint64_t topology,
+                   EachPair& each_pair) {
+    if (m_gather_seen == topology && m_gather_n == n && m_gather_nc == nc && m_gather_nb == nb)
+      return;
+    m_gather_off.assign(n + 1, 0);
+    m_span.assign(n, pair_span{});
+    auto cover = [&](slot_index s, std::size_t k) {
+      pair_span& sp = m_span[s];
+      const bool bond = k >= nc;
+      std::uint32_t& lo = bond ? sp.b_lo : sp.c_lo;
+      std::uint32_t& hi = bond ? sp.b_hi : sp.c_hi;
+      const std::uint32_t local = static_cast<std::uint32_t>(bond ? k - nc : k);
+      if (hi == 0) lo = local;  // pairs come in order: the first is the lowest
+      hi = local + 1;
+    };
+    each_pair([&](std::size_t k, slot_index i, slot_index j) {
+      ++m_gather_off[std::size_t(i) + 1];
+      ++m_gather_off[std::size_t(j) + 1];
+      cover(i, k);
+      cover(j, k);
+    });
+    for (std::size_t s = 0; s < n; ++s) m_gather_off[s + 1] += m_gather_off[s];
+    m_gather.resize(m_gather_off[n]);
+    m_gather_cursor.assign(m_gather_off.begin(), m_gather_off.end() - 1);
+    each_pair([&](std::size_t k, slot_index i, slot_index j) {
+      m_gather[m_gather_cursor[i]++] = static_cast<std::uint32_t>(2 * k);
+      m_gather[m_gather_cursor[j]++] = static_cast<std::uint32_t>(2 * k + 1);
+    });
+    m_records.resize(record_stride * (nc + nb));
+    ++m_gather_topology;
+    m_gather_seen = topology;
+    m_gather_n = n;
+    m_gather_nc = nc;
+    m_gather_nb = nb;
+  }
+
+  std::vector<scalar> m_records;
+  std::vector<std::uint32_t> m_gather_off, m_gather, m_gather_cursor;
+  std::uint64_t m_gather_topology = 0;              // counts plan_gather's rebuilds
+  std::uint64_t m_gather_seen = ~std::uint64_t(0);  // the scene's topology at the last one
+  std::size_t m_gather_n = 0, m_gather_nc = 0, m_gather_nb = 0;
+  std::vector<pair_span> m_span;
+  std::vector<std::uint8_t> m_shared;
+  std::vector<std::uint32_t> m_shared_list;
+  std::vector<std::size_t> m_shared_off;
+  std::uint64_t m_plan_topology = ~std::uint64_t(0);
+  std::vector<double> m_share, m_fixed_shares, m_want, m_cum, m_busy;
+  std::vector<range> m_ranges;
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/thread_team.hpp
 
 #include <algorithm>
 #include <cmath>
@@ -3267,9 +5426,33 @@ namespace detail {
 
 struct empty_slot {};
 
+// Stands in for a law the scene diagnosed as incomplete, so that the diagnostic stays the
+// first error: a contact law that exerts nothing.
+template <class Space>
+struct placeholder_law {
+  using space_type = Space;
+  using scalar = typename Space::scalar;
+  struct params_type {};
+  struct contact_state {};
+  explicit placeholder_law(const params_type& = {}) {}
+  const params_type& params() const noexcept { return m_params; }
+  contact::contact_result<Space, contact_state> contact(const contact::pair_geometry<Space>&,
+                                                        const contact::pair_kinematics<Space>&,
+                                                        scalar, const contact_state&) const {
+    return {};
+  }
+  contact::pair_stiffness<scalar> stiffness(const contact::pair_geometry<Space>&) const {
+    return {};
+  }
+  scalar elastic_energy(const contact::pair_geometry<Space>&, const contact_state&) const {
+    return 0;
+  }
+  params_type m_params;
+};
+
 template <class P, class Space, bool Ok>
 struct select_law {
-  using type = contact::basic_linear_law<Space, false>;  // placeholder after a diagnosed error
+  using type = placeholder_law<Space>;  // after a diagnosed error
 };
 template <class P, class Space>
 struct select_law<P, Space, true> {
@@ -3312,6 +5495,9 @@ template <class W>
 struct walls_enabled<W, true> : std::bool_constant<static_cast<bool>(W::enabled)> {};
 
 }  // namespace detail
+
+// The scene's bodies differ with OpenMP: its own inline namespace (core/config.hpp).
+inline namespace LITHODEM_ABI_NAMESPACE {
 
 /// A DEM scene.
 /// \tparam Space        lithodem::space<D, S> (dim2, dim3, dim2f, dim3f).
@@ -3358,18 +5544,22 @@ class simulation {
   /// True when the scene has walls.
   static constexpr bool has_walls = detail::walls_enabled<WallPolicy, s_walls_ok>::value;
   using bond_state = typename detail::bond_state_of<law_type, has_bonds>::type;
-  /// True when the contact loop can use the two-pair SSE2 kernel (contact/linear_simd.hpp):
-  /// 2D, double, contact::linear, no bonds, compiled for a target with SSE2. At run time it is
-  /// used while vectorised() is on, the law has no dashpot and the energy ledger is off.
+
+ private:
+  static constexpr bool s_kernels_ok = contact::kernel::diagnose_kernels<law_type>();
+
+ public:
+  /// True when the contact loop can hand its pairs to the law's pair kernel
+  /// (contact/kernel.hpp: the law's member pair_kernel, e.g. the two-pair SSE2 kernel of
+  /// contact::linear in 2D, double); unbonded laws only. At run time it is used while
+  /// vectorised() is on, the kernel applies() to the law and the energy ledger is off.
   static constexpr bool has_pair_kernel =
-      contact::simd::has_linear_pairs_2d && dim == 2 && std::is_same_v<scalar, double> &&
-      std::is_same_v<law_type, contact::basic_linear_law<Space, false>> && !has_bonds;
-  /// True when the bond loop can use the two-bond SSE2 kernel (contact/jiang_bond_simd.hpp):
-  /// 2D, double, contact::jiang_bond (any envelope shape and interaction), SSE2. At run time it
-  /// is used while vectorised() is on, the contact part has no dashpot and the energy ledger
-  /// is off.
-  static constexpr bool has_bond_kernel = contact::simd::has_jiang_bonds_2d && dim == 2 &&
-                                          std::is_same_v<scalar, double> && contact::is_jiang_bond_law<law_type>;
+      s_kernels_ok && contact::kernel::has_pair_kernel<law_type> && !has_bonds;
+  /// True when the bond loop can hand its bonds to the law's bond kernel (the law's member
+  /// bond_kernel, e.g. the two-bond SSE2 kernel of contact::jiang_bond in 2D, double), under
+  /// the same run-time rules.
+  static constexpr bool has_bond_kernel =
+      s_kernels_ok && has_bonds && contact::kernel::has_bond_kernel<law_type>;
 
   /// A scene with the given law parameters, damping and integrator.
   explicit simulation(const law_params& params = {}, damping_type damping = {},
@@ -3782,10 +5972,13 @@ class simulation {
 
   /// Advances one time step with the integrator.
   void step() {
-    static_assert(integrate::integrator_steps<integrator_type, simulation>,
+    static_assert(integrate::integrator_steps<integrator_type, step_view<simulation>>,
                   "integrator: needs 'template <class System> void step(System& sys)' (see "
                   "integrate/concepts.hpp for the system interface)");
-    if constexpr (integrate::integrator_steps<integrator_type, simulation>) m_integrator.step(*this);
+    if constexpr (integrate::integrator_steps<integrator_type, step_view<simulation>>) {
+      step_view<simulation> view(*this);
+      m_integrator.step(view);
+    }
   }
   /// Advances n steps.
   void run(std::uint64_t n) {
@@ -3818,16 +6011,14 @@ class simulation {
   /// speeds. The forces do not depend on them: a team adds each particle's pair forces in
   /// the one-thread order, so results are the same bits for any shares and thread count.
   std::vector<double> thread_shares() const {
-    std::vector<double> out;
-    for (std::size_t t = 0; t + 1 < m_cum.size(); ++t) out.push_back(m_cum[t + 1] - m_cum[t]);
-    return out;
+    return m_team.shares();
   }
   /// Particles whose pair forces the last multi-thread force pass gathered from the pair
   /// records because their pairs lie in more than one thread's share (0 after a one-thread
   /// pass). A diagnostic of particle order: with ids that follow space (as sample
   /// preparation numbers them) a band of a few rows at each boundary, with ids scattered
   /// over space nearly every particle (correct, slower).
-  std::size_t shared_particles() const noexcept { return m_team_pass ? m_shared_list.size() : 0; }
+  std::size_t shared_particles() const noexcept { return m_team_pass ? m_team.shared_count() : 0; }
   /// Fixes the threads' shares of the force pass and of the per-particle passes (one
   /// positive weight per thread, normalised; used while the team has that many threads), or,
   /// given an empty vector, returns to shares that follow the measured speeds (the default).
@@ -3836,9 +6027,7 @@ class simulation {
       if (!(shares[t] > 0) || !std::isfinite(shares[t]))
         throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t], "finite and > 0");
     }
-    m_fixed_shares = std::move(shares);
-    m_share.clear();
-    m_cum.clear();  // replan at the next pass
+    m_team.fix_shares(std::move(shares));  // replan at the next pass
   }
   /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts, from
   /// the current state (the laws are evaluated without advancing their history).
@@ -3905,9 +6094,12 @@ class simulation {
     return make_geometry(i, j, dx, d);
   }
 
-  // ------------------------------------------------------------------ integrator interface
-  // The members below are called by integrators (integrate/concepts.hpp); user code rarely
-  // needs them.
+  // ------------------------------------------------------------------ integrator protocol
+  // Private: the scene hands its integrator a step_view (scene/step_view.hpp), which forwards
+  // these calls; users of the scene do not see them.
+
+ private:
+  friend class step_view<simulation>;
 
   /// Makes the forces of the current state available (evaluates them, without advancing the
   /// contact history, if the scene changed since the last evaluation).
@@ -3970,7 +6162,6 @@ class simulation {
     finish_drift(hd);
   }
 
- private:
   // The bookkeeping of a drift over h after the particle pass: reduction of the thread
   // partials, body-force work, instability guard, walls, rebuild schedule.
   void finish_drift(scalar h) {
@@ -4007,7 +6198,6 @@ class simulation {
     note_displacement(vmax * h);
   }
 
- public:
   /// Forces at the current state; contact states are committed (the step's evaluation).
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
@@ -4159,6 +6349,8 @@ class simulation {
     note_displacement(std::sqrt(dmax2));
   }
 
+
+ public:
   // ------------------------------------------------------------------ checkpoint
 
   /// Visits the complete dynamic state (checkpointing; io/checkpoint.hpp). The visitor has
@@ -4343,10 +6535,13 @@ class simulation {
 
   // A team's pair records: per pair the force on j, then the torque terms that apply_pair
   // adds to i and to j, written by whichever thread evaluates the pair and gathered per
-  // particle afterwards (gather_shared). T_i -= a is recorded as +(-a): IEEE gives x - a and
-  // x + (-a) the same bits, so the gather only adds.
-  static constexpr std::size_t ang_dim = dim == 2 ? 1 : 3;
-  static constexpr std::size_t record_stride = dim + 2 * ang_dim;
+  // particle afterwards (thread_team::gather). T_i -= a is recorded as +(-a): IEEE gives
+  // x - a and x + (-a) the same bits, so the gather only adds.
+  static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
+  static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
+  static_assert(contact::kernel::pair_record<Space>::torque_i == dim &&
+                    contact::kernel::pair_record<Space>::torque_j == dim + ang_dim,
+                "record_pair writes force, torque_i, torque_j in that order");
   LITHODEM_ALWAYS_INLINE static void put_angvel(scalar* q, const angvel& a) {
     if constexpr (dim == 2) {
       *q = a;
@@ -4475,31 +6670,27 @@ class simulation {
     };
     std::size_t touching = 0;
     if constexpr (Commit && !Track && has_pair_kernel) {
-      // The two-pair SSE2 kernel (contact/linear_simd.hpp): the same arithmetic, fewer
-      // instructions; dashpots stay on the scalar path.
-      if (m_vectorised && !law.damped()) {
-        contact::simd::linear_pairs_2d_view a;
-        a.x = x;
-        a.v = v;
-        a.w = w;
-        a.r = r;
-        a.si = si;
-        a.sj = sj;
-        // The state is one double, the tangential spring (standard layout).
-        static_assert(sizeof(contact_state) == sizeof(double) && std::is_standard_layout_v<contact_state>);
-        a.shear = reinterpret_cast<double*>(states);
-        a.F = sink.F;
-        a.T = sink.T;
+      // The law's pair kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+      using kernel_type = typename law_type::pair_kernel;
+      if (m_vectorised && kernel_type::applies(law)) {
+        contact::kernel::pair_batch<Space, contact_state> b;
+        b.x = x;
+        b.v = v;
+        b.w = w;
+        b.r = r;
+        b.inv_mass = im;
+        b.si = si;
+        b.sj = sj;
+        b.states = states;
+        b.F = sink.F;
+        b.T = sink.T;
         if constexpr (mixed<Sink>) {
-          a.rec = sink.rec;
-          a.shared = sink.shared;
+          b.rec = sink.rec;
+          b.shared = sink.shared;
         }
-        contact::simd::linear_pairs_2d_params p;
-        p.kn = law.params().kn;
-        p.ks_dt = law.params().ks * dt;  // the law forms k_s dt v_s as (k_s dt) v_s
-        p.mu = law.params().friction;
-        p.guard = guard;
-        acc.touching += contact::simd::linear_pairs_2d<mixed<Sink>>(a, p, begin, end, one);
+        b.dt = dt;
+        b.guard = guard;
+        acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
         return;
       }
     }
@@ -4572,41 +6763,30 @@ class simulation {
         return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
       };
       if constexpr (Commit && !Track && has_bond_kernel) {
-        // The two-bond SSE2 kernel (contact/jiang_bond_simd.hpp): the same arithmetic, fewer
-        // instructions; a contact part with dashpots stays on the scalar path.
-        if (m_vectorised && !law.contact_law().damped()) {
-          contact::simd::jiang_bonds_2d_view<contact_state, bond_state> a;
-          a.x = x;
-          a.v = v;
-          a.w = w;
-          a.r = r;
-          a.si = si;
-          a.sj = sj;
-          a.contact = bc;
-          a.contacts = cstates;
-          a.bonds = bstates;
-          a.F = sink.F;
-          a.T = sink.T;
+        // The law's bond kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+        using kernel_type = typename law_type::bond_kernel;
+        if (m_vectorised && kernel_type::applies(law)) {
+          contact::kernel::bond_batch<Space, contact_state, bond_state> b;
+          b.x = x;
+          b.v = v;
+          b.w = w;
+          b.r = r;
+          b.inv_mass = im;
+          b.si = si;
+          b.sj = sj;
+          b.contact = bc;
+          b.contacts = cstates;
+          b.bonds = bstates;
+          b.F = sink.F;
+          b.T = sink.T;
           if constexpr (mixed<Sink>) {
-            a.rec = sink.rec;
-            a.shared = sink.shared;
+            b.rec = sink.rec;
+            b.shared = sink.shared;
           }
-          const auto& cl = law.contact_law();
-          contact::simd::jiang_bonds_2d_params p;
-          p.kn = cl.params().kn;
-          p.ks_dt = cl.params().ks * dt;  // the contact part forms (k_s dt) v_s
-          p.mu = cl.params().friction;
-          p.beta = cl.params().rolling_coefficient;
-          p.kr_per_r2 = cl.rolling_stiffness_per_r2();
-          p.limit_factor = cl.rolling_limit_factor();
-          p.kn_b = law.bond_normal_stiffness();
-          p.ks_b = law.bond_shear_stiffness();
-          p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
-          p.dt = dt;
-          p.guard = guard;
-          p.total = law.envelope_on_total();
-          p.no_contact = npos32;
-          acc.touching += contact::simd::jiang_bonds_2d<mixed<Sink>>(a, p, law.envelope(), begin, end, one);
+          b.dt = dt;
+          b.guard = guard;
+          b.no_contact = npos32;
+          acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
           return;
         }
       }
@@ -4830,9 +7010,9 @@ class simulation {
         const int t = omp_get_thread_num();
         if (t == 0) team = nteam;
         const std::size_t ut = static_cast<std::size_t>(t);
-        if (m_cum.size() == static_cast<std::size_t>(nteam) + 1) {
+        if (m_team.planned_for(static_cast<std::size_t>(nteam))) {
           // The blocks of the last force pass (the particles this thread gathered).
-          body(t, share_bound(ut, n), share_bound(ut + 1, n));
+          body(t, m_team.share_bound(ut, n), m_team.share_bound(ut + 1, n));
         } else {
           const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
           body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
@@ -4871,195 +7051,33 @@ class simulation {
     return static_cast<scalar>(m_damping.apply(m_particles));
   }
 
-  // How a team shares the force pass. Thread t evaluates the contacts [c0, c1) and bonds
-  // [b0, b1), one contiguous range of each in list order, and integrates the particles
-  // [p0, p1) (for_particles). A particle all of whose pairs lie in one thread's ranges
-  // (nearly all when ids follow space, as sample preparation numbers them) gets its pair
-  // forces straight from that thread, in pair order. A shared particle (pairs in two
-  // threads' ranges: a band at each boundary) gets nothing straight: the pairs write their
-  // records, and after a barrier the thread that integrates it adds them in pair order
-  // (gather_shared). Either way every particle sees the one-thread order (pairs, contacts
-  // before bonds, then its wall contacts in store order), so the forces do not depend on the
-  // split nor on the team size, and the split may follow the threads' speeds.
-  struct team_range {
-    std::size_t c0 = 0, c1 = 0, b0 = 0, b1 = 0, p0 = 0, p1 = 0;
-  };
-  // First slot of block t of n slots under the current split (m_cum: team + 1 bounds).
-  std::size_t share_bound(std::size_t t, std::size_t n) const noexcept {
-    const std::size_t team = m_cum.size() - 1;
-    if (t >= team) return n;
-    return std::min(n, static_cast<std::size_t>(m_cum[t] * static_cast<double>(n)));
-  }
-  // The split of this pass: fixed shares (set_thread_shares), even ones while the energy
-  // ledger is on (its sums are per thread: a fixed split keeps them reproducible), or the
-  // measured ones (update_shares). The split (and the shared set) is replanned when the pair
-  // stores changed or a bound would move by more than replan_tolerance.
-  static constexpr double replan_tolerance = 0.02;
-  void plan_team(int team) {
-    plan_gather();
-    const std::size_t nteam = static_cast<std::size_t>(team);
-    const bool adaptive = m_fixed_shares.size() != nteam && !m_track;
-    if (!adaptive && m_fixed_shares.size() == nteam) {
-      m_share = m_fixed_shares;
-    } else if (!adaptive || m_share.size() != nteam) {
-      m_share.assign(nteam, 1.0 / static_cast<double>(team));
-    }
-    double sum = 0;
-    for (double x : m_share) sum += x;
-    m_want.resize(nteam + 1);
-    double acc = 0;
-    m_want[0] = 0;
-    for (std::size_t t = 0; t < nteam; ++t) {
-      acc += m_share[t];
-      m_want[t + 1] = acc / sum;
-    }
-    m_want[nteam] = 1;
-    bool replan = m_plan_topology != m_gather_topology || m_cum.size() != nteam + 1;
-    const double tolerance = adaptive ? replan_tolerance : 0.0;
-    for (std::size_t t = 0; !replan && t <= nteam; ++t) replan = std::abs(m_want[t] - m_cum[t]) > tolerance;
-    if (!replan) return;
-    m_cum = m_want;
-    m_plan_topology = m_gather_topology;
-    const std::size_t nc = m_contacts.size(), nb = bond_count(), n = m_particles.size();
-    m_ranges.resize(nteam);
-    for (std::size_t t = 0; t < nteam; ++t) {
-      team_range& rg = m_ranges[t];
-      rg.c0 = share_bound(t, nc), rg.c1 = share_bound(t + 1, nc);
-      rg.b0 = share_bound(t, nb), rg.b1 = share_bound(t + 1, nb);
-      rg.p0 = share_bound(t, n), rg.p1 = share_bound(t + 1, n);
-    }
-    // The shared particles, listed by the block that integrates them (slot order).
-    m_shared.assign(n, 0);
-    m_shared_list.clear();
-    m_shared_off.assign(nteam + 1, 0);
-    auto thread_of = [&](std::size_t k, std::size_t team_range::*lo) {
-      std::size_t t = 0;
-      while (t + 1 < nteam && k >= m_ranges[t + 1].*lo) ++t;
-      return t;
-    };
-    std::size_t block = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      while (block + 1 < nteam && s >= m_ranges[block + 1].p0) {
-        m_shared_off[++block] = m_shared_list.size();
-      }
-      const pair_span& sp = m_span[s];
-      if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
-      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &team_range::c0) : thread_of(sp.b_lo, &team_range::b0);
-      const team_range& rg = m_ranges[t];
-      const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
-                          (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));
-      if (!inside) {
-        m_shared[s] = 1;
-        m_shared_list.push_back(static_cast<std::uint32_t>(s));
-      }
-    }
-    while (block + 1 <= nteam) m_shared_off[++block] = m_shared_list.size();
-  }
-  // After a team's force pass: moves each thread's share towards its measured speed (work
-  // share over busy time), a twentieth of the way per pass, so that a core that runs slower for a
-  // while (a shared machine, a busy sibling) gets less. Results do not depend on the shares.
-  void update_shares(int team) {
-    const std::size_t nteam = static_cast<std::size_t>(team);
-    if (m_fixed_shares.size() == nteam || m_track || m_share.size() != nteam) return;
-    double speed_sum = 0;
-    for (std::size_t t = 0; t < nteam; ++t) speed_sum += m_share[t] / std::max(m_busy[t], 1e-9);
-    const double floor = 0.1 / static_cast<double>(team);
-    double sum = 0;
-    for (std::size_t t = 0; t < nteam; ++t) {
-      const double target = m_share[t] / std::max(m_busy[t], 1e-9) / speed_sum;
-      m_share[t] = std::max(floor, m_share[t] + 0.05 * (target - m_share[t]));
-      sum += m_share[t];
-    }
-    for (double& x : m_share) x /= sum;
-  }
-  // Each particle's pairs: contact indices [c_lo, c_hi) and bond indices [b_lo, b_hi) span
-  // them (hi = 0: none), and its gather list holds them in pair order (contacts, then bonds
-  // at nc + bond), each entry 2 k + 1 where the particle is j of pair k and 2 k where it is
-  // i. A contact that belongs to a bond is evaluated with it and has no entry. Rebuilt when
-  // the stores change (m_topology counts rebuilds, relinks and state loads; the sizes guard
-  // the rest).
-  struct pair_span {
-    std::uint32_t c_lo = 0, c_hi = 0, b_lo = 0, b_hi = 0;
-  };
-  void plan_gather() {
-    const std::size_t n = m_particles.size(), nc = m_contacts.size(), nb = bond_count();
-    if (m_gather_seen == m_topology && m_gather_n == n && m_gather_nc == nc && m_gather_nb == nb) return;
-    m_gather_off.assign(n + 1, 0);
-    m_span.assign(n, pair_span{});
+  // The scene's pairs in the order a team's pass evaluates them (thread_team::plan): the
+  // contacts not evaluated with a bond, then the bonds at nc + b.
+  template <class F>
+  void each_team_pair(F&& f) const {
+    const std::size_t nc = m_contacts.size();
     const slot_index* const csi = m_contacts.slots_i().data();
     const slot_index* const csj = m_contacts.slots_j().data();
-    auto each_pair = [&](auto&& f) {
-      for (std::size_t c = 0; c < nc; ++c) {
-        if constexpr (has_bonds) {
-          if (m_contact_bond[c] != npos32) continue;
-        }
-        f(c, csi[c], csj[c]);
-      }
+    for (std::size_t c = 0; c < nc; ++c) {
       if constexpr (has_bonds) {
-        const slot_index* const bsi = m_bonds.slots_i().data();
-        const slot_index* const bsj = m_bonds.slots_j().data();
-        for (std::size_t b = 0; b < nb; ++b) f(nc + b, bsi[b], bsj[b]);
+        if (m_contact_bond[c] != npos32) continue;
       }
-    };
-    auto cover = [&](slot_index s, std::size_t k) {
-      pair_span& sp = m_span[s];
-      const bool bond = k >= nc;
-      std::uint32_t& lo = bond ? sp.b_lo : sp.c_lo;
-      std::uint32_t& hi = bond ? sp.b_hi : sp.c_hi;
-      const std::uint32_t local = static_cast<std::uint32_t>(bond ? k - nc : k);
-      if (hi == 0) lo = local;  // pairs come in order: the first is the lowest
-      hi = local + 1;
-    };
-    each_pair([&](std::size_t k, slot_index i, slot_index j) {
-      ++m_gather_off[std::size_t(i) + 1];
-      ++m_gather_off[std::size_t(j) + 1];
-      cover(i, k);
-      cover(j, k);
-    });
-    for (std::size_t s = 0; s < n; ++s) m_gather_off[s + 1] += m_gather_off[s];
-    m_gather.resize(m_gather_off[n]);
-    m_gather_cursor.assign(m_gather_off.begin(), m_gather_off.end() - 1);
-    each_pair([&](std::size_t k, slot_index i, slot_index j) {
-      m_gather[m_gather_cursor[i]++] = static_cast<std::uint32_t>(2 * k);
-      m_gather[m_gather_cursor[j]++] = static_cast<std::uint32_t>(2 * k + 1);
-    });
-    m_records.resize(record_stride * (nc + nb));
-    ++m_gather_topology;
-    m_gather_seen = m_topology;
-    m_gather_n = n;
-    m_gather_nc = nc;
-    m_gather_nb = nb;
-  }
-  // Adds the pair records of the shared particles [l0, l1) of the list to F and T, each in
-  // its gather list's order.
-  void gather_shared(std::size_t l0, std::size_t l1, vec* F, angvel* T) const {
-    const std::uint32_t* const off = m_gather_off.data();
-    const std::uint32_t* const e = m_gather.data();
-    const scalar* const rec = m_records.data();
-    // The force on i is minus the force on j: -1 x f is exact, and x + (-f) is x - f.
-    const scalar sign[2] = {scalar(-1), scalar(1)};
-    for (std::size_t l = l0; l < l1; ++l) {
-      const std::uint32_t p = m_shared_list[l];
-      vec f = F[p];
-      angvel t = T[p];
-      for (std::uint32_t k = off[p]; k < off[p + 1]; ++k) {
-        const std::uint32_t role = e[k] & 1u;
-        const scalar* const q = rec + record_stride * (e[k] >> 1);
-        f += sign[role] * Eigen::Map<const vec>(q);
-        if constexpr (dim == 2) {
-          t += q[dim + role];
-        } else {
-          t += Eigen::Map<const angvel>(q + dim + ang_dim * role);
-        }
-      }
-      F[p] = f;
-      T[p] = t;
+      f(c, csi[c], csj[c]);
     }
+    if constexpr (has_bonds) {
+      const slot_index* const bsi = m_bonds.slots_i().data();
+      const slot_index* const bsj = m_bonds.slots_j().data();
+      for (std::size_t b = 0; b < m_bonds.size(); ++b) f(nc + b, bsi[b], bsj[b]);
+    }
+  }
+  void plan_team(int team) {
+    m_team.plan(team, m_track, m_particles.size(), m_contacts.size(), bond_count(), m_topology,
+                [this](auto&& f) { each_team_pair(f); });
   }
 
   void ensure_thread_buffers(int nt) {
     if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
-    if (static_cast<int>(m_busy.size()) < nt) m_busy.resize(static_cast<std::size_t>(nt));
+    m_team.reserve_threads(nt);
   }
 
   // Forces and torques of the current state. dt: time over which incremental springs
@@ -5132,7 +7150,7 @@ class simulation {
         }
         const int t = omp_get_thread_num();
         const std::size_t ut = static_cast<std::size_t>(t);
-        const team_range rg = m_ranges[ut];
+        const typename thread_team<Space>::range rg = m_team.range_of(ut);
         const double w0 = omp_get_wtime();
         // Gravity on this thread's block, then (after every block is set) the loads.
         init_force_block(f0, t0, m0, g0, rg.p0, rg.p1);
@@ -5141,14 +7159,15 @@ class simulation {
 #pragma omp single
           apply_loads();
         }
-        const team_sink cs{F.data(), T.data(), m_records.data(), m_shared.data()};
+        const team_sink cs{F.data(), T.data(), m_team.records(), m_team.shared()};
         contacts_of<Commit>(rg.c0, rg.c1, cs, m_acc_t[t], dt);
-        const team_sink bs{F.data(), T.data(), m_records.data() + record_stride * nc, m_shared.data()};
+        const team_sink bs{F.data(), T.data(), m_team.records() + record_stride * nc,
+                           m_team.shared()};
         bond_range<Commit>(rg.b0, rg.b1, bs, m_acc_t[t], dt);
         const double w1 = omp_get_wtime();
 #pragma omp barrier
         const double w2 = omp_get_wtime();
-        gather_shared(m_shared_off[ut], m_shared_off[ut + 1], F.data(), T.data());
+        m_team.gather(ut, F.data(), T.data());
         if constexpr (has_walls) {
           double unused = 0;  // the walls' power is summed from the records
           wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
@@ -5161,7 +7180,7 @@ class simulation {
                      m_particles.inverse_inertial_masses().data(), m_particles.inverse_inertial_inertias().data(),
                      m_particles.fixities().data(), kick_h, rg.p0, rg.p1);
         }
-        m_busy[ut] = (w1 - w0) + (omp_get_wtime() - w2);
+        m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
       }
       for (int t = team; t < nt; ++t) m_acc_t[t].reset();
       walls_done = true;
@@ -5172,7 +7191,7 @@ class simulation {
         }
       }
       sum_wall_records(wall_power);
-      update_shares(team);
+      m_team.update_shares(team, m_track);
 #endif
     }
     pass_acc& acc = m_acc_t[0];
@@ -5536,102 +7555,46 @@ class simulation {
     }
   }
 
+  // The critical-step estimate over the current pairs, bonds and wall contacts
+  // (scene/critical_step.hpp).
   step_estimate estimate_critical_step() {
-    const std::size_t n = m_particles.size();
-    if (n == 0) return {std::numeric_limits<scalar>::infinity(), 0};
-    std::vector<double> row_t(n, 0.0), row_r(n, 0.0);
-    std::vector<char> touched(n, 0);
-    double zeta = 0;
-    const auto& im = m_particles.inverse_inertial_masses();
-    const auto& ii = m_particles.inverse_inertial_inertias();
-    const auto& fx = m_particles.fixities();
-    // A particle is translationally fixed when all of its dimension's translation bits are set.
-    constexpr std::uint8_t all_translation = dim == 2 ? (fix_x | fix_y) : fix_translation;
-    auto gt = [&](slot_index s) { return (fx[s] & all_translation) == all_translation ? 0.0 : std::sqrt(static_cast<double>(im[s])); };
-    auto gr = [&](slot_index s) { return (fx[s] & fix_rotation) ? 0.0 : std::sqrt(static_cast<double>(ii[s])); };
-    // Rank-one Gershgorin contributions in mass-normalised coordinates: for a mode with
-    // kinematic vector g over the blocks (translation i, translation j, rotation i, rotation j)
-    // the stiffness k adds k |g_p| sum_q |g_q| to row p.
-    auto add = [&](slot_index i, slot_index j, bool wall, const contact::pair_geometry<Space>& g,
-                   const contact::pair_stiffness<scalar>& st) {
-      const double ti = gt(i), tj = wall ? 0.0 : gt(j);
-      const double hi = static_cast<double>(g.lever_i) * gr(i);
-      const double hj = wall ? 0.0 : static_cast<double>(g.lever_j) * gr(j);
-      const double ri = gr(i), rj = wall ? 0.0 : gr(j);
-      const double kn = st.normal, ks = st.tangential, kr = st.rolling;
-      const double kt = std::max(kn, ks);  // n n^T kn + t t^T ks has norm max(kn, ks)
-      row_t[i] += kt * ti * (ti + tj) + ks * ti * (hi + hj);
-      row_r[i] += ks * hi * (ti + tj + hi + hj) + kr * ri * (ri + rj);
-      if (!wall) {
-        row_t[j] += kt * tj * (ti + tj) + ks * tj * (hi + hj);
-        row_r[j] += ks * hj * (ti + tj + hi + hj) + kr * rj * (ri + rj);
-        touched[j] = 1;
-      }
-      touched[i] = 1;
-      zeta = std::max(zeta, static_cast<double>(st.damping_ratio));
-    };
+    if (m_particles.size() == 0) return {std::numeric_limits<scalar>::infinity(), 0};
+    critical_step_estimate<Space> est(m_particles);
     for (std::size_t c = 0; c < m_contacts.size(); ++c) {
       if constexpr (has_bonds) {
         if (m_contact_bond[c] != npos32) continue;
       }
       const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
       const auto g = geometry(i, j);
-      if (g.overlap > 0) add(i, j, false, g, m_law.stiffness(g));
+      if (g.overlap > 0) est.add(i, j, false, g, m_law.stiffness(g));
     }
     if constexpr (has_bonds) {
       for (std::size_t b = 0; b < m_bonds.size(); ++b) {
         const slot_index i = m_bonds.slots_i()[b], j = m_bonds.slots_j()[b];
         const auto g = geometry(i, j);
-        add(i, j, false, g, m_law.bond_stiffness(g, m_bonds.states()[b]));
+        est.add(i, j, false, g, m_law.bond_stiffness(g, m_bonds.states()[b]));
         // The contact part too, touching or not: a bonded pair sits at (or near) touching,
         // and its contact spring engages at the first compression. Counting it only while
         // overlap > 0 left a pair installed exactly touching with the bond alone, and a
         // contact much stiffer than the bond (3D parallel bond: k_n = 1e8 N/m against
         // k_n_bar A = 1.6e5 N/m) then ran 25 x above its critical step.
-        add(i, j, false, g, m_law.stiffness(g));
+        est.add(i, j, false, g, m_law.stiffness(g));
       }
     }
     if constexpr (has_walls) {
       for (std::size_t c = 0; c < m_wall_contacts.size(); ++c) {
         const slot_index i = m_wall_contacts.slots_i()[c];
         const auto g = wall_geometry(m_walls[m_wall_contacts.keys()[c].lo], i, 0);
-        if (g.overlap > 0) add(i, i, true, g, m_law.stiffness(g));
+        if (g.overlap > 0) est.add(i, i, true, g, m_law.stiffness(g));
       }
     }
     // A particle without contacts may get one: estimate it with an identical partner.
-    const auto& r = m_particles.radii();
-    for (std::size_t s = 0; s < n; ++s) {
-      if (touched[s]) continue;
-      contact::pair_geometry<Space> g;
-      g.normal = vec::UnitX();
-      g.distance = 2 * r[s];
-      g.overlap = 0;
-      g.radius_i = g.radius_j = r[s];
-      g.radius_common = r[s];
-      g.radius_min = r[s];
-      g.lever_i = g.lever_j = r[s];
-      g.mass_eff = scalar(0.5) / im[s];
-      const auto st = m_law.stiffness(g);
-      const double t = gt(static_cast<slot_index>(s)), h = static_cast<double>(r[s]) * gr(static_cast<slot_index>(s)),
-                   q = gr(static_cast<slot_index>(s));
-      const double kt = std::max<double>(st.normal, st.tangential);
-      row_t[s] += kt * t * (2 * t) + st.tangential * t * (2 * h);
-      row_r[s] += st.tangential * h * (2 * t + 2 * h) + st.rolling * q * (2 * q);
-      zeta = std::max(zeta, static_cast<double>(st.damping_ratio));
-    }
-    double w2 = 0;
-    slot_index worst = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      const double rs = std::max(row_t[s], row_r[s]);
-      if (rs > w2) {
-        w2 = rs;
-        worst = static_cast<slot_index>(s);
-      }
-    }
-    if (!(w2 > 0)) return {std::numeric_limits<scalar>::infinity(), 0};
-    const double dt = 2.0 / std::sqrt(w2) * (std::sqrt(1.0 + zeta * zeta) - zeta);
-    m_last_critical = static_cast<scalar>(dt);
-    return {static_cast<scalar>(dt), worst};
+    est.add_untouched(
+        [this](const contact::pair_geometry<Space>& g) { return m_law.stiffness(g); });
+    const auto r = est.finish();
+    if (!est.finite()) return {r.dt, 0};
+    m_last_critical = r.dt;
+    return {r.dt, r.slot};
   }
 
   law_type m_law;
@@ -5679,1123 +7642,20 @@ class simulation {
   std::vector<pair_candidate> m_candidates;
   candidate_sorter m_sort;
   std::vector<pass_acc> m_acc_t = std::vector<pass_acc>(1);
-  // A team's force pass (compute_forces, plan_gather, plan_shares): pair records, gather
-  // lists, wall records (none in a scene without walls), shares and busy times per thread.
-  std::vector<scalar> m_records;
-  std::vector<std::uint32_t> m_gather_off, m_gather, m_gather_cursor;
-  std::uint64_t m_gather_topology = 0;  // counts plan_gather's rebuilds
-  std::uint64_t m_gather_seen = ~std::uint64_t(0);  // m_topology at the last rebuild
-  std::size_t m_gather_n = 0, m_gather_nc = 0, m_gather_nb = 0;
+  // A team's force pass (compute_forces): its plan (scene/thread_team.hpp) and the wall
+  // records (none in a scene without walls).
+  thread_team<Space> m_team;
   LITHODEM_NO_UNIQUE_ADDRESS detail::maybe<std::vector<wall_record>, has_walls> m_wall_rec;
-  std::vector<pair_span> m_span;
-  std::vector<std::uint8_t> m_shared;
-  std::vector<std::uint32_t> m_shared_list;
-  std::vector<std::size_t> m_shared_off;
-  std::uint64_t m_plan_topology = ~std::uint64_t(0);
-  std::vector<double> m_share, m_fixed_shares, m_want, m_cum, m_busy;
-  std::vector<team_range> m_ranges;
   bool m_team_pass = false;
-  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (plan_gather)
+  std::uint64_t m_topology = 0;  // changes of the pair stores' slots (thread_team::plan)
 };
+
+}  // inline namespace LITHODEM_ABI_NAMESPACE
 
 }  // namespace lithodem
 
 #endif
-// ---- end include/lithodem/core/simulation.hpp
-
-// ---- begin include/lithodem/contact/jiang_bond.hpp
-/// \file jiang_bond.hpp
-/// \brief The Jiang bond contact model for rock (2D): a breakable elastic bond of width B_b in
-/// parallel with the unbonded Jiang contact (contact::linear_rolling), after Jiang, Chen &
-/// Crosta (2015, IJRMMS 78) as recapped by Jiang et al., "DEM investigation of weathered rocks
-/// using a novel bond contact model" (section 3.1, Figs. 4-6, Table 3).
-///
-///     using scene = simulation<dim2, detect::cell_grid,
-///                              contact::jiang_bond<envelope::logarithmic, interaction::elliptical>,
-///                              integrate::velocity_verlet, damping::local>;
-///
-/// Equations (conventions of contact/pair.hpp; 2D per unit thickness; the reconstruction
-/// status of each item is discussed in docs/contact-laws.md and shared/reference/bond-models.md
-/// sections 3.2-3.9):
-/// - Particle part: the unbonded Jiang, Yu & Harris (2005) contact, reused from
-///   contact/linear.hpp with k_n, k_s, friction mu_p, contact width beta_p r_common, rolling
-///   limit F_n beta_p r_common / 6 and the rolling-angle convention of that header. It carries
-///   no tension and acts only while the discs overlap.
-/// - Bond part (bond-models.md 3.3-3.4, elastic-bond variant): normal force
-///   F_n^b = k_n^b (d_0 - d) from the stress-free reference distance d_0 stored at
-///   installation (absolute, no drift; compression positive), shear force
-///   F_s^b <- F_s^b - k_s^b v_s dt and rolling moment M^b <- M^b - k_r^b omega_rel dt, both as
-///   scalars of the co-rotating (n, t) frame. k_n^b = bond_normal_stiffness_ratio k_n,
-///   k_s^b = bond_shear_stiffness_ratio k_s, bond width B_b = bond_width_ratio r_common and
-///   k_r^b = k_n^b B_b^2 / 12 per rad of Jiang rolling angle (uniform normal elements over
-///   the width; bond-models.md 3.3), i.e. k_n^b B_b^2/24 per rad of relative rotation with
-///   rolling_angle::jiang and k_n^b B_b^2/12 with rolling_angle::relative_rotation.
-/// - Strength (bond_envelope.hpp): tension cut-off R_t, compression cut-off R_c and, between
-///   them, R_s = mu_b S(F_n), R_r = beta_b r_common S(F_n)/6 with the Shape policy S and the
-///   Interaction policy for shear and rolling. The bond breaks, irreversibly, in the first
-///   step its action reaches the envelope; the bond part is then excluded from that step's
-///   force and its strain energy 1/2 (F_n^2/k_n^b + F_s^2/k_s^b + M^2/k_r^b) is released.
-/// - Total action on j: particle part + bond part. After breakage only the particle part
-///   remains (no tension, Coulomb mu_p, rolling limit); the pair never re-bonds.
-/// - Which action enters the envelope (bond-models.md pitfall P8): by default the bond part
-///   alone (envelope_force::bond). The particle part keeps its own residual limits, so in
-///   total-force space the pair's strength is the residual frictional plane plus the bond's
-///   peak section on top of it ("above the residual planar envelope the peak section is the
-///   bond's"), and the cut-offs R_t, R_c are properties of the cement that do not depend on
-///   the particle stiffness or on an overlap present at installation. envelope_force::total
-///   evaluates the envelope with the total action instead (closer to the glued-rod tests the
-///   envelope was measured on, where only the total force is observable).
-#ifndef LITHODEM_CONTACT_JIANG_BOND_HPP
-#define LITHODEM_CONTACT_JIANG_BOND_HPP
-
-
-#include <cstdint>
-#include <string>
-
-namespace lithodem::contact {
-
-/// Which action of a bonded pair is checked against the Jiang strength envelope.
-enum class envelope_force : std::uint8_t {
-  bond,   ///< the bond part alone (default; see the file comment)
-  total,  ///< bond part plus particle contact part
-};
-
-/// Parameters of the Jiang bond model (SI; 2D, per unit thickness). The defaults of the four
-/// coefficients are the fixed micro-parameters of Table 3 of the weathering paper
-/// (mu_p = 1, beta_p = 1.5, mu_b = 0.5, beta_b = 0.5). The paper's weathering chain
-/// (Eqs. 11-14) supplies k_n, k_s, R_t and R_c: assign them to kn, ks, tensile_strength and
-/// compressive_strength; with the default stiffness ratios of 1 the bond springs are as stiff
-/// as the particle springs (see docs/contact-laws.md for this mapping).
-struct jiang_bond_params {
-  // Particle contact (the unbonded Jiang contact).
-  double kn = 1.0e8;                 ///< particle normal stiffness k_n (N/m), > 0
-  double ks = 5.0e7;                 ///< particle tangential stiffness k_s (N/m), >= 0
-  double friction = 1.0;             ///< inter-particle friction mu_p (-), >= 0
-  double rolling_coefficient = 1.5;  ///< inter-particle rolling coefficient beta_p (-), >= 0
-  double normal_damping = 0.0;       ///< critical damping ratio of the particle normal dashpot, [0, 1)
-  double tangential_damping = 0.0;   ///< critical damping ratio of the tangential dashpot, [0, 1)
-  rolling_angle convention = rolling_angle::jiang;  ///< rolling angle of contact and bond
-  // Bond.
-  double bond_normal_stiffness_ratio = 1.0;  ///< k_n^b / k_n (-), > 0
-  double bond_shear_stiffness_ratio = 1.0;   ///< k_s^b / k_s (-), > 0
-  double bond_width_ratio = 1.5;             ///< B_b / r_common (-), > 0
-  double tensile_strength = 1.0e4;           ///< tensile cut-off R_t (N), > 0
-  double compressive_strength = 1.0e5;       ///< compressive cut-off R_c (N), > R_t
-  double bond_friction = 0.5;                ///< inter-bond friction coefficient mu_b (-), > 0
-  double bond_rolling_coefficient = 0.5;     ///< inter-bond rolling coefficient beta_b (-), > 0
-  envelope_force envelope_input = envelope_force::bond;  ///< action checked against the envelope
-};
-
-/// Per-bond state of the Jiang bond (2D).
-template <class Space>
-struct jiang_bond_state {
-  using scalar = typename Space::scalar;
-  scalar reference_distance = 0;  ///< centre distance d_0 at installation (m)
-  scalar shear = 0;               ///< bond shear force on j along t = z x n (N)
-  scalar moment = 0;              ///< bond rolling moment on j (N m)
-};
-
-/// Action of a bond on j in the local frame (compression positive).
-template <class S>
-struct bond_action_2d {
-  S normal = 0;  ///< normal force, compression positive (N)
-  S shear = 0;   ///< shear force along t = z x n (N)
-  S moment = 0;  ///< moment, counter-clockwise positive (N m)
-};
-
-/// The Jiang bond law for a 2D space.
-/// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
-/// \tparam Interaction interaction::elliptical (default) or interaction::separate
-template <class Space, class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
-class jiang_bond_law {
-  static_assert(Space::dim == 2,
-                "contact::jiang_bond is a 2D model (discs, per unit thickness); use "
-                "contact::parallel_bond for a 3D scene");
-
- public:
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  using vec = typename Space::vec;
-  using angvel = typename Space::angvel;
-  using params_type = jiang_bond_params;
-  /// The unbonded Jiang contact that acts in parallel with the bond and survives it.
-  using contact_law_type = basic_linear_law<Space, true>;
-  using contact_state = typename contact_law_type::contact_state;
-  using bond_state = jiang_bond_state<Space>;
-  using envelope_type = bond_envelope<Shape, Interaction, scalar>;
-
-  /// Validates and stores the parameters.
-  /// \throws invalid_parameter naming the first parameter out of range.
-  explicit jiang_bond_law(const params_type& p = {})
-      : m_params(validated(p)), m_contact(contact_params(p)),
-        m_envelope(strength_params(p), "jiang_bond") {
-    m_kn_b = static_cast<scalar>(p.bond_normal_stiffness_ratio * p.kn);
-    m_ks_b = static_cast<scalar>(p.bond_shear_stiffness_ratio * p.ks);
-    m_lambda = static_cast<scalar>(p.bond_width_ratio);
-    m_angle_factor = p.convention == rolling_angle::jiang ? scalar(0.5) : scalar(1);
-    m_kr_b_per_r2 = m_kn_b * m_lambda * m_lambda / scalar(12) * m_angle_factor;
-    m_total = p.envelope_input == envelope_force::total;
-  }
-
-  /// The parameters as given.
-  const params_type& params() const noexcept { return m_params; }
-  /// The particle-contact law (unbonded Jiang contact).
-  const contact_law_type& contact_law() const noexcept { return m_contact; }
-  /// The strength envelope.
-  const envelope_type& envelope() const noexcept { return m_envelope; }
-
-  /// Bond normal stiffness k_n^b (N/m).
-  scalar bond_normal_stiffness() const noexcept { return m_kn_b; }
-  /// Bond shear stiffness k_s^b (N/m).
-  scalar bond_shear_stiffness() const noexcept { return m_ks_b; }
-  /// Bond rolling stiffness / r_common^2 (N m/rad/m^2): bond_rolling_stiffness(g) is this x
-  /// r_common x r_common.
-  scalar bond_rolling_stiffness_per_r2() const noexcept { return m_kr_b_per_r2; }
-  /// True when the envelope is checked against the total action (envelope_force::total).
-  bool envelope_on_total() const noexcept { return m_total; }
-  /// Bond width B_b = bond_width_ratio r_common (m).
-  scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
-  /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
-  scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
-    // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
-    // factor of r_common^2 is kept from the constructor (no division per bond).
-    return m_kr_b_per_r2 * g.radius_common * g.radius_common;
-  }
-
-  // ------------------------------------------------------------------ contact_law
-
-  /// Unbonded contact (after breakage, or a pair that was never bonded).
-  contact_result<Space, contact_state> contact(const pair_geometry<Space>& g,
-                                               const pair_kinematics<Space>& k, scalar dt,
-                                               const contact_state& prev) const noexcept {
-    return m_contact.contact(g, k, dt, prev);
-  }
-  /// Stiffness of the particle part (critical time step).
-  pair_stiffness<scalar> stiffness(const pair_geometry<Space>& g) const noexcept {
-    return m_contact.stiffness(g);
-  }
-  /// Elastic energy of the particle part (J).
-  scalar elastic_energy(const pair_geometry<Space>& g, const contact_state& s) const noexcept {
-    return m_contact.elastic_energy(g, s);
-  }
-
-  // ------------------------------------------------------------------ bonded_law
-
-  /// Stress-free bond at the current geometry.
-  bond_state install(const pair_geometry<Space>& g) const noexcept {
-    bond_state b;
-    b.reference_distance = g.distance;
-    return b;
-  }
-
-  /// The bond's action on j for state b at geometry g (without advancing it).
-  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
-    return {m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment};
-  }
-
-  /// One step of a bonded pair: particle part and bond part in parallel, envelope check.
-  bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
-                                                         const bond_state& b) const noexcept {
-    bonded_result<Space, contact_state, bond_state> r;
-    const auto cr = m_contact.contact(g, k, dt, c);
-    r.next_contact = cr.next;
-    r.friction_work = cr.friction_work;
-    r.dashpot_work = cr.dashpot_work;
-
-    const vec& n = g.normal;
-    const vec t(-n[1], n[0]);
-    const scalar kr = bond_rolling_stiffness(g);
-    bond_state nb = b;
-    const scalar fn = m_kn_b * (b.reference_distance - g.distance);
-    nb.shear = b.shear - m_ks_b * k.v_rel.dot(t) * dt;
-    nb.moment = b.moment - kr * k.omega_rel * dt;
-
-    scalar efn = fn, efs = nb.shear, em = nb.moment;
-    if (m_total) {
-      efn += cr.f.force.dot(n);
-      efs += cr.f.force.dot(t);
-      em += cr.f.moment;
-    }
-    const failure_mode mode = m_envelope.mode_of(efn, efs, em, g.radius_common);
-    if (mode != failure_mode::none) {
-      r.broken = mode;
-      r.released_energy = strain_energy(fn, nb.shear, nb.moment, kr);
-      r.next_bond = b;
-      r.f = cr.f;  // the bond is gone within this step
-      return r;
-    }
-    r.next_bond = nb;
-    r.f.force = cr.f.force + fn * n + nb.shear * t;
-    r.f.moment = cr.f.moment + nb.moment;
-    return r;
-  }
-
-  /// Bond stiffness for the critical time step (added to the particle part by the engine).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
-    pair_stiffness<scalar> s;
-    s.normal = m_kn_b;
-    s.tangential = m_ks_b;
-    s.rolling = bond_rolling_stiffness(g);
-    return s;
-  }
-
-  /// Strain energy stored in the bond (J).
-  scalar bond_energy(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
-    return strain_energy(m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment,
-                         bond_rolling_stiffness(g));
-  }
-
- private:
-  // Every check names the jiang_bond parameter (the particle-part law would name its own).
-  static const params_type& validated(const params_type& p) {
-    check::positive("jiang_bond.kn", p.kn);
-    check::non_negative("jiang_bond.ks", p.ks);
-    check::non_negative("jiang_bond.friction", p.friction);
-    check::non_negative("jiang_bond.rolling_coefficient", p.rolling_coefficient);
-    check::in_half_open("jiang_bond.normal_damping", p.normal_damping, 0.0, 1.0);
-    check::in_half_open("jiang_bond.tangential_damping", p.tangential_damping, 0.0, 1.0);
-    check::positive("jiang_bond.bond_normal_stiffness_ratio", p.bond_normal_stiffness_ratio);
-    check::positive("jiang_bond.bond_shear_stiffness_ratio", p.bond_shear_stiffness_ratio);
-    check::positive("jiang_bond.bond_width_ratio", p.bond_width_ratio);
-    check::positive("jiang_bond.tensile_strength", p.tensile_strength);
-    check::positive("jiang_bond.compressive_strength", p.compressive_strength);
-    check::less_than("jiang_bond.tensile_strength", p.tensile_strength,
-                     "jiang_bond.compressive_strength", p.compressive_strength);
-    check::positive("jiang_bond.bond_friction", p.bond_friction);
-    check::positive("jiang_bond.bond_rolling_coefficient", p.bond_rolling_coefficient);
-    return p;
-  }
-  static linear_rolling_params contact_params(const params_type& p) {
-    linear_rolling_params c;
-    c.kn = p.kn;
-    c.ks = p.ks;
-    c.friction = p.friction;
-    c.normal_damping = p.normal_damping;
-    c.tangential_damping = p.tangential_damping;
-    c.dashpot_tension = false;
-    c.rolling_coefficient = p.rolling_coefficient;
-    c.convention = p.convention;
-    return c;
-  }
-  static bond_strength strength_params(const params_type& p) {
-    return {p.tensile_strength, p.compressive_strength, p.bond_friction, p.bond_rolling_coefficient};
-  }
-  scalar strain_energy(scalar fn, scalar fs, scalar m, scalar kr) const noexcept {
-    scalar e = scalar(0.5) * fn * fn / m_kn_b;
-    if (m_ks_b > 0) e += scalar(0.5) * fs * fs / m_ks_b;
-    if (kr > 0) e += scalar(0.5) * m * m / kr;
-    return e;
-  }
-
-  params_type m_params;
-  contact_law_type m_contact;
-  envelope_type m_envelope;
-  scalar m_kn_b = 0, m_ks_b = 0, m_lambda = 0, m_angle_factor = 1;
-  scalar m_kr_b_per_r2 = 0;  // bond rolling stiffness / r_common^2 (N m/rad/m^2)
-  bool m_total = false;
-};
-
-// is_jiang_bond_law (declared in contact/jiang_bond_simd.hpp, which the engine includes).
-template <class Space, class Shape, class Interaction>
-inline constexpr bool is_jiang_bond_law<jiang_bond_law<Space, Shape, Interaction>> = true;
-
-/// Policy: the Jiang bond model (2D only).
-/// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
-/// \tparam Interaction interaction::elliptical (default) or interaction::separate
-template <class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
-struct jiang_bond {
-  template <class Space>
-  using bind = jiang_bond_law<Space, Shape, Interaction>;
-};
-
-}  // namespace lithodem::contact
-
-#endif
-// ---- end include/lithodem/contact/jiang_bond.hpp
-// ---- begin include/lithodem/contact/parallel_bond.hpp
-/// \file parallel_bond.hpp
-/// \brief The bonded-particle model of Potyondy & Cundall (2004): a parallel bond (an elastic
-/// beam of radius R_bar = lambda min(R_i, R_j) across the contact) in parallel with the linear
-/// contact (contact::linear), in 2D and 3D.
-///
-/// Equations (Potyondy & Cundall 2004, Int. J. Rock Mech. Min. Sci. 41, section 2.2, as
-/// recalled in shared/reference/bond-models.md section 4.2; conventions of contact/pair.hpp):
-/// - Section: 2D (thickness t = units::unit_thickness) A = 2 R_bar t, I = (2/3) t R_bar^3;
-///   3D A = pi R_bar^2, I = pi R_bar^4 / 4, J = pi R_bar^4 / 2.
-/// - Bond springs with normal and shear stiffness per area k_n_bar, k_s_bar (Pa/m).
-///   Normal force from the stress-free reference distance d_0 of installation,
-///   F_n = k_n_bar A (d_0 - d) (absolute form; equal to P&C's increments
-///   dF_n = k_n_bar A dU_n for constant stiffness, without drift), compression positive.
-///   Shear force dF_s = -k_s_bar A v_s dt, bending moment dM_b = -k_n_bar I dtheta_b and, in
-///   3D, twisting moment dM_t = -k_s_bar J dtheta_t, with dtheta = (omega_j - omega_i) dt split
-///   into its twist (along n) and bending parts (P&C Eq. 5 ff.).
-/// - Frame: in 2D F_s and M_b are scalars of the co-rotating (n, t) frame. In 3D the stored
-///   shear force and bending moment are rotated every step by the rotation that takes the
-///   normal of the previous step to the current one (bond-models.md pitfall P5); the twist
-///   moment is a scalar along n. The spin of the pair about n itself does not rotate them
-///   (the kinematics handed to a law carry the relative rotation only).
-/// - Maximum stresses at the bond periphery (P&C Eqs. 11-12, moment-contribution factor
-///   beta_bar of PFC 5 "linearpbond", 1 in P&C 2004):
-///   sigma_max = -F_n/A + beta_bar |M_b| R_bar / I   (tension positive),
-///   tau_max   = |F_s|/A + beta_bar |M_t| R_bar / J  (no twist term in 2D).
-///   The bond breaks in tension when sigma_max >= sigma_c and in shear when
-///   tau_max >= tau_c = c - sigma tan(phi), sigma = -F_n/A (PFC 5 "linearpbond" shear
-///   strength; phi = 0 gives P&C 2004's constant tau_c = c). Where both are reached the mode
-///   is the larger ratio. On breakage the bond part is excluded from that step's force and its
-///   strain energy F_n^2/(2 k_n A) + |F_s|^2/(2 k_s A) + |M_b|^2/(2 k_n I) + M_t^2/(2 k_s J)
-///   is released; the linear contact (no tension, Coulomb friction) remains.
-#ifndef LITHODEM_CONTACT_PARALLEL_BOND_HPP
-#define LITHODEM_CONTACT_PARALLEL_BOND_HPP
-
-
-#include <algorithm>
-#include <cmath>
-#include <limits>
-#include <numbers>
-#include <type_traits>
-
-namespace lithodem::contact {
-
-/// Parameters of the parallel-bond model (SI; 2D per unit thickness). The bond defaults are
-/// placeholders of consistent magnitude for millimetre discs with the linear defaults
-/// (k_n_bar A ~ k_n); calibrate them. P&C 2004 derive k_n_bar = E_c / (R_i + R_j) from a
-/// bond modulus E_c and use k_n_bar / k_s_bar = 2.5, lambda = 1.
-struct parallel_bond_params {
-  // Linear contact (contact::linear).
-  double kn = 1.0e8;                ///< contact normal stiffness k_n (N/m), > 0
-  double ks = 4.0e7;                ///< contact tangential stiffness k_s (N/m), >= 0
-  double friction = 0.5;            ///< contact friction coefficient mu (-), >= 0
-  double normal_damping = 0.0;      ///< critical damping ratio of the normal dashpot, [0, 1)
-  double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
-  // Parallel bond.
-  double radius_multiplier = 1.0;      ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
-  double bond_normal_stiffness = 5.0e10;  ///< k_n_bar, normal stiffness per area (Pa/m), > 0
-  double bond_shear_stiffness = 2.0e10;   ///< k_s_bar, shear stiffness per area (Pa/m), > 0
-  double tensile_strength = 1.0e7;     ///< sigma_c_bar (Pa), > 0
-  double shear_strength = 1.0e7;       ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
-  double friction_angle = 0.0;         ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
-  double moment_factor = 1.0;          ///< beta_bar, moment contribution to the stresses, [0, 1]
-};
-
-namespace detail {
-
-template <class Space>
-struct parallel_bond_state;
-
-template <class S>
-struct parallel_bond_state<space<2, S>> {
-  S reference_distance = 0;  ///< centre distance d_0 at installation (m)
-  S shear = 0;               ///< bond shear force on j along t = z x n (N)
-  S bending = 0;             ///< bond bending moment on j (N m)
-};
-
-template <class S>
-struct parallel_bond_state<space<3, S>> {
-  S reference_distance = 0;            ///< centre distance d_0 at installation (m)
-  Eigen::Matrix<S, 3, 1> normal;       ///< contact normal of the last committed step
-  Eigen::Matrix<S, 3, 1> shear;        ///< bond shear force on j, tangent to the contact plane (N)
-  Eigen::Matrix<S, 3, 1> bending;      ///< bond bending moment on j, in the contact plane (N m)
-  S twist = 0;                         ///< bond twisting moment on j along n (N m)
-  parallel_bond_state() : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
-                          bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
-};
-
-/// Rotates v by the minimal rotation taking unit a to unit b (Rodrigues, axis a x b).
-template <class S>
-LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_between(const Eigen::Matrix<S, 3, 1>& v,
-                                                            const Eigen::Matrix<S, 3, 1>& a,
-                                                            const Eigen::Matrix<S, 3, 1>& b) {
-  const Eigen::Matrix<S, 3, 1> w = a.cross(b);
-  const S c = a.dot(b);
-  if (c <= S(-1) + std::numeric_limits<S>::epsilon()) return v - v.dot(b) * b;  // reversal
-  return v + w.cross(v) + w.cross(w.cross(v)) / (S(1) + c);
-}
-
-}  // namespace detail
-
-/// Action of a parallel bond on j (compression positive): scalars in 2D, vectors in 3D.
-template <class Space>
-struct parallel_bond_action {
-  using scalar = typename Space::scalar;
-  scalar normal = 0;  ///< normal force, compression positive (N)
-  std::conditional_t<Space::dim == 2, scalar, typename Space::vec> shear{};  ///< shear force (N)
-  typename Space::angvel bending{};  ///< bending moment (N m)
-  scalar twist = 0;                  ///< twisting moment about n (N m), 0 in 2D
-  parallel_bond_action() {
-    if constexpr (Space::dim == 3) {
-      shear.setZero();
-      bending.setZero();
-    }
-  }
-};
-
-/// Maximum periphery stresses of a parallel bond.
-template <class S>
-struct parallel_bond_stress {
-  S tensile = 0;         ///< sigma_max = -F_n/A + beta |M_b| R/I (Pa), tension positive
-  S shear = 0;           ///< tau_max = |F_s|/A + beta |M_t| R/J (Pa)
-  S shear_strength = 0;  ///< tau_c = c - sigma tan(phi) at the current normal stress (Pa)
-};
-
-/// The parallel-bond law (Potyondy & Cundall 2004) for a 2D or 3D space.
-template <class Space>
-class parallel_bond_law {
- public:
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  using vec = typename Space::vec;
-  using angvel = typename Space::angvel;
-  using params_type = parallel_bond_params;
-  /// The linear contact that acts in parallel with the bond and survives it.
-  using contact_law_type = basic_linear_law<Space, false>;
-  using contact_state = typename contact_law_type::contact_state;
-  using bond_state = detail::parallel_bond_state<space<Space::dim, scalar>>;
-  using action_type = parallel_bond_action<Space>;
-
-  /// Section of a bond: radius, area, second moment, polar moment.
-  struct section {
-    scalar radius = 0;   ///< R_bar (m)
-    scalar area = 0;     ///< A (m^2; 2 R_bar x unit thickness in 2D)
-    scalar inertia = 0;  ///< I (m^4)
-    scalar polar = 0;    ///< J (m^4), 0 in 2D
-  };
-
-  /// Validates and stores the parameters.
-  /// \throws invalid_parameter naming the first parameter out of range.
-  explicit parallel_bond_law(const params_type& p = {})
-      : m_params(validated(p)), m_contact(contact_params(p)) {
-    m_knb = static_cast<scalar>(p.bond_normal_stiffness);
-    m_ksb = static_cast<scalar>(p.bond_shear_stiffness);
-    m_lambda = static_cast<scalar>(p.radius_multiplier);
-    m_sigma_c = static_cast<scalar>(p.tensile_strength);
-    m_coh = static_cast<scalar>(p.shear_strength);
-    m_tan_phi = static_cast<scalar>(std::tan(p.friction_angle));
-    m_beta = static_cast<scalar>(p.moment_factor);
-  }
-
-  /// The parameters as given.
-  const params_type& params() const noexcept { return m_params; }
-  /// The linear contact law.
-  const contact_law_type& contact_law() const noexcept { return m_contact; }
-
-  /// Section of the bond between the discs/spheres of geometry g.
-  section bond_section(const pair_geometry<Space>& g) const noexcept {
-    section s;
-    const scalar r = m_lambda * g.radius_min;
-    s.radius = r;
-    if constexpr (Space::dim == 2) {
-      const scalar th = static_cast<scalar>(units::unit_thickness);
-      s.area = scalar(2) * r * th;
-      s.inertia = scalar(2) / scalar(3) * th * r * r * r;
-    } else {
-      const scalar pi = std::numbers::pi_v<scalar>;
-      s.area = pi * r * r;
-      s.inertia = pi * r * r * r * r / scalar(4);
-      s.polar = scalar(2) * s.inertia;
-    }
-    return s;
-  }
-
-  // ------------------------------------------------------------------ contact_law
-
-  /// Unbonded linear contact (after breakage, or a pair never bonded).
-  contact_result<Space, contact_state> contact(const pair_geometry<Space>& g,
-                                               const pair_kinematics<Space>& k, scalar dt,
-                                               const contact_state& prev) const noexcept {
-    return m_contact.contact(g, k, dt, prev);
-  }
-  /// Stiffness of the linear contact (critical time step).
-  pair_stiffness<scalar> stiffness(const pair_geometry<Space>& g) const noexcept {
-    return m_contact.stiffness(g);
-  }
-  /// Elastic energy of the linear contact (J).
-  scalar elastic_energy(const pair_geometry<Space>& g, const contact_state& s) const noexcept {
-    return m_contact.elastic_energy(g, s);
-  }
-
-  // ------------------------------------------------------------------ bonded_law
-
-  /// Stress-free bond at the current geometry.
-  bond_state install(const pair_geometry<Space>& g) const noexcept {
-    bond_state b;
-    b.reference_distance = g.distance;
-    if constexpr (Space::dim == 3) b.normal = g.normal;
-    return b;
-  }
-
-  /// The bond's action on j for state b at geometry g (without advancing it).
-  action_type bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
-    const section s = bond_section(g);
-    action_type a;
-    a.normal = m_knb * s.area * (b.reference_distance - g.distance);
-    a.shear = b.shear;
-    a.bending = b.bending;
-    if constexpr (Space::dim == 3) a.twist = b.twist;
-    return a;
-  }
-
-  /// Maximum periphery stresses for state b at geometry g.
-  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
-    return stresses(bond_section(g), bond_forces(g, b));
-  }
-
-  /// One step of a bonded pair: linear contact and parallel bond, strength check.
-  bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
-                                                         const bond_state& b) const noexcept {
-    bonded_result<Space, contact_state, bond_state> r;
-    const auto cr = m_contact.contact(g, k, dt, c);
-    r.next_contact = cr.next;
-    r.friction_work = cr.friction_work;
-    r.dashpot_work = cr.dashpot_work;
-
-    const section s = bond_section(g);
-    const vec& n = g.normal;
-    const scalar kna = m_knb * s.area, ksa = m_ksb * s.area, kni = m_knb * s.inertia;
-    bond_state nb = b;
-    action_type a;
-    a.normal = kna * (b.reference_distance - g.distance);
-    if constexpr (Space::dim == 2) {
-      const vec t(-n[1], n[0]);
-      nb.shear = b.shear - ksa * k.v_rel.dot(t) * dt;
-      nb.bending = b.bending - kni * k.omega_rel * dt;
-      a.shear = nb.shear;
-      a.bending = nb.bending;
-    } else {
-      const scalar ksj = m_ksb * s.polar;
-      const vec vs = k.v_rel - k.v_rel.dot(n) * n;
-      const scalar wt = k.omega_rel.dot(n);
-      const vec wb = k.omega_rel - wt * n;
-      vec fs = detail::rotate_between(b.shear, b.normal, n);
-      vec mb = detail::rotate_between(b.bending, b.normal, n);
-      fs -= fs.dot(n) * n;  // keep them exactly in the contact plane
-      mb -= mb.dot(n) * n;
-      nb.shear = fs - ksa * dt * vs;
-      nb.bending = mb - kni * dt * wb;
-      nb.twist = b.twist - ksj * wt * dt;
-      nb.normal = n;
-      a.shear = nb.shear;
-      a.bending = nb.bending;
-      a.twist = nb.twist;
-    }
-
-    const auto st = stresses(s, a);
-    const scalar rt = st.tensile / m_sigma_c;
-    // A shear strength driven to zero by tension (phi > 0) fails at any shear stress.
-    const scalar rs = st.shear_strength > scalar(0) ? st.shear / st.shear_strength : scalar(1);
-    if (rt >= scalar(1) || rs >= scalar(1)) {
-      r.broken = rt >= rs ? failure_mode::tension : failure_mode::shear;
-      r.released_energy = strain_energy(s, a);
-      r.next_bond = b;
-      r.f = cr.f;  // the bond is gone within this step
-      return r;
-    }
-    r.next_bond = nb;
-    if constexpr (Space::dim == 2) {
-      r.f.force = cr.f.force + a.normal * n + a.shear * vec(-n[1], n[0]);
-      r.f.moment = cr.f.moment + a.bending;
-    } else {
-      r.f.force = cr.f.force + a.normal * n + a.shear;
-      r.f.moment = cr.f.moment + a.bending + a.twist * n;
-    }
-    return r;
-  }
-
-  /// Bond stiffness for the critical time step: k_n_bar A, k_s_bar A and the bending stiffness
-  /// k_n_bar I (the larger of bending and twisting in 3D).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
-    const section s = bond_section(g);
-    pair_stiffness<scalar> p;
-    p.normal = m_knb * s.area;
-    p.tangential = m_ksb * s.area;
-    p.rolling = std::max(m_knb * s.inertia, m_ksb * s.polar);
-    return p;
-  }
-
-  /// Strain energy stored in the bond (J).
-  scalar bond_energy(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
-    return strain_energy(bond_section(g), bond_forces(g, b));
-  }
-
- private:
-  static const params_type& validated(const params_type& p) {
-    check::positive("parallel_bond.kn", p.kn);
-    check::non_negative("parallel_bond.ks", p.ks);
-    check::non_negative("parallel_bond.friction", p.friction);
-    check::in_half_open("parallel_bond.normal_damping", p.normal_damping, 0.0, 1.0);
-    check::in_half_open("parallel_bond.tangential_damping", p.tangential_damping, 0.0, 1.0);
-    check::positive("parallel_bond.radius_multiplier", p.radius_multiplier);
-    check::positive("parallel_bond.bond_normal_stiffness", p.bond_normal_stiffness);
-    check::positive("parallel_bond.bond_shear_stiffness", p.bond_shear_stiffness);
-    check::positive("parallel_bond.tensile_strength", p.tensile_strength);
-    check::positive("parallel_bond.shear_strength", p.shear_strength);
-    check::in_half_open("parallel_bond.friction_angle", p.friction_angle, 0.0,
-                        std::numbers::pi / 2);
-    check::in_closed("parallel_bond.moment_factor", p.moment_factor, 0.0, 1.0);
-    return p;
-  }
-  static linear_params contact_params(const params_type& p) {
-    linear_params c;
-    c.kn = p.kn;
-    c.ks = p.ks;
-    c.friction = p.friction;
-    c.normal_damping = p.normal_damping;
-    c.tangential_damping = p.tangential_damping;
-    c.dashpot_tension = false;
-    return c;
-  }
-
-  parallel_bond_stress<scalar> stresses(const section& s, const action_type& a) const noexcept {
-    parallel_bond_stress<scalar> st;
-    const scalar sigma = -a.normal / s.area;  // average normal stress, tension positive
-    st.tensile = sigma + m_beta * detail::mag(a.bending) * s.radius / s.inertia;
-    st.shear = detail::mag(a.shear) / s.area;
-    if constexpr (Space::dim == 3) st.shear += m_beta * std::abs(a.twist) * s.radius / s.polar;
-    st.shear_strength = m_coh - sigma * m_tan_phi;
-    return st;
-  }
-
-  scalar strain_energy(const section& s, const action_type& a) const noexcept {
-    scalar e = scalar(0.5) * a.normal * a.normal / (m_knb * s.area);
-    e += scalar(0.5) * detail::dotp(a.shear, a.shear) / (m_ksb * s.area);
-    e += scalar(0.5) * detail::dotp(a.bending, a.bending) / (m_knb * s.inertia);
-    if constexpr (Space::dim == 3) e += scalar(0.5) * a.twist * a.twist / (m_ksb * s.polar);
-    return e;
-  }
-
-  params_type m_params;
-  contact_law_type m_contact;
-  scalar m_knb = 0, m_ksb = 0, m_lambda = 0, m_sigma_c = 0, m_coh = 0, m_tan_phi = 0, m_beta = 0;
-};
-
-/// Policy: the parallel-bond model (2D and 3D).
-struct parallel_bond {
-  template <class Space>
-  using bind = parallel_bond_law<Space>;
-};
-
-}  // namespace lithodem::contact
-
-#endif
-// ---- end include/lithodem/contact/parallel_bond.hpp
-
-// ---- begin include/lithodem/detect/cell_grid.hpp
-/// \file cell_grid.hpp
-/// \brief Linked-cell detection on a uniform grid over the domain.
-///
-/// Cell edge h >= 2 r_max + skin, so every candidate pair lies in the same or a neighbouring
-/// cell. Particles are binned by a counting sort (no allocation once the buffers have grown),
-/// and each cell is compared with itself and half of its neighbours, so each pair is found
-/// once. Cost O(N) for roughly monodisperse packings; with a very wide size distribution the
-/// cells follow the largest particle and the cost degrades gracefully (not wrongly). With
-/// several threads (set_threads, from 4096 particles) each scans a contiguous block of cells
-/// (equal numbers of particles) into its own list and the lists are joined in block order:
-/// the pairs come out in the same order as on one thread.
-#ifndef LITHODEM_DETECT_CELL_GRID_HPP
-#define LITHODEM_DETECT_CELL_GRID_HPP
-
-
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <cstdint>
-#include <vector>
-
-namespace lithodem::detect {
-
-/// Linked-cell detector.
-template <class Space>
-class cell_grid_detector {
- public:
-  using scalar = typename Space::scalar;
-  using vec = typename Space::vec;
-  static constexpr int D = Space::dim;
-
-  /// Threads of the pair search (the engine passes its own; 1 without OpenMP).
-  void set_threads(int n) noexcept { m_threads = std::max(1, n); }
-
-  /// Appends every pair closer than r_a + r_b + skin. Particles must lie inside the domain
-  /// (the engine checks this before calling).
-  void find_pairs(const particle_store<Space>& p, const box<Space>& domain, scalar skin,
-                  std::vector<slot_pair>& out) {
-    const std::size_t n = p.size();
-    if (n < 2) return;
-    const auto& x = p.positions();
-    const auto& r = p.radii();
-    scalar h = scalar(2) * p.max_radius() + skin;
-    const vec ext = domain.extent();
-    // Keep the number of cells at most ~2N (memory and the cost of empty cells).
-    std::array<std::int64_t, 3> dims{1, 1, 1};
-    for (;;) {
-      std::int64_t total = 1;
-      for (int d = 0; d < D; ++d) {
-        dims[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(ext[d] / h)));
-        total *= dims[d];
-      }
-      if (total <= static_cast<std::int64_t>(2 * n + 8)) break;
-      h *= scalar(1.25);
-    }
-    std::int64_t ncell = 1;
-    for (int d = 0; d < D; ++d) ncell *= dims[d];
-    // A flat domain (zero extent along d: all centres in one plane) has one cell along d;
-    // 0 instead of dims/0 keeps the cell index 0 * inf = NaN out of the integer conversion.
-    vec inv_h;
-    for (int d = 0; d < D; ++d)
-      inv_h[d] = ext[d] > scalar(0) ? static_cast<scalar>(dims[d]) / ext[d] : scalar(0);
-
-    m_cell_of.resize(n);
-    m_start.assign(static_cast<std::size_t>(ncell) + 1, 0);
-    for (std::size_t s = 0; s < n; ++s) {
-      std::int64_t c = 0, stride = 1;
-      for (int d = 0; d < D; ++d) {
-        // Clamped in floating point before the conversion, so that a particle far outside
-        // the domain lands in a border cell instead of overflowing the integer. Clamping keeps
-        // neighbouring cells neighbouring, so outsiders still find all their pairs.
-        const scalar u = (x[s][d] - domain.lo[d]) * inv_h[d];
-        const std::int64_t k =
-            !(u > scalar(0)) ? 0
-            : u >= static_cast<scalar>(dims[d])
-                ? dims[d] - 1
-                : std::min<std::int64_t>(static_cast<std::int64_t>(u), dims[d] - 1);
-        c += k * stride;
-        stride *= dims[d];
-      }
-      m_cell_of[s] = static_cast<std::uint32_t>(c);
-      ++m_start[static_cast<std::size_t>(c) + 1];
-    }
-    for (std::int64_t c = 0; c < ncell; ++c) m_start[c + 1] += m_start[c];
-    m_sorted.resize(n);
-    m_fill.assign(m_start.begin(), m_start.end() - 1);
-    for (std::size_t s = 0; s < n; ++s) m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
-
-    // Half stencil: offsets whose first non-zero component is positive (plus the cell itself).
-    std::vector<std::array<int, 3>>& stencil = m_stencil;
-    stencil.clear();
-    for (int dz = (D == 3 ? -1 : 0); dz <= (D == 3 ? 1 : 0); ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const std::array<int, 3> o{dx, dy, dz};
-          int first = 0;
-          for (int d = D - 1; d >= 0; --d)
-            if (o[d] != 0) first = o[d];
-          if (first > 0) stencil.push_back(o);
-        }
-
-    // The cells [c_begin, c_end), pairs appended to list in cell order.
-    auto scan = [&](std::int64_t c_begin, std::int64_t c_end, std::vector<slot_pair>& list) {
-      auto emit = [&](slot_index a, slot_index b) {
-        const scalar cut = r[a] + r[b] + skin;
-        if ((x[b] - x[a]).squaredNorm() < cut * cut) list.push_back({a, b});
-      };
-      std::array<std::int64_t, 3> k{0, 0, 0};
-      for (std::int64_t c = c_begin; c < c_end; ++c) {
-        {
-          std::int64_t rem = c;
-          for (int d = 0; d < D; ++d) {
-            k[d] = rem % dims[d];
-            rem /= dims[d];
-          }
-        }
-        const auto b0 = m_start[c], b1 = m_start[c + 1];
-        if (b0 == b1) continue;
-        for (auto u = b0; u < b1; ++u)
-          for (auto v = u + 1; v < b1; ++v) emit(m_sorted[u], m_sorted[v]);
-        for (const auto& o : stencil) {
-          std::int64_t cc = 0, stride = 1;
-          bool inside = true;
-          for (int d = 0; d < D; ++d) {
-            const std::int64_t kk = k[d] + o[d];
-            if (kk < 0 || kk >= dims[d]) {
-              inside = false;
-              break;
-            }
-            cc += kk * stride;
-            stride *= dims[d];
-          }
-          if (!inside) continue;
-          const auto e0 = m_start[cc], e1 = m_start[cc + 1];
-          for (auto u = b0; u < b1; ++u)
-            for (auto v = e0; v < e1; ++v) emit(m_sorted[u], m_sorted[v]);
-        }
-      }
-    };
-#if LITHODEM_HAS_OPENMP
-    if (m_threads > 1 && n >= 4096) {
-      m_part.resize(static_cast<std::size_t>(m_threads));
-      for (auto& l : m_part) l.pairs.clear();
-#pragma omp parallel num_threads(m_threads)
-      {
-        // The team may be smaller than asked for: split by the team that runs. Blocks of
-        // cells holding equal numbers of particles (a settled packing fills only the lower
-        // cells of its domain).
-        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-        const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-        auto first_cell = [&](std::size_t k) -> std::int64_t {
-          if (k >= team) return ncell;
-          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
-                 m_start.begin();
-        };
-        scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
-      }
-      for (const auto& l : m_part) out.insert(out.end(), l.pairs.begin(), l.pairs.end());
-      return;
-    }
-#endif
-    scan(0, ncell, out);
-  }
-
- private:
-  std::vector<std::uint32_t> m_cell_of;
-  std::vector<std::uint32_t> m_start, m_fill;
-  std::vector<slot_index> m_sorted;
-  std::vector<std::array<int, 3>> m_stencil;
-  // Per-thread lists of the pair search, a cache line each: the vectors' end pointers change
-  // at every pair found, and two of them in one line made two threads slower than one.
-  struct alignas(64) thread_list {
-    std::vector<slot_pair> pairs;
-  };
-  std::vector<thread_list> m_part;
-  int m_threads = 1;
-};
-
-/// Policy: linked-cell grid with a Verlet skin.
-struct cell_grid {
-  template <class Space>
-  using bind = cell_grid_detector<Space>;
-};
-
-}  // namespace lithodem::detect
-
-#endif
-// ---- end include/lithodem/detect/cell_grid.hpp
-// ---- begin include/lithodem/detect/rtree.hpp
-/// \file rtree.hpp
-/// \brief Detection with a Boost.Geometry R-tree of particle bounding boxes.
-///
-/// The tree is bulk-loaded (packing algorithm) at each rebuild; each particle queries the
-/// boxes intersecting its own box grown by its radius plus the skin, and the exact distance
-/// test keeps pairs closer than r_a + r_b + skin. Robust to very wide size distributions,
-/// where a uniform grid is a poor fit. This is the only header that includes
-/// boost/geometry/index.
-#ifndef LITHODEM_DETECT_RTREE_HPP
-#define LITHODEM_DETECT_RTREE_HPP
-
-
-// Only what the tree needs: the whole <boost/geometry.hpp> triples the compile time of every
-// translation unit that includes lithodem.hpp.
-#include <boost/geometry/core/cs.hpp>
-#include <boost/geometry/geometries/box.hpp>
-#include <boost/geometry/geometries/point.hpp>
-#include <boost/geometry/index/rtree.hpp>
-
-#include <iterator>
-#include <utility>
-#include <vector>
-
-namespace lithodem::detect {
-
-/// R-tree detector.
-template <class Space>
-class rtree_detector {
- public:
-  using scalar = typename Space::scalar;
-  static constexpr int D = Space::dim;
-  using point = boost::geometry::model::point<scalar, D, boost::geometry::cs::cartesian>;
-  using bbox = boost::geometry::model::box<point>;
-  using value = std::pair<bbox, slot_index>;
-
-  /// Appends every pair closer than r_a + r_b + skin.
-  void find_pairs(const particle_store<Space>& p, const box<Space>& /*domain*/, scalar skin,
-                  std::vector<slot_pair>& out) {
-    namespace bgi = boost::geometry::index;
-    const auto& x = p.positions();
-    const auto& r = p.radii();
-    const std::size_t n = p.size();
-    m_values.clear();
-    m_values.reserve(n);
-    for (std::size_t s = 0; s < n; ++s) m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
-    bgi::rtree<value, bgi::quadratic<16>> tree(m_values.begin(), m_values.end());
-    for (std::size_t s = 0; s < n; ++s) {
-      m_hits.clear();
-      tree.query(bgi::intersects(box_of(x[s], r[s] + skin)), std::back_inserter(m_hits));
-      for (const auto& h : m_hits) {
-        const slot_index b = h.second;
-        if (b <= s) continue;
-        const scalar cut = r[s] + r[b] + skin;
-        if ((x[b] - x[s]).squaredNorm() < cut * cut) out.push_back({static_cast<slot_index>(s), b});
-      }
-    }
-  }
-
- private:
-  static bbox box_of(const typename Space::vec& c, scalar half) {
-    point lo, hi;
-    lo.template set<0>(c[0] - half);
-    hi.template set<0>(c[0] + half);
-    lo.template set<1>(c[1] - half);
-    hi.template set<1>(c[1] + half);
-    if constexpr (D == 3) {
-      lo.template set<2>(c[2] - half);
-      hi.template set<2>(c[2] + half);
-    }
-    return bbox(lo, hi);
-  }
-  std::vector<value> m_values;
-  std::vector<value> m_hits;
-};
-
-/// Policy: Boost.Geometry R-tree detection.
-struct rtree {
-  template <class Space>
-  using bind = rtree_detector<Space>;
-};
-
-}  // namespace lithodem::detect
-
-#endif
-// ---- end include/lithodem/detect/rtree.hpp
-
-// ---- begin include/lithodem/integrate/odeint.hpp
-/// \file odeint.hpp
-/// \brief Adapter that advances a scene with a Boost.Odeint explicit stepper.
-///
-/// The scene state (positions, orientations, velocities, angular velocities) is packed into
-/// one std::vector<scalar> and the stepper calls the scene's force evaluation at each stage.
-/// Stage evaluations do not commit contact states: an incremental spring sees the displacement
-/// since the committed state (v_rel * (t_stage - t_0)), and the state is committed once, at
-/// the end of the step, from the final positions. The translational and rotational dynamics
-/// of frictionless or absolute-force contacts are therefore integrated at the stepper's full
-/// order (e.g. 4 for runge_kutta4); the history of incremental tangential and rolling springs
-/// is integrated at first order. Use these steppers for accuracy studies; they cost several
-/// force evaluations per step (runge_kutta4: 4 + 1 commit).
-///
-/// The steppers resize their internal buffers at every step (odeint's always_resizer, a size
-/// comparison when nothing changed): the default initially_resizer sizes them once, at the
-/// first step, and a scene that gains or loses particles afterwards would overrun them.
-/// The stepper runs on a local clock that starts at 0 each step, so that a stage offset
-/// t - t0 is exact even in single precision after a long run.
-///
-/// Only this header includes Boost.Odeint.
-#ifndef LITHODEM_INTEGRATE_ODEINT_HPP
-#define LITHODEM_INTEGRATE_ODEINT_HPP
-
-#include <boost/numeric/odeint/algebra/default_operations.hpp>
-#include <boost/numeric/odeint/algebra/range_algebra.hpp>
-#include <boost/numeric/odeint/stepper/euler.hpp>
-#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
-#include <boost/numeric/odeint/stepper/runge_kutta_cash_karp54.hpp>
-#include <boost/numeric/odeint/util/resizer.hpp>
-
-#include <vector>
-
-namespace lithodem::integrate {
-
-/// Runs a Boost.Odeint explicit stepper. \tparam StepperOf maps a state type to the stepper
-/// type; \tparam Order is the stepper's nominal order.
-template <template <class State> class StepperOf, int Order>
-struct odeint_stepper {
-  /// Nominal global order of accuracy.
-  static constexpr int order = Order;
-
-  /// The stepper bound to a space (owns the Odeint stepper and the packed state).
-  template <class Space>
-  struct bound {
-    static constexpr int order = Order;
-    using scalar = typename Space::scalar;
-    using state_type = std::vector<scalar>;
-
-    /// Advances the system by one time step.
-    template <class System>
-    void step(System& sys) {
-      const scalar dt = sys.time_step();
-      sys.begin_step();
-      sys.pack_state(m_y0);
-      m_y = m_y0;
-      // t is the time since the start of the step (the stage offset).
-      auto rhs = [&](const state_type& y, state_type& dydt, scalar t) {
-        sys.unpack_state(y);
-        sys.evaluate_trial_forces(t);
-        sys.state_derivative(dydt);
-      };
-      m_stepper.do_step(rhs, m_y, scalar(0), dt);
-      sys.unpack_state(m_y);
-      sys.finish_external_step(m_y0, dt);
-      sys.evaluate_forces();
-      sys.end_step();
-    }
-
-    StepperOf<state_type> m_stepper;
-    state_type m_y, m_y0;
-  };
-
-  template <class Space>
-  using bind = bound<Space>;
-};
-
-namespace detail {
-namespace odeint = boost::numeric::odeint;
-// Full parameter lists only to name always_resizer (see the file comment).
-template <class State>
-using odeint_euler_of =
-    odeint::euler<State, typename State::value_type, State, typename State::value_type,
-                  odeint::range_algebra, odeint::default_operations, odeint::always_resizer>;
-template <class State>
-using odeint_rk4_of =
-    odeint::runge_kutta4<State, typename State::value_type, State, typename State::value_type,
-                         odeint::range_algebra, odeint::default_operations,
-                         odeint::always_resizer>;
-template <class State>
-using odeint_cash_karp54_of = odeint::runge_kutta_cash_karp54<
-    State, typename State::value_type, State, typename State::value_type, odeint::range_algebra,
-    odeint::default_operations, odeint::always_resizer>;
-}  // namespace detail
-
-/// Odeint explicit Euler (order 1).
-using odeint_euler = odeint_stepper<detail::odeint_euler_of, 1>;
-/// Odeint classical Runge-Kutta (order 4).
-using odeint_rk4 = odeint_stepper<detail::odeint_rk4_of, 4>;
-/// Odeint Cash-Karp 5(4) used at fixed step (order 5).
-using odeint_cash_karp54 = odeint_stepper<detail::odeint_cash_karp54_of, 5>;
-
-}  // namespace lithodem::integrate
-
-#endif
-// ---- end include/lithodem/integrate/odeint.hpp
-// ---- begin include/lithodem/integrate/symplectic_euler.hpp
-/// \file symplectic_euler.hpp
-/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt).
-///
-/// First order, symplectic for conservative forces; one force evaluation per step like
-/// velocity Verlet, with the velocity and position at the same time level.
-#ifndef LITHODEM_INTEGRATE_SYMPLECTIC_EULER_HPP
-#define LITHODEM_INTEGRATE_SYMPLECTIC_EULER_HPP
-
-namespace lithodem::integrate {
-
-/// Symplectic Euler with rotation.
-struct symplectic_euler {
-  /// Nominal global order of accuracy.
-  static constexpr int order = 1;
-  /// Advances the system by one time step.
-  template <class System>
-  void step(System& sys) const {
-    const auto dt = sys.time_step();
-    sys.begin_step();
-    sys.kick(dt);
-    sys.drift(dt);
-    sys.evaluate_forces();
-    sys.end_step();
-  }
-};
-
-}  // namespace lithodem::integrate
-
-#endif
-// ---- end include/lithodem/integrate/symplectic_euler.hpp
-
+// ---- end include/lithodem/scene/simulation.hpp
 
 // ---- begin include/lithodem/sample/consolidation.hpp
 /// \file consolidation.hpp
@@ -6948,8 +7808,8 @@ packing<Space> packing_of(const Sim& sim, const box<Space>& region, double densi
 /// final state for the lower layers (under-compaction), because the compaction of the layers
 /// above densifies them further; with a nonlinear under-compaction criterion the final void
 /// ratio profile is nearly uniform. The paper's own algorithm could not be re-checked
-/// (shared/reference/bond-models.md section 5, tagged [R]); lithodem implements the
-/// height-based variant:
+/// (reconstructed; the reasoning is in docs/reconstructions.md, 'Under-compaction');
+/// lithodem implements the height-based variant:
 ///
 ///   y_n = H * (A_1 + ... + A_n) / A_total * (1 + U_n),
 ///   U_n = U_N + (U_1 - U_N) * (1 - x_n)^p,  x_n = (n - 1) / (N - 1),
@@ -7389,7 +8249,11 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
         h *= 1.1;
         rebuild_grid(placed);
       }
-      const Eigen::Vector2d c(x0 + r + u(rng) * (x1 - x0 - 2 * r), y0 + r + u(rng) * (h - 2 * r));
+      // y is drawn before x, the order the samples and their checksums were made with; two
+      // draws in one argument list would leave the order to the compiler.
+      const double uy = u(rng);
+      const double ux = u(rng);
+      const Eigen::Vector2d c(x0 + r + ux * (x1 - x0 - 2 * r), y0 + r + uy * (h - 2 * r));
       const int ci = std::clamp(static_cast<int>((c[0] - x0) / (x1 - x0) * nx), 0, nx - 1);
       const int cj = std::clamp(static_cast<int>((c[1] - y0) / cell), 0, ny - 1);
       ok = true;
@@ -7992,14 +8856,94 @@ homogeneity_report measure_homogeneity(const packing<Space>& p, std::size_t n_la
 /// Entries appear in visit order; each array of a standard-layout type is written bytewise.
 /// Loading checks the header against the scene type (a mismatch names both values), reads
 /// and hashes the whole file, checks every entry's name, kind and element size against the
-/// scene before touching it, and only then replaces the state: a wrong, truncated or
-/// corrupted file throws io_error and leaves the scene unchanged. Saving writes
-/// `<path>.tmp` and renames it, so an interrupted save never destroys the previous checkpoint.
+/// scene before touching it, checks the content (one element per particle in every particle
+/// array, finite values, radii, masses and inverse masses > 0, time step > 0, unique ids,
+/// contact and bond slots and ids in range, header and entries in agreement), and only then
+/// replaces the state: a wrong, truncated or corrupted file throws io_error and leaves the
+/// scene unchanged. Saving writes `<path>.tmp` and renames it, so an interrupted save never
+/// destroys the previous checkpoint.
 #ifndef LITHODEM_IO_CHECKPOINT_HPP
 #define LITHODEM_IO_CHECKPOINT_HPP
 
+// ---- begin include/lithodem/io/number_format.hpp
+/// \file number_format.hpp
+/// \brief Exact text formatting and parsing of numbers for lithodem's text formats (CSV,
+/// VTK ASCII, packing files).
+///
+/// Floating-point values are written in the shortest form that reads back to the same bits
+/// (std::to_chars without a precision), so a value written by lithodem and read back with
+/// parse_number() is bit-identical; integers are written exactly. Non-finite values are
+/// written as "nan", "inf" and "-inf", which numpy, pandas and parse_number() all accept.
+/// Formatting is locale-independent (std::to_chars never uses the locale).
+#ifndef LITHODEM_IO_NUMBER_FORMAT_HPP
+#define LITHODEM_IO_NUMBER_FORMAT_HPP
+
+#include <charconv>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+
+namespace lithodem::io {
+
+/// Appends \p v to \p out in its shortest round-trip form (floating point) or exactly
+/// (integers, bool as 0/1).
+template <class T>
+  requires std::is_arithmetic_v<T>
+void append_number(std::string& out, T v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    out.push_back(v ? '1' : '0');
+  } else {
+    // 32 characters hold any double ("-1.2345678901234567e-308" is 24) and any 64-bit integer.
+    char buf[32];
+    const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+    // to_chars cannot fail with this buffer size; keep the output sane if it ever did.
+    if (res.ec != std::errc{}) {
+      out += "nan";
+      return;
+    }
+    out.append(buf, res.ptr);
+  }
+}
+
+/// \p v as a string (see append_number()).
+template <class T>
+  requires std::is_arithmetic_v<T>
+std::string format_number(T v) {
+  std::string s;
+  append_number(s, v);
+  return s;
+}
+
+/// Parses the whole of \p text as a number of type T. Accepts an optional leading '+', and
+/// "nan", "inf", "infinity" (any case) for floating-point types. Returns nullopt if \p text is
+/// empty, has trailing characters, or does not fit T.
+template <class T>
+  requires std::is_arithmetic_v<T> && (!std::is_same_v<T, bool>)
+std::optional<T> parse_number(std::string_view text) noexcept {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  if (text.empty()) return std::nullopt;
+  T v{};
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  std::from_chars_result res;
+  if constexpr (std::is_floating_point_v<T>) {
+    res = std::from_chars(first, last, v, std::chars_format::general);
+  } else {
+    res = std::from_chars(first, last, v);
+  }
+  if (res.ec != std::errc{} || res.ptr != last) return std::nullopt;
+  return v;
+}
+
+}  // namespace lithodem::io
+
+#endif
+// ---- end include/lithodem/io/number_format.hpp
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -8042,11 +8986,10 @@ inline constexpr std::uint32_t checkpoint_byte_order_mark = 0x01020304u;
 // Names longer than this are corruption, not a state entry.
 inline constexpr std::uint32_t checkpoint_max_name = 4096;
 
-// Every state entry is written bytewise: it must be a standard-layout type (scalars, Eigen
-// fixed-size vectors and quaternions, plain structs of those).
+// Every state entry is written bytewise: it must be lithodem::bytewise_copyable (scalars,
+// Eigen fixed-size vectors and quaternions, plain structs of those).
 template <class T>
-inline constexpr bool checkpoint_bytewise = std::is_standard_layout_v<T> && !std::is_pointer_v<T> &&
-                                            !std::is_reference_v<T>;
+inline constexpr bool checkpoint_bytewise = bytewise_copyable<T>;
 
 // FNV-1a over 64-bit little words (8x faster than bytewise FNV on large arrays), fed in
 // chunks of any size: the result depends only on the byte sequence.
@@ -8129,12 +9072,13 @@ struct checkpoint_writer {
   template <class T>
   void array(const char* name, std::vector<T>& v) {
     static_assert(checkpoint_bytewise<T>,
-                  "checkpoint: every state array must hold a standard-layout type");
+                  "checkpoint: every state array must hold a trivially copyable type");
     entry(name, 1, sizeof(T), v.size(), v.data());
   }
   template <class T>
   void value(const char* name, T& v) {
-    static_assert(checkpoint_bytewise<T>, "checkpoint: every state value must be a standard-layout type");
+    static_assert(checkpoint_bytewise<T>,
+                  "checkpoint: every state value must be a trivially copyable type");
     entry(name, 0, sizeof(T), 1, &v);
   }
   void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count, const void* data) {
@@ -8351,6 +9295,200 @@ struct checkpoint_reader {
   }
 };
 
+// Checks what a matching hash cannot: that the content is a state the engine can run (a
+// file re-hashed after an edit, or written by a broken program, passes the hash). Runs after
+// checkpoint_checker accepted the layout and before anything is read into the scene; reads
+// the payloads it needs from the file. Throws io_error naming the entry, the element and the
+// value.
+template <class Sim>
+void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std::ifstream& in,
+                              const std::filesystem::path& path, const checkpoint_info& h) {
+  using scalar = typename Sim::scalar;
+  const std::string pre = "lithodem: checkpoint '" + path.string() + "' is corrupted: ";
+  auto find = [&](std::string_view name) -> const checkpoint_entry* {
+    for (const auto& e : entries)
+      if (e.name == name) return &e;
+    return nullptr;
+  };
+  // The payload of entry `name` as elements of T (empty if the scene has no such entry).
+  auto load = [&]<class T>(std::string_view name, std::vector<T>& v) {
+    v.clear();
+    const checkpoint_entry* e = find(name);
+    if (!e || e->count == 0) return;
+    if (e->element_size % sizeof(T) != 0)
+      throw io_error(pre + "entry '" + e->name + "' has elements of " +
+                     std::to_string(e->element_size) + " bytes");
+    v.resize(static_cast<std::size_t>(e->count * (e->element_size / sizeof(T))));
+    in.seekg(static_cast<std::streamoff>(e->offset));
+    in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+    if (!in)
+      throw io_error("lithodem: reading '" + e->name + "' from checkpoint '" + path.string() +
+                     "' failed (was the file changed while loading?): " + checkpoint_errno());
+  };
+  auto count = [&](std::string_view name) -> std::uint64_t {
+    const checkpoint_entry* e = find(name);
+    return e ? e->count : 0;
+  };
+  auto value_text = [](auto x) { return format_number(x); };
+
+  // One element per particle in every particle array, as many as the header announces.
+  const std::uint64_t n = count("position");
+  if (n != h.particles)
+    throw io_error(pre + "its header announces " + std::to_string(h.particles) +
+                   " particles, 'position' holds " + std::to_string(n));
+  for (const char* name : {"velocity", "force", "rotation", "omega", "torque", "radius", "mass",
+                           "inertia", "inv_mass", "inv_inertia", "fixity", "id"}) {
+    if (count(name) != n)
+      throw io_error(pre + "'" + name + "' holds " + std::to_string(count(name)) +
+                     " elements, 'position' " + std::to_string(n) + " (one per particle)");
+  }
+  std::vector<scalar> xs;
+  for (const char* name : {"position", "velocity", "force", "rotation", "omega", "torque"}) {
+    load(name, xs);
+    const std::size_t per = xs.size() / (n ? n : 1);
+    for (std::size_t k = 0; k < xs.size(); ++k)
+      if (!std::isfinite(xs[k]))
+        throw io_error(pre + "'" + name + "' of particle slot " + std::to_string(k / per) +
+                       " is not finite (" + value_text(xs[k]) + ")");
+  }
+  for (const char* name : {"radius", "mass", "inertia", "inv_mass", "inv_inertia"}) {
+    load(name, xs);
+    for (std::size_t k = 0; k < xs.size(); ++k)
+      if (!(std::isfinite(xs[k]) && xs[k] > 0))
+        throw io_error(pre + "'" + name + "' of particle slot " + std::to_string(k) + " is " +
+                       value_text(xs[k]) + ", it must be finite and > 0");
+  }
+  auto scalar_value = [&](const char* name, bool positive) {
+    load(name, xs);
+    for (const scalar x : xs)
+      if (!std::isfinite(x) || (positive && !(x > 0)) || (!positive && x < 0))
+        throw io_error(pre + "'" + name + "' is " + value_text(x) + ", it must be finite and " +
+                       (positive ? "> 0" : ">= 0"));
+  };
+  scalar_value("mass_scale", true);
+  scalar_value("dt", true);
+  scalar_value("safety", true);
+  scalar_value("skin", false);
+  for (const char* name : {"gravity", "domain"}) {
+    load(name, xs);
+    for (const scalar x : xs)
+      if (!std::isfinite(x)) throw io_error(pre + "'" + name + "' is not finite");
+  }
+  // A bool is one byte, 0 or 1; another value is undefined behaviour once loaded.
+  std::vector<std::uint8_t> flag;
+  for (const char* name : {"domain_fixed", "skin_auto", "needs_rebuild", "forces_valid", "track"}) {
+    load(name, flag);
+    for (const std::uint8_t b : flag)
+      if (b > 1)
+        throw io_error(pre + "'" + name + "' is the byte " + std::to_string(b) +
+                       ", a bool must be 0 or 1");
+  }
+  load("needs_rebuild", flag);
+  const bool needs_rebuild = !flag.empty() && flag[0] == 1;
+  if constexpr (Sim::has_walls) {
+    std::vector<typename Sim::wall_type> walls;
+    load("walls", walls);
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+      const auto control = static_cast<unsigned>(walls[k].control);
+      if (control > 1)
+        throw io_error(pre + "wall " + std::to_string(k) + " has control " +
+                       std::to_string(control) + " (0 velocity, 1 servo)");
+      try {
+        walls[k].validate();
+      } catch (const invalid_parameter& e) {
+        throw io_error(pre + "wall " + std::to_string(k) + ": " + e.what());
+      }
+    }
+  }
+  std::vector<double> time;
+  load("time", time);
+  std::vector<std::uint64_t> step;
+  load("step", step);
+  if (time.size() != 1 || std::memcmp(&time[0], &h.time, sizeof(double)) != 0 ||
+      !std::isfinite(time[0]))
+    throw io_error(pre + "its header says time " + value_text(h.time) + ", its 'time' entry " +
+                   (time.empty() ? std::string("is missing") : value_text(time[0])));
+  if (step.size() != 1 || step[0] != h.step)
+    throw io_error(pre + "its header says step " + std::to_string(h.step) + ", its 'step' entry " +
+                   (step.empty() ? std::string("is missing") : std::to_string(step[0])));
+
+  // Ids: unique and below next_id (which sizes the id -> slot map).
+  std::vector<particle_id> ids, next;
+  load("id", ids);
+  load("next_id", next);
+  const std::uint64_t next_id = next.empty() ? 0 : next[0];
+  if (next_id > 1024 * (n + 1))
+    throw io_error(pre + "'next_id' is " + std::to_string(next_id) + " for " + std::to_string(n) +
+                   " particles (at most 1024 x (particles + 1))");
+  std::vector<std::uint32_t> slot_of(static_cast<std::size_t>(next_id), npos32);
+  for (std::size_t s = 0; s < ids.size(); ++s) {
+    if (ids[s] >= next_id)
+      throw io_error(pre + "'id' of particle slot " + std::to_string(s) + " is " +
+                     std::to_string(ids[s]) + ", not below 'next_id' " + std::to_string(next_id));
+    if (slot_of[ids[s]] != npos32)
+      throw io_error(pre + "particle id " + std::to_string(ids[s]) + " appears twice (slots " +
+                     std::to_string(slot_of[ids[s]]) + " and " + std::to_string(s) + ")");
+    slot_of[ids[s]] = static_cast<std::uint32_t>(s);
+  }
+
+  // Pair stores: parallel arrays, keys strictly increasing, slots and ids in range.
+  std::vector<pair_key> keys;
+  std::vector<slot_index> si, sj;
+  auto pairs = [&](const std::string& store, std::uint64_t lo_bound, const char* lo_what) {
+    load(store + ".keys", keys);
+    load(store + ".slot_i", si);
+    load(store + ".slot_j", sj);
+    const std::uint64_t m = keys.size();
+    for (const char* part : {".slot_i", ".slot_j", ".states"}) {
+      const checkpoint_entry* e = find(store + part);
+      if (e && e->count != m)
+        throw io_error(pre + "'" + store + part + "' holds " + std::to_string(e->count) +
+                       " elements, '" + store + ".keys' " + std::to_string(m));
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      const std::string at = "'" + store + "' entry " + std::to_string(c);
+      if (si[c] >= n || sj[c] >= n)
+        throw io_error(pre + at + " names particle slots " + std::to_string(si[c]) + " and " +
+                       std::to_string(sj[c]) + ", the file has " + std::to_string(n) +
+                       " particles");
+      if (keys[c].lo >= lo_bound || keys[c].hi >= next_id)
+        throw io_error(pre + at + " has key (" + std::to_string(keys[c].lo) + ", " +
+                       std::to_string(keys[c].hi) + "), " + lo_what + " below " +
+                       std::to_string(lo_bound) + " and a particle id below " +
+                       std::to_string(next_id) + " expected");
+      if (c > 0 && !(keys[c - 1] < keys[c]))
+        throw io_error(pre + at + " is out of order (keys must be strictly increasing)");
+    }
+    return m;
+  };
+  const std::uint64_t contacts = pairs("contacts", next_id, "a particle id");
+  if constexpr (Sim::has_bonds) {
+    const std::uint64_t bonds = pairs("bonds", next_id, "a particle id");
+    auto links = [&](const char* name, std::uint64_t size, std::uint64_t bound, const char* of) {
+      std::vector<std::uint32_t> v;
+      load(name, v);
+      // Out of step with the stores (empty after install_bonds) only while a rebuild, which
+      // relinks them, is pending.
+      if (v.size() != size && !needs_rebuild)
+        throw io_error(pre + "'" + name + "' holds " + std::to_string(v.size()) +
+                       " elements, expected " + std::to_string(size) +
+                       " (or a pending rebuild)");
+      if (v.size() != size) return;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (v[k] != npos32 && v[k] >= bound)
+          throw io_error(pre + "'" + name + "' entry " + std::to_string(k) + " is " +
+                         std::to_string(v[k]) + ", the file has " + std::to_string(bound) + " " +
+                         of);
+    };
+    links("bond_contact", bonds, contacts, "contacts");
+    links("contact_bond", contacts, bonds, "bonds");
+  }
+  if constexpr (Sim::has_walls) pairs("wall_contacts", count("walls"), "a wall index");
+  if (count("event_counts") != 5)
+    throw io_error(pre + "'event_counts' holds " + std::to_string(count("event_counts")) +
+                   " elements, expected 5 (one per failure mode)");
+}
+
 inline std::ifstream open_checkpoint(const std::filesystem::path& path, std::uint64_t& size) {
   std::error_code ec;
   size = std::filesystem::file_size(path, ec);
@@ -8442,7 +9580,9 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
 /// the saved scene; its particles, contacts, walls and counters are all replaced.
 /// \throws io_error, leaving \p sim unchanged, if the file is missing, is not a checkpoint,
 /// has another format version or byte order, was written by a scene of another dimension,
-/// scalar, law state or wall setting, is truncated or corrupted.
+/// scalar, law state or wall setting, is truncated or corrupted, or holds a state the engine
+/// cannot run (an index, id or count out of range, a non-finite value, a radius, mass or time
+/// step not > 0; the message names the entry and the element).
 template <class Sim>
 void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   std::uint64_t size = 0;
@@ -8499,7 +9639,11 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
                    std::to_string(entries.size()) + " entries, this scene " + std::to_string(checker.next) +
                    " (first extra entry: '" + entries[checker.next].name + "')");
 
-  // Pass 3: read.
+  // Pass 3: the content must be a state the engine can run.
+  in.clear();
+  detail::check_checkpoint_content<Sim>(entries, in, path, h);
+
+  // Pass 4: read.
   in.clear();
   detail::checkpoint_reader reader{entries, in, path};
   sim.visit_state(reader);
@@ -8703,6 +9847,33 @@ class axial_gauge {
 
 #endif
 // ---- end include/lithodem/lab/gauges.hpp
+// ---- begin include/lithodem/lab/loading_test.hpp
+/// \file loading_test.hpp
+/// \brief The loading stage that the lab tests share: the speed ramp, the record every
+/// record_strain, the stop rule, the time-step re-estimate, save/resume and the accessors.
+///
+/// lab::uniaxial_compression and lab::direct_tension derive from loading_test (CRTP) and
+/// supply what differs between them: what they drive (platens, grips), how they measure a
+/// record, and which strain triggers one. Both load a 2D sample at both ends, symmetrically,
+/// at v = eps_dot L0 / 2 each, reached by a linear ramp over the first ramp_strain; a ramp
+/// over t_r strains the sample by eps_dot t_r / 2, so t_r = 2 ramp_strain / eps_dot.
+///
+/// What the derived test provides (it befriends its base, which calls these):
+///
+///     static constexpr const char* test_name;   // archive kind and messages
+///     void set_loading_speed();                 // ends at ramp_fraction() x full speed
+///     double loading_strain() const;            // strain that triggers a record (every step)
+///     void measure(test_record& r) const;       // axial, gauge and lateral strains,
+///                                               // stress_bottom and stress_top
+///     void stop_loading();                      // halts the ends once the test has stopped
+///     Derived(Sim& sim, State st);              // resume(): the test from a saved state
+///
+/// \p State holds at least the fields of compression_state / tension_state that the loop
+/// uses (params, setup, failures, bonds0, time0, ramp_time, next_record, records_since_dt,
+/// stopped, lateral, gauge, records) and visit() for lab/state_archive.hpp.
+#ifndef LITHODEM_LAB_LOADING_TEST_HPP
+#define LITHODEM_LAB_LOADING_TEST_HPP
+
 // ---- begin include/lithodem/lab/measurements.hpp
 /// \file measurements.hpp
 /// \brief What a laboratory test records and how it is evaluated: the stress-strain record,
@@ -8761,82 +9932,6 @@ class axial_gauge {
 #ifndef LITHODEM_IO_CSV_HPP
 #define LITHODEM_IO_CSV_HPP
 
-// ---- begin include/lithodem/io/number_format.hpp
-/// \file number_format.hpp
-/// \brief Exact text formatting and parsing of numbers for lithodem's text formats (CSV,
-/// VTK ASCII, packing files).
-///
-/// Floating-point values are written in the shortest form that reads back to the same bits
-/// (std::to_chars without a precision), so a value written by lithodem and read back with
-/// parse_number() is bit-identical; integers are written exactly. Non-finite values are
-/// written as "nan", "inf" and "-inf", which numpy, pandas and parse_number() all accept.
-/// Formatting is locale-independent (std::to_chars never uses the locale).
-#ifndef LITHODEM_IO_NUMBER_FORMAT_HPP
-#define LITHODEM_IO_NUMBER_FORMAT_HPP
-
-#include <charconv>
-#include <optional>
-#include <string>
-#include <string_view>
-#include <system_error>
-#include <type_traits>
-
-namespace lithodem::io {
-
-/// Appends \p v to \p out in its shortest round-trip form (floating point) or exactly
-/// (integers, bool as 0/1).
-template <class T>
-  requires std::is_arithmetic_v<T>
-void append_number(std::string& out, T v) {
-  if constexpr (std::is_same_v<T, bool>) {
-    out.push_back(v ? '1' : '0');
-  } else {
-    // 32 characters hold any double ("-1.2345678901234567e-308" is 24) and any 64-bit integer.
-    char buf[32];
-    const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-    // to_chars cannot fail with this buffer size; keep the output sane if it ever did.
-    if (res.ec != std::errc{}) {
-      out += "nan";
-      return;
-    }
-    out.append(buf, res.ptr);
-  }
-}
-
-/// \p v as a string (see append_number()).
-template <class T>
-  requires std::is_arithmetic_v<T>
-std::string format_number(T v) {
-  std::string s;
-  append_number(s, v);
-  return s;
-}
-
-/// Parses the whole of \p text as a number of type T. Accepts an optional leading '+', and
-/// "nan", "inf", "infinity" (any case) for floating-point types. Returns nullopt if \p text is
-/// empty, has trailing characters, or does not fit T.
-template <class T>
-  requires std::is_arithmetic_v<T> && (!std::is_same_v<T, bool>)
-std::optional<T> parse_number(std::string_view text) noexcept {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  if (text.empty()) return std::nullopt;
-  T v{};
-  const char* first = text.data();
-  const char* last = text.data() + text.size();
-  std::from_chars_result res;
-  if constexpr (std::is_floating_point_v<T>) {
-    res = std::from_chars(first, last, v, std::chars_format::general);
-  } else {
-    res = std::from_chars(first, last, v);
-  }
-  if (res.ec != std::errc{} || res.ptr != last) return std::nullopt;
-  return v;
-}
-
-}  // namespace lithodem::io
-
-#endif
-// ---- end include/lithodem/io/number_format.hpp
 
 #include <cerrno>
 #include <cstdint>
@@ -9684,19 +10779,24 @@ inline std::vector<std::string> record_csv_columns() {
           "broken_shear", "broken_rolling", "tension_failure_rate", "shear_rolling_failure_rate"};
 }
 
+/// Writes one record as a row of \p w (columns of record_csv_columns(); the failure rates are
+/// broken bonds over \p bonds_at_start). Rows streamed one by one and write_records_csv()
+/// give the same bytes.
+inline void write_record_row(io::csv_writer& w, const test_record& x, std::uint64_t bonds_at_start) {
+  const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
+  w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
+         x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,
+         x.broken_rolling, static_cast<double>(x.broken_tension) / b0,
+         static_cast<double>(x.broken_shear + x.broken_rolling) / b0});
+}
+
 /// Writes the record as CSV (columns of record_csv_columns(); strains dimensionless, the
 /// failure rates are broken bonds over \p bonds_at_start).
 /// \throws io_error if the file cannot be written.
 inline void write_records_csv(const std::filesystem::path& path, const std::vector<test_record>& r,
                               std::uint64_t bonds_at_start) {
   io::csv_writer w(path, record_csv_columns());
-  const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
-  for (const auto& x : r) {
-    w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
-           x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,
-           x.broken_rolling, static_cast<double>(x.broken_tension) / b0,
-           static_cast<double>(x.broken_shear + x.broken_rolling) / b0});
-  }
+  for (const auto& x : r) write_record_row(w, x, bonds_at_start);
   w.flush();
 }
 
@@ -9704,6 +10804,481 @@ inline void write_records_csv(const std::filesystem::path& path, const std::vect
 
 #endif
 // ---- end include/lithodem/lab/measurements.hpp
+// ---- begin include/lithodem/lab/state_archive.hpp
+/// \file state_archive.hpp
+/// \brief A small binary archive of named values and arrays: the state of a laboratory test
+/// (its record, gauges, loading settings) saved next to the scene's checkpoint so that a test
+/// resumed from both ends bit-identical to an uninterrupted one.
+///
+/// The scene itself is saved by io/checkpoint.hpp; a lab test's own state (what it measured
+/// so far and how it measures) lives in the test object and is written here, in the same
+/// spirit: every entry is named and sized, native byte order (recorded), and the file ends
+/// with a hash of its content, so a wrong, truncated or corrupted file is refused with an
+/// io_error before anything is changed.
+///
+///     file    char[8] "LITHOLAB", u32 version (1), u32 byte-order mark 0x01020304,
+///             u32 kind length, kind (e.g. "uniaxial_compression"), entries, trailer
+///     entry   u32 name length, name, u64 element size, u64 count, count x size bytes
+///     trailer char[8] "LITHOEND", u64 FNV-1a hash of every byte before the trailer
+///
+/// A state object exposes `template <class V> void visit(V& v)` calling `v.value(name, x)` and
+/// `v.array(name, std::vector<T>&)` for trivially copyable T (lithodem::bytewise_copyable),
+/// in a fixed order.
+#ifndef LITHODEM_LAB_STATE_ARCHIVE_HPP
+#define LITHODEM_LAB_STATE_ARCHIVE_HPP
+
+
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <system_error>
+#include <type_traits>
+#include <vector>
+
+namespace lithodem::lab {
+
+namespace detail {
+
+inline constexpr char archive_magic[8] = {'L', 'I', 'T', 'H', 'O', 'L', 'A', 'B'};
+inline constexpr char archive_end[8] = {'L', 'I', 'T', 'H', 'O', 'E', 'N', 'D'};
+inline constexpr std::uint32_t archive_version = 1;
+inline constexpr std::uint32_t archive_bom = 0x01020304u;
+
+// FNV-1a, 64 bit (Fowler, Noll, Vo), over bytes.
+inline std::uint64_t fnv1a(const unsigned char* p, std::size_t n) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (std::size_t k = 0; k < n; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
+  return h;
+}
+
+// Collects the bytes of an archive in memory.
+struct archive_writer {
+  std::vector<unsigned char> bytes;
+  void raw(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    bytes.insert(bytes.end(), c, c + n);
+  }
+  template <class T>
+  void pod(const T& v) {
+    raw(&v, sizeof(T));
+  }
+  void text(const std::string& s) {
+    pod(static_cast<std::uint32_t>(s.size()));
+    raw(s.data(), s.size());
+  }
+  template <class T>
+  void value(const std::string& name, const T& v) {
+    static_assert(bytewise_copyable<T>, "state_archive: values must be trivially copyable");
+    text(name);
+    pod(static_cast<std::uint64_t>(sizeof(T)));
+    pod(std::uint64_t{1});
+    raw(&v, sizeof(T));
+  }
+  template <class T>
+  void array(const std::string& name, const std::vector<T>& v) {
+    static_assert(bytewise_copyable<T>, "state_archive: arrays must hold trivially copyable types");
+    text(name);
+    pod(static_cast<std::uint64_t>(sizeof(T)));
+    pod(static_cast<std::uint64_t>(v.size()));
+    if (!v.empty()) raw(v.data(), v.size() * sizeof(T));
+  }
+};
+
+// Reads an archive from memory, checking every entry against what the visitor expects.
+struct archive_reader {
+  const std::vector<unsigned char>& bytes;
+  std::size_t pos;
+  std::size_t end;
+  const std::string& source;
+  void need(std::size_t n) const {
+    if (n > end - pos) throw io_error("lithodem: lab state '" + source + "' is truncated");
+  }
+  template <class T>
+  T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, bytes.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  std::string text() {
+    const auto n = pod<std::uint32_t>();
+    if (n > 4096) throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " + std::to_string(n) + ")");
+    need(n);
+    std::string s(reinterpret_cast<const char*>(bytes.data() + pos), n);
+    pos += n;
+    return s;
+  }
+  void header(const std::string& name, std::uint64_t elem, bool is_array, std::uint64_t& count) {
+    const std::string got = text();
+    if (got != name)
+      throw io_error("lithodem: lab state '" + source + "': entry '" + got + "' where '" + name +
+                     "' was expected (a state of another version or test)");
+    const auto size = pod<std::uint64_t>();
+    if (size != elem)
+      throw io_error("lithodem: lab state '" + source + "': entry '" + name + "' has elements of " +
+                     std::to_string(size) + " bytes, this program's have " + std::to_string(elem));
+    count = pod<std::uint64_t>();
+    if (!is_array && count != 1)
+      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " + std::to_string(count) + " elements");
+    if (elem > 0 && count > (end - pos) / elem)
+      throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
+  }
+  template <class T>
+  void value(const std::string& name, T& v) {
+    std::uint64_t count = 0;
+    header(name, sizeof(T), false, count);
+    std::memcpy(&v, bytes.data() + pos, sizeof(T));
+    pos += sizeof(T);
+  }
+  template <class T>
+  void array(const std::string& name, std::vector<T>& v) {
+    std::uint64_t count = 0;
+    header(name, sizeof(T), true, count);
+    v.resize(static_cast<std::size_t>(count));
+    if (count > 0) std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
+    pos += static_cast<std::size_t>(count) * sizeof(T);
+  }
+};
+
+}  // namespace detail
+
+/// Writes the state visited by \p state.visit() to \p path under the label \p kind (written
+/// to <path>.tmp, then renamed). \throws io_error if the file cannot be written.
+template <class State>
+void save_state(State& state, const std::string& kind, const std::filesystem::path& path) {
+  detail::archive_writer w;
+  w.raw(detail::archive_magic, 8);
+  w.pod(detail::archive_version);
+  w.pod(detail::archive_bom);
+  w.text(kind);
+  state.visit(w);
+  const std::uint64_t h = detail::fnv1a(w.bytes.data(), w.bytes.size());
+  w.raw(detail::archive_end, 8);
+  w.pod(h);
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw io_error("lithodem: cannot write lab state '" + tmp.string() + "'");
+    out.write(reinterpret_cast<const char*>(w.bytes.data()), static_cast<std::streamsize>(w.bytes.size()));
+    out.flush();
+    if (!out) throw io_error("lithodem: writing lab state '" + tmp.string() + "' failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+}
+
+/// Reads a state written by save_state() into \p state (through its visit()). The whole
+/// file is checked (magic, version, byte order, kind, hash, every entry's name and size)
+/// before \p state is assigned: on io_error \p state is unchanged.
+template <class State>
+void load_state(State& state, const std::string& kind, const std::filesystem::path& path) {
+  const std::string src = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw io_error("lithodem: cannot open lab state '" + src + "'");
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() < 8 + 4 + 4 + 4 + 16 || std::memcmp(bytes.data(), detail::archive_magic, 8) != 0)
+    throw io_error("lithodem: '" + src + "' is not a lithodem lab state");
+  const std::size_t body = bytes.size() - 16;
+  if (std::memcmp(bytes.data() + body, detail::archive_end, 8) != 0)
+    throw io_error("lithodem: lab state '" + src + "' is truncated (no end marker)");
+  std::uint64_t h = 0;
+  std::memcpy(&h, bytes.data() + body + 8, 8);
+  if (h != detail::fnv1a(bytes.data(), body))
+    throw io_error("lithodem: lab state '" + src + "' is corrupted (hash mismatch)");
+  detail::archive_reader r{bytes, 8, body, src};
+  const auto version = r.pod<std::uint32_t>();
+  if (version != detail::archive_version)
+    throw io_error("lithodem: lab state '" + src + "' has format version " + std::to_string(version) +
+                   ", this program reads " + std::to_string(detail::archive_version));
+  if (r.pod<std::uint32_t>() != detail::archive_bom)
+    throw io_error("lithodem: lab state '" + src + "' was written with another byte order");
+  const std::string k = r.text();
+  if (k != kind) throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind + "'");
+  State copy = state;
+  copy.visit(r);
+  if (r.pos != body) throw io_error("lithodem: lab state '" + src + "' has trailing entries");
+  state = std::move(copy);
+}
+
+}  // namespace lithodem::lab
+
+#endif
+// ---- end include/lithodem/lab/state_archive.hpp
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+namespace lithodem::lab {
+
+namespace detail {
+
+// What save() writes into <path>.lab: the pairing with the checkpoint, the caller's note,
+// then the test's state.
+template <class State>
+struct saved_test {
+  std::uint64_t step = 0;
+  double time = 0;
+  std::uint64_t run_id = 0;
+  std::uint64_t checkpoint_hash = 0;
+  std::vector<char> note;
+  State state;
+  template <class V>
+  void visit(V& v) {
+    v.value("pair_step", step);
+    v.value("pair_time", time);
+    v.value("run_id", run_id);
+    v.value("checkpoint_hash", checkpoint_hash);
+    v.array("note", note);
+    state.visit(v);
+  }
+};
+
+// The hash in a checkpoint's trailer (its last 8 bytes; load_checkpoint() checks it against
+// the content).
+inline std::uint64_t checkpoint_trailer_hash(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t h = 0;
+  if (in) in.seekg(-static_cast<std::streamoff>(sizeof h), std::ios::end);
+  if (!in || !in.read(reinterpret_cast<char*>(&h), sizeof h))
+    throw io_error("lithodem: cannot read the trailer of checkpoint '" + path.string() + "'");
+  return h;
+}
+
+// A run id: the clock and the address space mixed (not a secret, only distinct per test).
+inline std::uint64_t new_run_id() {
+  std::uint64_t h = static_cast<std::uint64_t>(
+      std::chrono::system_clock::now().time_since_epoch().count());
+  h ^= std::random_device{}() + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+  return h;
+}
+
+}  // namespace detail
+
+/// The loading stage of a lab test on scene \p Sim with saved state \p State; \p Derived is
+/// the test (see the file comment for what it supplies).
+template <class Derived, class Sim, class State>
+class loading_test {
+ public:
+  /// The test's state (what save() writes besides the scene).
+  using state_type = State;
+
+  /// Continues the test saved by save() at \p path: loads the scene's checkpoint into \p sim
+  /// (built with the same type, law and damping) and the test's state from <path>.lab.
+  /// The two files are one unit: the state records the step, the time and the content hash
+  /// of the checkpoint it was saved with, and a pair that disagrees (a save interrupted
+  /// between its two renames, or files of two saves) is refused naming both files and steps.
+  /// \throws io_error (leaving \p sim unchanged) if either file is missing, damaged, does not
+  /// fit, or the two are not one pair.
+  static Derived resume(Sim& sim, const std::filesystem::path& path) {
+    detail::saved_test<State> saved;
+    load_state(saved, Derived::test_name, state_path(path));
+    check_pair(saved, path);
+    io::load_checkpoint(sim, path);
+    Derived d(sim, std::move(saved.state));
+    loading_test& base = d;
+    base.m_run_id = saved.run_id;
+    base.m_note.assign(saved.note.begin(), saved.note.end());
+    return d;
+  }
+
+  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab) as one unit,
+  /// with \p note (any text, e.g. the options of the program that runs the test; note()
+  /// after resume()). The checkpoint is written to <path>.new, then the state (through
+  /// <path>.lab.tmp, renamed into place), then <path>.new is renamed to \p path: a kill at any
+  /// point leaves either the previous pair, or a pair that resume() refuses (the complete new
+  /// checkpoint then lies in <path>.new).
+  /// \throws io_error if a file cannot be written.
+  void save(const std::filesystem::path& path, std::string_view note = {}) {
+    const std::filesystem::path fresh = path.string() + ".new";
+    io::save_checkpoint(*m_sim, fresh);
+    detail::saved_test<State> s;
+    s.step = m_sim->step_count();
+    s.time = static_cast<double>(m_sim->time());
+    s.run_id = m_run_id;
+    s.checkpoint_hash = detail::checkpoint_trailer_hash(fresh);
+    s.note.assign(note.begin(), note.end());
+    s.state = m_state;
+    save_state(s, Derived::test_name, state_path(path));
+    std::error_code ec;
+    std::filesystem::rename(fresh, path, ec);
+    if (ec)
+      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" + path.string() +
+                     "': " + ec.message());
+  }
+
+  /// The note given to the save() this test was resumed from (empty for a new test).
+  const std::string& note() const noexcept { return m_note; }
+  /// An identifier of this test drawn when it was set up, kept over save() and resume().
+  std::uint64_t run_id() const noexcept { return m_run_id; }
+
+  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
+  /// finished. Returns finished().
+  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
+    auto& st = m_state;
+    Sim& sim = *m_sim;
+    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
+      if (sim.time() - st.time0 < st.ramp_time) derived().set_loading_speed();
+      sim.step();
+      ++st.setup.loading_steps;
+      if (derived().loading_strain() >= st.next_record) {
+        record();
+        st.next_record += st.params.record_strain;
+        st.stopped = check_stop(st.records, st.params.stop);
+        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
+          st.records_since_dt = 0;
+          sim.set_time_step_from_critical(st.params.time_step_safety);
+        }
+      }
+    }
+    if (st.stopped != stop_reason::running) derived().stop_loading();
+    return finished();
+  }
+
+  /// True once the stop rule has stopped the test.
+  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
+  /// Why the test stopped (stop_reason::running while it runs).
+  stop_reason stopped() const noexcept { return m_state.stopped; }
+  /// The record so far.
+  const std::vector<test_record>& records() const noexcept { return m_state.records; }
+  /// How the test was set up.
+  const test_setup& setup() const noexcept { return m_state.setup; }
+  /// Bonds intact when loading began.
+  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
+  /// Index in sim.events() of the first breakage during loading.
+  std::size_t first_loading_event() const noexcept {
+    return static_cast<std::size_t>(m_state.failures.events);
+  }
+  /// The gauges.
+  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
+  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
+  /// The full state (what save() writes besides the scene).
+  const State& state() const noexcept { return m_state; }
+
+  /// Evaluates the record (E, nu, peak, failures, quasi-static checks).
+  test_summary summary() const {
+    const auto& st = m_state;
+    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
+                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
+  }
+
+  /// Path of the test-state file that accompanies the checkpoint \p path.
+  static std::filesystem::path state_path(const std::filesystem::path& path) {
+    return std::filesystem::path(path.string() + ".lab");
+  }
+
+ protected:
+  explicit loading_test(Sim& sim) : m_sim(&sim), m_run_id(detail::new_run_id()) {}
+  loading_test(Sim& sim, State st) : m_sim(&sim), m_state(std::move(st)) {}
+
+  // Set-up steps, in the order a test calls them.
+
+  // Particle scales of the sample into the setup (before the rest: the mass scale is the
+  // one the sample is loaded with).
+  particle_scales take_scales() {
+    const particle_scales sc = particle_scales::of(*m_sim);
+    m_state.setup.mean_diameter = sc.mean_diameter;
+    m_state.setup.inertial_density = sc.inertial_density;
+    m_state.setup.mass_scale = static_cast<double>(m_sim->particles().mass_scale());
+    return sc;
+  }
+
+  // The released sample comes to rest (sample::equilibrate).
+  void come_to_rest() {
+    const sample::rest_result rest = sample::equilibrate(*m_sim, m_state.params.rest);
+    m_state.setup.at_rest = rest.at_rest;
+    m_state.setup.rest_steps = rest.steps;
+    m_state.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+  }
+
+  // Loading begins now: the ramp starts, the ends get their first speed, the time step is
+  // estimated for the loaded scene and checked against the end speed. setup.end_velocity
+  // must be set.
+  void start_ramp() {
+    auto& st = m_state;
+    st.time0 = m_sim->time();
+    st.ramp_time = 2 * st.params.ramp_strain / st.params.strain_rate;
+    derived().set_loading_speed();
+    m_sim->set_time_step_from_critical(st.params.time_step_safety);
+    st.setup.time_step = static_cast<double>(m_sim->time_step());
+    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
+                                                  farthest_coordinate(*m_sim), Derived::test_name);
+  }
+
+  // The failure baseline and the first record, once the gauges are chosen.
+  void start_loading() {
+    auto& st = m_state;
+    st.failures = failure_counter::start(*m_sim);
+    st.bonds0 = m_sim->bond_count();
+    st.setup.loading_steps = 0;
+    record();
+    st.next_record = st.params.record_strain;
+  }
+
+  // Fraction of the full speed at the current time: linear over the ramp, then 1.
+  double ramp_fraction() const {
+    const double t = m_sim->time() - m_state.time0;
+    return m_state.ramp_time > 0 && t < m_state.ramp_time ? t / m_state.ramp_time : 1.0;
+  }
+
+  Sim* m_sim;
+  State m_state;
+
+ private:
+  std::uint64_t m_run_id = 0;
+  std::string m_note;
+
+  // The state file and the checkpoint must come from the same save().
+  static void check_pair(const detail::saved_test<State>& s, const std::filesystem::path& path) {
+    const io::checkpoint_info info = io::read_checkpoint_info(path);
+    const std::string lab = state_path(path).string();
+    if (info.step != s.step || info.time != s.time)
+      throw io_error("lithodem: the test state '" + lab + "' (step " + std::to_string(s.step) +
+                     ") and the checkpoint '" + path.string() + "' (step " +
+                     std::to_string(info.step) +
+                     ") are not one pair: a save was interrupted between them or the files come "
+                     "from different saves (a complete newer checkpoint may be in '" +
+                     path.string() + ".new')");
+    if (detail::checkpoint_trailer_hash(path) != s.checkpoint_hash)
+      throw io_error("lithodem: the test state '" + lab + "' and the checkpoint '" + path.string() +
+                     "' (both at step " + std::to_string(s.step) +
+                     ") are not one pair: the checkpoint is not the one saved with the state");
+  }
+
+  Derived& derived() noexcept { return static_cast<Derived&>(*this); }
+  const Derived& derived() const noexcept { return static_cast<const Derived&>(*this); }
+
+  void record() {
+    auto& st = m_state;
+    const Sim& sim = *m_sim;
+    test_record r;
+    r.step = sim.step_count();
+    r.time = sim.time();
+    derived().measure(r);
+    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
+    st.failures.fill(sim, r);
+    st.records.push_back(r);
+  }
+};
+
+}  // namespace lithodem::lab
+
+#endif
+// ---- end include/lithodem/lab/loading_test.hpp
 // ---- begin include/lithodem/lab/specimen.hpp
 /// \file specimen.hpp
 /// \brief The direct-tension specimen: a rectangular bonded sample with particles removed
@@ -9912,210 +11487,6 @@ tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region, const 
 
 #endif
 // ---- end include/lithodem/lab/specimen.hpp
-// ---- begin include/lithodem/lab/state_archive.hpp
-/// \file state_archive.hpp
-/// \brief A small binary archive of named values and arrays: the state of a laboratory test
-/// (its record, gauges, loading settings) saved next to the scene's checkpoint so that a test
-/// resumed from both ends bit-identical to an uninterrupted one.
-///
-/// The scene itself is saved by io/checkpoint.hpp; a lab test's own state (what it measured
-/// so far and how it measures) lives in the test object and is written here, in the same
-/// spirit: every entry is named and sized, native byte order (recorded), and the file ends
-/// with a hash of its content, so a wrong, truncated or corrupted file is refused with an
-/// io_error before anything is changed.
-///
-///     file    char[8] "LITHOLAB", u32 version (1), u32 byte-order mark 0x01020304,
-///             u32 kind length, kind (e.g. "uniaxial_compression"), entries, trailer
-///     entry   u32 name length, name, u64 element size, u64 count, count x size bytes
-///     trailer char[8] "LITHOEND", u64 FNV-1a hash of every byte before the trailer
-///
-/// A state object exposes `template <class V> void visit(V& v)` calling `v.value(name, x)` and
-/// `v.array(name, std::vector<T>&)` for trivially copyable T, in a fixed order.
-#ifndef LITHODEM_LAB_STATE_ARCHIVE_HPP
-#define LITHODEM_LAB_STATE_ARCHIVE_HPP
-
-
-#include <cstdint>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <string>
-#include <system_error>
-#include <type_traits>
-#include <vector>
-
-namespace lithodem::lab {
-
-namespace detail {
-
-inline constexpr char archive_magic[8] = {'L', 'I', 'T', 'H', 'O', 'L', 'A', 'B'};
-inline constexpr char archive_end[8] = {'L', 'I', 'T', 'H', 'O', 'E', 'N', 'D'};
-inline constexpr std::uint32_t archive_version = 1;
-inline constexpr std::uint32_t archive_bom = 0x01020304u;
-
-// FNV-1a, 64 bit (Fowler, Noll, Vo), over bytes.
-inline std::uint64_t fnv1a(const unsigned char* p, std::size_t n) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (std::size_t k = 0; k < n; ++k) h = (h ^ p[k]) * 0x100000001b3ull;
-  return h;
-}
-
-// Collects the bytes of an archive in memory.
-struct archive_writer {
-  std::vector<unsigned char> bytes;
-  void raw(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    bytes.insert(bytes.end(), c, c + n);
-  }
-  template <class T>
-  void pod(const T& v) {
-    raw(&v, sizeof(T));
-  }
-  void text(const std::string& s) {
-    pod(static_cast<std::uint32_t>(s.size()));
-    raw(s.data(), s.size());
-  }
-  template <class T>
-  void value(const std::string& name, const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>, "state_archive: values must be trivially copyable");
-    text(name);
-    pod(static_cast<std::uint64_t>(sizeof(T)));
-    pod(std::uint64_t{1});
-    raw(&v, sizeof(T));
-  }
-  template <class T>
-  void array(const std::string& name, const std::vector<T>& v) {
-    static_assert(std::is_trivially_copyable_v<T>, "state_archive: arrays must hold trivially copyable types");
-    text(name);
-    pod(static_cast<std::uint64_t>(sizeof(T)));
-    pod(static_cast<std::uint64_t>(v.size()));
-    if (!v.empty()) raw(v.data(), v.size() * sizeof(T));
-  }
-};
-
-// Reads an archive from memory, checking every entry against what the visitor expects.
-struct archive_reader {
-  const std::vector<unsigned char>& bytes;
-  std::size_t pos;
-  std::size_t end;
-  const std::string& source;
-  void need(std::size_t n) const {
-    if (n > end - pos) throw io_error("lithodem: lab state '" + source + "' is truncated");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, bytes.data() + pos, sizeof(T));
-    pos += sizeof(T);
-    return v;
-  }
-  std::string text() {
-    const auto n = pod<std::uint32_t>();
-    if (n > 4096) throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " + std::to_string(n) + ")");
-    need(n);
-    std::string s(reinterpret_cast<const char*>(bytes.data() + pos), n);
-    pos += n;
-    return s;
-  }
-  void header(const std::string& name, std::uint64_t elem, bool is_array, std::uint64_t& count) {
-    const std::string got = text();
-    if (got != name)
-      throw io_error("lithodem: lab state '" + source + "': entry '" + got + "' where '" + name +
-                     "' was expected (a state of another version or test)");
-    const auto size = pod<std::uint64_t>();
-    if (size != elem)
-      throw io_error("lithodem: lab state '" + source + "': entry '" + name + "' has elements of " +
-                     std::to_string(size) + " bytes, this program's have " + std::to_string(elem));
-    count = pod<std::uint64_t>();
-    if (!is_array && count != 1)
-      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " + std::to_string(count) + " elements");
-    if (elem > 0 && count > (end - pos) / elem)
-      throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
-  }
-  template <class T>
-  void value(const std::string& name, T& v) {
-    std::uint64_t count = 0;
-    header(name, sizeof(T), false, count);
-    std::memcpy(&v, bytes.data() + pos, sizeof(T));
-    pos += sizeof(T);
-  }
-  template <class T>
-  void array(const std::string& name, std::vector<T>& v) {
-    std::uint64_t count = 0;
-    header(name, sizeof(T), true, count);
-    v.resize(static_cast<std::size_t>(count));
-    if (count > 0) std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
-    pos += static_cast<std::size_t>(count) * sizeof(T);
-  }
-};
-
-}  // namespace detail
-
-/// Writes the state visited by \p state.visit() to \p path under the label \p kind (written
-/// to <path>.tmp, then renamed). \throws io_error if the file cannot be written.
-template <class State>
-void save_state(State& state, const std::string& kind, const std::filesystem::path& path) {
-  detail::archive_writer w;
-  w.raw(detail::archive_magic, 8);
-  w.pod(detail::archive_version);
-  w.pod(detail::archive_bom);
-  w.text(kind);
-  state.visit(w);
-  const std::uint64_t h = detail::fnv1a(w.bytes.data(), w.bytes.size());
-  w.raw(detail::archive_end, 8);
-  w.pod(h);
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw io_error("lithodem: cannot write lab state '" + tmp.string() + "'");
-    out.write(reinterpret_cast<const char*>(w.bytes.data()), static_cast<std::streamsize>(w.bytes.size()));
-    out.flush();
-    if (!out) throw io_error("lithodem: writing lab state '" + tmp.string() + "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
-}
-
-/// Reads a state written by save_state() into \p state (through its visit()). The whole
-/// file is checked (magic, version, byte order, kind, hash, every entry's name and size)
-/// before \p state is assigned: on io_error \p state is unchanged.
-template <class State>
-void load_state(State& state, const std::string& kind, const std::filesystem::path& path) {
-  const std::string src = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io_error("lithodem: cannot open lab state '" + src + "'");
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() < 8 + 4 + 4 + 4 + 16 || std::memcmp(bytes.data(), detail::archive_magic, 8) != 0)
-    throw io_error("lithodem: '" + src + "' is not a lithodem lab state");
-  const std::size_t body = bytes.size() - 16;
-  if (std::memcmp(bytes.data() + body, detail::archive_end, 8) != 0)
-    throw io_error("lithodem: lab state '" + src + "' is truncated (no end marker)");
-  std::uint64_t h = 0;
-  std::memcpy(&h, bytes.data() + body + 8, 8);
-  if (h != detail::fnv1a(bytes.data(), body))
-    throw io_error("lithodem: lab state '" + src + "' is corrupted (hash mismatch)");
-  detail::archive_reader r{bytes, 8, body, src};
-  const auto version = r.pod<std::uint32_t>();
-  if (version != detail::archive_version)
-    throw io_error("lithodem: lab state '" + src + "' has format version " + std::to_string(version) +
-                   ", this program reads " + std::to_string(detail::archive_version));
-  if (r.pod<std::uint32_t>() != detail::archive_bom)
-    throw io_error("lithodem: lab state '" + src + "' was written with another byte order");
-  const std::string k = r.text();
-  if (k != kind) throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind + "'");
-  State copy = state;
-  copy.visit(r);
-  if (r.pos != body) throw io_error("lithodem: lab state '" + src + "' has trailing entries");
-  state = std::move(copy);
-}
-
-}  // namespace lithodem::lab
-
-#endif
-// ---- end include/lithodem/lab/state_archive.hpp
 
 #include <algorithm>
 #include <cmath>
@@ -10201,44 +11572,38 @@ struct tension_state {
   }
 };
 
-/// A direct tension test on a specimen made by make_tension_specimen().
+/// A direct tension test on a specimen made by make_tension_specimen(). The loading loop,
+/// save/resume and the common accessors are those of loading_test.
 template <class Sim>
-class direct_tension {
+class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_state> {
   static_assert(Sim::dim == 2, "direct_tension: 2D samples");
+  using base = loading_test<direct_tension<Sim>, Sim, tension_state>;
+  friend base;
 
  public:
+  /// Archive kind of the saved state, and the name in messages.
+  static constexpr const char* test_name = "direct_tension";
+
   /// Sets the test up: the specimen comes to rest, the grips are fixed and set moving, the
   /// gauges are chosen in the neck and the first record is taken.
   /// \throws invalid_parameter for bad settings, or a neck too short for the gauge bands.
   direct_tension(Sim& sim, const tension_specimen& specimen, const tension_params& params = {})
-      : m_sim(&sim) {
+      : base(sim) {
     params.validate();
-    auto& st = m_state;
+    auto& st = this->m_state;
     st.params = params;
     st.neck_width = specimen.neck_width;
     check::positive("direct_tension: neck width", st.neck_width);
     st.bottom_grip = specimen.bottom_grip;
     st.top_grip = specimen.top_grip;
-    const particle_scales sc = particle_scales::of(sim);
+    const particle_scales sc = this->take_scales();
     st.setup.width = specimen.neck_width;
-    st.setup.mean_diameter = sc.mean_diameter;
-    st.setup.inertial_density = sc.inertial_density;
-    st.setup.mass_scale = static_cast<double>(sim.particles().mass_scale());
     sim.set_time_step_from_critical(params.time_step_safety);
-    const sample::rest_result rest = sample::equilibrate(sim, params.rest);
-    st.setup.at_rest = rest.at_rest;
-    st.setup.rest_steps = rest.steps;
-    st.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+    this->come_to_rest();
     st.setup.length = specimen.free_length;
     st.setup.strain_rate = params.strain_rate;
     st.setup.end_velocity = 0.5 * params.strain_rate * specimen.free_length;
-    st.time0 = sim.time();
-    st.ramp_time = 2 * params.ramp_strain / params.strain_rate;  // strains eps_dot t_r / 2
-    set_grip_speed();
-    sim.set_time_step_from_critical(params.time_step_safety);
-    st.setup.time_step = static_cast<double>(sim.time_step());
-    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
-                                                  farthest_coordinate(sim), "direct_tension");
+    this->start_ramp();
     st.grip_distance0 = grip_distance();
     // Gauges in the neck, centred at mid-height.
     const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi), L = specimen.neck_hi - specimen.neck_lo;
@@ -10251,113 +11616,45 @@ class direct_tension {
     const double lat = params.lateral_fraction * L;
     st.lateral = side_gauge::select(sim, ym - 0.5 * lat, ym + 0.5 * lat,
                                     std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
-    st.failures = failure_counter::start(sim);
-    st.bonds0 = sim.bond_count();
-    st.setup.loading_steps = 0;
     sim.invalidate();  // velocities of the grips changed by hand
-    record();
-    st.next_record = params.record_strain;
+    this->start_loading();
   }
 
-  /// Continues the test saved by save() at \p path (see uniaxial_compression::resume()).
-  static direct_tension resume(Sim& sim, const std::filesystem::path& path) {
-    tension_state st;
-    load_state(st, "direct_tension", state_path(path));
-    io::load_checkpoint(sim, path);
-    return direct_tension(sim, std::move(st));
-  }
-
-  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
-  void save(const std::filesystem::path& path) {
-    io::save_checkpoint(*m_sim, path);
-    save_state(m_state, "direct_tension", state_path(path));
-  }
-
-  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
-  /// finished. Returns finished().
-  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
-    auto& st = m_state;
-    Sim& sim = *m_sim;
-    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
-      if (sim.time() - st.time0 < st.ramp_time) set_grip_speed();
-      sim.step();
-      ++st.setup.loading_steps;
-      // The grips move at exactly -/+ v(t): the strain follows from the time (cheap, every
-      // step); the record takes the measured one.
-      if (prescribed_strain() >= st.next_record) {
-        record();
-        st.next_record += st.params.record_strain;
-        st.stopped = check_stop(st.records, st.params.stop);
-        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
-          st.records_since_dt = 0;
-          sim.set_time_step_from_critical(st.params.time_step_safety);
-        }
-      }
-    }
-    if (st.stopped != stop_reason::running) {
-      set_grips(0.0, st.bottom_grip);
-      set_grips(0.0, st.top_grip);
-    }
-    return finished();
-  }
-
-  /// True once the stop rule has stopped the test.
-  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
-  /// Why the test stopped.
-  stop_reason stopped() const noexcept { return m_state.stopped; }
   /// Axial strain now: change of the grip distance over the free length between the grips
   /// (the grips are rigid, so all of it stretches the free part) (-).
-  double axial_strain() const { return (grip_distance() - m_state.grip_distance0) / m_state.setup.length; }
-  /// The record so far.
-  const std::vector<test_record>& records() const noexcept { return m_state.records; }
-  /// How the test was set up.
-  const test_setup& setup() const noexcept { return m_state.setup; }
-  /// Bonds intact when loading began.
-  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
-  /// Index in sim.events() of the first breakage during loading.
-  std::size_t first_loading_event() const noexcept { return static_cast<std::size_t>(m_state.failures.events); }
-  /// The gauges.
-  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
-  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
-  /// The full state.
-  const tension_state& state() const noexcept { return m_state; }
-
-  /// Evaluates the record.
-  test_summary summary() const {
-    const auto& st = m_state;
-    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
-                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
-  }
-
-  /// Path of the test-state file that accompanies the checkpoint \p path.
-  static std::filesystem::path state_path(const std::filesystem::path& path) {
-    return std::filesystem::path(path.string() + ".lab");
+  double axial_strain() const {
+    return (grip_distance() - this->m_state.grip_distance0) / this->m_state.setup.length;
   }
 
  private:
-  direct_tension(Sim& sim, tension_state st) : m_sim(&sim), m_state(std::move(st)) {}
+  direct_tension(Sim& sim, tension_state st) : base(sim, std::move(st)) {}
 
-  // Strain the grips have imposed by now: the ramp, then the full speed.
-  double prescribed_strain() const {
-    const auto& st = m_state;
-    const double t = m_sim->time() - st.time0, tr = st.ramp_time;
+  // The grips move at exactly -/+ v(t): the strain that triggers a record follows from the
+  // time (cheap, every step); the record takes the measured one.
+  double loading_strain() const {
+    const auto& st = this->m_state;
+    const double t = this->m_sim->time() - st.time0, tr = st.ramp_time;
     const double travel = t < tr ? 0.5 * t * t / tr : t - 0.5 * tr;  // in full-speed seconds
     return travel * 2 * st.setup.end_velocity / st.setup.length;
   }
 
   // Grip speed: the full speed, scaled down linearly during the ramp.
-  void set_grip_speed() {
-    auto& st = m_state;
-    const double t = m_sim->time() - st.time0;
-    const double f = st.ramp_time > 0 && t < st.ramp_time ? t / st.ramp_time : 1.0;
+  void set_loading_speed() {
+    const auto& st = this->m_state;
+    const double f = this->ramp_fraction();
     set_grips(-f * st.setup.end_velocity, st.bottom_grip);
     set_grips(f * st.setup.end_velocity, st.top_grip);
   }
 
+  void stop_loading() {
+    set_grips(0.0, this->m_state.bottom_grip);
+    set_grips(0.0, this->m_state.top_grip);
+  }
+
   void set_grips(double vy, const std::vector<particle_id>& grip) {
-    auto& p = m_sim->particles();
+    auto& p = this->m_sim->particles();
     for (particle_id id : grip) {
-      const slot_index s = detail::gauge_slot(*m_sim, id, "direct_tension grip");
+      const slot_index s = detail::gauge_slot(*this->m_sim, id, "direct_tension grip");
       p.fixities()[s] = fix_all;
       p.velocities()[s] = typename Sim::vec(0, vy);
       p.omegas()[s] = 0;
@@ -10365,39 +11662,36 @@ class direct_tension {
   }
 
   double mean_height(const std::vector<particle_id>& grip) const {
-    const auto& x = m_sim->particles().positions();
+    const Sim& sim = *this->m_sim;
+    const auto& x = sim.particles().positions();
     double y = 0;
-    for (particle_id id : grip) y += static_cast<double>(x[detail::gauge_slot(*m_sim, id, "direct_tension grip")][1]);
+    for (particle_id id : grip)
+      y += static_cast<double>(x[detail::gauge_slot(sim, id, "direct_tension grip")][1]);
     return y / static_cast<double>(grip.size());
   }
-  double grip_distance() const { return mean_height(m_state.top_grip) - mean_height(m_state.bottom_grip); }
+  double grip_distance() const {
+    return mean_height(this->m_state.top_grip) - mean_height(this->m_state.bottom_grip);
+  }
 
   // Sum of the y forces the specimen exerts on a grip (the constraint reaction).
   double grip_force(const std::vector<particle_id>& grip) const {
-    const auto& f = m_sim->particles().forces();
+    const Sim& sim = *this->m_sim;
+    const auto& f = sim.particles().forces();
     double fy = 0;
-    for (particle_id id : grip) fy += static_cast<double>(f[detail::gauge_slot(*m_sim, id, "direct_tension grip")][1]);
+    for (particle_id id : grip)
+      fy += static_cast<double>(f[detail::gauge_slot(sim, id, "direct_tension grip")][1]);
     return fy;
   }
 
-  void record() {
-    auto& st = m_state;
-    const Sim& sim = *m_sim;
-    test_record r;
-    r.step = sim.step_count();
-    r.time = sim.time();
+  void measure(test_record& r) const {
+    const auto& st = this->m_state;
+    const Sim& sim = *this->m_sim;
     r.axial_strain = axial_strain();
     r.gauge_strain = st.gauge.extension(sim);
     r.lateral_strain = st.lateral.extension(sim);
     r.stress_bottom = grip_force(st.bottom_grip) / (st.neck_width * units::unit_thickness);
     r.stress_top = -grip_force(st.top_grip) / (st.neck_width * units::unit_thickness);
-    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
-    st.failures.fill(sim, r);
-    st.records.push_back(r);
   }
-
-  Sim* m_sim;
-  tension_state m_state;
 };
 
 }  // namespace lithodem::lab
@@ -11341,6 +12635,10 @@ struct macro_micro_coefficients {
   double ratio_min = unset;       ///< lower end of the ks/kn calibration range of Eq. (9) (-), > 0
   double ratio_max = unset;       ///< upper end of the ks/kn calibration range of Eq. (9) (-)
 
+  /// Bounds (1/m) of the scale checks on modulus_c/d50 and 1/(tensile_c d50) in validate().
+  static constexpr double scale_min = 1e-6;
+  static constexpr double scale_max = 1e6;
+
   /// \throws invalid_parameter naming the first coefficient out of range.
   void validate() const {
     const std::string n = "macro_micro_coefficients[" + name + "].";
@@ -11356,9 +12654,21 @@ struct macro_micro_coefficients {
     check::positive(n + "tensile_c", tensile_c);
     check::finite(n + "compressive_k0", compressive_k0);
     check::finite(n + "compressive_k1", compressive_k1);
-    if (compressive_k1 == 0.0)
+    // Eq. (9): sigma_c/sigma_t = c_t (k_0 - k_1 ln(Rt/Rc)) must grow as the bond's tensile
+    // strength falls against its compressive one (ln(Rt/Rc) more negative); k_1 <= 0 turns
+    // that round and, inverted in Eq. (14), asks for Rt > Rc, which no bond law accepts.
+    if (!(compressive_k1 > 0.0))
       throw invalid_parameter(n + "compressive_k1", compressive_k1,
-                              "!= 0 (Eq. (10) cannot be solved for Rt/Rc)");
+                              "> 0 (Eq. (9): sigma_c/Rt must grow as Rt/Rc falls; k_1 = 0 "
+                              "cannot be solved for Rt/Rc, k_1 < 0 asks for Rt > Rc)");
+    // Scale checks on the two factors that carry units. A 2D disc packing per unit thickness
+    // has E/kn of order 1/m (Eq. (5): E/kn = (c_E/d50) (r - q_E)/(r - p_E)) and sigma_t d50/Rt
+    // of order 1/m (Eq. (7): sigma_t d50/Rt = 1/(c_t d50)); six decades either side of 1/m
+    // catch a factor given in the wrong units (GPa for Pa, m for mm) without judging a fit.
+    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50,
+                     scale_min, scale_max);
+    check::in_closed(n + "1/(tensile_c d50) (sigma_t d50/Rt of Eq. (7), 1/m)",
+                     1.0 / (tensile_c * d50), scale_min, scale_max);
     check::positive(n + "ratio_min", ratio_min);
     check::finite(n + "ratio_max", ratio_max);
     check::less_than(n + "ratio_min", ratio_min, n + "ratio_max", ratio_max);
@@ -11750,6 +13060,14 @@ class basic_weathering_chain {
       return {"Eq. (3) (E = E0 x the modulus law must be finite and > 0)", false};
     const double kn = m_rel.normal_stiffness(E, r);
     if (!(std::isfinite(kn) && kn > 0)) return {pole_label(), false};
+    // A subnormal stiffness has lost its precision (and ks = r kn with it): the bond law and
+    // the critical-step estimate would run on noise.
+    constexpr double smallest = std::numeric_limits<double>::min();
+    if (kn < smallest || r * kn < smallest)
+      return {"Eq. (13) (kn and ks = (ks/kn) kn must be normal doubles, >= 2.2e-308 N/m; "
+              "check modulus_c of coefficient set '" +
+                  m_rel.coefficients().name + "')",
+              false};
     const double rt = m_rel.bond_tensile_strength(tensile_at(t));
     if (!(std::isfinite(rt) && rt > 0))
       return {"Eq. (11) (Rt from Eqs. (2) and (7) must be finite and > 0)", false};
@@ -11759,6 +13077,12 @@ class basic_weathering_chain {
           "Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
           "Rc finite and > 0)",
           false};
+    // The Jiang bond law refuses Rt >= Rc (its envelope has no compressive branch then).
+    if (!(rt < rc))
+      return {"Eq. (14) (Rt/Rc from Eqs. (1), (10), (11) must be < 1, as the bond law "
+              "requires; check compressive_k0 and compressive_k1 of coefficient set '" +
+                  m_rel.coefficients().name + "')",
+              false};
     return {};
   }
 
@@ -12097,7 +13421,8 @@ box<dim2> sample_region(const Sim& sim, const sample::box_walls& w) {
 /// The axial strain is (H0 - H)/H0 from the platen positions, the stress the mean of the two
 /// platen stresses (wall force over the sample width W, the distance between the lateral
 /// walls before they were removed). save() writes the scene's checkpoint and the test's own
-/// state; resume() continues a saved test, bit-identically to an uninterrupted run.
+/// state; resume() continues a saved test, bit-identically to an uninterrupted run. The
+/// loading loop, save/resume and the accessors both lab tests share are lab/loading_test.hpp.
 #ifndef LITHODEM_LAB_UNIAXIAL_COMPRESSION_HPP
 #define LITHODEM_LAB_UNIAXIAL_COMPRESSION_HPP
 
@@ -12191,24 +13516,31 @@ struct compression_state {
   }
 };
 
-/// A uniaxial compression test on a scene consolidated by sample::consolidate().
+/// A uniaxial compression test on a scene consolidated by sample::consolidate(). The loading
+/// loop, save/resume and the common accessors are those of loading_test.
 template <class Sim>
-class uniaxial_compression {
+class uniaxial_compression
+    : public loading_test<uniaxial_compression<Sim>, Sim, compression_state> {
   static_assert(Sim::dim == 2, "uniaxial_compression: 2D samples");
   static_assert(Sim::has_walls, "uniaxial_compression: the scene needs walls (the platens)");
+  using base = loading_test<uniaxial_compression<Sim>, Sim, compression_state>;
+  friend base;
 
  public:
+  /// Archive kind of the saved state, and the name in messages.
+  static constexpr const char* test_name = "uniaxial_compression";
+
   /// Sets the test up on \p sim, whose walls are those of sample::consolidate() (\p walls):
   /// removes the lateral walls, seats the sample and takes the first record.
   /// \throws invalid_parameter for bad settings or wall indices.
   uniaxial_compression(Sim& sim, const sample::box_walls& walls, const compression_params& params = {})
-      : m_sim(&sim) {
+      : base(sim) {
     params.validate();
     const std::size_t nw = sim.walls().size();
     for (std::size_t k : {walls.bottom, walls.top, walls.left, walls.right})
       if (k >= nw) throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
                                            "< number of walls (" + std::to_string(nw) + ")");
-    auto& st = m_state;
+    auto& st = this->m_state;
     st.params = params;
     st.setup.width = sim.wall(walls.right).point[0] - sim.wall(walls.left).point[0];
     check::positive("uniaxial_compression: sample width", st.setup.width);
@@ -12241,10 +13573,7 @@ class uniaxial_compression {
     auto shifted = [&](std::size_t k) { return k - (k > hi ? 1 : 0) - (k > lo ? 1 : 0); };
     st.bottom = shifted(walls.bottom);
     st.top = shifted(walls.top);
-    const particle_scales sc = particle_scales::of(sim);
-    st.setup.mean_diameter = sc.mean_diameter;
-    st.setup.inertial_density = sc.inertial_density;
-    st.setup.mass_scale = static_cast<double>(sim.particles().mass_scale());
+    const particle_scales sc = this->take_scales();
     sim.set_time_step_from_critical(params.time_step_safety);
     const double r_min = static_cast<double>(sim.particles().min_radius());
     for (std::size_t k : {st.bottom, st.top}) {
@@ -12256,10 +13585,7 @@ class uniaxial_compression {
       w.max_speed = params.max_platen_step * r_min / static_cast<double>(sim.time_step());
       w.velocity.setZero();
     }
-    const sample::rest_result rest = sample::equilibrate(sim, params.rest);
-    st.setup.at_rest = rest.at_rest;
-    st.setup.rest_steps = rest.steps;
-    st.setup.rest_mechanical_ratio = rest.mechanical_ratio;
+    this->come_to_rest();
     // Loading: velocity control, each platen at eps_dot H0 / 2.
     st.bottom0 = sim.wall(st.bottom).point[1];
     st.top0 = sim.wall(st.top).point[1];
@@ -12268,139 +13594,56 @@ class uniaxial_compression {
     st.setup.end_velocity = 0.5 * params.strain_rate * st.setup.length;
     sim.wall(st.bottom).control = boundary::wall_control::velocity;
     sim.wall(st.top).control = boundary::wall_control::velocity;
-    st.time0 = sim.time();
-    // A linear ramp over t_r strains the sample by eps_dot t_r / 2.
-    st.ramp_time = 2 * params.ramp_strain / params.strain_rate;
-    set_platen_speed();
-    sim.set_time_step_from_critical(params.time_step_safety);
-    st.setup.time_step = static_cast<double>(sim.time_step());
-    check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
-                                                  farthest_coordinate(sim), "uniaxial_compression");
+    this->start_ramp();
     const double H = st.setup.length, y0 = st.bottom0;
     st.gauge = axial_gauge::select(sim, y0 + 0.5 * (1 - params.gauge_fraction) * H,
                                    y0 + 0.5 * (1 + params.gauge_fraction) * H, sc.max_radius);
     const double lat = params.lateral_fraction * H;
     st.lateral = side_gauge::select(sim, y0 + 0.5 * (H - lat), y0 + 0.5 * (H + lat),
                                     std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
-    st.failures = failure_counter::start(sim);
-    st.bonds0 = sim.bond_count();
-    st.setup.loading_steps = 0;
-    record();
-    st.next_record = params.record_strain;
+    this->start_loading();
   }
 
-  /// Continues the test saved by save() at \p path: loads the scene's checkpoint into \p sim
-  /// (built with the same type, law and damping) and the test's state from <path>.lab.
-  /// \throws io_error (leaving \p sim unchanged) if either file is missing or does not fit.
-  static uniaxial_compression resume(Sim& sim, const std::filesystem::path& path) {
-    compression_state st;
-    load_state(st, "uniaxial_compression", state_path(path));
-    io::load_checkpoint(sim, path);
-    return uniaxial_compression(sim, std::move(st));
-  }
-
-  /// Saves the scene (checkpoint at \p path) and the test's state (<path>.lab).
-  /// \throws io_error if a file cannot be written.
-  void save(const std::filesystem::path& path) {
-    io::save_checkpoint(*m_sim, path);
-    save_state(m_state, "uniaxial_compression", state_path(path));
-  }
-
-  /// Advances the loading by at most \p max_steps steps, stopping early when the test has
-  /// finished. Returns finished().
-  bool advance(std::uint64_t max_steps = std::numeric_limits<std::uint64_t>::max()) {
-    auto& st = m_state;
-    Sim& sim = *m_sim;
-    for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
-      if (sim.time() - st.time0 < st.ramp_time) set_platen_speed();
-      sim.step();
-      ++st.setup.loading_steps;
-      if (axial_strain() >= st.next_record) {
-        record();
-        st.next_record += st.params.record_strain;
-        st.stopped = check_stop(st.records, st.params.stop);
-        if (st.params.time_step_every > 0 && ++st.records_since_dt >= st.params.time_step_every) {
-          st.records_since_dt = 0;
-          sim.set_time_step_from_critical(st.params.time_step_safety);
-        }
-      }
-    }
-    if (st.stopped != stop_reason::running) {
-      sim.wall(st.bottom).velocity.setZero();
-      sim.wall(st.top).velocity.setZero();
-    }
-    return finished();
-  }
-
-  /// True once the stop rule has stopped the test.
-  bool finished() const noexcept { return m_state.stopped != stop_reason::running; }
-  /// Why the test stopped (stop_reason::running while it runs).
-  stop_reason stopped() const noexcept { return m_state.stopped; }
   /// Axial strain now, from the platen positions (-), compression positive.
   double axial_strain() const {
-    const auto& st = m_state;
-    const double h = m_sim->wall(st.top).point[1] - m_sim->wall(st.bottom).point[1];
+    const auto& st = this->m_state;
+    const double h = this->m_sim->wall(st.top).point[1] - this->m_sim->wall(st.bottom).point[1];
     return (st.setup.length - h) / st.setup.length;
   }
-  /// The record so far.
-  const std::vector<test_record>& records() const noexcept { return m_state.records; }
-  /// How the test was set up.
-  const test_setup& setup() const noexcept { return m_state.setup; }
-  /// Bonds intact when loading began.
-  std::uint64_t bonds_at_start() const noexcept { return m_state.bonds0; }
-  /// Index in sim.events() of the first breakage during loading.
-  std::size_t first_loading_event() const noexcept { return static_cast<std::size_t>(m_state.failures.events); }
   /// Wall indices of the platens.
-  std::size_t bottom_platen() const noexcept { return static_cast<std::size_t>(m_state.bottom); }
-  std::size_t top_platen() const noexcept { return static_cast<std::size_t>(m_state.top); }
-  /// The gauges.
-  const side_gauge& lateral_gauge() const noexcept { return m_state.lateral; }
-  const axial_gauge& strain_gauge() const noexcept { return m_state.gauge; }
-  /// The full state (what save() writes besides the scene).
-  const compression_state& state() const noexcept { return m_state; }
-
-  /// Evaluates the record (E, nu, peak, failures, quasi-static checks).
-  test_summary summary() const {
-    const auto& st = m_state;
-    return summarize(st.records, st.params.fit, st.params.limits, st.params.strain_rate,
-                     st.setup.mean_diameter, st.setup.inertial_density, st.bonds0, st.stopped);
+  std::size_t bottom_platen() const noexcept {
+    return static_cast<std::size_t>(this->m_state.bottom);
   }
-
-  /// Path of the test-state file that accompanies the checkpoint \p path.
-  static std::filesystem::path state_path(const std::filesystem::path& path) {
-    return std::filesystem::path(path.string() + ".lab");
-  }
+  std::size_t top_platen() const noexcept { return static_cast<std::size_t>(this->m_state.top); }
 
  private:
-  uniaxial_compression(Sim& sim, compression_state st) : m_sim(&sim), m_state(std::move(st)) {}
+  uniaxial_compression(Sim& sim, compression_state st) : base(sim, std::move(st)) {}
 
   // Platen speed: the full speed, scaled down linearly during the ramp.
-  void set_platen_speed() {
-    auto& st = m_state;
-    const double t = m_sim->time() - st.time0;
-    const double f = st.ramp_time > 0 && t < st.ramp_time ? t / st.ramp_time : 1.0;
-    m_sim->wall(st.bottom).velocity = typename Sim::vec(0, f * st.setup.end_velocity);
-    m_sim->wall(st.top).velocity = typename Sim::vec(0, -f * st.setup.end_velocity);
+  void set_loading_speed() {
+    const auto& st = this->m_state;
+    const double f = this->ramp_fraction();
+    this->m_sim->wall(st.bottom).velocity = typename Sim::vec(0, f * st.setup.end_velocity);
+    this->m_sim->wall(st.top).velocity = typename Sim::vec(0, -f * st.setup.end_velocity);
   }
 
-  void record() {
-    auto& st = m_state;
-    const Sim& sim = *m_sim;
-    test_record r;
-    r.step = sim.step_count();
-    r.time = sim.time();
+  // A record is taken at every record_strain of the platen strain.
+  double loading_strain() const { return axial_strain(); }
+
+  void measure(test_record& r) const {
+    const auto& st = this->m_state;
+    const Sim& sim = *this->m_sim;
     r.axial_strain = axial_strain();
     r.gauge_strain = -st.gauge.extension(sim);
     r.lateral_strain = -st.lateral.extension(sim);
     r.stress_bottom = static_cast<double>(sim.wall(st.bottom).stress());
     r.stress_top = static_cast<double>(sim.wall(st.top).stress());
-    r.axial_stress = 0.5 * (r.stress_bottom + r.stress_top);
-    st.failures.fill(sim, r);
-    st.records.push_back(r);
   }
 
-  Sim* m_sim;
-  compression_state m_state;
+  void stop_loading() {
+    this->m_sim->wall(this->m_state.bottom).velocity.setZero();
+    this->m_sim->wall(this->m_state.top).velocity.setZero();
+  }
 };
 
 }  // namespace lithodem::lab
@@ -12422,8 +13665,11 @@ class uniaxial_compression {
 #define LITHODEM_IO_BOND_EVENTS_CSV_HPP
 
 
+#include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <limits>
 #include <istream>
 #include <fstream>
 #include <ostream>
@@ -12439,16 +13685,22 @@ inline std::string bond_events_csv_header(int dim) {
                   : "step,time,id_i,id_j,x,y,z,mode,released_energy";
 }
 
+/// Writes one event as a line of the log (after bond_events_csv_header(); the stream's
+/// precision must be 17, as write_bond_events_csv() sets it): a log streamed event by event
+/// and one written whole give the same bytes.
+template <class Space>
+void write_bond_event_row(std::ostream& os, const break_event<Space>& e) {
+  os << e.step << ',' << e.time << ',' << e.id_i << ',' << e.id_j;
+  for (int d = 0; d < Space::dim; ++d) os << ',' << static_cast<double>(e.position[d]);
+  os << ',' << contact::to_string(e.mode) << ',' << e.released_energy << '\n';
+}
+
 /// Writes the events to a stream.
 template <class Space>
 void write_bond_events_csv(std::ostream& os, const event_log<Space>& log) {
   const auto old = os.precision(17);
   os << bond_events_csv_header(Space::dim) << '\n';
-  for (const auto& e : log.events()) {
-    os << e.step << ',' << e.time << ',' << e.id_i << ',' << e.id_j;
-    for (int d = 0; d < Space::dim; ++d) os << ',' << static_cast<double>(e.position[d]);
-    os << ',' << contact::to_string(e.mode) << ',' << e.released_energy << '\n';
-  }
+  for (const auto& e : log.events()) write_bond_event_row(os, e);
   os.precision(old);
 }
 
@@ -12476,7 +13728,10 @@ inline contact::failure_mode failure_mode_from_string(const std::string& s) {
 }
 
 /// Reads a log written by write_bond_events_csv.
-/// \throws io_error for a wrong header or a malformed line (the message names the line).
+/// \throws io_error for a wrong header or a malformed line: a field count other than the
+/// header's, a number that is not finite (nan, inf, an exponent out of range), a step or id
+/// that is not a non-negative integer or does not fit its type, an unknown failure mode (the
+/// message names the line and the column).
 template <class Space>
 std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
   std::vector<break_event<Space>> out;
@@ -12496,31 +13751,57 @@ std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
     if (f.size() != want)
       throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) + ": " +
                      std::to_string(f.size()) + " fields, expected " + std::to_string(want));
-    auto num = [&](const std::string& s) {
+    // Cells are named after their header column in messages.
+    auto column = [&](std::size_t k) {
+      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j", "x", "y", "mode",
+                                               "released_energy"};
+      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j", "x", "y", "z",
+                                               "mode", "released_energy"};
+      return std::string(Space::dim == 2 ? names2[k] : names3[k]);
+    };
+    auto bad = [&](std::size_t k, const std::string& what) {
+      throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) + ": " + column(k) +
+                     " '" + f[k] + "' " + what);
+    };
+    // A finite double: strtod turns an out-of-range exponent into inf and reads "nan".
+    auto num = [&](std::size_t k) {
+      const std::string& s = f[k];
       char* end = nullptr;
       const double v = std::strtod(s.c_str(), &end);
-      if (end == s.c_str() || *end != '\0')
-        throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) +
-                       ": not a number: '" + s + "'");
+      if (end == s.c_str() || *end != '\0') bad(k, "is not a number");
+      if (!std::isfinite(v)) bad(k, "is not a finite number");
       return v;
     };
-    auto integer = [&](const std::string& s) {
-      char* end = nullptr;
-      const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-      if (end == s.c_str() || *end != '\0' || s[0] == '-')
-        throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) +
-                       ": not a non-negative integer: '" + s + "'");
+    // A non-negative integer up to max: digits only (strtoull would skip blanks, accept a sign
+    // and negate, and clamp an overflow to its maximum).
+    auto integer = [&](std::size_t k, unsigned long long max) {
+      const std::string& s = f[k];
+      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+        bad(k, "is not a non-negative integer");
+      errno = 0;
+      const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
+      if (errno == ERANGE || v > max)
+        bad(k, "is out of range (at most " + std::to_string(max) + ")");
       return v;
     };
+    constexpr auto id_max =
+        static_cast<unsigned long long>(std::numeric_limits<particle_id>::max());
     break_event<Space> e;
-    e.step = static_cast<std::uint64_t>(integer(f[0]));
-    e.time = num(f[1]);
-    e.id_i = static_cast<particle_id>(integer(f[2]));
-    e.id_j = static_cast<particle_id>(integer(f[3]));
-    for (int d = 0; d < Space::dim; ++d)
-      e.position[d] = static_cast<typename Space::scalar>(num(f[4 + static_cast<std::size_t>(d)]));
-    e.mode = failure_mode_from_string(f[4 + static_cast<std::size_t>(Space::dim)]);
-    e.released_energy = num(f[5 + static_cast<std::size_t>(Space::dim)]);
+    e.step = static_cast<std::uint64_t>(integer(0, std::numeric_limits<std::uint64_t>::max()));
+    e.time = num(1);
+    e.id_i = static_cast<particle_id>(integer(2, id_max));
+    e.id_j = static_cast<particle_id>(integer(3, id_max));
+    for (int d = 0; d < Space::dim; ++d) {
+      const double x = num(4 + static_cast<std::size_t>(d));
+      e.position[d] = static_cast<typename Space::scalar>(x);
+      if (!std::isfinite(e.position[d]))
+        bad(4 + static_cast<std::size_t>(d), "does not fit the scene's scalar type");
+    }
+    const std::size_t mode = 4 + static_cast<std::size_t>(Space::dim);
+    e.mode = failure_mode_from_string(f[mode]);
+    if (e.mode == contact::failure_mode::none)
+      bad(mode, "is not a failure mode (expected tension, compression, shear or rolling)");
+    e.released_energy = num(5 + static_cast<std::size_t>(Space::dim));
     out.push_back(e);
   }
   return out;
@@ -13651,8 +14932,9 @@ struct pvd_entry {
   int part = 0;      ///< part number (data sets of one time with different parts form a multiblock)
 };
 
-/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read or
-/// a DataSet element lacks its timestep or file attribute.
+/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read, a
+/// DataSet element lacks its timestep or file attribute, its timestep is not a finite number
+/// or its part is not an integer.
 inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw io_error("lithodem: cannot open '" + path.string() + "' for reading: " + detail::vtk_errno());
@@ -13682,8 +14964,17 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     if (!t || !f || !parse_number<double>(*t))
       throw io_error("lithodem: '" + path.string() + "': a DataSet element lacks a numeric timestep or a file");
     e.time = *parse_number<double>(*t);
+    if (!std::isfinite(e.time))
+      throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
+                     "', it must be a finite number (s)");
     e.file = *f;
-    if (const auto part = attr("part")) e.part = parse_number<int>(*part).value_or(0);
+    if (const auto part = attr("part")) {
+      const auto p = parse_number<int>(*part);
+      if (!p)
+        throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has part '" +
+                       *part + "', it must be an integer");
+      e.part = *p;
+    }
     out.push_back(std::move(e));
     pos = end;
   }
