@@ -31,6 +31,8 @@
 #include "lithodem_include.hpp"
 
 #include "../weathering_series/weathering_dem.hpp"
+#include "program.hpp"
+#include "program_checks.hpp"
 #include "relation_fits.hpp"
 
 #include <CLI/CLI.hpp>
@@ -148,28 +150,31 @@ int main(int argc, char** argv) {
   std::string elastic_runs = "ratio";
   std::vector<std::string> from_study;
   int jobs = 1;
+  bool overwrite = false;
   lab::compression_params cp;
   lab::tension_params tp;
   CLI::App app{"calibrate: parametric DEM study and fit of the macro-micro relations, Eqs. (5)-(10) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("-n,--particles", particles, "discs of the study's sample")
       ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
-  app.add_option("--seed", seed, "seed of the sample generation")->capture_default_str();
-  app.add_option("--out", out, "output folder")->capture_default_str();
+  app.add_option("--seed", seed, "seed of the sample generation")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+  app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
   app.add_option("--name", name, "name of the coefficient set (default: lithodem-<N>discs-seed<S>)");
   app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")->check(CLI::ExistingFile);
   app.add_flag("--quick", quick, "smoke variant: 100 discs, 3 + 2 + 2 runs");
   app.add_option("--ratios", ratios, "ks/kn of study (a); their range is the calibration range")->delimiter(',')
-      ->capture_default_str();
-  app.add_option("--rt-factors", rt_factors, "Rt / Rt0 of study (b)")->delimiter(',')->capture_default_str();
-  app.add_option("--strength-ratios", strength_ratios, "Rt/Rc of study (c)")->delimiter(',')->capture_default_str();
-  app.add_option("--sc-ratios", sc_ratios, "ks/kn of study (c)")->delimiter(',')->capture_default_str();
-  app.add_option("--sc-rt-factors", sc_rt_factors, "Rt / Rt0 of study (c)")->delimiter(',')->capture_default_str();
+      ->check(program::non_empty())->capture_default_str();
+  app.add_option("--rt-factors", rt_factors, "Rt / Rt0 of study (b)")->delimiter(',')->check(program::non_empty())->capture_default_str();
+  app.add_option("--strength-ratios", strength_ratios, "Rt/Rc of study (c)")->delimiter(',')->check(program::non_empty())->capture_default_str();
+  app.add_option("--sc-ratios", sc_ratios, "ks/kn of study (c)")->delimiter(',')->check(program::non_empty())->capture_default_str();
+  app.add_option("--sc-rt-factors", sc_rt_factors, "Rt / Rt0 of study (c)")->delimiter(',')->check(program::non_empty())->capture_default_str();
   app.add_option("--path-times", path_times,
                  "study (d): compression at the chain's micro-parameters at these times (ka), with the fitted "
-                 "(5)-(7) and the (9) of --path-prior")->delimiter(',');
+                 "(5)-(7) and the (9) of --path-prior")->delimiter(',')->check(program::non_empty());
   app.add_option("--path-rho-factors", path_rho_factors, "study (d): Rt/Rc of the chain times each factor")
-      ->delimiter(',')->capture_default_str();
+      ->delimiter(',')->check(program::non_empty())->capture_default_str();
   app.add_option("--path-prior", path_prior,
                  "study (d): coefficient set (paper or FILE) whose k_0, k_1 place Rt/Rc (default: the fit of study (c))");
   app.add_option("--path-chain", path_chain,
@@ -196,8 +201,10 @@ int main(int argc, char** argv) {
   app.add_option("--strain-rate-tension", tp.strain_rate, "axial strain rate of the tension tests (1/s)")
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("-j,--jobs", jobs, "runs side by side, one thread each (results do not depend on it)")
-      ->check(CLI::Range(1, 256))->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+      ->check(program::thread_count())->capture_default_str();
+  program::add_version(app, "calibrate");
+
+  return program::run_main("calibrate", app, argc, argv, [&] {
   if (quick) {
     if (app.count("--particles") == 0) particles = 100;
     // ks/kn up to 0.7 only: at 100 discs a ks/kn = 1 sample may fail inside the E window
@@ -210,7 +217,7 @@ int main(int argc, char** argv) {
   }
   if (name.empty()) name = "lithodem-" + std::to_string(particles) + "discs-seed" + std::to_string(seed);
 
-  try {
+  {
     const auto t_start = std::chrono::steady_clock::now();
     auto require = [](const std::vector<double>& v, std::size_t n, const char* flag) {
       if (v.size() < n) throw invalid_parameter(std::string(flag) + ": number of values", double(v.size()), ">= " + std::to_string(n));
@@ -247,7 +254,21 @@ int main(int argc, char** argv) {
         throw invalid_parameter("--path-times x --path-rho-factors: number of runs",
                                 double(path_times.size() * path_rho_factors.size()), ">= 2 (Eq. (9) has two coefficients)");
     }
-    fs::create_directories(out);
+    // Every input read and every output folder checked before the first DEM run.
+    if (!path_prior.empty() && path_prior != "paper") {
+      program::check_input_file("--path-prior", path_prior);
+      (void)load_coefficient_set(path_prior);
+    }
+    if (!load_sample.empty()) {
+      program::check_input_file("--load-sample", load_sample);
+      if (fs::exists(load_sample + ".json")) program::check_json_file("--load-sample", load_sample + ".json");
+      if (overwrite && fs::weakly_canonical(fs::path(load_sample)).parent_path() == fs::weakly_canonical(out))
+        throw program::usage_error("--load-sample = '" + load_sample + "' lies in --out = '" + out +
+                                   "', which --overwrite clears: give another --out or move the sample");
+    }
+    program::prepare_output_folder("--out", out, overwrite, false,
+                                   {"coefficients.txt", "fit_report.json", "study.csv", "calibration.svg",
+                                    "sample.ckpt*"});
     const weathering::macro_micro_coefficients paper = weathering::paper::coefficients();
     const double d50 = paper.d50;  // the study's sample has the paper's PSD (lab::paper_sample)
     const weathering::jiang_micro_parameters base = lab::paper_basalt_micro(0.0);
@@ -636,11 +657,6 @@ int main(int argc, char** argv) {
     std::printf("time: sample %.1f s, study %.1f s in all\n", prep_s, seconds_since(t_start));
     std::printf("outputs in %s: coefficients.txt fit_report.json study.csv calibration.svg\n", out.c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::string s = e.what();
-    for (char& ch : s)
-      if (ch == '\n') ch = ' ';
-    std::cerr << "calibrate: error: " << s << '\n';
-    return 1;
   }
+  });
 }

@@ -2,11 +2,12 @@
 // command-line options of the law, the sample and the loading, preparing or loading the
 // bonded sample, resuming a saved test, the run loop with its progress line, VTK snapshots
 // and checkpoints, the outputs (CSV curve, bond-break log, JSON summary, SVG pictures) and
-// the programs' error exit.
+// the checks of the programs' files before the first step.
 #ifndef LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 #define LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 
 #include "lithodem_include.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -54,14 +56,17 @@ struct options {
   std::string checkpoint_file;
   std::string resume;
   bool quiet = false;
+  bool overwrite = false;
 };
 
 /// Adds the shared options to \p app.
 inline void add_options(CLI::App& app, options& o) {
   app.add_option("-n,--particles", o.particles, "number of discs of a new sample (the paper: 10000)")
       ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
-  app.add_option("--seed", o.seed, "random seed of the sample generation")->capture_default_str();
-  app.add_option("--out", o.out, "output folder")->capture_default_str();
+  app.add_option("--seed", o.seed, "random seed of the sample generation")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--out", o.out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+  app.add_flag("--overwrite", o.overwrite, "replace the results of an earlier run in --out");
   app.add_option("--save-sample", o.save_sample, "save the prepared sample (checkpoint) to FILE");
   app.add_option("--load-sample", o.load_sample, "load a sample saved with --save-sample instead of preparing one")
       ->check(CLI::ExistingFile);
@@ -95,10 +100,11 @@ inline void add_options(CLI::App& app, options& o) {
       ->check(CLI::Range(0.0, 0.99))->capture_default_str();
   app.add_option("--density-scaling", o.density_scaling, "inertial mass factor (1: physical masses)")
       ->check(CLI::Range(1.0, 1.0e6))->capture_default_str();
-  app.add_option("--threads", o.threads, "threads of the force loop")->check(CLI::Range(1, 256))->capture_default_str();
-  app.add_option("--snapshots", o.snapshots, "VTK snapshots during the test (0: none)")->capture_default_str();
+  app.add_option("--threads", o.threads, "threads of the force loop")->check(program::thread_count())->capture_default_str();
+  app.add_option("--snapshots", o.snapshots, "VTK snapshots during the test (0: none)")
+      ->check(program::count_in(0, 100000))->capture_default_str();
   app.add_option("--checkpoint-every", o.checkpoint_every, "save the running test every N steps (0: never)")
-      ->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--checkpoint-file", o.checkpoint_file, "checkpoint of the running test (default: OUT/test.ckpt)");
   app.add_option("--resume", o.resume, "continue the test saved in this checkpoint (same law options)")
       ->check(CLI::ExistingFile);
@@ -424,16 +430,24 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
   write_outputs(sim, test, o, stress_name, prep_s, setup_s, test_s);
 }
 
-/// The body of a program's main() after its options: returns what \p body returns, or 1
-/// after printing "<program>: <message>" for a lithodem::error.
-template <class F>
-int run_program(const char* program, F&& body) {
-  try {
-    return body();
-  } catch (const lithodem::error& e) {
-    std::cerr << program << ": " << e.what() << '\n';
-    return 1;
+/// Checks the files of a lab program before its first DEM step (program_checks.hpp): the
+/// inputs (--load-sample and the JSON file saved beside it, --resume) can be read, the outputs
+/// (--save-sample, --checkpoint-file) can be written, and --out is a writable folder that holds
+/// no results of an earlier run (the files of write_outputs(), vtk/, test.ckpt and \p extra)
+/// unless --overwrite or --resume. \throws program::usage_error naming the option.
+inline void check_files(const options& o, std::initializer_list<std::string_view> extra = {}) {
+  if (!o.load_sample.empty()) {
+    program::check_input_file("--load-sample", o.load_sample);
+    if (fs::exists(o.load_sample + ".json")) program::check_json_file("--load-sample", o.load_sample + ".json");
   }
+  if (!o.resume.empty()) program::check_input_file("--resume", o.resume);
+  if (!o.save_sample.empty()) program::check_output_file("--save-sample", o.save_sample);
+  if (!o.checkpoint_file.empty()) program::check_output_file("--checkpoint-file", o.checkpoint_file);
+  program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(),
+                                 {"curve.csv", "summary.json", "bond_breaks.csv", "failure.svg", "sample.svg",
+                                  "bond_network.svg", "failed_bonds.svg", "vtk", "test.ckpt"});
+  for (const std::string_view e : extra)
+    program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(), {e});
 }
 
 }  // namespace lab_example

@@ -12,6 +12,8 @@
 #include "lithodem_include.hpp"
 
 #include "bonded_sample.hpp"
+#include "program.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -21,6 +23,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -46,6 +49,7 @@ struct settings {
   double gap_tolerance = 0.02;     // bonds at gaps <= this x smallest radius
   int threads = 1;
   std::string out;                 // directory for the breakage logs (CSV), empty: none
+  bool overwrite = false;          // replace the logs of an earlier run in out
 };
 
 struct result {
@@ -145,16 +149,21 @@ int main(int argc, char** argv) {
   settings st;
   CLI::App app{"contact_law_swap: one bonded sample in unconfined compression with three contact laws"};
   app.add_option("--particles", st.sample.particles, "number of discs")->check(CLI::Range(20, 100000));
-  app.add_option("--seed", st.sample.seed, "random seed of the packing");
+  app.add_option("--seed", st.sample.seed, "random seed of the packing")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()));
   app.add_option("--max-strain", st.max_strain, "stop at this axial strain")->check(CLI::Range(1e-5, 0.5));
   app.add_option("--strain-per-step", st.strain_per_step, "axial strain increment per step")
       ->check(CLI::Range(1e-9, 1e-4));
   app.add_option("--tensile", st.tensile, "bond tensile capacity (N)")->check(CLI::PositiveNumber);
-  app.add_option("--threads", st.threads, "threads of the force loop")->check(CLI::Range(1, 256));
-  app.add_option("--out", st.out, "write the breakage logs (CSV) to this directory");
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--threads", st.threads, "threads of the force loop")->check(program::thread_count());
+  app.add_option("--out", st.out, "write the breakage logs (CSV) to this directory (a new one, or see --overwrite)");
+  app.add_flag("--overwrite", st.overwrite, "replace the breakage logs of an earlier run in --out");
+  program::add_version(app, "contact_law_swap");
 
-  try {
+  return program::run_main("contact_law_swap", app, argc, argv, [&] {
+    if (!st.out.empty())
+      program::prepare_output_folder("--out", st.out, st.overwrite, false,
+                                     {"linear_breaks.csv", "parallel_bond_breaks.csv", "jiang_bond_breaks.csv"});
     const auto t0 = std::chrono::steady_clock::now();
     const auto pk = swap_example::make_packing(st.sample);
     const double t_sample = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -194,9 +203,6 @@ int main(int argc, char** argv) {
     rs.push_back(compress<contact::jiang_bond<>>(pk, jb, st, "jiang_bond"));
     print_table(rs);
     if (!st.out.empty()) std::printf("\nbreakage logs written to %s/\n", st.out.c_str());
-  } catch (const lithodem::error& e) {
-    std::cerr << e.what() << '\n';
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

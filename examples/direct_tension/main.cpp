@@ -16,6 +16,7 @@
 #include "lithodem_include.hpp"
 
 #include "lab_example.hpp"
+#include "program.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -42,10 +43,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 0.45))->capture_default_str();
   app.add_option("--grip-length", shape.grip_length, "height of each gripped end band / sample height")
       ->check(CLI::Range(0.01, 0.45))->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  program::add_version(app, "direct_tension");
 
-  return lab_example::run_program("direct_tension", [&] {
-    std::filesystem::create_directories(o.out);
+  return program::run_main("direct_tension", app, argc, argv, [&] {
+    lab_example::check_files(o, {"specimen.svg"});
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;
       scene sim(lab_example::law_of(o), damping::local{o.alpha});

@@ -9,6 +9,8 @@
 //
 // Every number of the summary is measured from the simulation, none is assumed.
 #include "lithodem_include.hpp"  // lithodem (io/ included), or its single header
+#include "program.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -19,6 +21,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
@@ -49,6 +52,7 @@ struct settings {
   double safety = 0.5;
   double settled_ke_ratio = 1e-6;
   int threads = 1;
+  bool overwrite = false;
 };
 
 // Area of the disc (cx, cy, r) inside the rectangle [x0, x1] x [y0, y1]: chord lengths
@@ -126,12 +130,17 @@ int main(int argc, char** argv) {
   CLI::App app{"settle_packing: polydisperse discs settle under gravity in a box of walls (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("-n,--particles", cfg.particles, "number of discs")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}))->capture_default_str();
-  app.add_option("-s,--seed", cfg.seed, "random seed of the radii and positions")->capture_default_str();
-  app.add_option("-o,--out,--output", cfg.out, "output folder (VTK, CSV, packing file, checkpoint)")->capture_default_str();
-  app.add_option("--steps", cfg.steps, "number of steps; 0: until settled (see --settled-ke-ratio), at most 6 fall times")
+  app.add_option("-s,--seed", cfg.seed, "random seed of the radii and positions")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("-o,--out,--output", cfg.out, "output folder (VTK, CSV, packing file, checkpoint); a new one, or see --overwrite")
       ->capture_default_str();
-  app.add_option("--vtk-every", cfg.vtk_every, "steps between VTK snapshots; 0: about 30 per run")->capture_default_str();
-  app.add_option("--csv-every", cfg.csv_every, "steps between CSV rows")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_flag("--overwrite", cfg.overwrite, "replace the results of an earlier run in --out");
+  app.add_option("--steps", cfg.steps, "number of steps; 0: until settled (see --settled-ke-ratio), at most 6 fall times")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--vtk-every", cfg.vtk_every, "steps between VTK snapshots; 0: about 30 per run")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--csv-every", cfg.csv_every, "steps between CSV rows")
+      ->check(program::count_in(1, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--rmin", cfg.r_min_mm, "smallest radius (mm)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--rmax", cfg.r_max_mm, "largest radius (mm)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--density", cfg.density, "solid density (kg/m^3)")->check(CLI::PositiveNumber)->capture_default_str();
@@ -141,15 +150,18 @@ int main(int argc, char** argv) {
   app.add_option("--damping", cfg.alpha, "local damping coefficient alpha")->check(CLI::Range(0.0, 0.99))->capture_default_str();
   app.add_option("--settled-ke-ratio", cfg.settled_ke_ratio, "with --steps 0, stop when kinetic energy / its peak stays below this for 3 CSV samples")
       ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--threads", cfg.threads, "threads of the force loop")->check(CLI::PositiveNumber)->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--threads", cfg.threads, "threads of the force loop")->check(program::thread_count())->capture_default_str();
+  program::add_version(app, "settle_packing");
 
-  try {
+  return program::run_main("settle_packing", app, argc, argv, [&] {
     const double r_min = units::from_mm(cfg.r_min_mm), r_max = units::from_mm(cfg.r_max_mm);
     if (!(cfg.r_min_mm <= cfg.r_max_mm))
-      throw invalid_parameter("--rmin (mm)", cfg.r_min_mm, "(0, --rmax] = (0, " + io::format_number(cfg.r_max_mm) + "]");
+      throw program::usage_error("--rmin = " + io::format_number(cfg.r_min_mm) + " mm: valid range is (0, --rmax] = (0, " +
+                                 io::format_number(cfg.r_max_mm) + "] mm");
     const std::filesystem::path out(cfg.out);
-    std::filesystem::create_directories(out);
+    program::prepare_output_folder("--out", out, cfg.overwrite, false,
+                                   {"particles*", "contacts*", "walls*", "time_series.csv", "packing.txt",
+                                    "settled.ckpt*"});
 
     // ---------------------------------------------------------------- scene
     contact::linear_rolling_params law;
@@ -311,11 +323,5 @@ int main(int argc, char** argv) {
                 "packing.txt, settled.ckpt\n",
                 out.string().c_str(), vtk.snapshots(), csv.rows());
     return 0;
-  } catch (const lithodem::error& e) {
-    std::cerr << "settle_packing: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "settle_packing: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

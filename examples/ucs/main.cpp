@@ -20,6 +20,7 @@
 #include "lithodem_include.hpp"
 
 #include "lab_example.hpp"
+#include "program.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -39,10 +40,10 @@ int main(int argc, char** argv) {
   app.add_option("--seating-stress", cp.seating_stress, "platen stress while the released sample comes to rest (Pa)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   lab_example::add_fit_options(app, cp);
-  CLI11_PARSE(app, argc, argv);
+  program::add_version(app, "ucs");
 
-  return lab_example::run_program("ucs", [&] {
-    std::filesystem::create_directories(o.out);
+  return program::run_main("ucs", app, argc, argv, [&] {
+    lab_example::check_files(o);
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;
       scene sim(lab_example::law_of(o), damping::local{o.alpha});

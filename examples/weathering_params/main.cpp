@@ -5,8 +5,10 @@
 //
 // Prints one JSON object in SI (the key names carry the units). FILE is a coefficient set of
 // Eqs. (5)-(10), either JSON (an object with the keys of lithodem::weathering::coefficient_fields
-// plus "name") or the library's key = value text (coefficient_file.hpp). Out-of-range input ends
-// with a non-zero exit and a one-line error on stderr.
+// plus "name") or the library's key = value text (coefficient_file.hpp). Out-of-range input
+// (a flag, a time outside the chain's range, a coefficient file that cannot be read or is
+// refused) ends with exit status 2 and an error naming it on stderr, nothing on stdout
+// (docs/reliability.md).
 #include <CLI/CLI.hpp>
 #include <fstream>
 #include <iostream>
@@ -15,6 +17,8 @@
 #include <string>
 
 #include "lithodem_include.hpp"
+#include "program.hpp"
+#include "program_checks.hpp"
 
 namespace lw = lithodem::weathering;
 namespace units = lithodem::units;
@@ -58,6 +62,7 @@ lw::macro_micro_coefficients coefficients_from_json(const std::string& text,
 
 lw::macro_micro_coefficients load(const std::string& spec) {
   if (spec == "paper") return lw::paper::coefficients();
+  program::check_input_file("--coefficients", spec);
   std::ifstream in(spec);
   if (!in) throw lithodem::io_error("cannot open coefficient file '" + spec + "'");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -122,14 +127,6 @@ int run(const std::string& rock_name, double time_ka, const std::string& coeff_s
   return 0;
 }
 
-/// One line: messages from CLI11 and lithodem are single lines; keep it that way.
-void error_line(const std::string& what) {
-  std::string s = what;
-  for (char& ch : s)
-    if (ch == '\n' || ch == '\r') ch = ' ';
-  std::cerr << "weathering_params: error: " << s << "\n";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -146,18 +143,14 @@ int main(int argc, char** argv) {
                  "macro-micro coefficient set: 'paper' or a file (JSON or key = value)");
   auto* e0 = app.add_option("--E0", E0_GPa,
                             "unweathered modulus (GPa); default 46.51 (basalt), 4.124 (rhyolite)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    error_line(e.what());
-    return 2;
-  }
-  try {
-    return run(rock, time_ka, coefficients, e0->count() ? &E0_GPa : nullptr);
-  } catch (const std::exception& e) {
-    error_line(e.what());
-    return 1;
-  }
+  program::add_version(app, "weathering_params");
+  return program::run_main("weathering_params", app, argc, argv, [&] {
+    try {
+      return run(rock, time_ka, coefficients, e0->count() ? &E0_GPa : nullptr);
+    } catch (const lithodem::error& e) {
+      // Every value here comes from the command line or the coefficient file: a value the
+      // chain refuses is a usage error (status 2), named in the message.
+      throw program::usage_error(e.what());
+    }
+  });
 }

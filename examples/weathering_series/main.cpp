@@ -22,12 +22,15 @@
 //   sample.ckpt       the prepared sample (reused by --load-sample)
 #include "lithodem_include.hpp"
 
+#include "program.hpp"
+#include "program_checks.hpp"
 #include "weathering_dem.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <set>
 
@@ -66,6 +69,7 @@ int main(int argc, char** argv) {
   lab::compression_params cp;
   lab::tension_params tp;
   int jobs = 1;
+  bool overwrite = false;
   CLI::App app{"weathering_series: DEM series of a weathered rock against Eqs. (1)-(4) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("--rock", rock_name, "basalt (Table 2) or rhyolite (Table 1)")
@@ -74,9 +78,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("-n,--particles", particles, "discs of the sample (the paper: 10000)")
       ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
-  app.add_option("--seed", seed, "seed of the sample generation")->capture_default_str();
-  app.add_option("--out", out, "output folder")->capture_default_str();
-  app.add_option("--times", times, "weathering times (ka), comma separated")->delimiter(',')->capture_default_str();
+  app.add_option("--seed", seed, "seed of the sample generation")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+  app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
+  app.add_option("--times", times, "weathering times (ka), comma separated")->delimiter(',')
+      ->check(program::non_empty())->capture_default_str();
   app.add_option("--E0", E0_GPa, "unweathered modulus (GPa); default: the rock's (rhyolite: documented estimate)")
       ->check(CLI::PositiveNumber);
   app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")->check(CLI::ExistingFile);
@@ -85,17 +92,34 @@ int main(int argc, char** argv) {
   app.add_option("--strain-rate-tension", tp.strain_rate, "axial strain rate of the tension tests (1/s)")
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("-j,--jobs", jobs, "tests run side by side, one thread each (results do not depend on it)")
-      ->check(CLI::Range(1, 256))->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+      ->check(program::thread_count())->capture_default_str();
+  program::add_version(app, "weathering_series");
 
-  try {
+  return program::run_main("weathering_series", app, argc, argv, [&] {
     const auto t_start = std::chrono::steady_clock::now();
+    if (coefficients != "paper") program::check_input_file("--coefficients", coefficients);
+    if (!load_sample.empty()) {
+      program::check_input_file("--load-sample", load_sample);
+      if (fs::exists(load_sample + ".json")) program::check_json_file("--load-sample", load_sample + ".json");
+      if (overwrite && fs::weakly_canonical(fs::path(load_sample)).parent_path() == fs::weakly_canonical(out))
+        throw program::usage_error("--load-sample = '" + load_sample + "' lies in --out = '" + out +
+                                   "', which --overwrite clears: give another --out or move the sample");
+    }
     const weathering::unweathered_rock rock = rock_by_name(rock_name, units::from_GPa(E0_GPa));
     const weathering::macro_micro_coefficients coeffs = load_coefficient_set(coefficients);
     const weathering::weathering_chain chain(weathering::paper::macro_laws(), weathering::macro_micro_relations(coeffs),
                                              rock);
-    if (times.empty()) throw invalid_parameter("--times: number of times", 0.0, ">= 1");
-    for (double t : times) chain.check(units::from_ka(t));  // every time in range before any run
+    if (times.empty()) throw program::usage_error("--times: an empty list; give at least one time (ka)");
+    for (double t : times) {  // every time in range before any run
+      try {
+        chain.check(units::from_ka(t));
+      } catch (const lithodem::error& e) {
+        throw program::usage_error(std::string("--times: ") + e.what());
+      }
+    }
+    program::prepare_output_folder("--out", out, overwrite, false,
+                                   {"series.csv", "series.json", "series_details.csv", "analytic.csv", "fig14.svg",
+                                    "fig15.svg", "curves", "fig16", "sample.ckpt*"});
     fs::create_directories(fs::path(out) / "curves");
     fs::create_directories(fs::path(out) / "fig16");
 
@@ -324,11 +348,5 @@ int main(int argc, char** argv) {
     std::printf("outputs in %s: series.csv series_details.csv analytic.csv fig14.svg fig15.svg curves/ fig16/\n",
                 out.c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::string s = e.what();
-    for (char& ch : s)
-      if (ch == '\n') ch = ' ';
-    std::cerr << "weathering_series: error: " << s << '\n';
-    return 1;
-  }
+  });
 }

@@ -98,6 +98,18 @@ elseif(MODE STREQUAL "run")
   if(NOT _header MATCHES "^step,time_s,axial_strain,gauge_strain,lateral_strain,axial_stress_Pa")
     message(FATAL_ERROR "unexpected curve.csv header: ${_header}")
   endif()
+  # A second run into the same folder is refused before any step (exit status 2), and the first
+  # run's results stay as they were.
+  file(READ "${WORKDIR}/out/summary.json" _summary_before)
+  execute_process(COMMAND "${EXE}" ${_sample} --out out WORKING_DIRECTORY "${WORKDIR}"
+                  RESULT_VARIABLE _rc2 OUTPUT_VARIABLE _out2 ERROR_VARIABLE _err2)
+  if(NOT _rc2 EQUAL 2 OR NOT _err2 MATCHES "--out = 'out' already holds the results of a run.*--overwrite")
+    message(FATAL_ERROR "a second run into out: exit ${_rc2}, expected 2 and a refusal:\n${_out2}${_err2}")
+  endif()
+  file(READ "${WORKDIR}/out/summary.json" _summary_after)
+  if(NOT _summary_before STREQUAL _summary_after)
+    message(FATAL_ERROR "the refused second run changed out/summary.json")
+  endif()
   message(STATUS "${NAME}: E = ${E} Pa, nu = ${nu}, peak = ${peak} Pa at ${strain}, ${total} bonds broken")
 
 elseif(MODE STREQUAL "resume")

@@ -91,7 +91,7 @@ elseif(CASE STREQUAL "calibrate")
   # The times the set supports depend on the fitted ks/kn range, which varies between sample
   # realisations (the 100-disc preparation is chaotic): ask the report for them. A 100-disc
   # sample's nu may need a ks/kn outside the quick study's 0.4-0.7 at every time; then the set
-  # supports no time, and weathering_params must say so (exit 1, the law and its range).
+  # supports no time, and weathering_params must say so (exit 2, the law and its range).
   file(READ "${WORK_DIR}/c/fit_report.json" _report)
   string(JSON _t_hi GET "${_report}" supported_time_ka basalt 1)
   string(JSON _t_lo GET "${_report}" supported_time_ka basalt 0)
@@ -111,7 +111,7 @@ elseif(CASE STREQUAL "calibrate")
   else()
     execute_process(COMMAND ${PARAMS} --rock basalt --time 6 --coefficients ${WORK_DIR}/c/coefficients.txt
                     RESULT_VARIABLE _rc ERROR_VARIABLE _err OUTPUT_QUIET)
-    if(_rc EQUAL 0 OR NOT _err MATCHES "outside the range of Eq\\. \\([0-9]+\\).*supported range is empty")
+    if(NOT _rc EQUAL 2 OR NOT _err MATCHES "outside the range of Eq\\. \\([0-9]+\\).*supported range is empty")
       message(FATAL_ERROR "a set that supports no time: weathering_params gave exit ${_rc} and '${_err}'")
     endif()
     set(_what "set supports no time at this realisation, and weathering_params says so")

@@ -1,6 +1,6 @@
 # Runs examples/weathering_params for one case of tests.cmake and checks its contract.
 # -DPROGRAM=... -DCASE=json_keys|file_json|file_text|rhyolite_E0|error -DDATA_DIR=...
-# For CASE=error: -DARGS=a,b,c -DEXPECT=text -DWORK_DIR=...
+# For CASE=error: -DARGS=a,b,c -DEXPECT=text -DWORK_DIR=... (exit status 2 expected)
 cmake_minimum_required(VERSION 3.21)
 
 function(run_program out_var err_var rc_var)
@@ -98,20 +98,22 @@ elseif(CASE STREQUAL "error")
     string(REPLACE "@BAD_RANGE@" "${WORK_DIR}/narrow.json" args "${args}")
   endif()
   run_program(out err rc ${args})
-  if(rc EQUAL 0)
-    message(FATAL_ERROR "expected a non-zero exit for '${args}', got 0 with:\n${out}")
+  # Every one of these is a usage error (docs/reliability.md): exit status 2.
+  if(NOT rc EQUAL 2)
+    message(FATAL_ERROR "expected exit status 2 (usage error) for '${args}', got ${rc} with:\n${out}${err}")
   endif()
   if(NOT out STREQUAL "")
     message(FATAL_ERROR "expected nothing on stdout for '${args}', got:\n${out}")
   endif()
-  string(REGEX MATCHALL "\n" newlines "${err}")
-  list(LENGTH newlines n)
-  if(NOT n EQUAL 1 OR NOT err MATCHES "\n$")
-    message(FATAL_ERROR "expected one line on stderr for '${args}', got ${n} newlines:\n${err}")
+  # The error on the first line of stderr, prefixed with the program's name; a hint to --help
+  # may follow.
+  string(REGEX REPLACE "\n.*" "" first "${err}")
+  if(NOT first MATCHES "^weathering_params: ")
+    message(FATAL_ERROR "stderr for '${args}' does not begin with 'weathering_params: ':\n${err}")
   endif()
-  string(FIND "${err}" "${EXPECT}" pos)
+  string(FIND "${first}" "${EXPECT}" pos)
   if(pos EQUAL -1)
-    message(FATAL_ERROR "stderr for '${args}' does not contain '${EXPECT}':\n${err}")
+    message(FATAL_ERROR "the first line of stderr for '${args}' does not contain '${EXPECT}':\n${err}")
   endif()
   message(STATUS "ok (exit ${rc}): ${err}")
 else()

@@ -4,7 +4,7 @@
 #   weathering_params.file_json        --coefficients FILE (JSON) reproduces --coefficients paper
 #   weathering_params.file_text        --coefficients FILE (key = value) reproduces paper
 #   weathering_params.rhyolite_E0      rhyolite with and without --E0
-#   weathering_params.error.*          out-of-range input: non-zero exit, one line on stderr
+#   weathering_params.error.*          out-of-range input: exit status 2, the error on stderr
 if(NOT TARGET weathering_params)
   return()
 endif()
