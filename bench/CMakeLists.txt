@@ -7,3 +7,16 @@ foreach(_dir IN LISTS _lithodem_bench_dirs)
     add_subdirectory(${_dir})
   endif()
 endforeach()
+
+# The benches share the example programs' boundary with the shell (examples/common/program.hpp:
+# exit statuses, --version, option checks).
+find_package(nlohmann_json 3 REQUIRED)
+foreach(_bench IN ITEMS bonded features throughput tradeoff)
+  if(TARGET ${_bench})
+    target_include_directories(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
+    target_link_libraries(${_bench} PRIVATE nlohmann_json::nlohmann_json)
+    if(DEFINED LITHODEM_GIT_COMMIT)
+      target_compile_definitions(${_bench} PRIVATE LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}")
+    endif()
+  endif()
+endforeach()

@@ -21,6 +21,8 @@ if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
     set(LITHODEM_GIT_COMMIT "${_commit}")
   endif()
 endif()
+# The benches (bench/, added after examples/) name it too.
+set(LITHODEM_GIT_COMMIT "${LITHODEM_GIT_COMMIT}" PARENT_SCOPE)
 
 function(lithodem_add_example name)
   add_executable(${name} ${ARGN})

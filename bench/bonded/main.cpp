@@ -17,6 +17,8 @@
 //
 //     bonded --particles 2000 --sample sample_2k.ckpt --steps 2000 --repeat 5
 #include <lithodem/contact/jiang_bond.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 #include <lithodem/core/simulation.hpp>
 #include <lithodem/detect/cell_grid.hpp>
 #include <lithodem/integrate/damping.hpp>
@@ -28,6 +30,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -79,18 +82,30 @@ int main(int argc, char** argv) {
   bool scalar_loop = false;
   std::string sample_file;
   CLI::App app{"bonded: particle-steps per second of the paper's Jiang-bonded sample in uniaxial compression"};
-  app.add_option("--particles", particles, "discs of the sample (the paper: 10000)")->capture_default_str();
-  app.add_option("--seed", seed, "seed of the sample generation")->capture_default_str();
-  app.add_option("--sample", sample_file, "checkpoint of the prepared sample: loaded if it exists, else written");
-  app.add_option("--steps", steps, "timed loading steps")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--particles", particles, "discs of the sample (the paper: 10000)")
+      ->check(program::count_in(2, 10000000))->capture_default_str();
+  app.add_option("--seed", seed, "seed of the sample generation")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--sample", sample_file, "checkpoint of the prepared sample: loaded if it exists, else written (required)");
+  app.add_option("--steps", steps, "timed loading steps")->check(program::count_in(1, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--repeat", repeat, "timed runs (median reported)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--threads", threads, "force-loop threads")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--threads", threads, "force-loop threads")->check(program::thread_count())->capture_default_str();
   app.add_flag("--scalar-loop", scalar_loop,
                "the scalar bond and contact loops instead of the two-pair SSE2 kernels (the same bits; a "
                "baseline for the kernels in the same build)");
   app.add_option("--damping", alpha, "local damping alpha of the test")->check(CLI::Range(0.0, 0.99))->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  program::add_version(app, "bonded");
 
+  return program::run_main("bonded", app, argc, argv, [&]() -> int {
+
+  // The timed runs load the sample from --sample: without it a preparation would be wasted.
+  if (sample_file.empty())
+    throw program::usage_error("--sample FILE is required: the prepared sample is written there "
+                               "if FILE does not exist, and the timed runs load it");
+  if (std::filesystem::exists(sample_file))
+    program::check_input_file("--sample", sample_file);
+  else
+    program::check_output_file("--sample", sample_file);
   const auto law = lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
   const auto micro = lab::paper_basalt_micro(0.0);
   if (sample_file.empty() || !std::filesystem::exists(sample_file)) {
@@ -101,11 +116,7 @@ int main(int argc, char** argv) {
     rp.generation.density = micro.density;
     const auto c = lab::prepare_rock_sample(sim, rp);
     std::printf("prepared: %zu particles, %zu bonds in %.1f s\n", sim.particles().size(), c.bonds, seconds_since(t0));
-    if (!sample_file.empty()) io::save_checkpoint(sim, sample_file);
-    if (sample_file.empty()) {
-      std::fprintf(stderr, "bonded: pass --sample FILE to keep the prepared sample for the timed runs\n");
-      return 1;
-    }
+    io::save_checkpoint(sim, sample_file);
   }
 
   std::vector<double> wall_rates, cpu_rates, cpp, bpp;
@@ -154,4 +165,5 @@ int main(int argc, char** argv) {
   std::printf("particle_steps_per_second=%.6g contacts_per_particle=%.4f bonds_per_particle=%.4f\n", median(wall_rates),
               median(cpp), median(bpp));
   return 0;
+  });
 }

@@ -26,6 +26,8 @@
 //     features --variant linear_2d --particles 1000000 --steps 180 --rebuild-every 90
 //                                                  (scaling, one size a run: bench/features/scaling.sh)
 #include <lithodem/boundary/wall.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 #include <lithodem/contact/jiang_bond.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/parallel_bond.hpp>
@@ -36,6 +38,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -315,16 +318,21 @@ int main(int argc, char** argv) {
   CLI::App app{"features: cost of each optional scene feature, and scaling with N (docs/performance.md)"};
   app.add_option("--variant", which, "variant name, comma-separated names, or all")->capture_default_str();
   app.add_flag("--list", list, "list the variants");
-  app.add_option("--particles", cfg.particles, "particles (rounded to n^dim)")->capture_default_str();
-  app.add_option("--steps", cfg.steps, "timed steps")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--warmup", cfg.warmup, "untimed steps first")->capture_default_str();
+  app.add_option("--particles", cfg.particles, "particles (rounded to n^dim)")
+      ->check(program::count_in(1, 100000000))->capture_default_str();
+  app.add_option("--steps", cfg.steps, "timed steps")->check(program::count_in(1, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--warmup", cfg.warmup, "untimed steps first")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--repeat", cfg.repeat, "runs per variant (the median is reported)")
       ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--threads", cfg.threads, "force-loop threads")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--seed", cfg.seed, "seed of radii and velocities")->capture_default_str();
+  app.add_option("--threads", cfg.threads, "force-loop threads")->check(program::thread_count())->capture_default_str();
+  app.add_option("--seed", cfg.seed, "seed of radii and velocities")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--rebuild-every", cfg.rebuild_every, "force a detection rebuild every K steps (0: never)")
-      ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  program::add_version(app, "features");
+
+  return program::run_main("features", app, argc, argv, [&]() -> int {
 
   const auto all = variants();
   if (list) {
@@ -337,8 +345,7 @@ int main(int argc, char** argv) {
     if (which == "all" || ("," + which + ",").find("," + name + ",") != std::string::npos) chosen.push_back(&v);
   }
   if (chosen.empty()) {
-    std::fprintf(stderr, "features: --variant %s: no such variant (see --list)\n", which.c_str());
-    return 1;
+    throw program::usage_error("--variant = '" + which + "': no such variant (see --list)");
   }
   std::printf("%-18s %9s %11s %11s %8s %7s %6s %7s %6s %6s %6s %8s\n", "variant", "particles", "wall p-s/s",
               "cpu p-s/s", "contacts", "bonds", "KE", "scene_B", "cstate", "centry", "bstate", "rebuilds");
@@ -351,4 +358,5 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   return 0;
+  });
 }

@@ -21,6 +21,8 @@
 //     throughput --packing dense_10k.txt --steps 2000 --repeat 5  time 5 runs, report the median
 //     throughput --packing dense_10k.txt --steps 2000 --threads 2
 #include <lithodem/boundary/wall.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/core/simulation.hpp>
 #include <lithodem/detect/cell_grid.hpp>
@@ -33,6 +35,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -399,12 +402,12 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--write-packing", cfg.write_packing, "write the packing the dense phase starts from to this file");
   app.add_option("--steps", cfg.steps, "timed steps of the dense phase (0: only generate / write the packing)")
-      ->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--warmup", cfg.warmup, "untimed steps before the timed ones (the first one evaluates the initial forces)")
-      ->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--repeat", cfg.repeat, "timed runs, each from the same packing; the final line reports the median")
       ->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--threads", cfg.threads, "threads of the force loop (OpenMP)")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--threads", cfg.threads, "threads of the force loop (OpenMP)")->check(program::thread_count())->capture_default_str();
   std::string convention = "disc";
   app.add_option("--mass-convention", convention,
                  "disc: m = rho pi r^2 (1 m thick); sphere: m = 4/3 pi r^3 rho, I = 2/5 m r^2 (LAMMPS 2D)")
@@ -414,7 +417,8 @@ int main(int argc, char** argv) {
   app.add_option("--dt-factor", cfg.dt_factor, "time step = factor x sqrt(m_min / kn)")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--skin", cfg.skin, "Verlet skin (m); 0: the engine's default, 0.3 x smallest radius")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--seed", cfg.seed, "random seed of the generated packing")->capture_default_str();
+  app.add_option("--seed", cfg.seed, "random seed of the generated packing")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_option("--particles", cfg.particles, "discs of the generated packing")
       ->check(CLI::Range(std::size_t{2}, std::size_t{10000000}))->capture_default_str();
   app.add_option("--dmin", cfg.d_min_mm, "smallest diameter of the generated packing (mm)")
@@ -428,13 +432,17 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--trace-every", cfg.trace_every,
                  "print the kinetic energy and contacts per particle every K steps of the first timed run (0: never)")
-      ->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
   app.add_flag("--quiet", cfg.quiet, "no progress lines while generating");
   app.add_flag("--scalar-loop", cfg.scalar_loop,
                "timed phase: the scalar contact loop instead of the two-pair SSE2 kernel (the same bits; a baseline "
                "for the kernel in the same build)");
-  CLI11_PARSE(app, argc, argv);
+  program::add_version(app, "throughput");
+
+  return program::run_main("throughput", app, argc, argv, [&]() -> int {
   cfg.mass = convention == "sphere" ? io::packing_mass::lammps_sphere : io::packing_mass::disc;
+  if (!cfg.packing.empty()) program::check_input_file("--packing", cfg.packing);
+  if (!cfg.write_packing.empty()) program::check_output_file("--write-packing", cfg.write_packing);
 
   try {
     const auto t_prep = clock_type::now();
@@ -525,9 +533,11 @@ int main(int argc, char** argv) {
                   cfg.repeat, median(rates), *lo, *hi, median(cpu_rates));
     }
     std::printf("particle_steps_per_second=%.6g contacts_per_particle=%.4f\n", median(rates), median(cpps));
-    return counts_agree && identical ? 0 : 2;
+    // A failed self-check is a failed run (status 1), not a usage error.
+    return counts_agree && identical ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throughput: %s\n", e.what());
     return 1;
   }
+  });
 }

@@ -11,9 +11,12 @@
 //
 // Writes OUT/tradeoff.csv (one row per run) and prints a Markdown table.
 #include <lithodem/lithodem.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -180,16 +183,23 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> counts{250, 1000};
   double ref_safety = 0.2, ref_rate = 0.5;
   bool quick = false;
-  app.add_option("-n,--particles", particles, "discs of the fixed sample")->capture_default_str();
-  app.add_option("--seed", seed, "seed of the sample")->capture_default_str();
-  app.add_option("--out", out, "output folder")->capture_default_str();
+  bool overwrite = false;
+  app.add_option("-n,--particles", particles, "discs of the fixed sample")
+      ->check(program::count_in(20, 10000000))->capture_default_str();
+  app.add_option("--seed", seed, "seed of the sample")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+  app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
   app.add_option("--counts", counts, "other particle counts (each its own sample, same settings as the default run)")
-      ->capture_default_str();
+      ->check(program::count_in(20, 10000000))->capture_default_str();
   app.add_option("--reference-safety", ref_safety, "time-step safety of the reference run")->capture_default_str();
   app.add_option("--reference-rate", ref_rate, "strain rate of the reference run (1/s)")->capture_default_str();
   app.add_flag("--quick", quick, "a few runs only (smoke test)");
-  CLI11_PARSE(app, argc, argv);
+  program::add_version(app, "tradeoff");
 
+  return program::run_main("tradeoff", app, argc, argv, [&]() -> int {
+
+  program::prepare_output_folder("--out", out, overwrite, false, {"tradeoff.csv"});
   const contact::jiang_bond_params law = lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
   std::printf("preparing the fixed sample: %zu discs, seed %llu\n", particles, static_cast<unsigned long long>(seed));
   const frozen_sample f = prepare(particles, seed, law);
@@ -292,4 +302,5 @@ int main(int argc, char** argv) {
   }
   std::printf("\nwrote %s\n", (fs::path(out) / "tradeoff.csv").string().c_str());
   return 0;
+  });
 }
