@@ -24,10 +24,9 @@
 //     features --list
 //     features --variant all --particles 10000 --steps 2000 --repeat 5
 //     features --variant linear_2d --particles 1000000 --steps 180 --rebuild-every 90
-//                                                  (scaling, one size a run: bench/features/scaling.sh)
+//                                                  (scaling, one size a run:
+//                                                  bench/features/scaling.sh)
 #include <lithodem/boundary/wall.hpp>
-#include "program.hpp"
-#include "program_checks.hpp"
 #include <lithodem/contact/jiang_bond.hpp>
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/contact/parallel_bond.hpp>
@@ -35,10 +34,11 @@
 #include <lithodem/detect/cell_grid.hpp>
 #include <lithodem/integrate/damping.hpp>
 #include <lithodem/integrate/velocity_verlet.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 
-#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -46,6 +46,7 @@
 #include <cstdio>
 #include <ctime>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -68,9 +69,9 @@ struct settings {
   std::uint64_t rebuild_every = 0;  // 0: rebuilds only when the skin criterion asks
 };
 
-constexpr double spacing = 1e-3;   // lattice spacing a (m)
-constexpr double density = 2700;   // kg/m^3
-constexpr double kn = 1e6;         // N/m
+constexpr double spacing = 1e-3;        // lattice spacing a (m)
+constexpr double density = 2700;        // kg/m^3
+constexpr double kn = 1e6;              // N/m
 constexpr double huge_strength = 1e12;  // bond strengths no load of this scene reaches
 
 // Law parameters of each family with the same particle contact: kn, ks = kn/2, friction 0.5.
@@ -123,7 +124,8 @@ struct result {
   double rate_wall = 0, rate_cpu = 0;
   double contacts_per_particle = 0, bonds_per_particle = 0;
   double ke_ratio = 0;  // kinetic energy at the end / at the start (a sanity check)
-  std::size_t scene_bytes = 0, contact_state_bytes = 0, contact_entry_bytes = 0, bond_state_bytes = 0;
+  std::size_t scene_bytes = 0, contact_state_bytes = 0, contact_entry_bytes = 0,
+              bond_state_bytes = 0;
   std::size_t fixed = 0;
   std::uint64_t rebuilds = 0;  // detection rebuilds in the timed steps (last run)
 };
@@ -134,7 +136,8 @@ double kinetic_energy(const Scene& sim) {
   double e = 0;
   for (std::size_t s = 0; s < p.size(); ++s) {
     if (p.inverse_inertial_masses()[s] > 0)
-      e += 0.5 * static_cast<double>(p.velocities()[s].squaredNorm() / p.inverse_inertial_masses()[s]);
+      e += 0.5 *
+           static_cast<double>(p.velocities()[s].squaredNorm() / p.inverse_inertial_masses()[s]);
   }
   return e;
 }
@@ -153,7 +156,8 @@ std::size_t build_lattice(Scene& sim, const settings& cfg, const variant_options
   using vec = typename Scene::vec;
   using S = typename Scene::scalar;
   constexpr int D = Scene::dim;
-  const auto n = static_cast<std::size_t>(std::llround(std::pow(static_cast<double>(cfg.particles), 1.0 / D)));
+  const auto n =
+      static_cast<std::size_t>(std::llround(std::pow(static_cast<double>(cfg.particles), 1.0 / D)));
   if (n < 3) throw invalid_parameter("--particles", static_cast<double>(cfg.particles), ">= 3^dim");
   std::mt19937_64 rng(cfg.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -218,8 +222,7 @@ result run_variant(const settings& cfg, const variant_options& opt) {
     std::unique_ptr<Scene> sim;
     if constexpr (std::is_same_v<typename Scene::damping_type, integrate::local_damping>)
       sim = std::make_unique<Scene>(law_params_of<params>(), integrate::local_damping{opt.damping});
-    else
-      sim = std::make_unique<Scene>(law_params_of<params>());
+    else sim = std::make_unique<Scene>(law_params_of<params>());
     out.fixed = build_lattice(*sim, cfg, opt);
     if constexpr (Scene::has_bonds) {
       if (opt.bonds) sim->install_bonds();
@@ -257,14 +260,17 @@ result run_variant(const settings& cfg, const variant_options& opt) {
   out.rate_wall = median(wall_rates);
   out.rate_cpu = median(cpu_rates);
   out.scene_bytes = sizeof(Scene);
-  out.contact_state_bytes = std::is_empty_v<typename Scene::contact_state> ? 0 : sizeof(typename Scene::contact_state);
+  out.contact_state_bytes =
+      std::is_empty_v<typename Scene::contact_state> ? 0 : sizeof(typename Scene::contact_state);
   out.contact_entry_bytes = sizeof(pair_key) + 2 * sizeof(slot_index) + out.contact_state_bytes;
   if constexpr (Scene::has_bonds) out.bond_state_bytes = sizeof(typename Scene::bond_state);
   return out;
 }
 
-template <class Space, class Law, class Walls = boundary::no_walls, class Damping = integrate::no_damping>
-using scene_t = simulation<Space, detect::cell_grid, Law, integrate::velocity_verlet, Damping, Walls>;
+template <class Space, class Law, class Walls = boundary::no_walls,
+          class Damping = integrate::no_damping>
+using scene_t =
+    simulation<Space, detect::cell_grid, Law, integrate::velocity_verlet, Damping, Walls>;
 
 struct variant {
   const char* name;
@@ -286,18 +292,24 @@ std::vector<variant> variants() {
   using boundary::rigid_walls;
   using integrate::local_damping;
   return {
-      {"linear_2d", "base: 2D double, contact::linear, no_walls, no damping", runner<scene_t<dim2, linear>>()},
-      {"walls_unused_2d", "rigid_walls policy, no wall added", runner<scene_t<dim2, linear, rigid_walls>>()},
+      {"linear_2d", "base: 2D double, contact::linear, no_walls, no damping",
+       runner<scene_t<dim2, linear>>()},
+      {"walls_unused_2d", "rigid_walls policy, no wall added",
+       runner<scene_t<dim2, linear, rigid_walls>>()},
       {"walls_2d", "rigid_walls, 4 walls confine the lattice (outer layer free)",
        runner<scene_t<dim2, linear, rigid_walls>>({.walls = true})},
-      {"damping0_2d", "damping::local with alpha = 0", runner<scene_t<dim2, linear, no_walls, local_damping>>()},
+      {"damping0_2d", "damping::local with alpha = 0",
+       runner<scene_t<dim2, linear, no_walls, local_damping>>()},
       {"damping_2d", "damping::local with alpha = 0.7",
        runner<scene_t<dim2, linear, no_walls, local_damping>>({.damping = 0.7})},
-      {"rolling_2d", "contact::linear_rolling (beta = 0.5)", runner<scene_t<dim2, linear_rolling>>()},
-      {"pbond_unbonded_2d", "contact::parallel_bond, no bond installed", runner<scene_t<dim2, parallel_bond>>()},
+      {"rolling_2d", "contact::linear_rolling (beta = 0.5)",
+       runner<scene_t<dim2, linear_rolling>>()},
+      {"pbond_unbonded_2d", "contact::parallel_bond, no bond installed",
+       runner<scene_t<dim2, parallel_bond>>()},
       {"pbond_2d", "contact::parallel_bond, a bond at every contact",
        runner<scene_t<dim2, parallel_bond>>({.bonds = true})},
-      {"jiang_unbonded_2d", "contact::jiang_bond<>, no bond installed", runner<scene_t<dim2, jiang_bond<>>>()},
+      {"jiang_unbonded_2d", "contact::jiang_bond<>, no bond installed",
+       runner<scene_t<dim2, jiang_bond<>>>()},
       {"jiang_2d", "contact::jiang_bond<>, a bond at every contact",
        runner<scene_t<dim2, jiang_bond<>>>({.bonds = true})},
       {"linear_2d_float", "2D float, contact::linear", runner<scene_t<dim2f, linear>>()},
@@ -315,48 +327,62 @@ int main(int argc, char** argv) {
   settings cfg;
   std::string which = "all";
   bool list = false;
-  CLI::App app{"features: cost of each optional scene feature, and scaling with N (docs/performance.md)"};
-  app.add_option("--variant", which, "variant name, comma-separated names, or all")->capture_default_str();
+  CLI::App app{
+      "features: cost of each optional scene feature, and scaling with N (docs/performance.md)"};
+  app.add_option("--variant", which, "variant name, comma-separated names, or all")
+      ->capture_default_str();
   app.add_flag("--list", list, "list the variants");
   app.add_option("--particles", cfg.particles, "particles (rounded to n^dim)")
-      ->check(program::count_in(1, 100000000))->capture_default_str();
-  app.add_option("--steps", cfg.steps, "timed steps")->check(program::count_in(1, std::numeric_limits<long long>::max()))->capture_default_str();
+      ->check(program::count_in(1, 100000000))
+      ->capture_default_str();
+  app.add_option("--steps", cfg.steps, "timed steps")
+      ->check(program::count_in(1, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_option("--warmup", cfg.warmup, "untimed steps first")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_option("--repeat", cfg.repeat, "runs per variant (the median is reported)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--threads", cfg.threads, "force-loop threads")->check(program::thread_count())->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--threads", cfg.threads, "force-loop threads")
+      ->check(program::thread_count())
+      ->capture_default_str();
   app.add_option("--seed", cfg.seed, "seed of radii and velocities")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--rebuild-every", cfg.rebuild_every, "force a detection rebuild every K steps (0: never)")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--rebuild-every", cfg.rebuild_every,
+                 "force a detection rebuild every K steps (0: never)")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   program::add_version(app, "features");
 
   return program::run_main("features", app, argc, argv, [&]() -> int {
-
-  const auto all = variants();
-  if (list) {
-    for (const auto& v : all) std::printf("%-18s %s\n", v.name, v.what);
+    const auto all = variants();
+    if (list) {
+      for (const auto& v : all) std::printf("%-18s %s\n", v.name, v.what);
+      return 0;
+    }
+    std::vector<const variant*> chosen;
+    for (const auto& v : all) {
+      const std::string name = v.name;
+      if (which == "all" || ("," + which + ",").find("," + name + ",") != std::string::npos)
+        chosen.push_back(&v);
+    }
+    if (chosen.empty()) {
+      throw program::usage_error("--variant = '" + which + "': no such variant (see --list)");
+    }
+    std::printf("%-18s %9s %11s %11s %8s %7s %6s %7s %6s %6s %6s %8s\n", "variant", "particles",
+                "wall p-s/s", "cpu p-s/s", "contacts", "bonds", "KE", "scene_B", "cstate", "centry",
+                "bstate", "rebuilds");
+    for (const auto* v : chosen) {
+      const result r = v->run(cfg);
+      std::printf("%-18s %9zu %11.4g %11.4g %8.4f %7.4f %6.3f %7zu %6zu %6zu %6zu %8llu\n", v->name,
+                  r.particles, r.rate_wall, r.rate_cpu, r.contacts_per_particle,
+                  r.bonds_per_particle, r.ke_ratio, r.scene_bytes, r.contact_state_bytes,
+                  r.contact_entry_bytes, r.bond_state_bytes,
+                  static_cast<unsigned long long>(r.rebuilds));
+      std::fflush(stdout);
+    }
     return 0;
-  }
-  std::vector<const variant*> chosen;
-  for (const auto& v : all) {
-    const std::string name = v.name;
-    if (which == "all" || ("," + which + ",").find("," + name + ",") != std::string::npos) chosen.push_back(&v);
-  }
-  if (chosen.empty()) {
-    throw program::usage_error("--variant = '" + which + "': no such variant (see --list)");
-  }
-  std::printf("%-18s %9s %11s %11s %8s %7s %6s %7s %6s %6s %6s %8s\n", "variant", "particles", "wall p-s/s",
-              "cpu p-s/s", "contacts", "bonds", "KE", "scene_B", "cstate", "centry", "bstate", "rebuilds");
-  for (const auto* v : chosen) {
-    const result r = v->run(cfg);
-    std::printf("%-18s %9zu %11.4g %11.4g %8.4f %7.4f %6.3f %7zu %6zu %6zu %6zu %8llu\n", v->name, r.particles,
-                r.rate_wall, r.rate_cpu, r.contacts_per_particle, r.bonds_per_particle, r.ke_ratio, r.scene_bytes,
-                r.contact_state_bytes, r.contact_entry_bytes, r.bond_state_bytes,
-                static_cast<unsigned long long>(r.rebuilds));
-    std::fflush(stdout);
-  }
-  return 0;
   });
 }

@@ -21,8 +21,6 @@
 //     throughput --packing dense_10k.txt --steps 2000 --repeat 5  time 5 runs, report the median
 //     throughput --packing dense_10k.txt --steps 2000 --threads 2
 #include <lithodem/boundary/wall.hpp>
-#include "program.hpp"
-#include "program_checks.hpp"
 #include <lithodem/contact/linear.hpp>
 #include <lithodem/core/simulation.hpp>
 #include <lithodem/detect/cell_grid.hpp>
@@ -32,10 +30,11 @@
 #include <lithodem/io/packing_file.hpp>
 #include <lithodem/io/progress.hpp>
 #include <lithodem/version.hpp>
+#include "program.hpp"
+#include "program_checks.hpp"
 
 #include <CLI/CLI.hpp>
 
-#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -43,6 +42,7 @@
 #include <cstdio>
 #include <ctime>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <random>
@@ -189,13 +189,15 @@ std::vector<io::packing_record> generate(const settings& cfg) {
   sim.set_threads(cfg.threads);
   // Twice the step of the dense phase while the contacts are few, but never above half the
   // critical-step estimate as the bed stiffens (re-estimated at every sample).
-  double dt = std::min(2 * cfg.dt_factor * std::sqrt(min_mass(sim) / cfg.kn), 0.5 * sim.critical_time_step());
+  double dt = std::min(2 * cfg.dt_factor * std::sqrt(min_mass(sim) / cfg.kn),
+                       0.5 * sim.critical_time_step());
   sim.set_time_step(dt);
   const double fall_time = std::sqrt(2 * top / (cfg.gravity * (1 - cfg.fall_damping)));
   const auto step_limit = static_cast<std::uint64_t>(std::ceil(8 * fall_time / dt));
   const std::uint64_t sample_every = 250;
   if (!cfg.quiet)
-    std::printf("generate: %zu discs in %.1f mm loose layers, falling %.3f s (dt %.3g s), then relaxing "
+    std::printf("generate: %zu discs in %.1f mm loose layers, falling %.3f s (dt %.3g s), then "
+                "relaxing "
                 "with local damping %.2f\n",
                 cfg.particles, 1e3 * top, fall_time, dt, cfg.settle_damping);
   io::progress_meter progress(std::cerr, step_limit, {.interval_s = 2.0, .label = "settle"});
@@ -221,13 +223,18 @@ std::vector<io::packing_record> generate(const settings& cfg) {
   }
   if (!cfg.quiet) progress.finish(sim.step_count(), sim.time());
   if (!settled)
-    std::fprintf(stderr, "throughput: warning: the kinetic energy is still %.3g x its peak after %llu settling steps\n",
+    std::fprintf(stderr,
+                 "throughput: warning: the kinetic energy is still %.3g x its peak after %llu "
+                 "settling steps\n",
                  kinetic_energy(sim) / ke_peak, static_cast<unsigned long long>(sim.step_count()));
   auto out = io::packing_of(sim);
-  std::printf("generate: %s after %llu steps (%.3f s simulated, %.1f s wall clock); kinetic energy %.2e x peak; "
-              "largest overlap %.3f %% of the smaller radius; solid fraction %.4f (middle 60 %% of the bed)\n",
-              settled ? "settled" : "step limit reached", static_cast<unsigned long long>(sim.step_count()), sim.time(),
-              seconds_since(t_start), kinetic_energy(sim) / ke_peak, 100 * max_overlap_ratio(sim),
+  std::printf("generate: %s after %llu steps (%.3f s simulated, %.1f s wall clock); kinetic energy "
+              "%.2e x peak; "
+              "largest overlap %.3f %% of the smaller radius; solid fraction %.4f (middle 60 %% of "
+              "the bed)\n",
+              settled ? "settled" : "step limit reached",
+              static_cast<unsigned long long>(sim.step_count()), sim.time(), seconds_since(t_start),
+              kinetic_energy(sim) / ke_peak, 100 * max_overlap_ratio(sim),
               solid_fraction(out, cfg.width));
   return out;
 }
@@ -246,7 +253,8 @@ contact_count count_contacts(const scene& sim) {
   const std::size_t n = p.size();
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return x[a][0] < x[b][0]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return x[a][0] < x[b][0]; });
   const double r_max = p.max_radius();
   contact_count c;
   for (std::size_t u = 0; u < n; ++u) {
@@ -314,7 +322,8 @@ struct timed_run {
   std::uint64_t checksum = 0;
 };
 
-timed_run run_dense(const settings& cfg, const std::vector<io::packing_record>& recs, bool trace_run) {
+timed_run run_dense(const settings& cfg, const std::vector<io::packing_record>& recs,
+                    bool trace_run) {
   timed_run out;
   const auto t_setup = clock_type::now();
   scene sim(law_params(cfg), damping::local{0.0});
@@ -326,7 +335,7 @@ timed_run run_dense(const settings& cfg, const std::vector<io::packing_record>& 
   if (cfg.skin > 0) sim.set_skin(cfg.skin);
   out.dt = cfg.dt_factor * std::sqrt(min_mass(sim) / cfg.kn);
   out.critical = sim.critical_time_step();  // also the first detection rebuild
-  sim.set_time_step(out.dt);                 // throws if above the critical-step estimate
+  sim.set_time_step(out.dt);                // throws if above the critical-step estimate
   // PFC's mechanical ratio (mean resultant / mean contact force) of the packing as read. A
   // packing file holds no tangential spring history, so a frictional packing read from one
   // starts with unbalanced forces (0.39 for the generated one) and readjusts in the timed
@@ -396,148 +405,200 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   settings cfg;
-  CLI::App app{"throughput: particle-steps per second of a dense 2D box of polydisperse discs (lithodem " +
-               std::string(lithodem::version_string) + ")"};
-  app.add_option("--packing", cfg.packing, "read the packing from this file (id x y r [vx vy omega]) instead of generating it")
+  CLI::App app{
+      "throughput: particle-steps per second of a dense 2D box of polydisperse discs (lithodem " +
+      std::string(lithodem::version_string) + ")"};
+  app.add_option("--packing", cfg.packing,
+                 "read the packing from this file (id x y r [vx vy omega]) instead of generating "
+                 "it")
       ->check(CLI::ExistingFile);
-  app.add_option("--write-packing", cfg.write_packing, "write the packing the dense phase starts from to this file");
-  app.add_option("--steps", cfg.steps, "timed steps of the dense phase (0: only generate / write the packing)")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--warmup", cfg.warmup, "untimed steps before the timed ones (the first one evaluates the initial forces)")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--repeat", cfg.repeat, "timed runs, each from the same packing; the final line reports the median")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--threads", cfg.threads, "threads of the force loop (OpenMP)")->check(program::thread_count())->capture_default_str();
+  app.add_option("--write-packing", cfg.write_packing,
+                 "write the packing the dense phase starts from to this file");
+  app.add_option("--steps", cfg.steps,
+                 "timed steps of the dense phase (0: only generate / write the packing)")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--warmup", cfg.warmup,
+                 "untimed steps before the timed ones (the first one evaluates the initial forces)")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--repeat", cfg.repeat,
+                 "timed runs, each from the same packing; the final line reports the median")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--threads", cfg.threads, "threads of the force loop (OpenMP)")
+      ->check(program::thread_count())
+      ->capture_default_str();
   std::string convention = "disc";
   app.add_option("--mass-convention", convention,
-                 "disc: m = rho pi r^2 (1 m thick); sphere: m = 4/3 pi r^3 rho, I = 2/5 m r^2 (LAMMPS 2D)")
+                 "disc: m = rho pi r^2 (1 m thick); sphere: m = 4/3 pi r^3 rho, I = 2/5 m r^2 "
+                 "(LAMMPS 2D)")
       ->check(CLI::IsMember({"disc", "sphere"}))
       ->capture_default_str();
-  app.add_option("--kn", cfg.kn, "normal stiffness (N/m); ks = kn/2")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--dt-factor", cfg.dt_factor, "time step = factor x sqrt(m_min / kn)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--skin", cfg.skin, "Verlet skin (m); 0: the engine's default, 0.3 x smallest radius")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--kn", cfg.kn, "normal stiffness (N/m); ks = kn/2")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--dt-factor", cfg.dt_factor, "time step = factor x sqrt(m_min / kn)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--skin", cfg.skin,
+                 "Verlet skin (m); 0: the engine's default, 0.3 x smallest radius")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--seed", cfg.seed, "random seed of the generated packing")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_option("--particles", cfg.particles, "discs of the generated packing")
-      ->check(CLI::Range(std::size_t{2}, std::size_t{10000000}))->capture_default_str();
+      ->check(CLI::Range(std::size_t{2}, std::size_t{10000000}))
+      ->capture_default_str();
   app.add_option("--dmin", cfg.d_min_mm, "smallest diameter of the generated packing (mm)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--dmax", cfg.d_max_mm, "largest diameter of the generated packing (mm)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--width", cfg.width, "box width (m): walls at x = 0 and x = width, floor at y = 0")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--density", cfg.density, "density (kg/m^3)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--settle-ke-ratio", cfg.settle_ke_ratio, "generation: settled when kinetic energy / its peak stays below this")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--width", cfg.width,
+                 "box width (m): walls at x = 0 and x = width, floor at y = 0")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--density", cfg.density, "density (kg/m^3)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--settle-ke-ratio", cfg.settle_ke_ratio,
+                 "generation: settled when kinetic energy / its peak stays below this")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--trace-every", cfg.trace_every,
-                 "print the kinetic energy and contacts per particle every K steps of the first timed run (0: never)")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+                 "print the kinetic energy and contacts per particle every K steps of the first "
+                 "timed run (0: never)")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_flag("--quiet", cfg.quiet, "no progress lines while generating");
   app.add_flag("--scalar-loop", cfg.scalar_loop,
-               "timed phase: the scalar contact loop instead of the two-pair SSE2 kernel (the same bits; a baseline "
+               "timed phase: the scalar contact loop instead of the two-pair SSE2 kernel (the same "
+               "bits; a baseline "
                "for the kernel in the same build)");
   program::add_version(app, "throughput");
 
   return program::run_main("throughput", app, argc, argv, [&]() -> int {
-  cfg.mass = convention == "sphere" ? io::packing_mass::lammps_sphere : io::packing_mass::disc;
-  if (!cfg.packing.empty()) program::check_input_file("--packing", cfg.packing);
-  if (!cfg.write_packing.empty()) program::check_output_file("--write-packing", cfg.write_packing);
+    cfg.mass = convention == "sphere" ? io::packing_mass::lammps_sphere : io::packing_mass::disc;
+    if (!cfg.packing.empty()) program::check_input_file("--packing", cfg.packing);
+    if (!cfg.write_packing.empty())
+      program::check_output_file("--write-packing", cfg.write_packing);
 
-  try {
-    const auto t_prep = clock_type::now();
-    std::vector<io::packing_record> recs;
-    if (!cfg.packing.empty()) {
-      recs = io::read_packing(cfg.packing);
-      if (recs.size() < 2) throw io_error(cfg.packing + " holds fewer than 2 discs");
-      std::printf("packing: %zu discs read from %s in %.3f s\n", recs.size(), cfg.packing.c_str(), seconds_since(t_prep));
-    } else {
-      recs = generate(cfg);
-    }
-    for (const auto& r : recs) {
-      if (!(r.x > 0 && r.x < cfg.width && r.y > 0))
-        throw io_error("disc " + std::to_string(r.id) + " at (" + io::format_number(r.x) + ", " +
-                       io::format_number(r.y) + ") lies outside the box [0, " + io::format_number(cfg.width) +
-                       "] x [0, inf) m: pass the box width with --width");
-    }
-    if (!cfg.write_packing.empty()) {
-      io::write_packing(cfg.write_packing, recs,
-                        {.velocities = true,
-                         .comment = "throughput benchmark packing: box width " + io::format_number(cfg.width) +
-                                    " m (walls x = 0, x = width, floor y = 0), density " + io::format_number(cfg.density) +
-                                    " kg/m^3, mass convention " +
-                                    (cfg.mass == io::packing_mass::disc ? "disc" : "sphere") + ", kn " +
-                                    io::format_number(cfg.kn) + " N/m, ks/kn " + io::format_number(cfg.ks_ratio) +
-                                    ", friction " + io::format_number(cfg.friction) + ", gravity " +
-                                    io::format_number(cfg.gravity) + " m/s^2" +
-                                    (cfg.packing.empty() ? ", seed " + std::to_string(cfg.seed) : std::string())});
-      std::printf("packing: written to %s\n", cfg.write_packing.c_str());
-    }
-    const double prep_seconds = seconds_since(t_prep);
-    if (cfg.steps == 0) return 0;
-
-    double r_lo = recs[0].radius, r_hi = recs[0].radius;
-    for (const auto& r : recs) {
-      r_lo = std::min(r_lo, r.radius);
-      r_hi = std::max(r_hi, r.radius);
-    }
-    std::printf("scene: %zu discs, diameters %.3f-%.3f mm, %.0f kg/m^3 (%s masses), box %.4g m wide, gravity %.4g m/s^2, "
-                "kn %.4g N/m, ks %.4g N/m, friction %.3g, no damping, threads %d, contact loop %s\n",
-                recs.size(), 2e3 * r_lo, 2e3 * r_hi, cfg.density,
-                cfg.mass == io::packing_mass::disc ? "disc" : "sphere", cfg.width, cfg.gravity, cfg.kn,
-                cfg.ks_ratio * cfg.kn, cfg.friction, cfg.threads,
-                cfg.scalar_loop || !scene::has_pair_kernel ? "scalar" : "SSE2 two-pair kernel");
-
-    std::vector<double> rates, cpu_rates, cpps;
-    timed_run first;
-    bool identical = true;
-    for (int k = 0; k < cfg.repeat; ++k) {
-      const timed_run t = run_dense(cfg, recs, k == 0);
-      if (k == 0) {
-        first = t;
-        std::printf("start-up: packing %.3f s, scene set-up, first rebuild and forces %.3f s, %llu warm-up steps "
-                    "%.3f s (dt %.4g s = %.3g sqrt(m_min/kn), %.3f x the critical-step estimate %.4g s); "
-                    "mechanical ratio of the packing %.3g\n",
-                    prep_seconds, t.setup_seconds, static_cast<unsigned long long>(cfg.warmup), t.warmup_seconds, t.dt,
-                    cfg.dt_factor, t.dt / t.critical, t.critical, t.mechanical_ratio);
+    try {
+      const auto t_prep = clock_type::now();
+      std::vector<io::packing_record> recs;
+      if (!cfg.packing.empty()) {
+        recs = io::read_packing(cfg.packing);
+        if (recs.size() < 2) throw io_error(cfg.packing + " holds fewer than 2 discs");
+        std::printf("packing: %zu discs read from %s in %.3f s\n", recs.size(), cfg.packing.c_str(),
+                    seconds_since(t_prep));
+      } else {
+        recs = generate(cfg);
       }
-      identical = identical && t.checksum == first.checksum;
-      const double n = static_cast<double>(recs.size());
-      const double rate = n * static_cast<double>(cfg.steps) / t.seconds;
-      rates.push_back(rate);
-      cpu_rates.push_back(n * static_cast<double>(cfg.steps) / t.cpu_seconds);
-      cpps.push_back(t.contacts_per_particle);
-      std::printf("run %d: %llu steps in %.4f s = %.4g particle-steps/s (%.1f ns per particle-step; process CPU time "
-                  "%.4f s), %llu rebuilds, kinetic energy %.3e -> %.3e J, state checksum %016llx\n",
-                  k + 1, static_cast<unsigned long long>(cfg.steps), t.seconds, rate, 1e9 / rate, t.cpu_seconds,
-                  static_cast<unsigned long long>(t.rebuilds), t.ke_start, t.ke_end,
-                  static_cast<unsigned long long>(t.checksum));
+      for (const auto& r : recs) {
+        if (!(r.x > 0 && r.x < cfg.width && r.y > 0))
+          throw io_error("disc " + std::to_string(r.id) + " at (" + io::format_number(r.x) + ", " +
+                         io::format_number(r.y) + ") lies outside the box [0, " +
+                         io::format_number(cfg.width) +
+                         "] x [0, inf) m: pass the box width with --width");
+      }
+      if (!cfg.write_packing.empty()) {
+        io::write_packing(
+            cfg.write_packing, recs,
+            {.velocities = true,
+             .comment =
+                 "throughput benchmark packing: box width " + io::format_number(cfg.width) +
+                 " m (walls x = 0, x = width, floor y = 0), density " +
+                 io::format_number(cfg.density) + " kg/m^3, mass convention " +
+                 (cfg.mass == io::packing_mass::disc ? "disc" : "sphere") + ", kn " +
+                 io::format_number(cfg.kn) + " N/m, ks/kn " + io::format_number(cfg.ks_ratio) +
+                 ", friction " + io::format_number(cfg.friction) + ", gravity " +
+                 io::format_number(cfg.gravity) + " m/s^2" +
+                 (cfg.packing.empty() ? ", seed " + std::to_string(cfg.seed) : std::string())});
+        std::printf("packing: written to %s\n", cfg.write_packing.c_str());
+      }
+      const double prep_seconds = seconds_since(t_prep);
+      if (cfg.steps == 0) return 0;
+
+      double r_lo = recs[0].radius, r_hi = recs[0].radius;
+      for (const auto& r : recs) {
+        r_lo = std::min(r_lo, r.radius);
+        r_hi = std::max(r_hi, r.radius);
+      }
+      std::printf("scene: %zu discs, diameters %.3f-%.3f mm, %.0f kg/m^3 (%s masses), box %.4g m "
+                  "wide, gravity %.4g m/s^2, "
+                  "kn %.4g N/m, ks %.4g N/m, friction %.3g, no damping, threads %d, contact loop "
+                  "%s\n",
+                  recs.size(), 2e3 * r_lo, 2e3 * r_hi, cfg.density,
+                  cfg.mass == io::packing_mass::disc ? "disc" : "sphere", cfg.width, cfg.gravity,
+                  cfg.kn, cfg.ks_ratio * cfg.kn, cfg.friction, cfg.threads,
+                  cfg.scalar_loop || !scene::has_pair_kernel ? "scalar" : "SSE2 two-pair kernel");
+
+      std::vector<double> rates, cpu_rates, cpps;
+      timed_run first;
+      bool identical = true;
+      for (int k = 0; k < cfg.repeat; ++k) {
+        const timed_run t = run_dense(cfg, recs, k == 0);
+        if (k == 0) {
+          first = t;
+          std::printf("start-up: packing %.3f s, scene set-up, first rebuild and forces %.3f s, "
+                      "%llu warm-up steps "
+                      "%.3f s (dt %.4g s = %.3g sqrt(m_min/kn), %.3f x the critical-step estimate "
+                      "%.4g s); "
+                      "mechanical ratio of the packing %.3g\n",
+                      prep_seconds, t.setup_seconds, static_cast<unsigned long long>(cfg.warmup),
+                      t.warmup_seconds, t.dt, cfg.dt_factor, t.dt / t.critical, t.critical,
+                      t.mechanical_ratio);
+        }
+        identical = identical && t.checksum == first.checksum;
+        const double n = static_cast<double>(recs.size());
+        const double rate = n * static_cast<double>(cfg.steps) / t.seconds;
+        rates.push_back(rate);
+        cpu_rates.push_back(n * static_cast<double>(cfg.steps) / t.cpu_seconds);
+        cpps.push_back(t.contacts_per_particle);
+        std::printf("run %d: %llu steps in %.4f s = %.4g particle-steps/s (%.1f ns per "
+                    "particle-step; process CPU time "
+                    "%.4f s), %llu rebuilds, kinetic energy %.3e -> %.3e J, state checksum "
+                    "%016llx\n",
+                    k + 1, static_cast<unsigned long long>(cfg.steps), t.seconds, rate, 1e9 / rate,
+                    t.cpu_seconds, static_cast<unsigned long long>(t.rebuilds), t.ke_start,
+                    t.ke_end, static_cast<unsigned long long>(t.checksum));
+      }
+      const timed_run& t = first;
+      std::printf("contacts: per particle %.4f = %.4f particle-particle + %.4f particle-wall (mean "
+                  "over the timed steps); "
+                  "coordination number %.4f; candidate pairs %.4f per particle (skin); largest "
+                  "overlap %.3f %% of the "
+                  "smaller radius\n",
+                  t.contacts_per_particle, t.pairs_per_particle, t.wall_per_particle,
+                  2 * t.pairs_per_particle + t.wall_per_particle,
+                  static_cast<double>(t.candidates + t.wall_candidates) /
+                      static_cast<double>(recs.size()),
+                  100 * t.max_overlap);
+      const bool counts_agree =
+          t.engine_last.pairs == t.counted_last.pairs && t.engine_last.wall == t.counted_last.wall;
+      std::printf("check: final state, engine %zu pairs + %zu wall contacts, independent sweep %zu "
+                  "+ %zu: %s; "
+                  "repeated runs %s\n",
+                  t.engine_last.pairs, t.engine_last.wall, t.counted_last.pairs,
+                  t.counted_last.wall, counts_agree ? "agree" : "DISAGREE",
+                  identical ? "bit-identical" : "DIFFER");
+      if (cfg.repeat > 1) {
+        const auto [lo, hi] = std::minmax_element(rates.begin(), rates.end());
+        std::printf("median of %d runs: %.4g particle-steps/s (min %.4g, max %.4g); per second of "
+                    "process CPU time "
+                    "%.4g\n",
+                    cfg.repeat, median(rates), *lo, *hi, median(cpu_rates));
+      }
+      std::printf("particle_steps_per_second=%.6g contacts_per_particle=%.4f\n", median(rates),
+                  median(cpps));
+      // A failed self-check is a failed run (status 1), not a usage error.
+      return counts_agree && identical ? 0 : 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "throughput: %s\n", e.what());
+      return 1;
     }
-    const timed_run& t = first;
-    std::printf("contacts: per particle %.4f = %.4f particle-particle + %.4f particle-wall (mean over the timed steps); "
-                "coordination number %.4f; candidate pairs %.4f per particle (skin); largest overlap %.3f %% of the "
-                "smaller radius\n",
-                t.contacts_per_particle, t.pairs_per_particle, t.wall_per_particle,
-                2 * t.pairs_per_particle + t.wall_per_particle,
-                static_cast<double>(t.candidates + t.wall_candidates) / static_cast<double>(recs.size()),
-                100 * t.max_overlap);
-    const bool counts_agree = t.engine_last.pairs == t.counted_last.pairs && t.engine_last.wall == t.counted_last.wall;
-    std::printf("check: final state, engine %zu pairs + %zu wall contacts, independent sweep %zu + %zu: %s; "
-                "repeated runs %s\n",
-                t.engine_last.pairs, t.engine_last.wall, t.counted_last.pairs, t.counted_last.wall,
-                counts_agree ? "agree" : "DISAGREE", identical ? "bit-identical" : "DIFFER");
-    if (cfg.repeat > 1) {
-      const auto [lo, hi] = std::minmax_element(rates.begin(), rates.end());
-      std::printf("median of %d runs: %.4g particle-steps/s (min %.4g, max %.4g); per second of process CPU time "
-                  "%.4g\n",
-                  cfg.repeat, median(rates), *lo, *hi, median(cpu_rates));
-    }
-    std::printf("particle_steps_per_second=%.6g contacts_per_particle=%.4f\n", median(rates), median(cpps));
-    // A failed self-check is a failed run (status 1), not a usage error.
-    return counts_agree && identical ? 0 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "throughput: %s\n", e.what());
-    return 1;
-  }
   });
 }

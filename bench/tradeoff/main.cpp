@@ -16,7 +16,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -44,11 +44,11 @@ struct frozen_sample {
 
 // The settings one run varies.
 struct settings {
-  double safety = 0.5;          // time step / critical estimate
-  double strain_rate = 5.0;     // 1/s
+  double safety = 0.5;       // time step / critical estimate
+  double strain_rate = 5.0;  // 1/s
   double density_scaling = 1.0;
-  double damping = 0.7;         // local damping alpha
-  double skin_ratio = 0.3;      // Verlet skin / smallest radius
+  double damping = 0.7;     // local damping alpha
+  double skin_ratio = 0.3;  // Verlet skin / smallest radius
   std::string integrator = "velocity_verlet";
   std::string scalar = "double";
 };
@@ -73,7 +73,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-frozen_sample prepare(std::size_t particles, std::uint64_t seed, const contact::jiang_bond_params& law) {
+frozen_sample prepare(std::size_t particles, std::uint64_t seed,
+                      const contact::jiang_bond_params& law) {
   using scene = scene_of<dim2, integrate::velocity_verlet>;
   const auto t0 = std::chrono::steady_clock::now();
   scene sim(law, damping::local{0.7});
@@ -105,8 +106,10 @@ void thaw(Sim& sim, const frozen_sample& f) {
   using vec = typename Sim::vec;
   std::vector<particle_id> id(f.positions.size());
   for (std::size_t s = 0; s < f.positions.size(); ++s) {
-    id[s] = sim.add_particle_with_mass(f.positions[s].template cast<scalar>(), static_cast<scalar>(f.radii[s]),
-                                       static_cast<scalar>(f.masses[s]), static_cast<scalar>(f.inertias[s]));
+    id[s] = sim.add_particle_with_mass(f.positions[s].template cast<scalar>(),
+                                       static_cast<scalar>(f.radii[s]),
+                                       static_cast<scalar>(f.masses[s]),
+                                       static_cast<scalar>(f.inertias[s]));
     sim.particles().rotations()[s] = static_cast<scalar>(f.rotations[s]);
   }
   for (const auto& w : f.walls) {
@@ -133,7 +136,8 @@ outcome run_one(const frozen_sample& f, const contact::jiang_bond_params& law, c
   try {
     scene sim(law, damping::local{static_cast<typename scene::scalar>(s.damping)});
     thaw(sim, f);
-    if (s.density_scaling != 1.0) sim.set_density_scaling(static_cast<typename scene::scalar>(s.density_scaling));
+    if (s.density_scaling != 1.0)
+      sim.set_density_scaling(static_cast<typename scene::scalar>(s.density_scaling));
     sim.set_skin(static_cast<typename scene::scalar>(s.skin_ratio) * sim.particles().min_radius());
     lab::compression_params cp;
     cp.strain_rate = s.strain_rate;
@@ -158,13 +162,17 @@ outcome run_one(const frozen_sample& f, const contact::jiang_bond_params& law, c
 }
 
 template <class Space>
-outcome dispatch_integrator(const frozen_sample& f, const contact::jiang_bond_params& law, const settings& s) {
-  if (s.integrator == "velocity_verlet") return run_one<Space, integrate::velocity_verlet>(f, law, s);
-  if (s.integrator == "symplectic_euler") return run_one<Space, integrate::symplectic_euler>(f, law, s);
+outcome dispatch_integrator(const frozen_sample& f, const contact::jiang_bond_params& law,
+                            const settings& s) {
+  if (s.integrator == "velocity_verlet")
+    return run_one<Space, integrate::velocity_verlet>(f, law, s);
+  if (s.integrator == "symplectic_euler")
+    return run_one<Space, integrate::symplectic_euler>(f, law, s);
   if (s.integrator == "odeint_rk4") return run_one<Space, integrate::odeint_rk4>(f, law, s);
   if (s.integrator == "odeint_euler") return run_one<Space, integrate::odeint_euler>(f, law, s);
   throw invalid_parameter("tradeoff.integrator", 0.0,
-                          "velocity_verlet, symplectic_euler, odeint_rk4 or odeint_euler (got " + s.integrator + ")");
+                          "velocity_verlet, symplectic_euler, odeint_rk4 or odeint_euler (got " +
+                              s.integrator + ")");
 }
 
 outcome run(const frozen_sample& f, const contact::jiang_bond_params& law, const settings& s) {
@@ -185,122 +193,158 @@ int main(int argc, char** argv) {
   bool quick = false;
   bool overwrite = false;
   app.add_option("-n,--particles", particles, "discs of the fixed sample")
-      ->check(program::count_in(20, 10000000))->capture_default_str();
+      ->check(program::count_in(20, 10000000))
+      ->capture_default_str();
   app.add_option("--seed", seed, "seed of the sample")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
+      ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
-  app.add_option("--counts", counts, "other particle counts (each its own sample, same settings as the default run)")
-      ->check(program::count_in(20, 10000000))->capture_default_str();
-  app.add_option("--reference-safety", ref_safety, "time-step safety of the reference run")->capture_default_str();
-  app.add_option("--reference-rate", ref_rate, "strain rate of the reference run (1/s)")->capture_default_str();
+  app.add_option("--counts", counts,
+                 "other particle counts (each its own sample, same settings as the default run)")
+      ->check(program::count_in(20, 10000000))
+      ->capture_default_str();
+  app.add_option("--reference-safety", ref_safety, "time-step safety of the reference run")
+      ->capture_default_str();
+  app.add_option("--reference-rate", ref_rate, "strain rate of the reference run (1/s)")
+      ->capture_default_str();
   app.add_flag("--quick", quick, "a few runs only (smoke test)");
   program::add_version(app, "tradeoff");
 
   return program::run_main("tradeoff", app, argc, argv, [&]() -> int {
+    program::prepare_output_folder("--out", out, overwrite, false, {"tradeoff.csv"});
+    const contact::jiang_bond_params law =
+        lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
+    std::printf("preparing the fixed sample: %zu discs, seed %llu\n", particles,
+                static_cast<unsigned long long>(seed));
+    const frozen_sample f = prepare(particles, seed, law);
+    std::printf("sample: %zu particles, %zu bonds, %.1f s\n", f.positions.size(), f.bonds.size(),
+                f.prep_seconds);
 
-  program::prepare_output_folder("--out", out, overwrite, false, {"tradeoff.csv"});
-  const contact::jiang_bond_params law = lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
-  std::printf("preparing the fixed sample: %zu discs, seed %llu\n", particles, static_cast<unsigned long long>(seed));
-  const frozen_sample f = prepare(particles, seed, law);
-  std::printf("sample: %zu particles, %zu bonds, %.1f s\n", f.positions.size(), f.bonds.size(), f.prep_seconds);
-
-  settings ref;
-  ref.safety = ref_safety;
-  ref.strain_rate = ref_rate;
-  const settings dflt;  // what the examples use
-  std::vector<std::pair<std::string, std::vector<std::pair<std::string, settings>>>> groups;
-  auto vary = [&](const std::string& group, auto setter, const auto& values, auto fmt) {
-    std::vector<std::pair<std::string, settings>> g;
-    for (const auto& v : values) {
-      settings s = dflt;
-      setter(s, v);
-      g.emplace_back(fmt(v), s);
+    settings ref;
+    ref.safety = ref_safety;
+    ref.strain_rate = ref_rate;
+    const settings dflt;  // what the examples use
+    std::vector<std::pair<std::string, std::vector<std::pair<std::string, settings>>>> groups;
+    auto vary = [&](const std::string& group, auto setter, const auto& values, auto fmt) {
+      std::vector<std::pair<std::string, settings>> g;
+      for (const auto& v : values) {
+        settings s = dflt;
+        setter(s, v);
+        g.emplace_back(fmt(v), s);
+      }
+      groups.emplace_back(group, g);
+    };
+    auto num = [](double v) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", v);
+      return std::string(b);
+    };
+    auto str = [](const std::string& v) { return v; };
+    if (quick) {
+      vary(
+          "time-step safety", [](settings& s, double v) { s.safety = v; }, std::vector<double>{0.5},
+          num);
+      vary(
+          "scalar", [](settings& s, const std::string& v) { s.scalar = v; },
+          std::vector<std::string>{"float"}, str);
+    } else {
+      vary(
+          "time-step safety", [](settings& s, double v) { s.safety = v; },
+          std::vector<double>{0.1, 0.3, 0.5, 0.7, 0.9}, num);
+      vary(
+          "integrator", [](settings& s, const std::string& v) { s.integrator = v; },
+          std::vector<std::string>{"velocity_verlet", "symplectic_euler", "odeint_euler",
+                                   "odeint_rk4"},
+          str);
+      vary(
+          "scalar", [](settings& s, const std::string& v) { s.scalar = v; },
+          std::vector<std::string>{"double", "float"}, str);
+      vary(
+          "strain rate (1/s)", [](settings& s, double v) { s.strain_rate = v; },
+          std::vector<double>{1, 2, 5, 10, 20, 50}, num);
+      vary(
+          "density scaling", [](settings& s, double v) { s.density_scaling = v; },
+          std::vector<double>{1, 10, 100, 1000}, num);
+      vary(
+          "local damping", [](settings& s, double v) { s.damping = v; },
+          std::vector<double>{0.0, 0.1, 0.3, 0.5, 0.7, 0.9}, num);
+      vary(
+          "Verlet skin / r_min", [](settings& s, double v) { s.skin_ratio = v; },
+          std::vector<double>{0.05, 0.1, 0.3, 0.6, 1.0}, num);
     }
-    groups.emplace_back(group, g);
-  };
-  auto num = [](double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", v);
-    return std::string(b);
-  };
-  auto str = [](const std::string& v) { return v; };
-  if (quick) {
-    vary("time-step safety", [](settings& s, double v) { s.safety = v; }, std::vector<double>{0.5}, num);
-    vary("scalar", [](settings& s, const std::string& v) { s.scalar = v; }, std::vector<std::string>{"float"}, str);
-  } else {
-    vary("time-step safety", [](settings& s, double v) { s.safety = v; }, std::vector<double>{0.1, 0.3, 0.5, 0.7, 0.9}, num);
-    vary("integrator", [](settings& s, const std::string& v) { s.integrator = v; },
-         std::vector<std::string>{"velocity_verlet", "symplectic_euler", "odeint_euler", "odeint_rk4"}, str);
-    vary("scalar", [](settings& s, const std::string& v) { s.scalar = v; }, std::vector<std::string>{"double", "float"}, str);
-    vary("strain rate (1/s)", [](settings& s, double v) { s.strain_rate = v; }, std::vector<double>{1, 2, 5, 10, 20, 50}, num);
-    vary("density scaling", [](settings& s, double v) { s.density_scaling = v; }, std::vector<double>{1, 10, 100, 1000}, num);
-    vary("local damping", [](settings& s, double v) { s.damping = v; }, std::vector<double>{0.0, 0.1, 0.3, 0.5, 0.7, 0.9}, num);
-    vary("Verlet skin / r_min", [](settings& s, double v) { s.skin_ratio = v; }, std::vector<double>{0.05, 0.1, 0.3, 0.6, 1.0}, num);
-  }
 
-  std::printf("reference run: safety %g, strain rate %g /s, velocity Verlet, double, damping %g, skin %g r_min\n",
-              ref.safety, ref.strain_rate, ref.damping, ref.skin_ratio);
-  outcome reference = run(f, law, ref);
-  reference.group = "reference";
-  reference.label = "reference";
-  if (!reference.ok) {
-    std::fprintf(stderr, "tradeoff: the reference run failed: %s\n", reference.failure.c_str());
-    return 1;
-  }
-  std::printf("reference: E %.4g GPa, nu %.4f, sigma_c %.4g MPa, %.1f s, %llu steps\n", reference.E / 1e9,
-              reference.nu, reference.peak / 1e6, reference.seconds, static_cast<unsigned long long>(reference.steps));
-
-  std::vector<outcome> all{reference};
-  for (const auto& [group, runs] : groups) {
-    for (const auto& [label, s] : runs) {
-      outcome o = run(f, law, s);
-      o.group = group;
-      o.label = label;
-      std::printf("  %-22s %-16s %s\n", group.c_str(), label.c_str(),
-                  o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
-      std::fflush(stdout);
-      all.push_back(o);
+    std::printf("reference run: safety %g, strain rate %g /s, velocity Verlet, double, damping %g, "
+                "skin %g r_min\n",
+                ref.safety, ref.strain_rate, ref.damping, ref.skin_ratio);
+    outcome reference = run(f, law, ref);
+    reference.group = "reference";
+    reference.label = "reference";
+    if (!reference.ok) {
+      std::fprintf(stderr, "tradeoff: the reference run failed: %s\n", reference.failure.c_str());
+      return 1;
     }
-  }
-  if (!quick) {
-    for (std::size_t n : counts) {
-      const frozen_sample g = prepare(n, seed, law);
-      outcome o = run(g, law, dflt);
-      o.group = "particles";
-      o.label = std::to_string(g.positions.size());
-      std::printf("  %-22s %-16s %s\n", o.group.c_str(), o.label.c_str(),
-                  o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
-      all.push_back(o);
-    }
-  }
+    std::printf("reference: E %.4g GPa, nu %.4f, sigma_c %.4g MPa, %.1f s, %llu steps\n",
+                reference.E / 1e9, reference.nu, reference.peak / 1e6, reference.seconds,
+                static_cast<unsigned long long>(reference.steps));
 
-  fs::create_directories(out);
-  std::ofstream csv(fs::path(out) / "tradeoff.csv");
-  csv << "group,setting,particles,ok,E_Pa,nu,sigma_c_Pa,err_E,err_nu,err_sigma_c,err_max,wall_s,steps,failure\n";
-  std::printf("\n| setting | value | E (GPa) | nu | sigma_c (MPa) | err E | err nu | err sigma_c | wall (s) | steps |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& o : all) {
-    const double eE = o.ok ? std::abs(o.E / reference.E - 1) : NAN;
-    const double en = o.ok ? std::abs(o.nu / reference.nu - 1) : NAN;
-    const double es = o.ok ? std::abs(o.peak / reference.peak - 1) : NAN;
-    const double em = o.ok ? std::max({eE, en, es}) : NAN;
-    std::string why = o.failure;
-    std::replace(why.begin(), why.end(), ',', ';');
-    std::replace(why.begin(), why.end(), '\n', ' ');
-    char line[512];
-    std::snprintf(line, sizeof line, "%s,%s,%zu,%d,%.6e,%.6f,%.6e,%.4e,%.4e,%.4e,%.4e,%.3f,%llu,%s\n", o.group.c_str(),
-                  o.label.c_str(), o.particles, o.ok ? 1 : 0, o.E, o.nu, o.peak, eE, en, es, em, o.seconds,
-                  static_cast<unsigned long long>(o.steps), why.c_str());
-    csv << line;
-    if (o.ok)
-      std::printf("| %s | %s | %.2f | %.4f | %.2f | %.2f %% | %.2f %% | %.2f %% | %.1f | %llu |\n", o.group.c_str(),
-                  o.label.c_str(), o.E / 1e9, o.nu, o.peak / 1e6, 100 * eE, 100 * en, 100 * es, o.seconds,
-                  static_cast<unsigned long long>(o.steps));
-    else
-      std::printf("| %s | %s | failed: %s |||||||\n", o.group.c_str(), o.label.c_str(), why.substr(0, 120).c_str());
-  }
-  std::printf("\nwrote %s\n", (fs::path(out) / "tradeoff.csv").string().c_str());
-  return 0;
+    std::vector<outcome> all{reference};
+    for (const auto& [group, runs] : groups) {
+      for (const auto& [label, s] : runs) {
+        outcome o = run(f, law, s);
+        o.group = group;
+        o.label = label;
+        std::printf("  %-22s %-16s %s\n", group.c_str(), label.c_str(),
+                    o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
+        std::fflush(stdout);
+        all.push_back(o);
+      }
+    }
+    if (!quick) {
+      for (std::size_t n : counts) {
+        const frozen_sample g = prepare(n, seed, law);
+        outcome o = run(g, law, dflt);
+        o.group = "particles";
+        o.label = std::to_string(g.positions.size());
+        std::printf("  %-22s %-16s %s\n", o.group.c_str(), o.label.c_str(),
+                    o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
+        all.push_back(o);
+      }
+    }
+
+    fs::create_directories(out);
+    std::ofstream csv(fs::path(out) / "tradeoff.csv");
+    csv << "group,setting,particles,ok,E_Pa,nu,sigma_c_Pa,err_E,err_nu,err_sigma_c,err_max,wall_s,"
+           "steps,failure\n";
+    std::printf("\n| setting | value | E (GPa) | nu | sigma_c (MPa) | err E | err nu | err sigma_c "
+                "| wall (s) | steps |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const auto& o : all) {
+      const double eE = o.ok ? std::abs(o.E / reference.E - 1) : NAN;
+      const double en = o.ok ? std::abs(o.nu / reference.nu - 1) : NAN;
+      const double es = o.ok ? std::abs(o.peak / reference.peak - 1) : NAN;
+      const double em = o.ok ? std::max({eE, en, es}) : NAN;
+      std::string why = o.failure;
+      std::replace(why.begin(), why.end(), ',', ';');
+      std::replace(why.begin(), why.end(), '\n', ' ');
+      char line[512];
+      std::snprintf(line, sizeof line,
+                    "%s,%s,%zu,%d,%.6e,%.6f,%.6e,%.4e,%.4e,%.4e,%.4e,%.3f,%llu,%s\n",
+                    o.group.c_str(), o.label.c_str(), o.particles, o.ok ? 1 : 0, o.E, o.nu, o.peak,
+                    eE, en, es, em, o.seconds, static_cast<unsigned long long>(o.steps),
+                    why.c_str());
+      csv << line;
+      if (o.ok)
+        std::printf("| %s | %s | %.2f | %.4f | %.2f | %.2f %% | %.2f %% | %.2f %% | %.1f | %llu "
+                    "|\n",
+                    o.group.c_str(), o.label.c_str(), o.E / 1e9, o.nu, o.peak / 1e6, 100 * eE,
+                    100 * en, 100 * es, o.seconds, static_cast<unsigned long long>(o.steps));
+      else
+        std::printf("| %s | %s | failed: %s |||||||\n", o.group.c_str(), o.label.c_str(),
+                    why.substr(0, 120).c_str());
+    }
+    std::printf("\nwrote %s\n", (fs::path(out) / "tradeoff.csv").string().c_str());
+    return 0;
   });
 }

@@ -33,15 +33,17 @@ struct quality {
 
 namespace detail {
 
-inline void check(const std::vector<double>& x, const std::vector<double>& y, std::size_t min_n, const char* what) {
+inline void check(const std::vector<double>& x, const std::vector<double>& y, std::size_t min_n,
+                  const char* what) {
   if (x.size() != y.size())
     throw std::invalid_argument(std::string(what) + ": x and y have different lengths");
   if (x.size() < min_n)
-    throw std::invalid_argument(std::string(what) + ": " + std::to_string(x.size()) + " points, at least " +
-                                std::to_string(min_n) + " needed");
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(x.size()) +
+                                " points, at least " + std::to_string(min_n) + " needed");
   for (std::size_t i = 0; i < x.size(); ++i)
     if (!std::isfinite(x[i]) || !std::isfinite(y[i]))
-      throw std::invalid_argument(std::string(what) + ": point " + std::to_string(i) + " is not finite");
+      throw std::invalid_argument(std::string(what) + ": point " + std::to_string(i) +
+                                  " is not finite");
 }
 
 template <class F>
@@ -67,8 +69,8 @@ quality quality_of(const std::vector<double>& x, const std::vector<double>& y, F
 
 // Least squares y ~ alpha u + beta v (two regressors, no intercept); returns the residual
 // sum of squares, +inf if singular.
-inline double solve2(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& y,
-                     double& alpha, double& beta) {
+inline double solve2(const std::vector<double>& u, const std::vector<double>& v,
+                     const std::vector<double>& y, double& alpha, double& beta) {
   double uu = 0, uv = 0, vv = 0, uy = 0, vy = 0;
   for (std::size_t i = 0; i < y.size(); ++i) {
     uu += u[i] * u[i];
@@ -78,7 +80,8 @@ inline double solve2(const std::vector<double>& u, const std::vector<double>& v,
     vy += v[i] * y[i];
   }
   const double det = uu * vv - uv * uv;
-  if (!(std::abs(det) > 1e-300 * (uu * vv + 1e-300))) return std::numeric_limits<double>::infinity();
+  if (!(std::abs(det) > 1e-300 * (uu * vv + 1e-300)))
+    return std::numeric_limits<double>::infinity();
   alpha = (uy * vv - vy * uv) / det;
   beta = (vy * uu - uy * uv) / det;
   double ss = 0;
@@ -114,8 +117,8 @@ double minimise(F&& f, double lo, double hi, int n = 2000) {
 
 /// Eq. (5) fitted: E/kn = (c/d50)(r - q)/(r - p).
 struct modulus_fit {
-  double c = 0, q = 0, p = 0;  ///< c_E (-), q_E, p_E
-  double d50 = 0;              ///< m
+  double c = 0, q = 0, p = 0;      ///< c_E (-), q_E, p_E
+  double d50 = 0;                  ///< m
   bool p_at_search_bound = false;  ///< the optimum lies on the searched interval's end
   quality fit;
   double operator()(double r) const { return c / d50 * (r - q) / (r - p); }
@@ -123,8 +126,8 @@ struct modulus_fit {
 
 /// Fits Eq. (5) to (r_i, E_i/kn_i), at least three points with distinct r > 0. p is searched in
 /// [p_lo, min r - margin] (the pole p must lie below the data).
-inline modulus_fit fit_modulus(const std::vector<double>& r, const std::vector<double>& e_over_kn, double d50,
-                               double p_lo = -20.0) {
+inline modulus_fit fit_modulus(const std::vector<double>& r, const std::vector<double>& e_over_kn,
+                               double d50, double p_lo = -20.0) {
   detail::check(r, e_over_kn, 3, "Eq. (5) fit");
   const double rmin = *std::min_element(r.begin(), r.end());
   const double margin = 0.02 * rmin;
@@ -157,12 +160,14 @@ struct poisson_fit {
 
 /// Fits Eq. (6) to (r_i, nu_i), at least three points with distinct r > 0; c is searched in
 /// (-1/max r, c_hi].
-inline poisson_fit fit_poisson(const std::vector<double>& r, const std::vector<double>& nu, double c_hi = 50.0) {
+inline poisson_fit fit_poisson(const std::vector<double>& r, const std::vector<double>& nu,
+                               double c_hi = 50.0) {
   detail::check(r, nu, 3, "Eq. (6) fit");
   const double rmax = *std::max_element(r.begin(), r.end());
   auto residual = [&](double c, double& a, double& mb) {
     std::vector<double> u(r.size()), v(r.size());
-    for (std::size_t i = 0; i < r.size(); ++i) u[i] = 1 / (1 + c * r[i]), v[i] = r[i] / (1 + c * r[i]);
+    for (std::size_t i = 0; i < r.size(); ++i)
+      u[i] = 1 / (1 + c * r[i]), v[i] = r[i] / (1 + c * r[i]);
     return detail::solve2(u, v, nu, a, mb);
   };
   double a = 0, mb = 0;
@@ -186,7 +191,8 @@ struct tensile_fit {
 };
 
 /// Fits Eq. (7) to (Rt_i, sigma_t_i), at least one point, by least squares through the origin.
-inline tensile_fit fit_tensile(const std::vector<double>& rt, const std::vector<double>& sigma_t, double d50) {
+inline tensile_fit fit_tensile(const std::vector<double>& rt, const std::vector<double>& sigma_t,
+                               double d50) {
   detail::check(rt, sigma_t, 1, "Eq. (7) fit");
   double xy = 0, xx = 0;
   for (std::size_t i = 0; i < rt.size(); ++i) xy += rt[i] * sigma_t[i], xx += rt[i] * rt[i];
@@ -206,7 +212,8 @@ struct compressive_fit {
 };
 
 /// Fits Eq. (9) to (ln(Rt/Rc)_i, sigma_c_i d50^2/Rt_i), at least two distinct ratios.
-inline compressive_fit fit_compressive(const std::vector<double>& ln_ratio, const std::vector<double>& k_d50sq) {
+inline compressive_fit fit_compressive(const std::vector<double>& ln_ratio,
+                                       const std::vector<double>& k_d50sq) {
   detail::check(ln_ratio, k_d50sq, 2, "Eq. (9) fit");
   const double n = static_cast<double>(ln_ratio.size());
   double xm = 0, ym = 0;

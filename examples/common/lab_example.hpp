@@ -68,52 +68,82 @@ struct options {
 /// Adds the shared options to \p app.
 inline void add_options(CLI::App& app, options& o) {
   o.app = &app;
-  app.add_option("-n,--particles", o.particles, "number of discs of a new sample (the paper: 10000)")
-      ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
+  app.add_option("-n,--particles", o.particles,
+                 "number of discs of a new sample (the paper: 10000)")
+      ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))
+      ->capture_default_str();
   app.add_option("--seed", o.seed, "random seed of the sample generation")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--out", o.out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--out", o.out, "output folder (a new one, or see --overwrite)")
+      ->capture_default_str();
   app.add_flag("--overwrite", o.overwrite, "replace the results of an earlier run in --out");
   app.add_option("--save-sample", o.save_sample, "save the prepared sample (checkpoint) to FILE");
-  app.add_option("--load-sample", o.load_sample, "load a sample saved with --save-sample instead of preparing one")
+  app.add_option("--load-sample", o.load_sample,
+                 "load a sample saved with --save-sample instead of preparing one")
       ->check(CLI::ExistingFile);
   app.add_option("--weathering-time", o.weathering_ka,
-                 "weathering time (ka) of the paper's basalt whose micro-parameters (Eqs. 11-14) are the defaults")
-      ->check(CLI::Range(0.0, 27.0))->capture_default_str();
+                 "weathering time (ka) of the paper's basalt whose micro-parameters (Eqs. 11-14) "
+                 "are the defaults")
+      ->check(CLI::Range(0.0, 27.0))
+      ->capture_default_str();
   app.add_option("--envelope", o.envelope, "Jiang bond envelope shape")
-      ->check(CLI::IsMember({"logarithmic", "parabolic"}))->capture_default_str();
+      ->check(CLI::IsMember({"logarithmic", "parabolic"}))
+      ->capture_default_str();
   app.add_option("--interaction", o.interaction, "shear-rolling interaction of the envelope")
-      ->check(CLI::IsMember({"elliptical", "separate"}))->capture_default_str();
-  app.add_option("--kn", o.kn, "particle normal stiffness k_n (N/m per m thickness); default: Eq. (13)")
+      ->check(CLI::IsMember({"elliptical", "separate"}))
+      ->capture_default_str();
+  app.add_option("--kn", o.kn,
+                 "particle normal stiffness k_n (N/m per m thickness); default: Eq. (13)")
       ->check(CLI::PositiveNumber);
   app.add_option("--ks", o.ks, "particle tangential stiffness k_s (N/m); default: Eqs. (12)-(13)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--rt", o.rt, "bond tensile strength R_t (N); default: Eq. (11)")->check(CLI::PositiveNumber);
-  app.add_option("--rc", o.rc, "bond compressive strength R_c (N); default: Eq. (14)")->check(CLI::PositiveNumber);
-  app.add_option("--mu-p", o.mu_p, "inter-particle friction mu_p (Table 3: 1)")->check(CLI::NonNegativeNumber);
+  app.add_option("--rt", o.rt, "bond tensile strength R_t (N); default: Eq. (11)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--rc", o.rc, "bond compressive strength R_c (N); default: Eq. (14)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--mu-p", o.mu_p, "inter-particle friction mu_p (Table 3: 1)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--beta-p", o.beta_p, "inter-particle rolling coefficient beta_p (Table 3: 1.5)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--mu-b", o.mu_b, "inter-bond friction mu_b (Table 3: 0.5)")->check(CLI::PositiveNumber);
+  app.add_option("--mu-b", o.mu_b, "inter-bond friction mu_b (Table 3: 0.5)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--beta-b", o.beta_b, "inter-bond rolling coefficient beta_b (Table 3: 0.5)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--density", o.density, "particle density (kg/m^3, Table 3: 2700)")->check(CLI::PositiveNumber);
-  app.add_option("--bond-stiffness-ratio", o.bond_stiffness_ratio, "bond spring / particle spring stiffness")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--density", o.density, "particle density (kg/m^3, Table 3: 2700)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--bond-stiffness-ratio", o.bond_stiffness_ratio,
+                 "bond spring / particle spring stiffness")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--bond-width-ratio", o.bond_width_ratio, "bond width / common radius")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--bond-gap", o.bond_gap_ratio, "bonds at pairs whose gap is at most this fraction of the mean radius")
-      ->check(CLI::Range(0.0, 0.5))->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--bond-gap", o.bond_gap_ratio,
+                 "bonds at pairs whose gap is at most this fraction of the mean radius")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
   app.add_option("--damping", o.alpha, "local damping coefficient alpha (Potyondy & Cundall: 0.7)")
-      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
-  app.add_option("--density-scaling", o.density_scaling, "inertial mass factor (1: physical masses)")
-      ->check(CLI::Range(1.0, 1.0e6))->capture_default_str();
-  app.add_option("--threads", o.threads, "threads of the force loop")->check(program::thread_count())->capture_default_str();
+      ->check(CLI::Range(0.0, 0.99))
+      ->capture_default_str();
+  app.add_option("--density-scaling", o.density_scaling,
+                 "inertial mass factor (1: physical masses)")
+      ->check(CLI::Range(1.0, 1.0e6))
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "threads of the force loop")
+      ->check(program::thread_count())
+      ->capture_default_str();
   app.add_option("--snapshots", o.snapshots, "VTK snapshots during the test (0: none)")
-      ->check(program::count_in(0, 100000))->capture_default_str();
-  app.add_option("--checkpoint-every", o.checkpoint_every, "save the running test every N steps (0: never)")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--checkpoint-file", o.checkpoint_file, "checkpoint of the running test (default: OUT/test.ckpt)");
-  app.add_option("--resume", o.resume, "continue the test saved in this checkpoint (same law options)")
+      ->check(program::count_in(0, 100000))
+      ->capture_default_str();
+  app.add_option("--checkpoint-every", o.checkpoint_every,
+                 "save the running test every N steps (0: never)")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--checkpoint-file", o.checkpoint_file,
+                 "checkpoint of the running test (default: OUT/test.ckpt)");
+  app.add_option("--resume", o.resume,
+                 "continue the test saved in this checkpoint (same law options)")
       ->check(CLI::ExistingFile);
   app.add_flag("--quiet", o.quiet, "no progress line");
 }
@@ -126,23 +156,29 @@ template <class Params>
 void add_loading_options(CLI::App& app, Params& p, double min_max_strain,
                          double min_record_strain) {
   app.add_option("--strain-rate", p.strain_rate, "axial strain rate (1/s)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-strain", p.stop.max_strain, "stop at this axial strain in any case")
-      ->check(CLI::Range(min_max_strain, 0.5))->capture_default_str();
+      ->check(CLI::Range(min_max_strain, 0.5))
+      ->capture_default_str();
   app.add_option("--post-peak", p.stop.post_peak_fraction,
                  "stop once the stress fell below this fraction of the peak")
-      ->check(CLI::Range(0.01, 0.99))->capture_default_str();
+      ->check(CLI::Range(0.01, 0.99))
+      ->capture_default_str();
   app.add_option("--record-strain", p.record_strain, "axial strain between records")
-      ->check(CLI::Range(min_record_strain, 1e-2))->capture_default_str();
+      ->check(CLI::Range(min_record_strain, 1e-2))
+      ->capture_default_str();
 }
 
 /// Adds the window of the E and nu fit (\p p as in add_loading_options()).
 template <class Params>
 void add_fit_options(CLI::App& app, Params& p) {
   app.add_option("--fit-low", p.fit.low, "lower end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
+      ->check(CLI::Range(0.0, 0.99))
+      ->capture_default_str();
   app.add_option("--fit-high", p.fit.high, "upper end of the E and nu fit (fraction of the peak)")
-      ->check(CLI::Range(0.01, 1.0))->capture_default_str();
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
 }
 
 /// The micro-parameters: the paper's basalt at the weathering time, then the overrides.
@@ -193,10 +229,12 @@ template <class F>
 int with_law(const options& o, F&& f) {
   using namespace contact;
   if (o.envelope == "logarithmic") {
-    if (o.interaction == "elliptical") return f.template operator()<jiang_bond<envelope::logarithmic, interaction::elliptical>>();
+    if (o.interaction == "elliptical")
+      return f.template operator()<jiang_bond<envelope::logarithmic, interaction::elliptical>>();
     return f.template operator()<jiang_bond<envelope::logarithmic, interaction::separate>>();
   }
-  if (o.interaction == "elliptical") return f.template operator()<jiang_bond<envelope::parabolic, interaction::elliptical>>();
+  if (o.interaction == "elliptical")
+    return f.template operator()<jiang_bond<envelope::parabolic, interaction::elliptical>>();
   return f.template operator()<jiang_bond<envelope::parabolic, interaction::separate>>();
 }
 
@@ -215,18 +253,20 @@ double prepare_or_load(Sim& sim, const options& o) {
   };
   if (!o.load_sample.empty()) {
     io::load_checkpoint(sim, o.load_sample);
-    std::cout << "sample loaded from " << o.load_sample << ": " << sim.particles().size() << " particles, "
-              << sim.bond_count() << " bonds\n";
+    std::cout << "sample loaded from " << o.load_sample << ": " << sim.particles().size()
+              << " particles, " << sim.bond_count() << " bonds\n";
     const fs::path side = o.load_sample + ".json";
     if (fs::exists(side)) {
       std::ifstream in(side);
       const nlohmann::json saved = nlohmann::json::parse(in);
       const nlohmann::json now = law_json(o);
-      for (const char* key : {"kn_N_per_m", "ks_N_per_m", "bond_stiffness_ratio", "bond_width_ratio", "density_kg_per_m3"}) {
+      for (const char* key : {"kn_N_per_m", "ks_N_per_m", "bond_stiffness_ratio",
+                              "bond_width_ratio", "density_kg_per_m3"}) {
         if (saved["law"].contains(key) && saved["law"][key] != now[key])
           std::cout << "warning: the sample was prepared with " << key << " = " << saved["law"][key]
                     << ", this run uses " << now[key]
-                    << ": the stress locked in at consolidation differs from a sample prepared with it\n";
+                    << ": the stress locked in at consolidation differs from a sample prepared "
+                       "with it\n";
       }
     }
     return seconds_since(t0);
@@ -237,16 +277,23 @@ double prepare_or_load(Sim& sim, const options& o) {
   rp.generation.density = m.density;
   rp.bond_gap_ratio = o.bond_gap_ratio;
   const auto& gen = rp.generation;
-  std::cout << "preparing a sample of " << o.particles << " discs (" << units::to_mm(gen.width) << " mm x "
-            << units::to_mm(gen.height) << " mm): multilayer under-compaction, consolidation under "
-            << sample::consolidation_params{}.vertical_stress / units::kPa << " kPa, bonding\n" << std::flush;
+  std::cout << "preparing a sample of " << o.particles << " discs (" << units::to_mm(gen.width)
+            << " mm x " << units::to_mm(gen.height)
+            << " mm): multilayer under-compaction, consolidation under "
+            << sample::consolidation_params{}.vertical_stress / units::kPa << " kPa, bonding\n"
+            << std::flush;
   const sample::consolidation_result c = lab::prepare_rock_sample(sim, rp, say);
   std::cout << "sample ready: " << sim.particles().size() << " particles, " << c.bonds << " bonds, "
             << seconds_since(t0) << " s\n";
   if (!o.save_sample.empty()) {
     io::save_checkpoint(sim, o.save_sample);
-    nlohmann::json side = {{"particles", o.particles}, {"seed", o.seed}, {"law", law_json(o)},
-                           {"bonds", c.bonds}, {"bond_gap_ratio", o.bond_gap_ratio}, {"width_m", c.width}, {"height_m", c.height}};
+    nlohmann::json side = {{"particles", o.particles},
+                           {"seed", o.seed},
+                           {"law", law_json(o)},
+                           {"bonds", c.bonds},
+                           {"bond_gap_ratio", o.bond_gap_ratio},
+                           {"width_m", c.width},
+                           {"height_m", c.height}};
     std::ofstream(o.save_sample + ".json") << side.dump(2) << '\n';
     std::cout << "sample saved to " << o.save_sample << '\n';
   }
@@ -256,26 +303,48 @@ double prepare_or_load(Sim& sim, const options& o) {
 /// Options that define the physics, the loading or the specimen of a test: a resume must give
 /// the values of the saved run. Names absent from a program are skipped.
 inline const std::vector<std::string>& defining_option_names() {
-  static const std::vector<std::string> n = {
-      "--weathering-time", "--envelope", "--interaction", "--kn", "--ks", "--rt", "--rc",
-      "--mu-p", "--beta-p", "--mu-b", "--beta-b", "--density", "--bond-stiffness-ratio",
-      "--bond-width-ratio", "--damping", "--density-scaling", "--strain-rate", "--max-strain",
-      "--post-peak", "--record-strain", "--fit-low", "--fit-high", "--seating-stress",
-      "--neck-width", "--neck-length", "--taper-length", "--grip-length"};
+  static const std::vector<std::string> n = {"--weathering-time",
+                                             "--envelope",
+                                             "--interaction",
+                                             "--kn",
+                                             "--ks",
+                                             "--rt",
+                                             "--rc",
+                                             "--mu-p",
+                                             "--beta-p",
+                                             "--mu-b",
+                                             "--beta-b",
+                                             "--density",
+                                             "--bond-stiffness-ratio",
+                                             "--bond-width-ratio",
+                                             "--damping",
+                                             "--density-scaling",
+                                             "--strain-rate",
+                                             "--max-strain",
+                                             "--post-peak",
+                                             "--record-strain",
+                                             "--fit-low",
+                                             "--fit-high",
+                                             "--seating-stress",
+                                             "--neck-width",
+                                             "--neck-length",
+                                             "--taper-length",
+                                             "--grip-length"};
   return n;
 }
 
 /// Options that made the sample: the sample of a resumed test is the saved one, so these are
 /// compared only when the resume gives them.
 inline const std::vector<std::string>& sample_option_names() {
-  static const std::vector<std::string> n = {"--particles", "--seed", "--load-sample", "--bond-gap"};
+  static const std::vector<std::string> n = {"--particles", "--seed", "--load-sample",
+                                             "--bond-gap"};
   return n;
 }
 
 /// Options that change only how a test runs or what it writes: a resume may change them.
 inline const std::vector<std::string>& running_option_names() {
-  static const std::vector<std::string> n = {"--threads", "--snapshots", "--checkpoint-every",
-                                             "--checkpoint-file", "--quiet", "--out"};
+  static const std::vector<std::string> n = {
+      "--threads", "--snapshots", "--checkpoint-every", "--checkpoint-file", "--quiet", "--out"};
   return n;
 }
 
@@ -295,7 +364,8 @@ inline std::string option_value(const CLI::App& app, const std::string& name) {
 inline std::string options_note(const options& o) {
   nlohmann::json j;
   if (!o.app) return j.dump();
-  for (const auto* group : {&defining_option_names(), &sample_option_names(), &running_option_names()}) {
+  for (const auto* group :
+       {&defining_option_names(), &sample_option_names(), &running_option_names()}) {
     for (const std::string& n : *group) {
       const CLI::Option* opt = o.app->get_option_no_throw(n);
       if (!opt) continue;
@@ -326,11 +396,13 @@ inline void check_resume(const options& o, const std::string& note) {
   try {
     saved = nlohmann::json::parse(note);
   } catch (const nlohmann::json::exception&) {
-    throw program::resume_refused("'" + lab + "' holds no readable options of the saved run, so "
+    throw program::resume_refused("'" + lab +
+                                  "' holds no readable options of the saved run, so "
                                   "this resume cannot be checked against them");
   }
   if (!saved.contains("options") || !saved["options"].is_object())
-    throw program::resume_refused("'" + lab + "' holds no options of the saved run (saved by "
+    throw program::resume_refused("'" + lab +
+                                  "' holds no options of the saved run (saved by "
                                   "another program?), so this resume cannot be checked");
   const nlohmann::json& so = saved["options"];
   auto shown = [](const std::string& v) { return v.empty() ? std::string("not given") : v; };
@@ -354,7 +426,8 @@ inline void check_resume(const options& o, const std::string& note) {
     const std::string now = option_value(*o.app, n);
     const std::string was = so.contains(n) ? so[n].value("value", std::string{}) : std::string{};
     if (!same_option_value(now, was))
-      changed += (changed.empty() ? "" : ", ") + n + " " + shown(now) + " (saved run: " + shown(was) + ")";
+      changed +=
+          (changed.empty() ? "" : ", ") + n + " " + shown(now) + " (saved run: " + shown(was) + ")";
   }
   if (!changed.empty()) std::cerr << "resume: this run takes " << changed << '\n';
 }
@@ -397,9 +470,11 @@ class result_stream {
  public:
   result_stream(const Sim& sim, const Test& test, const fs::path& out)
       : m_sim(sim), m_test(test), m_curve(out / "curve.csv", lab::record_csv_columns()),
-        m_breaks_path((out / "bond_breaks.csv").string()), m_breaks(m_breaks_path, std::ios::trunc) {
+        m_breaks_path((out / "bond_breaks.csv").string()),
+        m_breaks(m_breaks_path, std::ios::trunc) {
     if (!m_breaks)
-      throw io_error("lithodem: cannot open '" + m_breaks_path + "' for writing the bond-event log");
+      throw io_error("lithodem: cannot open '" + m_breaks_path +
+                     "' for writing the bond-event log");
     m_breaks.precision(17);
     m_breaks << io::bond_events_csv_header(Sim::dim) << '\n';
     m_breaks.flush();
@@ -410,7 +485,8 @@ class result_stream {
   void update() {
     const auto& r = m_test.records();
     if (r.size() > m_rows) {
-      for (std::size_t k = m_rows; k < r.size(); ++k) lab::write_record_row(m_curve, r[k], m_test.bonds_at_start());
+      for (std::size_t k = m_rows; k < r.size(); ++k)
+        lab::write_record_row(m_curve, r[k], m_test.bonds_at_start());
       m_curve.flush();
       m_rows = r.size();
     }
@@ -418,7 +494,8 @@ class result_stream {
     if (ev.size() > m_events) {
       for (std::size_t k = m_events; k < ev.size(); ++k) io::write_bond_event_row(m_breaks, ev[k]);
       m_breaks.flush();
-      if (!m_breaks) throw io_error("lithodem: writing the bond-event log to '" + m_breaks_path + "' failed");
+      if (!m_breaks)
+        throw io_error("lithodem: writing the bond-event log to '" + m_breaks_path + "' failed");
       m_events = ev.size();
     }
   }
@@ -457,7 +534,11 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
   io::progress_meter meter(std::cout, sim.step_count() + expected, po, sim.step_count());
   const std::uint64_t chunk = 200;
   const std::size_t vtk_records =
-      o.snapshots > 0 ? std::max<std::size_t>(1, static_cast<std::size_t>(max_strain / test.state().params.record_strain) / o.snapshots) : 0;
+      o.snapshots > 0
+          ? std::max<std::size_t>(1, static_cast<std::size_t>(max_strain /
+                                                              test.state().params.record_strain) /
+                                         o.snapshots)
+          : 0;
   std::size_t next_vtk = test.records().size();
   std::uint64_t since_ckpt = 0;
   std::uint64_t hook = interrupt_hook_step();
@@ -516,8 +597,9 @@ inline double wave_crossing_strain(const lab::test_setup& st, const lab::test_su
 
 /// The summary as JSON (SI; units in the keys).
 template <class Sim, class Test>
-nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o, const lab::test_summary& s,
-                            double prep_s, double setup_s, double test_s) {
+nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o,
+                            const lab::test_summary& s, double prep_s, double setup_s,
+                            double test_s) {
   const auto& st = test.setup();
   const double b0 = s.bonds_at_start > 0 ? static_cast<double>(s.bonds_at_start) : 1.0;
   nlohmann::json j;
@@ -534,7 +616,8 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o, 
                        {"shear", s.broken_shear},
                        {"rolling", s.broken_rolling},
                        {"shear_rolling", s.broken_shear + s.broken_rolling},
-                       {"total", s.broken_tension + s.broken_compression + s.broken_shear + s.broken_rolling}};
+                       {"total", s.broken_tension + s.broken_compression + s.broken_shear +
+                                     s.broken_rolling}};
   j["bonds_at_start"] = s.bonds_at_start;
   j["failure_rate_tension"] = static_cast<double>(s.broken_tension) / b0;
   j["failure_rate_shear_rolling"] = static_cast<double>(s.broken_shear + s.broken_rolling) / b0;
@@ -564,14 +647,17 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o, 
                 {"loading_steps", st.loading_steps},
                 {"records", test.records().size()}};
   j["law"] = law_json(o);
-  j["timing"] = {{"preparation_s", prep_s}, {"setup_s", setup_s}, {"test_s", test_s}, {"threads", o.threads}};
+  j["timing"] = {{"preparation_s", prep_s},
+                 {"setup_s", setup_s},
+                 {"test_s", test_s},
+                 {"threads", o.threads}};
   return j;
 }
 
 /// Writes the outputs of a finished test into o.out and prints the results.
 template <class Sim, class Test>
-void write_outputs(const Sim& sim, const Test& test, const options& o, const std::string& stress_name,
-                   double prep_s, double setup_s, double test_s) {
+void write_outputs(const Sim& sim, const Test& test, const options& o,
+                   const std::string& stress_name, double prep_s, double setup_s, double test_s) {
   const fs::path out(o.out);
   const lab::test_summary s = test.summary();
   lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
@@ -585,36 +671,45 @@ void write_outputs(const Sim& sim, const Test& test, const options& o, const std
 
   std::printf("\n");
   if (s.elastic_ok) {
-    std::printf("E   = %.4g GPa   (slope of stress against axial strain between %.0f %% and %.0f %% of the peak, %zu records)\n",
-                units::to_GPa(s.elastic.E), 100 * test.state().params.fit.low, 100 * test.state().params.fit.high,
-                s.elastic.points);
-    std::printf("nu  = %.4f       (-d lateral strain / d axial strain, same records)\n", s.elastic.nu);
-    std::printf("      gauge strain: E = %.4g GPa, nu = %.4f\n", units::to_GPa(s.elastic.E_gauge), s.elastic.nu_gauge);
+    std::printf("E   = %.4g GPa   (slope of stress against axial strain between %.0f %% and %.0f "
+                "%% of the peak, %zu records)\n",
+                units::to_GPa(s.elastic.E), 100 * test.state().params.fit.low,
+                100 * test.state().params.fit.high, s.elastic.points);
+    std::printf("nu  = %.4f       (-d lateral strain / d axial strain, same records)\n",
+                s.elastic.nu);
+    std::printf("      gauge strain: E = %.4g GPa, nu = %.4f\n", units::to_GPa(s.elastic.E_gauge),
+                s.elastic.nu_gauge);
   } else {
-    std::printf("E, nu: too few records between %.0f %% and %.0f %% of the peak\n", 100 * test.state().params.fit.low,
-                100 * test.state().params.fit.high);
+    std::printf("E, nu: too few records between %.0f %% and %.0f %% of the peak\n",
+                100 * test.state().params.fit.low, 100 * test.state().params.fit.high);
   }
-  std::printf("%s = %.4g MPa at axial strain %.5f (stopped: %s)\n", stress_name.c_str(), units::to_MPa(s.peak.stress),
-              s.peak.strain, lab::to_string(s.stopped));
+  std::printf("%s = %.4g MPa at axial strain %.5f (stopped: %s)\n", stress_name.c_str(),
+              units::to_MPa(s.peak.stress), s.peak.strain, lab::to_string(s.stopped));
   std::printf("broken bonds: %llu tension, %llu shear, %llu rolling, %llu compression of %llu\n",
-              static_cast<unsigned long long>(s.broken_tension), static_cast<unsigned long long>(s.broken_shear),
-              static_cast<unsigned long long>(s.broken_rolling), static_cast<unsigned long long>(s.broken_compression),
+              static_cast<unsigned long long>(s.broken_tension),
+              static_cast<unsigned long long>(s.broken_shear),
+              static_cast<unsigned long long>(s.broken_rolling),
+              static_cast<unsigned long long>(s.broken_compression),
               static_cast<unsigned long long>(s.bonds_at_start));
-  std::printf("quasi-static: end-force imbalance %.2f %% (at peak %.2f %%), inertial number %.2e: %s\n",
+  std::printf("quasi-static: end-force imbalance %.2f %% (at peak %.2f %%), inertial number %.2e: "
+              "%s\n",
               100 * s.force_imbalance, 100 * s.force_imbalance_at_peak, s.inertial_number,
               s.quasi_static ? "ok" : "NOT quasi-static, lower --strain-rate");
   const double crossing = wave_crossing_strain(test.setup(), s);
   if (s.peak.strain > 0) {
-    std::printf("wave crossing: a stress wave crosses the sample in %.2e of strain, %.1f %% of the strain at peak%s\n",
+    std::printf("wave crossing: a stress wave crosses the sample in %.2e of strain, %.1f %% of the "
+                "strain at peak%s\n",
                 crossing, 100 * crossing / s.peak.strain,
-                crossing > 0.05 * s.peak.strain
-                    ? ": above 5 %, check the result with a run at half the --strain-rate (docs/lab-tests.md)"
-                    : "");
+                crossing > 0.05 * s.peak.strain ? ": above 5 %, check the result with a run at "
+                                                  "half the --strain-rate (docs/lab-tests.md)"
+                                                : "");
   }
-  std::printf("time: sample %.1f s, set-up %.1f s (%llu steps to rest), loading %.1f s (%llu steps)\n", prep_s,
-              setup_s, static_cast<unsigned long long>(test.setup().rest_steps), test_s,
+  std::printf("time: sample %.1f s, set-up %.1f s (%llu steps to rest), loading %.1f s (%llu "
+              "steps)\n",
+              prep_s, setup_s, static_cast<unsigned long long>(test.setup().rest_steps), test_s,
               static_cast<unsigned long long>(test.setup().loading_steps));
-  std::printf("outputs in %s: curve.csv summary.json bond_breaks.csv failure.svg sample.svg bond_network.svg "
+  std::printf("outputs in %s: curve.csv summary.json bond_breaks.csv failure.svg sample.svg "
+              "bond_network.svg "
               "failed_bonds.svg vtk/*.pvd\n",
               o.out.c_str());
   std::printf("plot: python3 tools/plot_stress_strain.py %s\n", o.out.c_str());
@@ -623,8 +718,8 @@ void write_outputs(const Sim& sim, const Test& test, const options& o, const std
 /// Writes what an interrupted test has recorded into o.out: curve.csv, bond_breaks.csv and
 /// summary.json with "complete": false and \p why as "incomplete_reason".
 template <class Sim, class Test>
-void write_partial_outputs(const Sim& sim, const Test& test, const options& o, const std::string& why,
-                           double prep_s, double setup_s, double test_s) {
+void write_partial_outputs(const Sim& sim, const Test& test, const options& o,
+                           const std::string& why, double prep_s, double setup_s, double test_s) {
   const fs::path out(o.out);
   const lab::test_summary s = test.summary();
   lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
@@ -665,8 +760,9 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
                             " at step " + std::to_string(sim.step_count());
     write_partial_outputs(sim, test, o, why, prep_s, setup_s, test_s);
     const std::string ckpt = checkpoint_path(o).string();
-    throw program::interrupted(why + ": the test is saved in " + ckpt + " and the results so far in " +
-                               o.out + " (summary.json: \"complete\": false); continue it with --resume " +
+    throw program::interrupted(why + ": the test is saved in " + ckpt +
+                               " and the results so far in " + o.out +
+                               " (summary.json: \"complete\": false); continue it with --resume " +
                                ckpt + " and the same options");
   }
   write_outputs(sim, test, o, stress_name, prep_s, setup_s, test_s);
@@ -680,14 +776,17 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
 inline void check_files(const options& o, std::initializer_list<std::string_view> extra = {}) {
   if (!o.load_sample.empty()) {
     program::check_input_file("--load-sample", o.load_sample);
-    if (fs::exists(o.load_sample + ".json")) program::check_json_file("--load-sample", o.load_sample + ".json");
+    if (fs::exists(o.load_sample + ".json"))
+      program::check_json_file("--load-sample", o.load_sample + ".json");
   }
   if (!o.resume.empty()) program::check_input_file("--resume", o.resume);
   if (!o.save_sample.empty()) program::check_output_file("--save-sample", o.save_sample);
-  if (!o.checkpoint_file.empty()) program::check_output_file("--checkpoint-file", o.checkpoint_file);
+  if (!o.checkpoint_file.empty())
+    program::check_output_file("--checkpoint-file", o.checkpoint_file);
   program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(),
-                                 {"curve.csv", "summary.json", "bond_breaks.csv", "failure.svg", "sample.svg",
-                                  "bond_network.svg", "failed_bonds.svg", "vtk", "test.ckpt", "test.ckpt.lab"});
+                                 {"curve.csv", "summary.json", "bond_breaks.csv", "failure.svg",
+                                  "sample.svg", "bond_network.svg", "failed_bonds.svg", "vtk",
+                                  "test.ckpt", "test.ckpt.lab"});
   for (const std::string_view e : extra)
     program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(), {e});
 }

@@ -122,10 +122,8 @@ int run_main(std::string_view name, CLI::App& app, int argc, char** argv, Body&&
       return code(exit_status::usage_error);
     }
     const auto r = body();
-    if constexpr (std::is_same_v<std::decay_t<decltype(r)>, exit_status>)
-      return code(r);
-    else
-      return static_cast<int>(r);
+    if constexpr (std::is_same_v<std::decay_t<decltype(r)>, exit_status>) return code(r);
+    else return static_cast<int>(r);
   } catch (const usage_error& e) {
     std::cerr << who << ": " << e.what() << "\n(run " << who << " --help for the options)\n";
     return code(exit_status::usage_error);
@@ -156,9 +154,8 @@ int run_main(std::string_view name, CLI::App& app, int argc, char** argv, Body&&
 inline std::uint64_t checked_count(std::string_view option, long long value, long long lo,
                                    long long hi) {
   if (value < lo || value > hi)
-    throw usage_error(std::string(option) + " = " + std::to_string(value) +
-                      ": valid range is [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                      "]");
+    throw usage_error(std::string(option) + " = " + std::to_string(value) + ": valid range is [" +
+                      std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return static_cast<std::uint64_t>(value);
 }
 

@@ -36,8 +36,7 @@ inline CLI::Validator count_in(long long lo, long long hi) {
         const auto [end, ec] = std::from_chars(first, last, v);
         if (text.empty() || ec != std::errc{} || end != last)
           return "value '" + text + "' is not a whole number; valid range is " + range;
-        if (v < lo || v > hi)
-          return "value " + text + " is outside the valid range " + range;
+        if (v < lo || v > hi) return "value " + text + " is outside the valid range " + range;
         return {};
       },
       "INT in " + range, "count_in");

@@ -24,29 +24,30 @@ using vec = lithodem::dim2::vec;
 
 /// The discs of a packing.
 struct packing {
-  std::vector<vec> centres;    ///< centres (m)
-  std::vector<double> radii;   ///< radii (m)
-  double density = 2700.0;     ///< particle density (kg/m^3)
-  double solid_fraction = 0;   ///< disc area / box area after compaction
+  std::vector<vec> centres;   ///< centres (m)
+  std::vector<double> radii;  ///< radii (m)
+  double density = 2700.0;    ///< particle density (kg/m^3)
+  double solid_fraction = 0;  ///< disc area / box area after compaction
 };
 
 /// Settings of the sample generation.
 struct sample_settings {
-  std::size_t particles = 300;   ///< number of discs
-  double r_min = 0.4e-3;         ///< smallest radius (m)
-  double r_max = 0.8e-3;         ///< largest radius (m)
-  double aspect = 2.0;           ///< box height / width
-  double initial_fraction = 0.5; ///< solid fraction of the random placement
-  double kn = 1.0e9;             ///< contact stiffness during compaction (N/m)
+  std::size_t particles = 300;      ///< number of discs
+  double r_min = 0.4e-3;            ///< smallest radius (m)
+  double r_max = 0.8e-3;            ///< largest radius (m)
+  double aspect = 2.0;              ///< box height / width
+  double initial_fraction = 0.5;    ///< solid fraction of the random placement
+  double kn = 1.0e9;                ///< contact stiffness during compaction (N/m)
   double confining_stress = 1.0e6;  ///< compaction stress (Pa)
   double residual_stress = 5.0e4;   ///< stress left on the walls before bonding (Pa)
-  std::uint64_t seed = 42;       ///< random seed
+  std::uint64_t seed = 42;          ///< random seed
 };
 
 namespace detail {
 
-using compaction_scene = lithodem::simulation<lithodem::dim2, lithodem::detect::cell_grid, lithodem::contact::linear,
-                                              lithodem::integrate::velocity_verlet, lithodem::damping::local>;
+using compaction_scene =
+    lithodem::simulation<lithodem::dim2, lithodem::detect::cell_grid, lithodem::contact::linear,
+                         lithodem::integrate::velocity_verlet, lithodem::damping::local>;
 
 // Servo all four walls to the given stress until every wall has been within 1 % of it for
 // three checks in a row (500 steps apart). Walls 0..3: bottom, top, left, right. (Rattlers
@@ -97,7 +98,8 @@ inline packing make_packing(const sample_settings& st) {
       });
       if (placed) centres.push_back(c);
     }
-    if (!placed) throw std::runtime_error("bonded_sample: random placement failed; lower initial_fraction");
+    if (!placed)
+      throw std::runtime_error("bonded_sample: random placement failed; lower initial_fraction");
   }
 
   lithodem::contact::linear_params lp;

@@ -48,16 +48,16 @@ struct settings {
   double density_scaling = 100.0;  // inertial mass factor (quasi-static loading)
   double gap_tolerance = 0.02;     // bonds at gaps <= this x smallest radius
   int threads = 1;
-  std::string out;                 // directory for the breakage logs (CSV), empty: none
-  bool overwrite = false;          // replace the logs of an earlier run in out
+  std::string out;         // directory for the breakage logs (CSV), empty: none
+  bool overwrite = false;  // replace the logs of an earlier run in out
 };
 
 struct result {
   std::string law;
   std::size_t bonds = 0;
-  double peak_stress = 0;        // Pa
-  double strain_at_peak = 0;     // -
-  double mismatch_at_peak = 0;   // |top - bottom| / mean platen stress at the peak
+  double peak_stress = 0;       // Pa
+  double strain_at_peak = 0;    // -
+  double mismatch_at_peak = 0;  // |top - bottom| / mean platen stress at the peak
   std::size_t broken[5] = {0, 0, 0, 0, 0};
   std::uint64_t steps = 0;
   double seconds = 0;
@@ -67,7 +67,8 @@ template <class Law>
 result compress(const swap_example::packing& pk, const typename scene<Law>::law_params& params,
                 const settings& st, const std::string& name) {
   scene<Law> sim(params, damping::local{0.7});
-  for (std::size_t k = 0; k < pk.centres.size(); ++k) sim.add_particle(pk.centres[k], pk.radii[k], pk.density);
+  for (std::size_t k = 0; k < pk.centres.size(); ++k)
+    sim.add_particle(pk.centres[k], pk.radii[k], pk.density);
   double lo = 1e300, hi = -1e300, left = 1e300, right = -1e300;
   for (std::size_t k = 0; k < pk.centres.size(); ++k) {
     lo = std::min(lo, pk.centres[k][1] - pk.radii[k]);
@@ -78,7 +79,8 @@ result compress(const swap_example::packing& pk, const typename scene<Law>::law_
   const double height = hi - lo, width = right - left;
   result res;
   res.law = name;
-  if constexpr (scene<Law>::has_bonds) res.bonds = sim.install_bonds(st.gap_tolerance * sim.particles().min_radius());
+  if constexpr (scene<Law>::has_bonds)
+    res.bonds = sim.install_bonds(st.gap_tolerance * sim.particles().min_radius());
   // Platens touching the sample; lateral walls removed (unconfined).
   sim.add_wall(wall::plane(vec(0, lo), vec(0, 1)));
   sim.add_wall(wall::plane(vec(0, hi), vec(0, -1)));
@@ -104,13 +106,13 @@ result compress(const swap_example::packing& pk, const typename scene<Law>::law_
     }
     res.steps = s;
     // Well past the peak: the sample has failed.
-    if (res.peak_stress > 0 && stress < 0.3 * res.peak_stress && strain > 1.5 * res.strain_at_peak &&
-        scene<Law>::has_bonds)
+    if (res.peak_stress > 0 && stress < 0.3 * res.peak_stress &&
+        strain > 1.5 * res.strain_at_peak && scene<Law>::has_bonds)
       break;
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  for (auto m : {contact::failure_mode::tension, contact::failure_mode::compression, contact::failure_mode::shear,
-                 contact::failure_mode::rolling})
+  for (auto m : {contact::failure_mode::tension, contact::failure_mode::compression,
+                 contact::failure_mode::shear, contact::failure_mode::rolling})
     res.broken[static_cast<int>(m)] = sim.events().count(m);
   if (!st.out.empty()) {
     std::filesystem::create_directories(st.out);
@@ -131,14 +133,22 @@ void print_table(const std::vector<result>& rs) {
     return std::string(b);
   };
   row("", [](const result& r) { return r.law; });
-  row("bonds installed", [&](const result& r) { return num(static_cast<double>(r.bonds), "%.0f"); });
-  row("peak axial stress (MPa)", [&](const result& r) { return num(units::to_MPa(r.peak_stress), "%.4f"); });
-  row("axial strain at peak (%)", [&](const result& r) { return num(100 * r.strain_at_peak, "%.4f"); });
-  row("platen mismatch at peak (%)", [&](const result& r) { return num(100 * r.mismatch_at_peak, "%.2f"); });
-  row("broken bonds: tension", [&](const result& r) { return num(static_cast<double>(r.broken[1]), "%.0f"); });
-  row("broken bonds: compression", [&](const result& r) { return num(static_cast<double>(r.broken[2]), "%.0f"); });
-  row("broken bonds: shear", [&](const result& r) { return num(static_cast<double>(r.broken[3]), "%.0f"); });
-  row("broken bonds: rolling", [&](const result& r) { return num(static_cast<double>(r.broken[4]), "%.0f"); });
+  row("bonds installed",
+      [&](const result& r) { return num(static_cast<double>(r.bonds), "%.0f"); });
+  row("peak axial stress (MPa)",
+      [&](const result& r) { return num(units::to_MPa(r.peak_stress), "%.4f"); });
+  row("axial strain at peak (%)",
+      [&](const result& r) { return num(100 * r.strain_at_peak, "%.4f"); });
+  row("platen mismatch at peak (%)",
+      [&](const result& r) { return num(100 * r.mismatch_at_peak, "%.2f"); });
+  row("broken bonds: tension",
+      [&](const result& r) { return num(static_cast<double>(r.broken[1]), "%.0f"); });
+  row("broken bonds: compression",
+      [&](const result& r) { return num(static_cast<double>(r.broken[2]), "%.0f"); });
+  row("broken bonds: shear",
+      [&](const result& r) { return num(static_cast<double>(r.broken[3]), "%.0f"); });
+  row("broken bonds: rolling",
+      [&](const result& r) { return num(static_cast<double>(r.broken[4]), "%.0f"); });
   row("steps", [&](const result& r) { return num(static_cast<double>(r.steps), "%.0f"); });
   row("run time (s)", [&](const result& r) { return num(r.seconds, "%.2f"); });
 }
@@ -147,29 +157,37 @@ void print_table(const std::vector<result>& rs) {
 
 int main(int argc, char** argv) {
   settings st;
-  CLI::App app{"contact_law_swap: one bonded sample in unconfined compression with three contact laws"};
-  app.add_option("--particles", st.sample.particles, "number of discs")->check(CLI::Range(20, 100000));
+  CLI::App app{
+      "contact_law_swap: one bonded sample in unconfined compression with three contact laws"};
+  app.add_option("--particles", st.sample.particles, "number of discs")
+      ->check(CLI::Range(20, 100000));
   app.add_option("--seed", st.sample.seed, "random seed of the packing")
       ->check(program::count_in(0, std::numeric_limits<long long>::max()));
-  app.add_option("--max-strain", st.max_strain, "stop at this axial strain")->check(CLI::Range(1e-5, 0.5));
+  app.add_option("--max-strain", st.max_strain, "stop at this axial strain")
+      ->check(CLI::Range(1e-5, 0.5));
   app.add_option("--strain-per-step", st.strain_per_step, "axial strain increment per step")
       ->check(CLI::Range(1e-9, 1e-4));
   app.add_option("--tensile", st.tensile, "bond tensile capacity (N)")->check(CLI::PositiveNumber);
-  app.add_option("--threads", st.threads, "threads of the force loop")->check(program::thread_count());
-  app.add_option("--out", st.out, "write the breakage logs (CSV) to this directory (a new one, or see --overwrite)");
+  app.add_option("--threads", st.threads, "threads of the force loop")
+      ->check(program::thread_count());
+  app.add_option("--out", st.out,
+                 "write the breakage logs (CSV) to this directory (a new one, or see --overwrite)");
   app.add_flag("--overwrite", st.overwrite, "replace the breakage logs of an earlier run in --out");
   program::add_version(app, "contact_law_swap");
 
   return program::run_main("contact_law_swap", app, argc, argv, [&] {
     if (!st.out.empty())
       program::prepare_output_folder("--out", st.out, st.overwrite, false,
-                                     {"linear_breaks.csv", "parallel_bond_breaks.csv", "jiang_bond_breaks.csv"});
+                                     {"linear_breaks.csv", "parallel_bond_breaks.csv",
+                                      "jiang_bond_breaks.csv"});
     const auto t0 = std::chrono::steady_clock::now();
     const auto pk = swap_example::make_packing(st.sample);
-    const double t_sample = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("sample: %zu discs, radii %.2f-%.2f mm, solid fraction %.3f (%.1f s to generate)\n\n",
-                pk.radii.size(), units::to_mm(st.sample.r_min), units::to_mm(st.sample.r_max), pk.solid_fraction,
-                t_sample);
+    const double t_sample =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("sample: %zu discs, radii %.2f-%.2f mm, solid fraction %.3f (%.1f s to "
+                "generate)\n\n",
+                pk.radii.size(), units::to_mm(st.sample.r_min), units::to_mm(st.sample.r_max),
+                pk.solid_fraction, t_sample);
 
     contact::linear_params lin;
     lin.kn = st.kn;

@@ -30,8 +30,8 @@
 namespace {
 
 using namespace lithodem;
-using scene = simulation<dim2, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
-                         damping::local>;
+using scene = simulation<dim2, detect::cell_grid, contact::linear_rolling,
+                         integrate::velocity_verlet, damping::local>;
 using vec = dim2::vec;
 using wall = boundary::wall<dim2>;
 
@@ -58,7 +58,8 @@ struct settings {
 // Area of the disc (cx, cy, r) inside the rectangle [x0, x1] x [y0, y1]: chord lengths
 // integrated over the angle y = cy + r sin(theta), where the integrand is smooth except for
 // kinks at the rectangle's sides (Simpson, 512 panels: relative error < 1e-7 per disc).
-double disc_in_rectangle(double cx, double cy, double r, double x0, double x1, double y0, double y1) {
+double disc_in_rectangle(double cx, double cy, double r, double x0, double x1, double y0,
+                         double y1) {
   if (cx - r >= x0 && cx + r <= x1 && cy - r >= y0 && cy + r <= y1) return std::numbers::pi * r * r;
   if (cx + r <= x0 || cx - r >= x1 || cy + r <= y0 || cy - r >= y1) return 0.0;
   const double t0 = std::asin(std::clamp((y0 - cy) / r, -1.0, 1.0));
@@ -76,10 +77,10 @@ double disc_in_rectangle(double cx, double cy, double r, double x0, double x1, d
 }
 
 struct coordination {
-  double z = 0;             // 2 C / N
-  double z_mechanical = 0;  // Thornton: (2 C - N1) / (N - N0 - N1), rattlers excluded
-  std::size_t contacts = 0; // touching particle pairs C
-  std::size_t rattlers = 0; // particles with fewer than 2 particle contacts
+  double z = 0;              // 2 C / N
+  double z_mechanical = 0;   // Thornton: (2 C - N1) / (N - N0 - N1), rattlers excluded
+  std::size_t contacts = 0;  // touching particle pairs C
+  std::size_t rattlers = 0;  // particles with fewer than 2 particle contacts
 };
 
 coordination measure_coordination(const scene& sim) {
@@ -103,7 +104,8 @@ coordination measure_coordination(const scene& sim) {
   const double n = static_cast<double>(p.size());
   c.z = n > 0 ? 2.0 * static_cast<double>(c.contacts) / n : 0.0;
   const double active = n - static_cast<double>(n0 + n1);
-  c.z_mechanical = active > 0 ? (2.0 * static_cast<double>(c.contacts) - static_cast<double>(n1)) / active : 0.0;
+  c.z_mechanical =
+      active > 0 ? (2.0 * static_cast<double>(c.contacts) - static_cast<double>(n1)) / active : 0.0;
   c.rattlers = n0 + n1;
   return c;
 }
@@ -112,11 +114,13 @@ coordination measure_coordination(const scene& sim) {
 // top in the column (robust against a few discs perched on top).
 double surface_height(const scene& sim, double width, double r_max) {
   const auto& p = sim.particles();
-  const std::size_t columns = std::max<std::size_t>(1, static_cast<std::size_t>(width / (4 * r_max)));
+  const std::size_t columns =
+      std::max<std::size_t>(1, static_cast<std::size_t>(width / (4 * r_max)));
   std::vector<double> top(columns, 0.0);
   for (std::size_t s = 0; s < p.size(); ++s) {
     const double x = p.positions()[s][0];
-    const auto c = std::min(columns - 1, static_cast<std::size_t>(std::max(0.0, x) / width * static_cast<double>(columns)));
+    const auto c = std::min(columns - 1, static_cast<std::size_t>(std::max(0.0, x) / width *
+                                                                  static_cast<double>(columns)));
     top[c] = std::max(top[c], p.positions()[s][1] + p.radii()[s]);
   }
   std::nth_element(top.begin(), top.begin() + static_cast<std::ptrdiff_t>(columns / 2), top.end());
@@ -127,41 +131,71 @@ double surface_height(const scene& sim, double width, double r_max) {
 
 int main(int argc, char** argv) {
   settings cfg;
-  CLI::App app{"settle_packing: polydisperse discs settle under gravity in a box of walls (lithodem " +
-               std::string(lithodem::version_string) + ")"};
-  app.add_option("-n,--particles", cfg.particles, "number of discs")->check(CLI::Range(std::size_t{1}, std::size_t{10000000}))->capture_default_str();
+  CLI::App app{
+      "settle_packing: polydisperse discs settle under gravity in a box of walls (lithodem " +
+      std::string(lithodem::version_string) + ")"};
+  app.add_option("-n,--particles", cfg.particles, "number of discs")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10000000}))
+      ->capture_default_str();
   app.add_option("-s,--seed", cfg.seed, "random seed of the radii and positions")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("-o,--out,--output", cfg.out, "output folder (VTK, CSV, packing file, checkpoint); a new one, or see --overwrite")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("-o,--out,--output", cfg.out,
+                 "output folder (VTK, CSV, packing file, checkpoint); a new one, or see "
+                 "--overwrite")
       ->capture_default_str();
   app.add_flag("--overwrite", cfg.overwrite, "replace the results of an earlier run in --out");
-  app.add_option("--steps", cfg.steps, "number of steps; 0: until settled (see --settled-ke-ratio), at most 6 fall times")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+  app.add_option("--steps", cfg.steps,
+                 "number of steps; 0: until settled (see --settled-ke-ratio), at most 6 fall times")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_option("--vtk-every", cfg.vtk_every, "steps between VTK snapshots; 0: about 30 per run")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
   app.add_option("--csv-every", cfg.csv_every, "steps between CSV rows")
-      ->check(program::count_in(1, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--rmin", cfg.r_min_mm, "smallest radius (mm)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--rmax", cfg.r_max_mm, "largest radius (mm)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--density", cfg.density, "solid density (kg/m^3)")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--kn", cfg.kn, "normal contact stiffness (N/m per m thickness); ks = kn/2")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--friction", cfg.friction, "contact friction coefficient")->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--rolling", cfg.rolling, "rolling coefficient beta (contact width B = beta r)")->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--damping", cfg.alpha, "local damping coefficient alpha")->check(CLI::Range(0.0, 0.99))->capture_default_str();
-  app.add_option("--settled-ke-ratio", cfg.settled_ke_ratio, "with --steps 0, stop when kinetic energy / its peak stays below this for 3 CSV samples")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--threads", cfg.threads, "threads of the force loop")->check(program::thread_count())->capture_default_str();
+      ->check(program::count_in(1, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--rmin", cfg.r_min_mm, "smallest radius (mm)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--rmax", cfg.r_max_mm, "largest radius (mm)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--density", cfg.density, "solid density (kg/m^3)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--kn", cfg.kn, "normal contact stiffness (N/m per m thickness); ks = kn/2")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--friction", cfg.friction, "contact friction coefficient")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--rolling", cfg.rolling, "rolling coefficient beta (contact width B = beta r)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--damping", cfg.alpha, "local damping coefficient alpha")
+      ->check(CLI::Range(0.0, 0.99))
+      ->capture_default_str();
+  app.add_option("--settled-ke-ratio", cfg.settled_ke_ratio,
+                 "with --steps 0, stop when kinetic energy / its peak stays below this for 3 CSV "
+                 "samples")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--threads", cfg.threads, "threads of the force loop")
+      ->check(program::thread_count())
+      ->capture_default_str();
   program::add_version(app, "settle_packing");
 
   return program::run_main("settle_packing", app, argc, argv, [&] {
     const double r_min = units::from_mm(cfg.r_min_mm), r_max = units::from_mm(cfg.r_max_mm);
     if (!(cfg.r_min_mm <= cfg.r_max_mm))
-      throw program::usage_error("--rmin = " + io::format_number(cfg.r_min_mm) + " mm: valid range is (0, --rmax] = (0, " +
+      throw program::usage_error("--rmin = " + io::format_number(cfg.r_min_mm) +
+                                 " mm: valid range is (0, --rmax] = (0, " +
                                  io::format_number(cfg.r_max_mm) + "] mm");
     const std::filesystem::path out(cfg.out);
     program::prepare_output_folder("--out", out, cfg.overwrite, false,
-                                   {"particles*", "contacts*", "walls*", "time_series.csv", "packing.txt",
-                                    "settled.ckpt*"});
+                                   {"particles*", "contacts*", "walls*", "time_series.csv",
+                                    "packing.txt", "settled.ckpt*"});
 
     // ---------------------------------------------------------------- scene
     contact::linear_rolling_params law;
@@ -176,7 +210,8 @@ int main(int argc, char** argv) {
     // Discs on a jittered grid of cells 2.2 r_max wide, in a box about 1.5 times wider
     // than the grid is high: no initial overlap, and a bed a few dozen discs deep.
     const double cell = 2.2 * r_max;
-    const auto nx = static_cast<std::size_t>(std::ceil(std::sqrt(1.5 * static_cast<double>(cfg.particles))));
+    const auto nx =
+        static_cast<std::size_t>(std::ceil(std::sqrt(1.5 * static_cast<double>(cfg.particles))));
     const std::size_t ny = (cfg.particles + nx - 1) / nx;
     const double width = static_cast<double>(nx) * cell;
     const double height = static_cast<double>(ny) * cell + 2 * cell;
@@ -186,7 +221,7 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < cfg.particles; ++k) {
       const double r = r_min + (r_max - r_min) * uniform(rng);
       const double room = 0.5 * cell - r;  // the disc stays inside its cell
-      const double uy = uniform(rng);  // y before x: one draw per statement, any compiler
+      const double uy = uniform(rng);      // y before x: one draw per statement, any compiler
       const double ux = uniform(rng);
       const vec x((static_cast<double>(k % nx) + 0.5) * cell + room * (2 * ux - 1),
                   (static_cast<double>(k / nx) + 0.5) * cell + room * (2 * uy - 1));
@@ -211,20 +246,22 @@ int main(int argc, char** argv) {
     const double fall_time = std::sqrt(2 * height / (g * (1 - cfg.alpha)));
     const std::uint64_t step_limit =
         cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(std::ceil(6 * fall_time / dt));
-    const std::uint64_t vtk_every = cfg.vtk_every > 0 ? cfg.vtk_every : std::max<std::uint64_t>(1, step_limit / 30);
+    const std::uint64_t vtk_every =
+        cfg.vtk_every > 0 ? cfg.vtk_every : std::max<std::uint64_t>(1, step_limit / 30);
     const double weight = mass * g;
 
-    std::cout << "settle_packing: " << cfg.particles << " discs, radii " << cfg.r_min_mm << "-" << cfg.r_max_mm
-              << " mm, box " << units::to_mm(width) << " x " << units::to_mm(height) << " mm, dt "
-              << dt << " s, " << (cfg.steps > 0 ? "steps " : "step limit ") << step_limit << ", output "
-              << out.string() << "\n";
+    std::cout << "settle_packing: " << cfg.particles << " discs, radii " << cfg.r_min_mm << "-"
+              << cfg.r_max_mm << " mm, box " << units::to_mm(width) << " x " << units::to_mm(height)
+              << " mm, dt " << dt << " s, " << (cfg.steps > 0 ? "steps " : "step limit ")
+              << step_limit << ", output " << out.string() << "\n";
 
     // ---------------------------------------------------------------- output
     io::vtk_series vtk(out);
     io::csv_writer csv(out / "time_series.csv",
-                       {"time_s", "step", "kinetic_energy_J", "elastic_energy_J", "kinetic_energy_ratio",
-                        "floor_stress_Pa", "floor_force_per_weight", "coordination_number", "touching_contacts",
-                        "wall_contacts", "time_step_s", "rebuilds"});
+                       {"time_s", "step", "kinetic_energy_J", "elastic_energy_J",
+                        "kinetic_energy_ratio", "floor_stress_Pa", "floor_force_per_weight",
+                        "coordination_number", "touching_contacts", "wall_contacts", "time_step_s",
+                        "rebuilds"});
     double ke_peak = 0;
     double ke_ratio = 1;
     std::uint64_t dt_reductions = 0;
@@ -237,8 +274,8 @@ int main(int argc, char** argv) {
       std::uint32_t wall_contacts = 0;
       for (const auto& w : sim.walls()) wall_contacts += w.contacts;
       csv.row({sim.time(), sim.step_count(), ke, e.elastic_contact, ke_ratio, sim.wall(0).stress(),
-               -sim.wall(0).force.dot(sim.wall(0).normal) / weight, z.z, z.contacts, wall_contacts, dt,
-               sim.rebuild_count()});
+               -sim.wall(0).force.dot(sim.wall(0).normal) / weight, z.z, z.contacts, wall_contacts,
+               dt, sim.rebuild_count()});
       // The contact network stiffens as the bed forms: keep dt below safety x the current
       // critical-step estimate (the estimate of the loose start has one contact per disc).
       const double safe = cfg.safety * sim.critical_time_step();
@@ -251,7 +288,10 @@ int main(int argc, char** argv) {
 
     // ---------------------------------------------------------------- run
     const auto wall_start = std::chrono::steady_clock::now();
-    io::progress_meter progress(std::cerr, step_limit, {.interval_s = 1.0, .style = io::progress_style::automatic, .label = "settle"});
+    io::progress_meter progress(std::cerr, step_limit,
+                                {.interval_s = 1.0,
+                                 .style = io::progress_style::automatic,
+                                 .label = "settle"});
     vtk.write(sim);
     sample();
     bool settled = false;
@@ -274,24 +314,28 @@ int main(int argc, char** argv) {
     if (sim.step_count() % vtk_every != 0 && !settled) vtk.write(sim);
     progress.finish(sim.step_count(), sim.time());
     csv.flush();
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
     io::write_packing(sim, out / "packing.txt",
                       {.velocities = true,
-                       .comment = "settle_packing: " + std::to_string(cfg.particles) + " discs, seed " +
-                                  std::to_string(cfg.seed) + ", density " + io::format_number(cfg.density) +
-                                  " kg/m^3, box width " + io::format_number(width) + " m, step " +
+                       .comment = "settle_packing: " + std::to_string(cfg.particles) +
+                                  " discs, seed " + std::to_string(cfg.seed) + ", density " +
+                                  io::format_number(cfg.density) + " kg/m^3, box width " +
+                                  io::format_number(width) + " m, step " +
                                   std::to_string(sim.step_count())});
     io::save_checkpoint(sim, out / "settled.ckpt");
 
     // ---------------------------------------------------------------- summary (measured)
     const double surface = surface_height(sim, width, r_max);
-    const double wx0 = 4 * r_max, wx1 = width - 4 * r_max, wy0 = 4 * r_max, wy1 = surface - 4 * r_max;
+    const double wx0 = 4 * r_max, wx1 = width - 4 * r_max, wy0 = 4 * r_max,
+                 wy1 = surface - 4 * r_max;
     double solid = 0;
     if (wx1 > wx0 && wy1 > wy0) {
       const auto& p = sim.particles();
       for (std::size_t s = 0; s < p.size(); ++s)
-        solid += disc_in_rectangle(p.positions()[s][0], p.positions()[s][1], p.radii()[s], wx0, wx1, wy0, wy1);
+        solid += disc_in_rectangle(p.positions()[s][0], p.positions()[s][1], p.radii()[s], wx0, wx1,
+                                   wy0, wy1);
     }
     const double window = std::max(0.0, wx1 - wx0) * std::max(0.0, wy1 - wy0);
     const auto z = measure_coordination(sim);
@@ -303,25 +347,31 @@ int main(int argc, char** argv) {
     const double floor_force = -sim.wall(0).force.dot(sim.wall(0).normal);
 
     std::printf("\nsummary (measured from the final state)\n");
-    std::printf("  state                     %s after %llu steps, t = %.4f s (%.1f s wall clock, %.0f steps/s)\n",
-                settled ? "settled" : "step limit reached", static_cast<unsigned long long>(sim.step_count()),
-                sim.time(), elapsed, static_cast<double>(sim.step_count()) / elapsed);
+    std::printf("  state                     %s after %llu steps, t = %.4f s (%.1f s wall clock, "
+                "%.0f steps/s)\n",
+                settled ? "settled" : "step limit reached",
+                static_cast<unsigned long long>(sim.step_count()), sim.time(), elapsed,
+                static_cast<double>(sim.step_count()) / elapsed);
     std::printf("  kinetic energy ratio      %.3e (final / peak kinetic energy)\n", ke_ratio);
     std::printf("  bed height                %.2f mm (median column top)\n", units::to_mm(surface));
     if (window > 0) {
-      std::printf("  packing fraction          %.4f (window %.1f x %.1f mm, 4 r_max from walls and surface)\n",
+      std::printf("  packing fraction          %.4f (window %.1f x %.1f mm, 4 r_max from walls and "
+                  "surface)\n",
                   solid / window, units::to_mm(wx1 - wx0), units::to_mm(wy1 - wy0));
     } else {
       std::printf("  packing fraction          n/a (bed too shallow for a measurement window)\n");
     }
-    std::printf("  coordination number       %.3f (2C/N, %zu contacts); mechanical %.3f (%zu rattlers excluded)\n",
+    std::printf("  coordination number       %.3f (2C/N, %zu contacts); mechanical %.3f (%zu "
+                "rattlers excluded)\n",
                 z.z, z.contacts, z.z_mechanical, z.rattlers);
-    std::printf("  floor force / weight      %.4f (floor stress %.1f Pa, weight %.3f N per m thickness)\n",
+    std::printf("  floor force / weight      %.4f (floor stress %.1f Pa, weight %.3f N per m "
+                "thickness)\n",
                 floor_force / weight, sim.wall(0).stress(), weight);
     std::printf("  largest overlap           %.3f %% of the smaller radius\n", 100 * max_overlap);
     std::printf("  time step                 %.4g s (%llu reductions as the bed stiffened)\n", dt,
                 static_cast<unsigned long long>(dt_reductions));
-    std::printf("  output                    %s: particles/contacts/walls .pvd (%zu snapshots), time_series.csv (%zu rows), "
+    std::printf("  output                    %s: particles/contacts/walls .pvd (%zu snapshots), "
+                "time_series.csv (%zu rows), "
                 "packing.txt, settled.ckpt\n",
                 out.string().c_str(), vtk.snapshots(), csv.rows());
     return 0;

@@ -12,8 +12,9 @@
 // tools/plot_stress_strain.py OUT draws the curves (OUT/stress_strain.png).
 //
 //     ucs --particles 400 --out ucs_small          (about a minute)
-//     ucs --particles 10000 --strain-rate 1 --out ucs_paper   (the paper's sample; docs/performance.md)
-//     ucs --weathering-time 12 --out ucs_12ka      (the basalt weathered for 12 ka)
+//     ucs --particles 10000 --strain-rate 1 --out ucs_paper   (the paper's sample;
+//     docs/performance.md) ucs --weathering-time 12 --out ucs_12ka      (the basalt weathered for
+//     12 ka)
 //
 // The micro-parameters default to the paper's basalt at --weathering-time (Eqs. 11-14,
 // Table 3; lab/jiang_parameters.hpp); every one can be overridden.
@@ -37,8 +38,10 @@ int main(int argc, char** argv) {
                std::string(version_string) + ")"};
   lab_example::add_options(app, o);
   lab_example::add_loading_options(app, cp, 1e-5, 1e-8);
-  app.add_option("--seating-stress", cp.seating_stress, "platen stress while the released sample comes to rest (Pa)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--seating-stress", cp.seating_stress,
+                 "platen stress while the released sample comes to rest (Pa)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   lab_example::add_fit_options(app, cp);
   program::add_version(app, "ucs");
 
@@ -52,14 +55,16 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       using test_type = lab::uniaxial_compression<scene>;
       auto test = lab_example::resume_or_set_up<test_type>(sim, o, prep_s, [&] {
-        std::cout << "uniaxial compression: lateral walls removed, seating the sample\n" << std::flush;
+        std::cout << "uniaxial compression: lateral walls removed, seating the sample\n"
+                  << std::flush;
         return test_type(sim, lab::sample_walls(sim), cp);
       });
       const auto& su = test.setup();
-      std::cout << "loading at " << su.strain_rate << " /s: platens at " << su.end_velocity << " m/s each, dt = "
-                << su.time_step << " s, " << test.bonds_at_start() << " bonds, sample " << units::to_mm(su.width)
-                << " mm x " << units::to_mm(su.length) << " mm" << (su.at_rest ? "" : " (seating did not reach rest)")
-                << '\n';
+      std::cout << "loading at " << su.strain_rate << " /s: platens at " << su.end_velocity
+                << " m/s each, dt = " << su.time_step << " s, " << test.bonds_at_start()
+                << " bonds, sample " << units::to_mm(su.width) << " mm x "
+                << units::to_mm(su.length) << " mm"
+                << (su.at_rest ? "" : " (seating did not reach rest)") << '\n';
       lab_example::run_and_report(sim, test, o, io::vtk_series_options{},
                                   "uniaxial compressive strength", t0, prep_s);
       return 0;

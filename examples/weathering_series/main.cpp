@@ -73,26 +73,41 @@ int main(int argc, char** argv) {
   CLI::App app{"weathering_series: DEM series of a weathered rock against Eqs. (1)-(4) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("--rock", rock_name, "basalt (Table 2) or rhyolite (Table 1)")
-      ->check(CLI::IsMember({"basalt", "rhyolite"}))->capture_default_str();
-  app.add_option("--coefficients", coefficients, "macro-micro coefficient set: paper or a key = value FILE")
+      ->check(CLI::IsMember({"basalt", "rhyolite"}))
+      ->capture_default_str();
+  app.add_option("--coefficients", coefficients,
+                 "macro-micro coefficient set: paper or a key = value FILE")
       ->capture_default_str();
   app.add_option("-n,--particles", particles, "discs of the sample (the paper: 10000)")
-      ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))->capture_default_str();
+      ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))
+      ->capture_default_str();
   app.add_option("--seed", seed, "seed of the sample generation")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))->capture_default_str();
-  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")->capture_default_str();
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->capture_default_str();
+  app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
+      ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
-  app.add_option("--times", times, "weathering times (ka), comma separated")->delimiter(',')
-      ->check(program::non_empty())->capture_default_str();
-  app.add_option("--E0", E0_GPa, "unweathered modulus (GPa); default: the rock's (rhyolite: documented estimate)")
+  app.add_option("--times", times, "weathering times (ka), comma separated")
+      ->delimiter(',')
+      ->check(program::non_empty())
+      ->capture_default_str();
+  app.add_option("--E0", E0_GPa,
+                 "unweathered modulus (GPa); default: the rock's (rhyolite: documented estimate)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")->check(CLI::ExistingFile);
-  app.add_option("--strain-rate-ucs", cp.strain_rate, "axial strain rate of the compression tests (1/s)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--strain-rate-tension", tp.strain_rate, "axial strain rate of the tension tests (1/s)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("-j,--jobs", jobs, "tests run side by side, one thread each (results do not depend on it)")
-      ->check(program::thread_count())->capture_default_str();
+  app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")
+      ->check(CLI::ExistingFile);
+  app.add_option("--strain-rate-ucs", cp.strain_rate,
+                 "axial strain rate of the compression tests (1/s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--strain-rate-tension", tp.strain_rate,
+                 "axial strain rate of the tension tests (1/s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("-j,--jobs", jobs,
+                 "tests run side by side, one thread each (results do not depend on it)")
+      ->check(program::thread_count())
+      ->capture_default_str();
   program::add_version(app, "weathering_series");
 
   return program::run_main("weathering_series", app, argc, argv, [&] {
@@ -100,16 +115,20 @@ int main(int argc, char** argv) {
     if (coefficients != "paper") program::check_input_file("--coefficients", coefficients);
     if (!load_sample.empty()) {
       program::check_input_file("--load-sample", load_sample);
-      if (fs::exists(load_sample + ".json")) program::check_json_file("--load-sample", load_sample + ".json");
-      if (overwrite && fs::weakly_canonical(fs::path(load_sample)).parent_path() == fs::weakly_canonical(out))
-        throw program::usage_error("--load-sample = '" + load_sample + "' lies in --out = '" + out +
-                                   "', which --overwrite clears: give another --out or move the sample");
+      if (fs::exists(load_sample + ".json"))
+        program::check_json_file("--load-sample", load_sample + ".json");
+      if (overwrite &&
+          fs::weakly_canonical(fs::path(load_sample)).parent_path() == fs::weakly_canonical(out))
+        throw program::usage_error(
+            "--load-sample = '" + load_sample + "' lies in --out = '" + out +
+            "', which --overwrite clears: give another --out or move the sample");
     }
     const weathering::unweathered_rock rock = rock_by_name(rock_name, units::from_GPa(E0_GPa));
     const weathering::macro_micro_coefficients coeffs = load_coefficient_set(coefficients);
-    const weathering::weathering_chain chain(weathering::paper::macro_laws(), weathering::macro_micro_relations(coeffs),
-                                             rock);
-    if (times.empty()) throw program::usage_error("--times: an empty list; give at least one time (ka)");
+    const weathering::weathering_chain chain(weathering::paper::macro_laws(),
+                                             weathering::macro_micro_relations(coeffs), rock);
+    if (times.empty())
+      throw program::usage_error("--times: an empty list; give at least one time (ka)");
     for (double t : times) {  // every time in range before any run
       try {
         chain.check(units::from_ka(t));
@@ -118,13 +137,15 @@ int main(int argc, char** argv) {
       }
     }
     program::prepare_output_folder("--out", out, overwrite, false,
-                                   {"series.csv", "series.json", "series_details.csv", "analytic.csv", "fig14.svg",
-                                    "fig15.svg", "curves", "fig16", "sample.ckpt*"});
+                                   {"series.csv", "series.json", "series_details.csv",
+                                    "analytic.csv", "fig14.svg", "fig15.svg", "curves", "fig16",
+                                    "sample.ckpt*"});
     fs::create_directories(fs::path(out) / "curves");
     fs::create_directories(fs::path(out) / "fig16");
 
-    std::cout << "weathering series: " << rock_name << ", coefficient set '" << coeffs.name << "', " << times.size()
-              << " times, E0 = " << units::to_GPa(rock.E0) << " GPa, sigma_c0 = " << units::to_MPa(rock.sigma_c0)
+    std::cout << "weathering series: " << rock_name << ", coefficient set '" << coeffs.name << "', "
+              << times.size() << " times, E0 = " << units::to_GPa(rock.E0)
+              << " GPa, sigma_c0 = " << units::to_MPa(rock.sigma_c0)
               << " MPa, sigma_t0 = " << units::to_MPa(rock.sigma_t0) << " MPa\n";
     fs::path sample = load_sample;
     double prep_s = 0;
@@ -132,7 +153,8 @@ int main(int argc, char** argv) {
       sample = fs::path(out) / "sample.ckpt";
       std::cout << "preparing the sample with the micro-parameters at t = " << times.front()
                 << " ka (reused for every time: the bonds are installed stress-free)\n";
-      prep_s = prepare_sample(particles, seed, chain.micro(units::from_ka(times.front())), sample, true);
+      prep_s =
+          prepare_sample(particles, seed, chain.micro(units::from_ka(times.front())), sample, true);
     }
 
     const std::set<double> fig15_times{0, 2, 5, 10, 12};
@@ -144,8 +166,8 @@ int main(int argc, char** argv) {
       const double t = units::from_ka(r.t_ka);
       r.micro = chain.micro(t);
       r.analytic = chain.macro(t);
-      std::printf("[%zu/%zu] t = %g ka: kn = %.4g N/m, ks/kn = %.4f, Rt = %.4g N, Rc = %.4g N\n", k + 1, n, r.t_ka,
-                  r.micro.kn, r.micro.ks_over_kn(), r.micro.rt, r.micro.rc);
+      std::printf("[%zu/%zu] t = %g ka: kn = %.4g N/m, ks/kn = %.4f, Rt = %.4g N, Rc = %.4g N\n",
+                  k + 1, n, r.t_ka, r.micro.kn, r.micro.ks_over_kn(), r.micro.rt, r.micro.rc);
     }
     std::fflush(stdout);
     // Task 2k: compression at times[k]; 2k + 1: direct tension. The scenes after the first and
@@ -157,19 +179,22 @@ int main(int argc, char** argv) {
       const std::size_t k = i / 2;
       const bool compression = i % 2 == 0;
       const row& r = rows[k];
-      test_outcome o = compression ? run_compression(sample, r.micro, cp) : run_tension(sample, r.micro, tp);
+      test_outcome o =
+          compression ? run_compression(sample, r.micro, cp) : run_tension(sample, r.micro, tp);
       const std::string tag = time_tag(r.t_ka);
       if (k == 0 || k + 1 == n) {
         const std::string who = k == 0 ? "first_" : "last_";
-        lab::write_failure_figure_svg(*o.sim, fs::path(out) / "fig16" / (who + (compression ? "ucs_" : "tension_") + tag + ".svg"),
-                                      o.first_event);
+        lab::write_failure_figure_svg(
+            *o.sim,
+            fs::path(out) / "fig16" / (who + (compression ? "ucs_" : "tension_") + tag + ".svg"),
+            o.first_event);
       }
       o.sim.reset();
       std::lock_guard<std::mutex> lock(print_mutex);
       if (compression)
-        std::printf("  t = %g ka, UCS: E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa (%.1f s)\n", r.t_ka,
-                    units::to_GPa(o.summary.elastic.E), o.summary.elastic.nu, units::to_MPa(o.summary.peak.stress),
-                    o.seconds);
+        std::printf("  t = %g ka, UCS: E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa (%.1f s)\n",
+                    r.t_ka, units::to_GPa(o.summary.elastic.E), o.summary.elastic.nu,
+                    units::to_MPa(o.summary.peak.stress), o.seconds);
       else
         std::printf("  t = %g ka, direct tension: sigma_t = %.4g MPa (%.1f s)\n", r.t_ka,
                     units::to_MPa(o.summary.peak.stress), o.seconds);
@@ -188,8 +213,10 @@ int main(int argc, char** argv) {
       r.dt_s = d.seconds;
       sample_discs = u.particles;
       const std::string tag = time_tag(r.t_ka);
-      lab::write_records_csv(fs::path(out) / "curves" / ("ucs_" + tag + ".csv"), u.records, u.summary.bonds_at_start);
-      lab::write_records_csv(fs::path(out) / "curves" / ("tension_" + tag + ".csv"), d.records, d.summary.bonds_at_start);
+      lab::write_records_csv(fs::path(out) / "curves" / ("ucs_" + tag + ".csv"), u.records,
+                             u.summary.bonds_at_start);
+      lab::write_records_csv(fs::path(out) / "curves" / ("tension_" + tag + ".csv"), d.records,
+                             d.summary.bonds_at_start);
       if (fig15_times.count(r.t_ka)) {
         plot_series s, ft, fs_;
         const double b0 = std::max<double>(1.0, static_cast<double>(u.summary.bonds_at_start));
@@ -203,7 +230,8 @@ int main(int argc, char** argv) {
         }
         const char* c = palette(f15_stress.size());
         s.color = ft.color = fs_.color = c;
-        s.label = ft.label = std::to_string(r.t_ka).substr(0, std::to_string(r.t_ka).find('.') + 2) + " ka";
+        s.label = ft.label =
+            std::to_string(r.t_ka).substr(0, std::to_string(r.t_ka).find('.') + 2) + " ka";
         ft.label += " tension";
         fs_.label += " shear-rolling";
         fs_.dashed = true;
@@ -216,29 +244,35 @@ int main(int argc, char** argv) {
     // Tables and files.
     {
       std::ofstream csv(fs::path(out) / "series.csv");
-      csv << "time_ka,E_dem_Pa,E_analytic_Pa,nu_dem,nu_analytic,sigma_c_dem_Pa,sigma_c_analytic_Pa,sigma_t_dem_Pa,"
+      csv << "time_ka,E_dem_Pa,E_analytic_Pa,nu_dem,nu_analytic,sigma_c_dem_Pa,sigma_c_analytic_Pa,"
+             "sigma_t_dem_Pa,"
              "sigma_t_analytic_Pa\n";
       csv.precision(10);
       for (const auto& r : rows)
-        csv << r.t_ka << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.E) << ',' << r.analytic.E << ','
-            << nan_if(r.ucs.elastic_ok, r.ucs.elastic.nu) << ',' << r.analytic.nu << ',' << r.ucs.peak.stress << ','
-            << r.analytic.sigma_c << ',' << r.dt.peak.stress << ',' << r.analytic.sigma_t << '\n';
+        csv << r.t_ka << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.E) << ',' << r.analytic.E
+            << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.nu) << ',' << r.analytic.nu << ','
+            << r.ucs.peak.stress << ',' << r.analytic.sigma_c << ',' << r.dt.peak.stress << ','
+            << r.analytic.sigma_t << '\n';
       std::ofstream det(fs::path(out) / "series_details.csv");
-      det << "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,E_gauge_dem_Pa,nu_dem,sigma_c_dem_Pa,sigma_t_dem_Pa,"
-             "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_force_imbalance,ucs_broken_tension,"
+      det << "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,E_gauge_dem_Pa,nu_dem,sigma_c_dem_"
+             "Pa,sigma_t_dem_Pa,"
+             "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_force_imbalance,ucs_"
+             "broken_tension,"
              "ucs_broken_shear_rolling,ucs_bonds_at_start,ucs_s,tension_s\n";
       det.precision(17);  // every bit: calibrate --from-study reads it
       for (const auto& r : rows)
-        det << r.t_ka << ',' << r.micro.kn << ',' << r.micro.ks_over_kn() << ',' << r.micro.rt << ',' << r.micro.rc
-            << ',' << r.ucs.elastic.E << ',' << r.ucs.elastic.E_gauge << ',' << r.ucs.elastic.nu << ','
-            << r.ucs.peak.stress << ',' << r.dt.peak.stress << ',' << r.dt.elastic.E << ',' << r.ucs.quasi_static
-            << ',' << r.dt.quasi_static << ',' << r.ucs.force_imbalance << ',' << r.ucs.broken_tension << ','
-            << r.ucs.broken_shear + r.ucs.broken_rolling << ',' << r.ucs.bonds_at_start << ',' << r.ucs_s << ','
-            << r.dt_s << '\n';
+        det << r.t_ka << ',' << r.micro.kn << ',' << r.micro.ks_over_kn() << ',' << r.micro.rt
+            << ',' << r.micro.rc << ',' << r.ucs.elastic.E << ',' << r.ucs.elastic.E_gauge << ','
+            << r.ucs.elastic.nu << ',' << r.ucs.peak.stress << ',' << r.dt.peak.stress << ','
+            << r.dt.elastic.E << ',' << r.ucs.quasi_static << ',' << r.dt.quasi_static << ','
+            << r.ucs.force_imbalance << ',' << r.ucs.broken_tension << ','
+            << r.ucs.broken_shear + r.ucs.broken_rolling << ',' << r.ucs.bonds_at_start << ','
+            << r.ucs_s << ',' << r.dt_s << '\n';
       std::ofstream an(fs::path(out) / "analytic.csv");
       an << "time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa\n";
       an.precision(10);
-      const double t_hi = std::min(units::to_ka(chain.supported_range().hi), *std::max_element(times.begin(), times.end()));
+      const double t_hi = std::min(units::to_ka(chain.supported_range().hi),
+                                   *std::max_element(times.begin(), times.end()));
       for (int i = 0; i <= 240; ++i) {
         const double tk = t_hi * i / 240.0;
         const weathering::macro_properties m = chain.macro(units::from_ka(tk));
@@ -246,19 +280,23 @@ int main(int argc, char** argv) {
       }
     }
 
-    std::printf("\n%7s | %9s %9s %7s | %7s %7s %7s | %9s %9s %7s | %9s %9s %7s\n", "t (ka)", "E DEM", "E Eq.3",
-                "err", "nu DEM", "Eq.4", "err", "sc DEM", "sc Eq.1", "err", "st DEM", "st Eq.2", "err");
-    std::printf("%7s | %9s %9s %7s | %7s %7s %7s | %9s %9s %7s | %9s %9s %7s\n", "", "(GPa)", "(GPa)", "", "", "", "",
-                "(MPa)", "(MPa)", "", "(MPa)", "(MPa)", "");
+    std::printf("\n%7s | %9s %9s %7s | %7s %7s %7s | %9s %9s %7s | %9s %9s %7s\n", "t (ka)",
+                "E DEM", "E Eq.3", "err", "nu DEM", "Eq.4", "err", "sc DEM", "sc Eq.1", "err",
+                "st DEM", "st Eq.2", "err");
+    std::printf("%7s | %9s %9s %7s | %7s %7s %7s | %9s %9s %7s | %9s %9s %7s\n", "", "(GPa)",
+                "(GPa)", "", "", "", "", "(MPa)", "(MPa)", "", "(MPa)", "(MPa)", "");
     double max_e[4] = {0, 0, 0, 0};
     for (const auto& r : rows) {
       const double e[4] = {rel(r.ucs.elastic.E, r.analytic.E), rel(r.ucs.elastic.nu, r.analytic.nu),
-                           rel(r.ucs.peak.stress, r.analytic.sigma_c), rel(r.dt.peak.stress, r.analytic.sigma_t)};
+                           rel(r.ucs.peak.stress, r.analytic.sigma_c),
+                           rel(r.dt.peak.stress, r.analytic.sigma_t)};
       for (int i = 0; i < 4; ++i) max_e[i] = std::max(max_e[i], std::abs(e[i]));
-      std::printf("%7g | %9.4g %9.4g %+6.1f%% | %7.4f %7.4f %+6.1f%% | %9.4g %9.4g %+6.1f%% | %9.4g %9.4g %+6.1f%%%s\n",
-                  r.t_ka, units::to_GPa(r.ucs.elastic.E), units::to_GPa(r.analytic.E), 100 * e[0], r.ucs.elastic.nu,
-                  r.analytic.nu, 100 * e[1], units::to_MPa(r.ucs.peak.stress), units::to_MPa(r.analytic.sigma_c),
-                  100 * e[2], units::to_MPa(r.dt.peak.stress), units::to_MPa(r.analytic.sigma_t), 100 * e[3],
+      std::printf("%7g | %9.4g %9.4g %+6.1f%% | %7.4f %7.4f %+6.1f%% | %9.4g %9.4g %+6.1f%% | "
+                  "%9.4g %9.4g %+6.1f%%%s\n",
+                  r.t_ka, units::to_GPa(r.ucs.elastic.E), units::to_GPa(r.analytic.E), 100 * e[0],
+                  r.ucs.elastic.nu, r.analytic.nu, 100 * e[1], units::to_MPa(r.ucs.peak.stress),
+                  units::to_MPa(r.analytic.sigma_c), 100 * e[2], units::to_MPa(r.dt.peak.stress),
+                  units::to_MPa(r.analytic.sigma_t), 100 * e[3],
                   r.ucs.quasi_static && r.dt.quasi_static ? "" : "  (not quasi-static)");
     }
     {
@@ -269,25 +307,32 @@ int main(int argc, char** argv) {
       j["coefficients"] = coeffs.name;
       j["particles"] = sample_discs;
       j["times_ka"] = times;
-      j["max_abs_relative_error"] = {{"E", max_e[0]}, {"nu", max_e[1]}, {"sigma_c", max_e[2]}, {"sigma_t", max_e[3]}};
+      j["max_abs_relative_error"] = {{"E", max_e[0]},
+                                     {"nu", max_e[1]},
+                                     {"sigma_c", max_e[2]},
+                                     {"sigma_t", max_e[3]}};
       const row& a = rows.front();
       const row& b = rows.back();
       auto fall = [](double first, double last) { return 1 - last / first; };
-      j["fall_first_to_last"] = {
-          {"E_dem", fall(a.ucs.elastic.E, b.ucs.elastic.E)}, {"E_analytic", fall(a.analytic.E, b.analytic.E)},
-          {"sigma_c_dem", fall(a.ucs.peak.stress, b.ucs.peak.stress)},
-          {"sigma_c_analytic", fall(a.analytic.sigma_c, b.analytic.sigma_c)},
-          {"sigma_t_dem", fall(a.dt.peak.stress, b.dt.peak.stress)},
-          {"sigma_t_analytic", fall(a.analytic.sigma_t, b.analytic.sigma_t)},
-          {"nu_rise_dem", b.ucs.elastic.nu - a.ucs.elastic.nu}, {"nu_rise_analytic", b.analytic.nu - a.analytic.nu}};
-      j["fall_dem_over_analytic"] = {
-          {"E", fall(a.ucs.elastic.E, b.ucs.elastic.E) / fall(a.analytic.E, b.analytic.E)},
-          {"sigma_c", fall(a.ucs.peak.stress, b.ucs.peak.stress) / fall(a.analytic.sigma_c, b.analytic.sigma_c)},
-          {"sigma_t", fall(a.dt.peak.stress, b.dt.peak.stress) / fall(a.analytic.sigma_t, b.analytic.sigma_t)}};
+      j["fall_first_to_last"] = {{"E_dem", fall(a.ucs.elastic.E, b.ucs.elastic.E)},
+                                 {"E_analytic", fall(a.analytic.E, b.analytic.E)},
+                                 {"sigma_c_dem", fall(a.ucs.peak.stress, b.ucs.peak.stress)},
+                                 {"sigma_c_analytic", fall(a.analytic.sigma_c, b.analytic.sigma_c)},
+                                 {"sigma_t_dem", fall(a.dt.peak.stress, b.dt.peak.stress)},
+                                 {"sigma_t_analytic", fall(a.analytic.sigma_t, b.analytic.sigma_t)},
+                                 {"nu_rise_dem", b.ucs.elastic.nu - a.ucs.elastic.nu},
+                                 {"nu_rise_analytic", b.analytic.nu - a.analytic.nu}};
+      j["fall_dem_over_analytic"] = {{"E", fall(a.ucs.elastic.E, b.ucs.elastic.E) /
+                                               fall(a.analytic.E, b.analytic.E)},
+                                     {"sigma_c", fall(a.ucs.peak.stress, b.ucs.peak.stress) /
+                                                     fall(a.analytic.sigma_c, b.analytic.sigma_c)},
+                                     {"sigma_t", fall(a.dt.peak.stress, b.dt.peak.stress) /
+                                                     fall(a.analytic.sigma_t, b.analytic.sigma_t)}};
       j["timing_s"] = {{"preparation", prep_s}, {"total", seconds_since(t_start)}};
       std::ofstream(fs::path(out) / "series.json") << j.dump(2) << '\n';
     }
-    std::printf("largest |error|: E %.1f %%, nu %.1f %%, sigma_c %.1f %%, sigma_t %.1f %%  (paper, Fig. 14: 9, 7, 2, 7 %%)\n",
+    std::printf("largest |error|: E %.1f %%, nu %.1f %%, sigma_c %.1f %%, sigma_t %.1f %%  (paper, "
+                "Fig. 14: 9, 7, 2, 7 %%)\n",
                 100 * max_e[0], 100 * max_e[1], 100 * max_e[2], 100 * max_e[3]);
 
     // Fig. 14: the four panels.
@@ -327,14 +372,25 @@ int main(int argc, char** argv) {
         return s;
       };
       std::vector<plot_panel> p(4);
-      p[0] = {"(a) elastic modulus", "weathering time t (ka)", "E (GPa)",
-              {curve(Ea, "Eq. (3)"), dem([](const row& r) { return units::to_GPa(r.ucs.elastic.E); })}};
-      p[1] = {"(b) Poisson's ratio", "weathering time t (ka)", "nu",
+      p[0] = {"(a) elastic modulus",
+              "weathering time t (ka)",
+              "E (GPa)",
+              {curve(Ea, "Eq. (3)"),
+               dem([](const row& r) { return units::to_GPa(r.ucs.elastic.E); })}};
+      p[1] = {"(b) Poisson's ratio",
+              "weathering time t (ka)",
+              "nu",
               {curve(na, "Eq. (4)"), dem([](const row& r) { return r.ucs.elastic.nu; })}};
-      p[2] = {"(c) uniaxial compressive strength", "weathering time t (ka)", "sigma_c (MPa)",
-              {curve(ca, "Eq. (1)"), dem([](const row& r) { return units::to_MPa(r.ucs.peak.stress); })}};
-      p[3] = {"(d) tensile strength", "weathering time t (ka)", "sigma_t (MPa)",
-              {curve(sa, "Eq. (2)"), dem([](const row& r) { return units::to_MPa(r.dt.peak.stress); })}};
+      p[2] = {"(c) uniaxial compressive strength",
+              "weathering time t (ka)",
+              "sigma_c (MPa)",
+              {curve(ca, "Eq. (1)"),
+               dem([](const row& r) { return units::to_MPa(r.ucs.peak.stress); })}};
+      p[3] = {"(d) tensile strength",
+              "weathering time t (ka)",
+              "sigma_t (MPa)",
+              {curve(sa, "Eq. (2)"),
+               dem([](const row& r) { return units::to_MPa(r.dt.peak.stress); })}};
       write_plot_svg(fs::path(out) / "fig14.svg", p);
     }
     if (!f15_stress.empty()) {
@@ -345,7 +401,8 @@ int main(int argc, char** argv) {
       write_plot_svg(fs::path(out) / "fig15.svg", p);
     }
     std::printf("time: sample %.1f s, series %.1f s in all\n", prep_s, seconds_since(t_start));
-    std::printf("outputs in %s: series.csv series_details.csv analytic.csv fig14.svg fig15.svg curves/ fig16/\n",
+    std::printf("outputs in %s: series.csv series_details.csv analytic.csv fig14.svg fig15.svg "
+                "curves/ fig16/\n",
                 out.c_str());
     return 0;
   });

@@ -22,10 +22,10 @@
 
 #include <algorithm>
 #include <atomic>
-#include <exception>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -46,7 +46,8 @@ namespace fs = std::filesystem;
 /// The scene of the weathering examples: the Jiang bond (logarithmic envelope, elliptical
 /// interaction, the defaults of docs/contact-laws.md), local damping 0.7.
 using law_type = contact::jiang_bond<>;
-using scene = simulation<dim2, detect::cell_grid, law_type, integrate::velocity_verlet, damping::local>;
+using scene =
+    simulation<dim2, detect::cell_grid, law_type, integrate::velocity_verlet, damping::local>;
 
 /// Local damping coefficient of every run (Potyondy & Cundall 2004; the lab examples' default).
 inline constexpr double local_damping = 0.7;
@@ -67,10 +68,8 @@ inline weathering::macro_micro_coefficients load_coefficient_set(const std::stri
 /// documented default E0, or \p E0 if > 0). \throws invalid_parameter for another name.
 inline weathering::unweathered_rock rock_by_name(const std::string& name, double E0 = 0.0) {
   weathering::unweathered_rock r;
-  if (name == "basalt")
-    r = weathering::basalt_unweathered();
-  else if (name == "rhyolite")
-    r = weathering::rhyolite_unweathered();
+  if (name == "basalt") r = weathering::basalt_unweathered();
+  else if (name == "rhyolite") r = weathering::rhyolite_unweathered();
   else
     throw invalid_parameter("--rock '" + name + "'", std::numeric_limits<double>::quiet_NaN(),
                             "basalt or rhyolite");
@@ -82,8 +81,9 @@ inline weathering::unweathered_rock rock_by_name(const std::string& name, double
 /// Prepares the bonded sample of \p particles discs (the paper's PSD and aspect ratio,
 /// lab::paper_sample) with micro-parameters \p m and saves it to \p path. Returns the
 /// preparation time (s).
-inline double prepare_sample(std::size_t particles, std::uint64_t seed, const weathering::jiang_micro_parameters& m,
-                             const fs::path& path, bool verbose) {
+inline double prepare_sample(std::size_t particles, std::uint64_t seed,
+                             const weathering::jiang_micro_parameters& m, const fs::path& path,
+                             bool verbose) {
   const auto t0 = std::chrono::steady_clock::now();
   scene sim(lab::jiang_bond_params_from(m), damping::local{local_damping});
   lab::rock_sample_params rp;
@@ -96,8 +96,8 @@ inline double prepare_sample(std::size_t particles, std::uint64_t seed, const we
   io::save_checkpoint(sim, path);
   const double s = seconds_since(t0);
   std::cout << "sample: " << sim.particles().size() << " discs, " << c.bonds << " bonds, "
-            << units::to_mm(c.width) << " mm x " << units::to_mm(c.height) << " mm, prepared in " << s
-            << " s, saved to " << path.string() << '\n'
+            << units::to_mm(c.width) << " mm x " << units::to_mm(c.height) << " mm, prepared in "
+            << s << " s, saved to " << path.string() << '\n'
             << std::flush;
   return s;
 }
@@ -126,7 +126,8 @@ inline void widen_domain(scene& sim) {
 }
 
 /// Uniaxial compression of the saved sample \p sample with micro-parameters \p m.
-inline test_outcome run_compression(const fs::path& sample, const weathering::jiang_micro_parameters& m,
+inline test_outcome run_compression(const fs::path& sample,
+                                    const weathering::jiang_micro_parameters& m,
                                     const lab::compression_params& cp = {}) {
   const auto t0 = std::chrono::steady_clock::now();
   test_outcome r;
@@ -251,7 +252,8 @@ inline double tick_step(double span) {
   return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * mag;
 }
 
-inline void panel_svg(std::ostream& o, const plot_panel& p, double ox, double oy, double w, double h) {
+inline void panel_svg(std::ostream& o, const plot_panel& p, double ox, double oy, double w,
+                      double h) {
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
   for (const auto& s : p.series)
     for (std::size_t i = 0; i < s.x.size(); ++i) {
@@ -273,39 +275,47 @@ inline void panel_svg(std::ostream& o, const plot_panel& p, double ox, double oy
   auto Y = [&](double y) { return B - (y - y0) / (y1 - y0) * (B - T); };
   o << "<rect x='" << L << "' y='" << T << "' width='" << R - L << "' height='" << B - T
     << "' fill='none' stroke='black'/>\n";
-  o << "<text x='" << (L + R) / 2 << "' y='" << oy + 18 << "' text-anchor='middle' font-size='14'>" << esc(p.title)
-    << "</text>\n";
-  o << "<text x='" << (L + R) / 2 << "' y='" << B + 36 << "' text-anchor='middle' font-size='12'>" << esc(p.xlabel)
-    << "</text>\n";
+  o << "<text x='" << (L + R) / 2 << "' y='" << oy + 18 << "' text-anchor='middle' font-size='14'>"
+    << esc(p.title) << "</text>\n";
+  o << "<text x='" << (L + R) / 2 << "' y='" << B + 36 << "' text-anchor='middle' font-size='12'>"
+    << esc(p.xlabel) << "</text>\n";
   o << "<text transform='translate(" << ox + 16 << "," << (T + B) / 2
     << ") rotate(-90)' text-anchor='middle' font-size='12'>" << esc(p.ylabel) << "</text>\n";
   const double dx = tick_step(x1 - x0), dy = tick_step(y1 - y0);
   for (double t = std::ceil(x0 / dx) * dx; t <= x1 + 1e-9 * dx; t += dx)
     o << "<line x1='" << X(t) << "' y1='" << B << "' x2='" << X(t) << "' y2='" << B + 4
-      << "' stroke='black'/><text x='" << X(t) << "' y='" << B + 17 << "' text-anchor='middle' font-size='11'>"
-      << fmt(std::abs(t) < 1e-12 * dx ? 0.0 : t) << "</text>\n";
+      << "' stroke='black'/><text x='" << X(t) << "' y='" << B + 17
+      << "' text-anchor='middle' font-size='11'>" << fmt(std::abs(t) < 1e-12 * dx ? 0.0 : t)
+      << "</text>\n";
   for (double t = std::ceil(y0 / dy) * dy; t <= y1 + 1e-9 * dy; t += dy)
     o << "<line x1='" << L - 4 << "' y1='" << Y(t) << "' x2='" << L << "' y2='" << Y(t)
-      << "' stroke='black'/><text x='" << L - 7 << "' y='" << Y(t) + 4 << "' text-anchor='end' font-size='11'>"
-      << fmt(std::abs(t) < 1e-12 * dy ? 0.0 : t) << "</text>\n";
+      << "' stroke='black'/><text x='" << L - 7 << "' y='" << Y(t) + 4
+      << "' text-anchor='end' font-size='11'>" << fmt(std::abs(t) < 1e-12 * dy ? 0.0 : t)
+      << "</text>\n";
   double ly = T + 14;
   for (const auto& s : p.series) {
     if (s.line && s.x.size() > 1) {
       o << "<polyline fill='none' stroke='" << s.color << "' stroke-width='1.5'"
         << (s.dashed ? " stroke-dasharray='6,4'" : "") << " points='";
       for (std::size_t i = 0; i < s.x.size(); ++i)
-        if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) o << X(s.x[i]) << ',' << Y(s.y[i]) << ' ';
+        if (std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
+          o << X(s.x[i]) << ',' << Y(s.y[i]) << ' ';
       o << "'/>\n";
     }
     if (s.markers)
       for (std::size_t i = 0; i < s.x.size(); ++i)
         if (std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
-          o << "<circle cx='" << X(s.x[i]) << "' cy='" << Y(s.y[i]) << "' r='3.5' fill='" << s.color << "'/>\n";
+          o << "<circle cx='" << X(s.x[i]) << "' cy='" << Y(s.y[i]) << "' r='3.5' fill='" << s.color
+            << "'/>\n";
     if (!s.label.empty()) {
-      o << "<line x1='" << R - 150 << "' y1='" << ly - 4 << "' x2='" << R - 128 << "' y2='" << ly - 4
-        << "' stroke='" << s.color << "' stroke-width='2'" << (s.dashed ? " stroke-dasharray='4,3'" : "") << "/>";
-      if (s.markers) o << "<circle cx='" << R - 139 << "' cy='" << ly - 4 << "' r='3' fill='" << s.color << "'/>";
-      o << "<text x='" << R - 122 << "' y='" << ly << "' font-size='11'>" << esc(s.label) << "</text>\n";
+      o << "<line x1='" << R - 150 << "' y1='" << ly - 4 << "' x2='" << R - 128 << "' y2='"
+        << ly - 4 << "' stroke='" << s.color << "' stroke-width='2'"
+        << (s.dashed ? " stroke-dasharray='4,3'" : "") << "/>";
+      if (s.markers)
+        o << "<circle cx='" << R - 139 << "' cy='" << ly - 4 << "' r='3' fill='" << s.color
+          << "'/>";
+      o << "<text x='" << R - 122 << "' y='" << ly << "' font-size='11'>" << esc(s.label)
+        << "</text>\n";
       ly += 15;
     }
   }
@@ -314,12 +324,13 @@ inline void panel_svg(std::ostream& o, const plot_panel& p, double ox, double oy
 }  // namespace detail
 
 /// Writes \p panels side by side in rows of \p columns into the SVG file \p path.
-inline void write_plot_svg(const fs::path& path, const std::vector<plot_panel>& panels, std::size_t columns = 2,
-                           double panel_w = 460, double panel_h = 330) {
+inline void write_plot_svg(const fs::path& path, const std::vector<plot_panel>& panels,
+                           std::size_t columns = 2, double panel_w = 460, double panel_h = 330) {
   const std::size_t rows = (panels.size() + columns - 1) / columns;
   std::ofstream o(path);
   if (!o) throw io_error("cannot write '" + path.string() + "'");
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << columns * panel_w << "' height='" << rows * panel_h
+  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << columns * panel_w << "' height='"
+    << rows * panel_h
     << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
   for (std::size_t k = 0; k < panels.size(); ++k)
     detail::panel_svg(o, panels[k], static_cast<double>(k % columns) * panel_w,
@@ -329,7 +340,8 @@ inline void write_plot_svg(const fs::path& path, const std::vector<plot_panel>& 
 
 /// The colours of successive series.
 inline const char* palette(std::size_t k) {
-  static const char* c[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"};
+  static const char* c[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                            "#ff7f0e", "#8c564b", "#17becf", "#7f7f7f"};
   return c[k % 8];
 }
 

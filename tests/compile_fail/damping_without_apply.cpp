@@ -28,7 +28,8 @@ struct background_drag {
 
 int main() {
   ld::simulation<ld::dim2, ld::detect::brute_force, ld::contact::linear,
-                 ld::integrate::velocity_verlet, background_drag> sim;
+                 ld::integrate::velocity_verlet, background_drag>
+      sim;
   sim.add_particle({0.0, 0.0}, 1e-3, 2700);
   sim.add_particle({2.1e-3, 0.0}, 1e-3, 2700, {-1.0, 0.0});
   sim.set_time_step_from_critical(0.2);

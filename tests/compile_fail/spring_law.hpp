@@ -57,8 +57,7 @@ class spring_law : public spring_parts<Space> {
   using contact_state = spring_state;
   typename spring_law::result_type contact(const ld::contact::pair_geometry<Space>& g,
                                            const ld::contact::pair_kinematics<Space>&,
-                                           typename Space::scalar,
-                                           const contact_state&) const {
+                                           typename Space::scalar, const contact_state&) const {
     return this->spring(g);
   }
 };

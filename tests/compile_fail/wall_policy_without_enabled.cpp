@@ -12,7 +12,8 @@ struct floor_only {
 
 int main() {
   ld::simulation<ld::dim2, ld::detect::brute_force, ld::contact::linear,
-                 ld::integrate::velocity_verlet, ld::damping::local, floor_only> sim;
+                 ld::integrate::velocity_verlet, ld::damping::local, floor_only>
+      sim;
   sim.add_particle({0.0, 1e-3}, 1e-3, 2700);
   sim.set_gravity({0.0, -9.81});
   sim.set_time_step_from_critical(0.2);

@@ -8,6 +8,7 @@
 
 #include <lithodem/core/error.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -18,7 +19,6 @@
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <unistd.h>
 
 namespace lithodem::fuzz {
 
@@ -52,9 +52,9 @@ inline const std::filesystem::path& scratch_file(std::string_view name) {
       std::filesystem::remove(path, ignore);
     }
   };
-  static const scratch file{std::filesystem::temp_directory_path() /
-                            ("lithodem_fuzz_" + std::to_string(::getpid()) + "_" +
-                             std::string(name))};
+  static const scratch file{
+      std::filesystem::temp_directory_path() /
+      ("lithodem_fuzz_" + std::to_string(::getpid()) + "_" + std::string(name))};
   return file.path;
 }
 

@@ -11,8 +11,8 @@ int main() {
   const abi_report omp = report_openmp(), serial = report_serial();
   std::printf("with OpenMP:    %s (LITHODEM_HAS_OPENMP=%d)\n  detector %s\n", omp.scene->name(),
               omp.openmp ? 1 : 0, omp.detector->name());
-  std::printf("without OpenMP: %s (LITHODEM_HAS_OPENMP=%d)\n  detector %s\n",
-              serial.scene->name(), serial.openmp ? 1 : 0, serial.detector->name());
+  std::printf("without OpenMP: %s (LITHODEM_HAS_OPENMP=%d)\n  detector %s\n", serial.scene->name(),
+              serial.openmp ? 1 : 0, serial.detector->name());
   int failures = 0;
   if (!omp.openmp || serial.openmp) {
     std::printf("FAIL: the two translation units are not compiled as intended\n");

@@ -13,7 +13,7 @@ struct abi_report {
 abi_report report_openmp();  // abi_openmp.cpp: compiled with OpenMP
 abi_report report_serial();  // abi_serial.cpp: the same flags, LITHODEM_HAS_OPENMP=0
 
-#define LITHODEM_ABI_SCENE                                                                   \
+#define LITHODEM_ABI_SCENE \
   lithodem::simulation<lithodem::dim2, lithodem::detect::cell_grid, lithodem::contact::linear>
 
 #endif

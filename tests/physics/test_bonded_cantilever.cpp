@@ -29,9 +29,9 @@ namespace {
 inline doctest::Approx rel(double v) { return doctest::Approx(v).scale(0.0); }
 
 constexpr double r = 1.0e-3;
-constexpr int n = 20;                 // bonds; slenderness L / (2 r) = 20
-constexpr double gap = 1.0e-6;        // 1e-3 r
-constexpr double s = 2 * r + gap;     // centre spacing
+constexpr int n = 20;              // bonds; slenderness L / (2 r) = 20
+constexpr double gap = 1.0e-6;     // 1e-3 r
+constexpr double s = 2 * r + gap;  // centre spacing
 
 struct beam_result {
   double deflection = 0;  // tip deflection along the load (m)
@@ -42,13 +42,15 @@ struct beam_result {
 
 // Builds, loads and relaxes the cantilever; k_b is returned through the law.
 template <class Space, class Policy>
-beam_result relax_cantilever(const typename Policy::template bind<Space>::params_type& p, double load) {
-  using scene = simulation<Space, detect::cell_grid, Policy, integrate::velocity_verlet, damping::local,
-                           boundary::no_walls>;
+beam_result relax_cantilever(const typename Policy::template bind<Space>::params_type& p,
+                             double load) {
+  using scene = simulation<Space, detect::cell_grid, Policy, integrate::velocity_verlet,
+                           damping::local, boundary::no_walls>;
   using vec = typename Space::vec;
   scene sim(p, damping::local{0.7});
   for (int k = 0; k <= n; ++k) sim.add_particle(vec(k * s * vec::UnitX()), r, 2700.0);
-  for (int k = 0; k < n; ++k) REQUIRE(sim.install_bond(static_cast<particle_id>(k), static_cast<particle_id>(k + 1)));
+  for (int k = 0; k < n; ++k)
+    REQUIRE(sim.install_bond(static_cast<particle_id>(k), static_cast<particle_id>(k + 1)));
   sim.particles().fixities()[0] = fix_all;
   sim.apply_load(static_cast<particle_id>(n), vec(-load * vec::UnitY()));
   sim.set_time_step_from_critical(0.5);
@@ -76,7 +78,8 @@ beam_result relax_cantilever(const typename Policy::template bind<Space>::params
 // force per shear displacement (N/m).
 template <class Space, class Policy>
 void check_against_beam_theory(const typename Policy::template bind<Space>::params_type& p,
-                               double bending_stiffness, double shear_stiffness, const std::string& what) {
+                               double bending_stiffness, double shear_stiffness,
+                               const std::string& what) {
   const double EI = bending_stiffness * s;
   const double L = n * s;
   // Load for a tip deflection of 1e-4 L: geometrically linear.
@@ -84,13 +87,15 @@ void check_against_beam_theory(const typename Policy::template bind<Space>::para
   const auto res = relax_cantilever<Space, Policy>(p, P);
   const double d_eb = P * L * L * L / (3 * EI), t_eb = P * L * L / (2 * EI);
   MESSAGE(what << ": tip deflection / Euler-Bernoulli = " << res.deflection / d_eb
-                << ", rotation / EB = " << res.rotation / t_eb << " after " << res.steps << " steps");
+               << ", rotation / EB = " << res.rotation / t_eb << " after " << res.steps
+               << " steps");
   CHECK(res.bonds == static_cast<std::size_t>(n));
   CHECK(res.deflection / d_eb == rel(1.0).epsilon(0.02));
   CHECK(res.rotation / t_eb == rel(1.0).epsilon(0.02));
   // The exact static response of the chain: rotation springs at (k - 1/2) s from the tip and
   // n shear springs carrying P.
-  const double d_chain = P * s * s * (n * n * n / 3.0 - n / 12.0) / bending_stiffness + n * P / shear_stiffness;
+  const double d_chain =
+      P * s * s * (n * n * n / 3.0 - n / 12.0) / bending_stiffness + n * P / shear_stiffness;
   CHECK(res.deflection / d_chain == rel(1.0).epsilon(2e-4));
   CHECK(res.rotation / t_eb == rel(1.0).epsilon(2e-4));
 }
@@ -114,14 +119,17 @@ TEST_CASE("cantilever of parallel-bonded discs deflects as Euler-Bernoulli predi
   const auto p = pb_params();
   const double I = 2.0 / 3.0 * r * r * r;  // (2/3) R^3 per unit thickness
   check_against_beam_theory<dim2, contact::parallel_bond>(p, p.bond_normal_stiffness * I,
-                                                          p.bond_shear_stiffness * 2 * r, "parallel bond 2D");
+                                                          p.bond_shear_stiffness * 2 * r,
+                                                          "parallel bond 2D");
 }
 
 TEST_CASE("cantilever of parallel-bonded spheres deflects as Euler-Bernoulli predicts (3D)") {
   const auto p = pb_params();
   const double I = std::numbers::pi * r * r * r * r / 4;
-  check_against_beam_theory<dim3, contact::parallel_bond>(
-      p, p.bond_normal_stiffness * I, p.bond_shear_stiffness * std::numbers::pi * r * r, "parallel bond 3D");
+  check_against_beam_theory<dim3, contact::parallel_bond>(p, p.bond_normal_stiffness * I,
+                                                          p.bond_shear_stiffness *
+                                                              std::numbers::pi * r * r,
+                                                          "parallel bond 3D");
 }
 
 TEST_CASE("cantilever of Jiang-bonded discs deflects as Euler-Bernoulli predicts") {

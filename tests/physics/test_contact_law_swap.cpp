@@ -29,8 +29,8 @@ constexpr double r = 1.0e-3;
 constexpr int nx = 10, ny = 8;
 
 template <class Law>
-using block_scene =
-    simulation<dim2, detect::cell_grid, Law, integrate::velocity_verlet, damping::local, boundary::no_walls>;
+using block_scene = simulation<dim2, detect::cell_grid, Law, integrate::velocity_verlet,
+                               damping::local, boundary::no_walls>;
 
 // Parameters of comparable stiffness (contact k_n = 1e8 N/m) for each law.
 template <class Law>
@@ -46,7 +46,7 @@ typename block_scene<Law>::law_params params_for() {
     p.ks = 4.0e7;
     p.bond_normal_stiffness = 5.0e10;  // k_n_bar A = 1e8 N/m
     p.bond_shear_stiffness = 2.0e10;
-    p.tensile_strength = 5.0e5;        // sigma_c A = 1000 N
+    p.tensile_strength = 5.0e5;  // sigma_c A = 1000 N
     p.shear_strength = 1.0e6;
     return p;
   } else {
@@ -100,7 +100,8 @@ pull_result pull_block(int steps, int threads = 1) {
   for (int s = 0; s < steps; ++s) {
     sim.step();
     double f = 0;
-    for (int i = 0; i < nx; ++i) f -= sim.particles().forces()[static_cast<std::size_t>((ny - 1) * nx + i)][1];
+    for (int i = 0; i < nx; ++i)
+      f -= sim.particles().forces()[static_cast<std::size_t>((ny - 1) * nx + i)][1];
     out.peak_force = std::max(out.peak_force, f);
     out.final_force = f;
   }
@@ -111,8 +112,8 @@ pull_result pull_block(int steps, int threads = 1) {
 
 }  // namespace
 
-TEST_CASE_TEMPLATE("the same scene runs with the linear law, the parallel bond and the Jiang bond", Law,
-                   contact::linear, contact::parallel_bond, contact::jiang_bond<>) {
+TEST_CASE_TEMPLATE("the same scene runs with the linear law, the parallel bond and the Jiang bond",
+                   Law, contact::linear, contact::parallel_bond, contact::jiang_bond<>) {
   constexpr bool bonded = block_scene<Law>::has_bonds;
   const auto res = pull_block<Law>(6000);
   if constexpr (bonded) {
@@ -138,8 +139,8 @@ TEST_CASE_TEMPLATE("the same scene runs with the linear law, the parallel bond a
   }
 }
 
-TEST_CASE_TEMPLATE("breakage events come in (step, pair) order and repeat exactly", Law, contact::parallel_bond,
-                   contact::jiang_bond<>) {
+TEST_CASE_TEMPLATE("breakage events come in (step, pair) order and repeat exactly", Law,
+                   contact::parallel_bond, contact::jiang_bond<>) {
   const auto a = pull_block<Law>(3000);
   const auto b = pull_block<Law>(3000);
   REQUIRE(a.events.size() > 5);
@@ -206,8 +207,8 @@ double energy_growth(double factor, int steps) {
 
 }  // namespace
 
-TEST_CASE_TEMPLATE("the critical-step estimate with bonds is conservative", Law, contact::parallel_bond,
-                   contact::jiang_bond<>) {
+TEST_CASE_TEMPLATE("the critical-step estimate with bonds is conservative", Law,
+                   contact::parallel_bond, contact::jiang_bond<>) {
   // Velocity Verlet's measured energy fluctuates by O((omega dt)^2) but stays bounded below
   // the stability limit; above it the highest mode grows exponentially.
   // Measured: bounded (x1.2) at 0.95; the parallel bond stays bounded at 1.5 and the Jiang
@@ -217,7 +218,8 @@ TEST_CASE_TEMPLATE("the critical-step estimate with bonds is conservative", Law,
   CHECK(energy_growth<Law>(3.0, 4000) > 1e3);
 }
 
-TEST_CASE("bond installation: every touching pair at zero tolerance, gaps up to the tolerance, stress-free") {
+TEST_CASE("bond installation: every touching pair at zero tolerance, gaps up to the tolerance, "
+          "stress-free") {
   using scene = block_scene<contact::jiang_bond<>>;
   SUBCASE("touching lattice") {
     scene sim(params_for<contact::jiang_bond<>>());

@@ -50,8 +50,7 @@ TEST_CASE_TEMPLATE("gravity settling gives the analytic overlaps m g / k_n", Spa
   p.friction = 0.5;
   p.normal_damping = 0.3;
   p.tangential_damping = 0.3;
-  simulation<Space, detect::cell_grid, contact::linear, integrate::velocity_verlet,
-             damping::local>
+  simulation<Space, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::local>
       s(p, damping::local{0.3});
   vec up = vec::Zero();
   up[1] = 1;

@@ -69,12 +69,12 @@ double window_drift(const std::vector<double>& y) {
 }
 
 struct lattice_result {
-  double trend;         // least-squares trend of E/E0 over the run
-  double window;        // window-average drift of E/E0
-  double oscillation;   // max |E/E0 - 1|
-  double vibration;     // kinetic + elastic energy above the prestressed rest state, / E0
+  double trend;        // least-squares trend of E/E0 over the run
+  double window;       // window-average drift of E/E0
+  double oscillation;  // max |E/E0 - 1|
+  double vibration;    // kinetic + elastic energy above the prestressed rest state, / E0
   std::size_t min_contacts, max_contacts;
-  double friction;      // friction dissipation booked (J)
+  double friction;  // friction dissipation booked (J)
 };
 
 // A 4 x 4 square lattice of discs pre-compressed between four fixed walls: every contact
@@ -177,8 +177,8 @@ TEST_CASE("elastic discs bouncing in a box: the energy between contacts is conse
   CAPTURE(events);
   CAPTURE(free_windows);
   CAPTURE(last);
-  CHECK(events >= 15);        // the run is not a free flight
-  CHECK(free_windows >= 3);   // and the energy was checked between several collisions
+  CHECK(events >= 15);       // the run is not a free flight
+  CHECK(free_windows >= 3);  // and the energy was checked between several collisions
   CHECK(worst < 1e-6);
 }
 
@@ -195,7 +195,7 @@ TEST_CASE("vibrating pre-compressed lattice, normal springs only: no energy drif
   REQUIRE(r.min_contacts == 40);  // no contact switching
   REQUIRE(r.max_contacts == 40);
   CHECK(r.vibration > 0.01);
-  CHECK(r.oscillation < 1e-3);    // bounded, O((omega dt)^2) of the vibration
+  CHECK(r.oscillation < 1e-3);  // bounded, O((omega dt)^2) of the vibration
   CHECK(std::abs(r.trend) < 1e-6);
   CHECK(std::abs(r.window) < 1e-6);
 }
@@ -220,7 +220,8 @@ TEST_CASE("vibrating lattice with tangential springs and free rotation: drift be
   CHECK(std::abs(r.window) < 1e-6);
 }
 
-TEST_CASE("energy ledger closes with friction, dashpots, rolling, local damping, gravity and a moving wall") {
+TEST_CASE("energy ledger closes with friction, dashpots, rolling, local damping, gravity and a "
+          "moving wall") {
   // Sixteen discs of random size (+-10 %) thrown with random velocities and spins into a box
   // whose floor rises at 5 cm/s: every term of the ledger is active. The balance
   // kinetic + elastic + dissipated - input must stay at its initial value.
@@ -282,10 +283,10 @@ TEST_CASE("energy ledger closes with friction, dashpots, rolling, local damping,
   CHECK(e.friction_dissipation > 0.01 * e.wall_work);
   CHECK(e.dashpot_dissipation > 0.01 * e.wall_work);
   CHECK(e.damping_dissipation > 0.01 * e.wall_work);
-  CHECK(e.wall_work > 0);            // the floor pushes the discs up
-  CHECK(e.body_force_work < 0);      // against gravity
+  CHECK(e.wall_work > 0);        // the floor pushes the discs up
+  CHECK(e.body_force_work < 0);  // against gravity
   CHECK(coarse < 1e-3);
-  CHECK(fine < 0.7 * coarse);        // first order: halves with dt
+  CHECK(fine < 0.7 * coarse);  // first order: halves with dt
   CHECK(e_fine.friction_dissipation > 0);
 }
 
@@ -327,8 +328,8 @@ TEST_CASE("the ledger books the energy left in the tangential spring of an openi
     const double lost = e0 - e.mechanical();
     CAPTURE(lost / e0);
     CAPTURE(e.relative_residual());
-    CHECK(lost > 0.01 * e0);                           // the impact did lose energy
-    CHECK(e.friction_dissipation > 0.9 * lost);        // booked as friction
+    CHECK(lost > 0.01 * e0);                     // the impact did lose energy
+    CHECK(e.friction_dissipation > 0.9 * lost);  // booked as friction
     CHECK(std::abs(e.relative_residual()) < 2e-3);
   }
 }

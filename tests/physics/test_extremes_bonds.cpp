@@ -110,7 +110,8 @@ void check_hanging_chain(const typename simulation<Space, detect::brute_force, L
   for (int i = 1; i < n; ++i) {
     const auto& x = s.particles().positions()[i];
     CHECK(x.allFinite());
-    CHECK(static_cast<double>(x[1]) == doctest::Approx(-2 * r * i - 0.5 * g * t * t).epsilon(1e-12));
+    CHECK(static_cast<double>(x[1]) ==
+          doctest::Approx(-2 * r * i - 0.5 * g * t * t).epsilon(1e-12));
   }
   const auto en = s.energy();
   CHECK(en.elastic_bond < 1e-20);
@@ -119,7 +120,8 @@ void check_hanging_chain(const typename simulation<Space, detect::brute_force, L
 
 }  // namespace
 
-TEST_CASE("very weak bonds: a hanging chain loses its top bond within a few steps and falls freely") {
+TEST_CASE("very weak bonds: a hanging chain loses its top bond within a few steps and falls "
+          "freely") {
   // Strengths of 1e-4 of a disc's weight: 1e-6 N in 2D (8.3e-2 N/m per disc), 1e-8 N in 3D
   // (1.1e-4 N).
   SUBCASE("Jiang bond, 2D") {
@@ -141,13 +143,15 @@ TEST_CASE("very weak bonds: a hanging chain loses its top bond within a few step
     CHECK(probe.critical_time_step() <= 2 * std::sqrt(m_eff / contact::parallel_bond_params{}.kn));
     const auto p = parallel<dim3>(strength);
     check_hanging_chain<dim3, contact::parallel_bond>(p, strength,
-                                                      p.bond_normal_stiffness * std::numbers::pi * r * r);
+                                                      p.bond_normal_stiffness * std::numbers::pi *
+                                                          r * r);
   }
 }
 
-TEST_CASE("very weak bonds: a bonded block on a floor crumbles cleanly into a pile that carries its weight") {
-  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                           damping::local>;
+TEST_CASE("very weak bonds: a bonded block on a floor crumbles cleanly into a pile that carries "
+          "its weight") {
+  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                           integrate::velocity_verlet, damping::local>;
   using vec = dim2::vec;
   auto p = jiang(1e-6);
   p.normal_damping = 0.2;
@@ -267,7 +271,8 @@ pull_result pull_chain(const lithodem::weathering::jiang_micro_parameters& m) {
   using vec = dim2::vec;
   // The library's adapter from the chain's micro-parameters to the law (lab/jiang_parameters.hpp).
   const contact::jiang_bond_params p = lab::jiang_bond_params_from(m);
-  simulation<dim2, detect::brute_force, contact::jiang_bond<>, integrate::velocity_verlet, damping::local>
+  simulation<dim2, detect::brute_force, contact::jiang_bond<>, integrate::velocity_verlet,
+             damping::local>
       s(p, damping::local{0.7});
   const double rd = 0.5 * wt::paper::coefficients().d50;
   for (int i = 0; i < 4; ++i) s.add_particle(vec(2 * rd * i, 0), rd, m.density);
@@ -300,7 +305,8 @@ pull_result pull_chain(const lithodem::weathering::jiang_micro_parameters& m) {
 
 }  // namespace
 
-TEST_CASE("the weakest weathering states (basalt, rhyolite at 12 ka): a bonded chain is elastic and breaks at R_t(12 ka)") {
+TEST_CASE("the weakest weathering states (basalt, rhyolite at 12 ka): a bonded chain is elastic "
+          "and breaks at R_t(12 ka)") {
   namespace wt = lithodem::weathering;
   // Basalt through the library's own entry point, rhyolite (the weaker rock: R_t(12 ka) =
   // 2.8e3 N against 3.7e4 N) through the chain directly.
@@ -308,8 +314,9 @@ TEST_CASE("the weakest weathering states (basalt, rhyolite at 12 ka): a bonded c
     const char* name;
     wt::weathering_chain chain;
   };
-  for (const rock_case& rock : {rock_case{"basalt", wt::paper_chain(wt::basalt_unweathered())},
-                                rock_case{"rhyolite", wt::paper_chain(wt::rhyolite_unweathered())}}) {
+  for (const rock_case& rock :
+       {rock_case{"basalt", wt::paper_chain(wt::basalt_unweathered())},
+        rock_case{"rhyolite", wt::paper_chain(wt::rhyolite_unweathered())}}) {
     CAPTURE(rock.name);
     const auto& chain = rock.chain;
     const auto range = chain.supported_range();
@@ -364,6 +371,7 @@ TEST_CASE("the weakest weathering states (basalt, rhyolite at 12 ka): a bonded c
       CHECK(e.law().find("Eq. (1)") != std::string::npos);
       CHECK(std::string(e.what()).find("the whole chain supports [0, 12] ka") != std::string::npos);
     }
-    CHECK_THROWS_AS((void)chain.micro(std::nextafter(range.hi, 2 * range.hi)), wt::out_of_range_error);
+    CHECK_THROWS_AS((void)chain.micro(std::nextafter(range.hi, 2 * range.hi)),
+                    wt::out_of_range_error);
   }
 }

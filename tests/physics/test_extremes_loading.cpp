@@ -73,7 +73,8 @@ instability_error expect_instability(const std::function<void()>& f, std::uint64
 
 }  // namespace
 
-TEST_CASE_TEMPLATE("an overlap of 0.6 r in a packing: instability_error at step 0 naming the worst pair",
+TEST_CASE_TEMPLATE("an overlap of 0.6 r in a packing: instability_error at step 0 naming the worst "
+                   "pair",
                    Space, dim2, dim3) {
   using vec = typename Space::vec;
   simulation<Space, detect::cell_grid, contact::linear> s(linear());
@@ -93,9 +94,10 @@ TEST_CASE_TEMPLATE("an overlap of 0.6 r in a packing: instability_error at step 
   s.add_particle(b, r, density);
   s.set_time_step_from_critical();
   const double dt = s.time_step();
-  const auto e = expect_instability([&] { s.step(); }, 0,
-                                    {"overlap of 0.6 x the smaller radius between particles 2 and 5",
-                                     "guard limit 0.5", "at step 0, particle 2"});
+  const auto e =
+      expect_instability([&] { s.step(); }, 0,
+                         {"overlap of 0.6 x the smaller radius between particles 2 and 5",
+                          "guard limit 0.5", "at step 0, particle 2"});
   CHECK(e.particle_id() == 2);
   // The configuration as given: the suggestion is safety x its estimate, the step set from it.
   CHECK(e.suggested_time_step() == doctest::Approx(dt).epsilon(1e-12));
@@ -120,13 +122,14 @@ TEST_CASE("an overlap of 0.6 r in a bonded pair and against a wall names them as
     s.add_particle(vec(5 * r, 0), r, density);
     s.add_particle(vec(0.4 * r, 0), r, density);  // 0.6 r into wall 1
     s.set_time_step_from_critical();
-    const auto e = expect_instability([&] { s.step(); }, 0,
-                                      {"between particle and wall: particle 1, wall 1"});
+    const auto e =
+        expect_instability([&] { s.step(); }, 0, {"between particle and wall: particle 1, wall 1"});
     CHECK(e.particle_id() == 1);
   }
 }
 
-TEST_CASE("an overlap just below the guard, or with the guard relaxed, is resolved with the right energy") {
+TEST_CASE("an overlap just below the guard, or with the guard relaxed, is resolved with the right "
+          "energy") {
   using vec = dim2::vec;
   for (const double ov : {0.45, 0.6}) {
     CAPTURE(ov);
@@ -147,8 +150,8 @@ TEST_CASE("an overlap just below the guard, or with the guard relaxed, is resolv
   }
 }
 
-TEST_CASE_TEMPLATE("a particle leaving a fixed domain stops the run with domain_error naming it", Space,
-                   dim2, dim3) {
+TEST_CASE_TEMPLATE("a particle leaving a fixed domain stops the run with domain_error naming it",
+                   Space, dim2, dim3) {
   using vec = typename Space::vec;
   simulation<Space, detect::cell_grid, contact::linear> s(linear());
   box<Space> b;
@@ -181,7 +184,8 @@ TEST_CASE_TEMPLATE("a particle leaving a fixed domain stops the run with domain_
   }
 }
 
-TEST_CASE("a particle leaving the packing without a fixed domain: the domain follows it, the packing is unaffected") {
+TEST_CASE("a particle leaving the packing without a fixed domain: the domain follows it, the "
+          "packing is unaffected") {
   using vec = dim2::vec;
   // The vibrating 3 x 3 lattice of tests/support/prestressed_lattice.hpp between two side
   // walls (free above and below), and one disc shot upwards from above it at 0.2 r per step:
@@ -219,7 +223,9 @@ TEST_CASE("a particle leaving the packing without a fixed domain: the domain fol
   double worst = 0;
   for (const particle_id id : ref.particles().ids())
     worst = std::max(worst, (x[s.particles().slot_of(id)] -
-                             ref.particles().positions()[ref.particles().slot_of(id)]).norm() / R);
+                             ref.particles().positions()[ref.particles().slot_of(id)])
+                                    .norm() /
+                                R);
   CAPTURE(worst);
   CHECK(worst < 1e-12);
 }

@@ -51,8 +51,9 @@ long_run shaken_block(double safety, std::uint64_t steps) {
   p.tangential_damping = 0.1;
   p.tensile_strength = 1e6;  // strong: the block stays bonded
   p.compressive_strength = 1e7;
-  simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet, damping::local> s(
-      p, damping::local{0.05});
+  simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
+             damping::local>
+      s(p, damping::local{0.05});
   s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(0, 1)));
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) s.add_particle(vec((2 * i + 1) * r, (2 * j + 1) * r), r, 2700);

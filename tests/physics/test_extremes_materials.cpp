@@ -53,7 +53,8 @@ contact::linear_params linear(double kn, double ks, double mu) {
 
 }  // namespace
 
-TEST_CASE("stiffness ratio 0.01 to 1.5: the estimate stays below the exact limit, and a run at it is correct") {
+TEST_CASE("stiffness ratio 0.01 to 1.5: the estimate stays below the exact limit, and a run at it "
+          "is correct") {
   constexpr double kn = 1.0e6;
   double previous_lattice = 1e300;
   for (const double ratio : {0.01, 0.1, 1.0 / 3.0, 0.5, 1.0, 1.5}) {
@@ -89,7 +90,7 @@ TEST_CASE("stiffness ratio 0.01 to 1.5: the estimate stays below the exact limit
     const double q = est / exact.critical_step();
     CAPTURE(q);
     CHECK(q <= 1.0);
-    CHECK(q >= 0.6);  // measured 0.628 (k_s/k_n = 1/3) to 0.715
+    CHECK(q >= 0.6);                // measured 0.628 (k_s/k_n = 1/3) to 0.715
     CHECK(est < previous_lattice);  // a stiffer tangential spring never allows a larger step
     previous_lattice = est;
     if (ratio >= 1.0) {
@@ -113,7 +114,8 @@ TEST_CASE("size ratio 100: detection agrees with brute force on a bimodal packin
   std::uniform_real_distribution<double> u(0, 6 * big);
   std::vector<std::pair<vec, double>> discs;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) discs.push_back({vec((2 * i + 1) * big * 1.001, (2 * j + 1) * big * 1.001), big});
+    for (int j = 0; j < 3; ++j)
+      discs.push_back({vec((2 * i + 1) * big * 1.001, (2 * j + 1) * big * 1.001), big});
   for (int k = 0; k < 600; ++k) {
     const double y = u(gen);  // y before x: one draw per statement, the same on any compiler
     const double x = u(gen);
@@ -136,7 +138,8 @@ TEST_CASE("size ratio 100: detection agrees with brute force on a bimodal packin
   }
 }
 
-TEST_CASE("size ratio 100: a small disc nested between two large ones sets the step and settles to the analytic overlap") {
+TEST_CASE("size ratio 100: a small disc nested between two large ones sets the step and settles to "
+          "the analytic overlap") {
   // Two fixed discs of R = 10 mm touching at the origin; a frictionless disc of r = 0.1 mm
   // sits in the cusp above their contact, on two contacts whose normals make the angle alpha
   // with the horizontal: 2 k_n delta sin(alpha) = m g, with delta = R + r - sqrt(R^2 + y^2)
@@ -144,8 +147,8 @@ TEST_CASE("size ratio 100: a small disc nested between two large ones sets the s
   const double R = 0.01, r = 1e-4, kn = 3e4;
   contact::linear_params p = linear(kn, 0.5 * kn, 0.0);
   p.normal_damping = 0.5;
-  simulation<dim2, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::local> s(
-      p, damping::local{0.5});
+  simulation<dim2, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::local>
+      s(p, damping::local{0.5});
   s.add_particle(vec(-R, 0), R, density);
   s.add_particle(vec(R, 0), R, density);
   s.particles().fixities()[0] = s.particles().fixities()[1] = fix_all;
@@ -168,7 +171,7 @@ TEST_CASE("size ratio 100: a small disc nested between two large ones sets the s
   const auto& x = s.particles().positions()[tiny];
   const double delta = R + r - std::sqrt(R * R + y * y);
   CAPTURE(delta / r);
-  CHECK(delta > 1e-4 * r);  // a real overlap, resolved
+  CHECK(delta > 1e-4 * r);           // a real overlap, resolved
   CHECK(std::abs(x[0]) < 1e-9 * r);  // symmetric
   CHECK(R + r - std::sqrt(R * R + x[1] * x[1]) == doctest::Approx(delta).epsilon(1e-6));
   CHECK(s.particles().velocities()[tiny].norm() < 1e-9);
@@ -185,7 +188,8 @@ TEST_CASE("size ratio 100: a small disc nested between two large ones sets the s
   CHECK(large.critical_time_step() > 50 * est);
 }
 
-TEST_CASE("friction 0: a disc slides down a frictionless incline at g sin(theta) without spin or loss") {
+TEST_CASE("friction 0: a disc slides down a frictionless incline at g sin(theta) without spin or "
+          "loss") {
   const double theta = 0.3, r = 0.01, kn = 1e6;
   simulation<dim2, detect::brute_force, contact::linear> s(linear(kn, 0.5 * kn, 0.0));
   const vec n(-std::sin(theta), std::cos(theta));  // incline through the origin, normal n
@@ -249,8 +253,8 @@ TEST_CASE("friction 1e6: a disc rolls down the incline without slip at 2/3 g sin
 }
 
 TEST_CASE("friction: infinite or negative is refused, naming the parameter and its range") {
-  for (const double mu : {std::numeric_limits<double>::infinity(), -0.1,
-                          std::numeric_limits<double>::quiet_NaN()}) {
+  for (const double mu :
+       {std::numeric_limits<double>::infinity(), -0.1, std::numeric_limits<double>::quiet_NaN()}) {
     CAPTURE(mu);
     try {
       simulation<dim2, detect::brute_force, contact::linear> s(linear(1e6, 5e5, mu));
@@ -262,7 +266,8 @@ TEST_CASE("friction: infinite or negative is refused, naming the parameter and i
   }
 }
 
-TEST_CASE("friction 1e6: an oblique impact with spin sticks, creates no energy and produces no NaN") {
+TEST_CASE("friction 1e6: an oblique impact with spin sticks, creates no energy and produces no "
+          "NaN") {
   const double r = 0.01, kn = 1e6;
   simulation<dim2, detect::brute_force, contact::linear> s(linear(kn, 0.5 * kn, 1e6));
   s.add_particle(vec(0, 0), r, density, vec(0.3, 0.1), 40.0);

@@ -49,8 +49,8 @@ double settle_offset(double X, double limit = 0) {
   p.friction = 0.5;
   p.normal_damping = 0.3;
   p.tangential_damping = 0.3;
-  simulation<Space, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::local> s(
-      p, damping::local{0.3});
+  simulation<Space, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::local>
+      s(p, damping::local{0.3});
   if (limit > 0) s.set_precision_limit(static_cast<S>(limit));
   // (X, X[, X]) + (px, py[, 0]), rounded once to the scalar.
   const auto at = [X](double px, double py) {

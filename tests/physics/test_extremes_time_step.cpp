@@ -152,12 +152,14 @@ constexpr std::uint64_t sweep_steps = 4000;
 
 }  // namespace
 
-TEST_CASE("time step sweep, translation only: a chain of discs, exact limit sin(5 pi/12) above the estimate") {
+TEST_CASE("time step sweep, translation only: a chain of discs, exact limit sin(5 pi/12) above the "
+          "estimate") {
   const scene_case c{scene_kind::chain};
   const double est = c.estimate();
   const auto exact = c.exact();
   // Gershgorin row sum of an inner disc 4 k_n / m; the chain's top mode 4 k_n/m sin^2(5 pi/12).
-  CHECK(est / exact.critical_step() == doctest::Approx(std::sin(5 * std::numbers::pi / 12)).epsilon(1e-6));
+  CHECK(est / exact.critical_step() ==
+        doctest::Approx(std::sin(5 * std::numbers::pi / 12)).epsilon(1e-6));
   CHECK(exact.rotational_share == 0.0);
   for (const double f : {0.1, 0.3, 0.6, 0.9, 1.0, 1.02}) {
     CAPTURE(f);
@@ -171,7 +173,8 @@ TEST_CASE("time step sweep, translation only: a chain of discs, exact limit sin(
   check_caught(c, 1.2 * est, est, exact.critical_step(), 100);
 }
 
-TEST_CASE("time step sweep, rotation and tangential springs: a lattice, estimate 0.71 of the exact limit") {
+TEST_CASE("time step sweep, rotation and tangential springs: a lattice, estimate 0.71 of the exact "
+          "limit") {
   const scene_case c{scene_kind::lattice};
   const double est = c.estimate();
   const auto exact = c.exact();
@@ -189,7 +192,8 @@ TEST_CASE("time step sweep, rotation and tangential springs: a lattice, estimate
   check_caught(c, 1.05 * exact.critical_step(), est, exact.critical_step(), 2000);
 }
 
-TEST_CASE("time step sweep, rolling springs: the rolling mode governs, and above its limit only the ledger sees it") {
+TEST_CASE("time step sweep, rolling springs: the rolling mode governs, and above its limit only "
+          "the ledger sees it") {
   const scene_case c{scene_kind::rolling_lattice, 6.0};
   const scene_case no_rolling{scene_kind::rolling_lattice, 0.0};
   const double est = c.estimate();
@@ -214,11 +218,12 @@ TEST_CASE("time step sweep, rolling springs: the rolling mode governs, and above
   CAPTURE(r.friction);
   CHECK_FALSE(r.error.has_value());
   CHECK(r.finite);
-  CHECK(r.friction > 1.0);          // rolling slip burnt more than the whole vibration energy
-  CHECK(r.worst_residual > 0.3);    // against < 1e-2 below the limit
+  CHECK(r.friction > 1.0);        // rolling slip burnt more than the whole vibration energy
+  CHECK(r.worst_residual > 0.3);  // against < 1e-2 below the limit
 }
 
-TEST_CASE("a free pair released from an overlap: accurate at small steps; above its limit the guard is silent, the ledger is not") {
+TEST_CASE("a free pair released from an overlap: accurate at small steps; above its limit the "
+          "guard is silent, the ledger is not") {
   // Two free discs overlapping by 1 % of r, k_s = k_n / 2: the release excites only the normal
   // mode (omega^2 = 2 k_n / m), whose exact limit is 1.31 x the estimate (the estimate is set
   // by the tangential-rotational mode, 6 k_s / m, and Gershgorin's 0.937 of it). Nothing
@@ -259,7 +264,7 @@ TEST_CASE("a free pair released from an overlap: accurate at small steps; above 
   for (const double f : {1.5, 2.0}) {
     CAPTURE(f);
     const auto [ratio, residual] = release(f);
-    CHECK(ratio > 1.2);      // energy made from nothing
-    CHECK(residual > 0.2);   // and the ledger books it as such (measured 0.24, 0.57)
+    CHECK(ratio > 1.2);     // energy made from nothing
+    CHECK(residual > 0.2);  // and the ledger books it as such (measured 0.24, 0.57)
   }
 }

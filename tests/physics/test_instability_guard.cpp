@@ -211,7 +211,8 @@ TEST_CASE_TEMPLATE("critical step of the normal mode: exact estimate, stable bel
 }
 
 TEST_CASE_TEMPLATE("critical step of the tangential-rotational mode: the estimate is a tight "
-                   "lower bound", Space, dim2, dim3) {
+                   "lower bound",
+                   Space, dim2, dim3) {
   loaded_pair<Space> p(mode::tangential, 1e-7);
   const double est = p.s.critical_time_step();
   const double exact = p.exact_critical();
@@ -316,31 +317,37 @@ TEST_CASE("huge initial overlaps give a clear error, not NaN") {
   using sim_t = simulation<dim2, detect::brute_force, contact::linear>;
   using vec = dim2::vec;
   SUBCASE("two particles overlapping by 0.8 r") {
-    expect_overlap_error([] {
+    expect_overlap_error(
+        [] {
       sim_t s;
       s.add_particle(vec(0, 0), radius, density);
       s.add_particle(vec(1.2 * radius, 0), radius, density);
       s.set_time_step_from_critical();
       s.step();
-    }, "overlap of 0.8 x the smaller radius between particles 0 and 1");
+        },
+        "overlap of 0.8 x the smaller radius between particles 0 and 1");
   }
   SUBCASE("coincident centres") {
-    expect_overlap_error([] {
+    expect_overlap_error(
+        [] {
       sim_t s;
       s.add_particle(vec(0, 0), radius, density);
       s.add_particle(vec(0, 0), 0.5 * radius, density);
       s.set_time_step_from_critical();
       s.step();
-    }, "overlap of 3 x the smaller radius between particles 0 and 1");
+        },
+        "overlap of 3 x the smaller radius between particles 0 and 1");
   }
   SUBCASE("a particle deep in a wall") {
-    expect_overlap_error([] {
+    expect_overlap_error(
+        [] {
       sim_t s;
       s.add_particle(vec(0, 0.3 * radius), radius, density);
       s.add_wall(boundary::wall<dim2>::plane(vec(0, 0), vec(0, 1)));
       s.set_time_step_from_critical();
       s.step();
-    }, "between particle and wall");
+        },
+        "between particle and wall");
   }
   SUBCASE("with a relaxed guard the overlap is resolved without NaN") {
     sim_t s;

@@ -32,12 +32,12 @@ using namespace lithodem;
 
 namespace {
 
-constexpr double radius = 0.01;     // m
-constexpr double density = 2650;    // kg/m^3
-constexpr double kn = 1e6;          // N/m
-constexpr double delta0 = 1e-4;     // wall overlap at rest (m), 1 % of the radius
-constexpr double periods = 1.3;     // end time in periods (not a multiple of a half period)
-constexpr int base_steps = 40;      // omega dt = 0.20 on the coarsest level
+constexpr double radius = 0.01;   // m
+constexpr double density = 2650;  // kg/m^3
+constexpr double kn = 1e6;        // N/m
+constexpr double delta0 = 1e-4;   // wall overlap at rest (m), 1 % of the radius
+constexpr double periods = 1.3;   // end time in periods (not a multiple of a half period)
+constexpr int base_steps = 40;    // omega dt = 0.20 on the coarsest level
 
 template <class Space, class Integrator>
 using wall_scene = simulation<Space, detect::brute_force, contact::linear, Integrator>;
@@ -173,8 +173,7 @@ void check_order(const convergence& c, double nominal, double coarse_error_bound
 // Coarse-level error bounds are about twice the values measured with the present code
 // (omega dt = 0.2): velocity_verlet 6.7e-3, symplectic_euler 6.1e-2, odeint_euler 0.73,
 // odeint_rk4 6.9e-5, odeint_cash_karp54 2.4e-7.
-TEST_CASE_TEMPLATE("translational convergence order matches the nominal order", Space, dim2,
-                   dim3) {
+TEST_CASE_TEMPLATE("translational convergence order matches the nominal order", Space, dim2, dim3) {
   using namespace integrate;
   SUBCASE("velocity_verlet: 2") {
     check_order(measure([](int n) { return translation_error<Space, velocity_verlet>(n); }),
@@ -212,7 +211,8 @@ TEST_CASE("velocity-dependent forces: the odeint steppers keep their order, Verl
 }
 
 TEST_CASE_TEMPLATE("rotational convergence: velocity Verlet is second order with a tangential "
-                   "spring in the co-rotating frame", Space, dim2, dim3) {
+                   "spring in the co-rotating frame",
+                   Space, dim2, dim3) {
   using namespace integrate;
   // Measured: 1.35e-2, 3.38e-3, 8.44e-4, 2.11e-4 (2D and 3D alike).
   check_order(measure([](int n) { return rotation_error<Space, velocity_verlet>(n); }), 2, 3e-2);
@@ -255,8 +255,7 @@ TEST_CASE("odeint: one step commits the spring once, from the final velocity") {
   for (std::size_t c = 0; c < 2; ++c) {
     // Bottom wall: n = -y, t = z x n = +x, contact point velocity w d (+x), v_rel = -w d t:
     // spring = -k_s dt v_s = +k_s dt d w_1. The top wall gives the same by symmetry.
-    CHECK(s.wall_contacts().state(c).shear ==
-          doctest::Approx(p.ks * dt * d * w1).epsilon(1e-12));
+    CHECK(s.wall_contacts().state(c).shear == doctest::Approx(p.ks * dt * d * w1).epsilon(1e-12));
   }
 }
 

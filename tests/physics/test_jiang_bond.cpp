@@ -25,12 +25,12 @@ namespace {
 // here is relative.
 inline doctest::Approx rel(double v) { return doctest::Approx(v).scale(0.0); }
 
-constexpr double r = 1.0e-3;    // disc radius (m)
-constexpr double kn = 1.0e8;    // particle normal stiffness (N/m)
-constexpr double ks = 5.0e7;    // particle tangential stiffness (N/m)
-constexpr double Rt = 1.0e3;    // tensile cut-off (N)
-constexpr double Rc = 1.0e4;    // compressive cut-off (N)
-constexpr double dt = 1.0e-6;   // time step (s); the discs are driven, not integrated
+constexpr double r = 1.0e-3;   // disc radius (m)
+constexpr double kn = 1.0e8;   // particle normal stiffness (N/m)
+constexpr double ks = 5.0e7;   // particle tangential stiffness (N/m)
+constexpr double Rt = 1.0e3;   // tensile cut-off (N)
+constexpr double Rc = 1.0e4;   // compressive cut-off (N)
+constexpr double dt = 1.0e-6;  // time step (s); the discs are driven, not integrated
 
 contact::jiang_bond_params base_params() {
   contact::jiang_bond_params p;
@@ -87,14 +87,16 @@ break_record run_to_break(Rig& rig, Drive&& set_drive, std::uint64_t max_steps) 
 
 }  // namespace
 
-TEST_CASE("jiang bond: a pulled pair breaks in tension at R_t, a pushed pair in compression at R_c") {
+TEST_CASE("jiang bond: a pulled pair breaks in tension at R_t, a pushed pair in compression at "
+          "R_c") {
   using law = contact::jiang_bond<>;
   const double kb = kn;  // bond normal stiffness ratio 1
   SUBCASE("tension") {
     bonded_pair_rig<law> rig(base_params(), r, 0.0, dt);
     // 1e-4 R_t per step.
     const double v = 1.0e-4 * Rt / (kb * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec(v, 0), 0, 0); }, 20000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec(v, 0), 0, 0); }, 20000);
     REQUIRE(rec.broke);
     CHECK(rec.last.normal < -Rt * (1 - 1e-3));
     CHECK(rec.last.normal > -Rt);
@@ -121,8 +123,8 @@ TEST_CASE("jiang bond: a pulled pair breaks in tension at R_t, a pushed pair in 
     const auto rec = run_to_break(
         rig,
         [&] {
-          total_before = rig.sim().bond_count() ? rig.normal_force() : total_before;
-          rig.drive(vec(-v, 0), 0, 0);
+      total_before = rig.sim().bond_count() ? rig.normal_force() : total_before;
+      rig.drive(vec(-v, 0), 0, 0);
         },
         20000);
     REQUIRE(rec.broke);
@@ -142,7 +144,8 @@ TEST_CASE("jiang bond: a pulled pair breaks in tension at R_t, a pushed pair in 
     p.envelope_input = contact::envelope_force::total;
     bonded_pair_rig<law> rig(p, r, 0.0, dt);
     const double v = 1.0e-4 * Rc / (2 * kb * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec(-v, 0), 0, 0); }, 20000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec(-v, 0), 0, 0); }, 20000);
     REQUIRE(rec.broke);
     // Bond part and particle part share the load: the bond breaks at R_c / 2.
     CHECK(rec.last.normal == rel(Rc / 2).epsilon(1e-3));
@@ -150,16 +153,17 @@ TEST_CASE("jiang bond: a pulled pair breaks in tension at R_t, a pushed pair in 
   }
 }
 
-TEST_CASE_TEMPLATE("jiang bond: breaking shear and rolling follow the envelope formula",
-                   Policy, contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::separate>,
-                   contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::elliptical>,
-                   contact::jiang_bond<contact::envelope::parabolic, contact::interaction::separate>,
-                   contact::jiang_bond<contact::envelope::parabolic, contact::interaction::elliptical>) {
+TEST_CASE_TEMPLATE(
+    "jiang bond: breaking shear and rolling follow the envelope formula", Policy,
+    contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::separate>,
+    contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::elliptical>,
+    contact::jiang_bond<contact::envelope::parabolic, contact::interaction::separate>,
+    contact::jiang_bond<contact::envelope::parabolic, contact::interaction::elliptical>) {
   using shape_policy = typename shape_of<Policy>::type;
   const auto p = base_params();
   const double kb = kn, ksb = ks;
-  const double B = p.bond_width_ratio * r;                  // r_common = r for equal discs
-  const double kr = kb * B * B / 12.0 * 0.5;                // per rad of relative rotation (Jiang angle)
+  const double B = p.bond_width_ratio * r;    // r_common = r for equal discs
+  const double kr = kb * B * B / 12.0 * 0.5;  // per rad of relative rotation (Jiang angle)
   for (double level : {-0.9 * Rt, -0.5 * Rt, 0.0, 0.1 * Rc, 0.3 * Rc, 0.6 * Rc, 0.9 * Rc}) {
     CAPTURE(level);
     const double rs = p.bond_friction * shape<shape_policy>(level);
@@ -168,11 +172,13 @@ TEST_CASE_TEMPLATE("jiang bond: breaking shear and rolling follow the envelope f
       bonded_pair_rig<Policy> rig(p, r, 0.0, dt);
       rig.set_distance(2 * r - level / kb);
       const double speed = 1.0e-4 * rs / (ksb * dt);  // 1e-4 R_s per step
-      const auto rec = run_to_break(rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
+      const auto rec = run_to_break(
+          rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
       REQUIRE(rec.broke);
       // Peak-section failures under tension are tension failures (bond_envelope.hpp); at the
       // level 0 the orbit drifts the normal force by -1e-5 R_t, so the recorded force decides.
-      CHECK(rig.sim().events().count(rec.last.normal < 0 ? contact::failure_mode::tension : contact::failure_mode::shear) == 1);
+      CHECK(rig.sim().events().count(rec.last.normal < 0 ? contact::failure_mode::tension
+                                                         : contact::failure_mode::shear) == 1);
       // The orbit lengthens the distance by (v dt)^2 / 2d per step: the level drifts by < 1e-5 R_t.
       CHECK(std::abs(rec.last.normal - level) < 1e-5 * Rt);
       const double rs_actual = p.bond_friction * shape<shape_policy>(rec.last.normal);
@@ -184,10 +190,13 @@ TEST_CASE_TEMPLATE("jiang bond: breaking shear and rolling follow the envelope f
       bonded_pair_rig<Policy> rig(p, r, 0.0, dt);
       rig.set_distance(2 * r - level / kb);
       const double w = 1.0e-4 * rr / (kr * 2 * dt);
-      const auto rec = run_to_break(rig, [&] { rig.drive(vec::Zero(), -w, w); }, 30000);
+      const auto rec = run_to_break(
+          rig, [&] { rig.drive(vec::Zero(), -w, w); }, 30000);
       REQUIRE(rec.broke);
-      CHECK(rig.sim().events().count(rec.last.normal < 0 ? contact::failure_mode::tension : contact::failure_mode::rolling) == 1);
-      const double rr_actual = p.bond_rolling_coefficient * r * shape<shape_policy>(rec.last.normal) / 6.0;
+      CHECK(rig.sim().events().count(rec.last.normal < 0 ? contact::failure_mode::tension
+                                                         : contact::failure_mode::rolling) == 1);
+      const double rr_actual =
+          p.bond_rolling_coefficient * r * shape<shape_policy>(rec.last.normal) / 6.0;
       CHECK(std::abs(rec.last.moment) / rr_actual <= 1.0);
       CHECK(std::abs(rec.last.moment) / rr_actual > 1.0 - 5e-3);
       CHECK(std::abs(rec.last.shear) < 1e-9 * Rt);
@@ -195,11 +204,13 @@ TEST_CASE_TEMPLATE("jiang bond: breaking shear and rolling follow the envelope f
   }
 }
 
-TEST_CASE_TEMPLATE("jiang bond: combined shear and rolling break on the interaction surface", Policy,
-                   contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::separate>,
-                   contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::elliptical>) {
+TEST_CASE_TEMPLATE(
+    "jiang bond: combined shear and rolling break on the interaction surface", Policy,
+    contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::separate>,
+    contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::elliptical>) {
   constexpr bool elliptical =
-      std::is_same_v<Policy, contact::jiang_bond<contact::envelope::logarithmic, contact::interaction::elliptical>>;
+      std::is_same_v<Policy, contact::jiang_bond<contact::envelope::logarithmic,
+                                                 contact::interaction::elliptical>>;
   const auto p = base_params();
   const double kb = kn, ksb = ks;
   const double B = p.bond_width_ratio * r;
@@ -213,10 +224,12 @@ TEST_CASE_TEMPLATE("jiang bond: combined shear and rolling break on the interact
   // s = 1/sqrt(2).
   const double rate = 1.0e-4;  // ds per step
   const double speed = rate * rs / (ksb * dt), w = rate * rr / (kr * 2 * dt);
-  const auto rec = run_to_break(rig, [&] { rig.drive(rig.tangent_velocity(speed), -w, w); }, 30000);
+  const auto rec = run_to_break(
+      rig, [&] { rig.drive(rig.tangent_velocity(speed), -w, w); }, 30000);
   REQUIRE(rec.broke);
   const double a = std::abs(rec.last.shear) / (p.bond_friction * log_shape(rec.last.normal));
-  const double b = std::abs(rec.last.moment) / (p.bond_rolling_coefficient * r * log_shape(rec.last.normal) / 6.0);
+  const double b = std::abs(rec.last.moment) /
+                   (p.bond_rolling_coefficient * r * log_shape(rec.last.normal) / 6.0);
   CHECK(a == rel(b).epsilon(1e-3));
   if constexpr (elliptical) {
     CHECK(std::hypot(a, b) == rel(1.0).epsilon(5e-3));
@@ -227,7 +240,8 @@ TEST_CASE_TEMPLATE("jiang bond: combined shear and rolling break on the interact
   }
 }
 
-TEST_CASE("jiang bond: after breakage the pair carries no tension and obeys the friction and rolling limits") {
+TEST_CASE("jiang bond: after breakage the pair carries no tension and obeys the friction and "
+          "rolling limits") {
   using law = contact::jiang_bond<>;
   const auto p = base_params();
   const double level = 0.3 * Rc;  // bond normal force; the particle spring carries as much
@@ -235,7 +249,8 @@ TEST_CASE("jiang bond: after breakage the pair carries no tension and obeys the 
     bonded_pair_rig<law> rig(p, r, 0.0, dt);
     rig.set_distance(2 * r - level / kn);
     const double speed = 1.0e-4 * Rc / (ks * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
     REQUIRE(rec.broke);
     REQUIRE(rig.sim().events().events().back().mode == contact::failure_mode::shear);
     double max_ratio = 0, last_ratio = 0;
@@ -258,7 +273,8 @@ TEST_CASE("jiang bond: after breakage the pair carries no tension and obeys the 
     const double kr = kn * (p.bond_width_ratio * r) * (p.bond_width_ratio * r) / 24.0;
     const double rr = p.bond_rolling_coefficient * r * log_shape(level) / 6.0;
     const double w = 1.0e-4 * rr / (kr * 2 * dt);  // 1e-4 R_r per step
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec::Zero(), -w, w); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec::Zero(), -w, w); }, 30000);
     REQUIRE(rec.broke);
     REQUIRE(rig.sim().events().events().back().mode == contact::failure_mode::rolling);
     const double mlim_over_fn = p.rolling_coefficient * r / 6.0;  // beta_p r_common / 6
@@ -275,7 +291,8 @@ TEST_CASE("jiang bond: after breakage the pair carries no tension and obeys the 
   SUBCASE("no tension after a tensile break, and no re-bonding on contact") {
     bonded_pair_rig<law> rig(p, r, 0.0, dt);
     const double v = 1.0e-4 * Rt / (kn * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec(v, 0), 0, 0); }, 20000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec(v, 0), 0, 0); }, 20000);
     REQUIRE(rec.broke);
     for (int s = 0; s < 5000; ++s) {
       rig.drive(vec(v, 0), 0, 0);
@@ -306,8 +323,8 @@ TEST_CASE("jiang bond: a bond keeps working when the pair is beyond the detectio
   // Two free discs bonded with a gap of 0.6 r oscillate between gaps of 0.1 r and 1.1 r; the
   // detection range ends at a gap of skin = 0.3 r. Undamped: harmonic with
   // omega = sqrt(k_b / m_eff), never touching.
-  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                           integrate::no_damping, boundary::no_walls>;
+  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                           integrate::velocity_verlet, integrate::no_damping, boundary::no_walls>;
   auto p = base_params();
   p.tensile_strength = 1.0e6;
   p.compressive_strength = 1.0e7;
@@ -409,7 +426,8 @@ TEST_CASE("jiang bond: the energy released at breakage is the bond's strain ener
     auto trial = b;
     trial.shear = b.shear - ks * 1.0 * 1e-6;
     CHECK(res.released_energy == rel(law.bond_energy(g, trial)).epsilon(1e-14));
-    const double expect = 0.5 * (0.2 * Rc) * (0.2 * Rc) / kn + 0.5 * trial.shear * trial.shear / ks +
+    const double expect = 0.5 * (0.2 * Rc) * (0.2 * Rc) / kn +
+                          0.5 * trial.shear * trial.shear / ks +
                           0.5 * trial.moment * trial.moment / law.bond_rolling_stiffness(g);
     CHECK(res.released_energy == rel(expect).epsilon(1e-12));
     // The force of the breaking step is the particle part only.
@@ -420,8 +438,9 @@ TEST_CASE("jiang bond: the energy released at breakage is the bond's strain ener
   SUBCASE("engine level: the ledger balances through a breakage") {
     // A free pair snapped by a tensile impulse: kinetic + bond strain energy before, kinetic +
     // released energy after.
-    using free_scene = simulation<dim2, detect::brute_force, contact::jiang_bond<>,
-                                  integrate::velocity_verlet, integrate::no_damping, boundary::no_walls>;
+    using free_scene =
+        simulation<dim2, detect::brute_force, contact::jiang_bond<>, integrate::velocity_verlet,
+                   integrate::no_damping, boundary::no_walls>;
     free_scene sim(base_params());
     sim.add_particle(vec(0, 0), r, 2700.0);
     sim.add_particle(vec(2 * r + 0.1 * r, 0), r, 2700.0);

@@ -32,7 +32,8 @@ std::filesystem::path out(const std::string& name) {
 
 template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 template <class Sim>
@@ -97,7 +98,8 @@ TEST_CASE("a prepared sample saved and loaded is the same sample and gives the s
   CHECK(original.events().size() > 0);
 }
 
-TEST_CASE("a uniaxial compression test resumed from a checkpoint ends bit-identical to an uninterrupted one") {
+TEST_CASE("a uniaxial compression test resumed from a checkpoint ends bit-identical to an "
+          "uninterrupted one") {
   const auto file = out("ucs_run.ckpt");
   lab::compression_params p;
   // Through the peak and the post-peak drop: bonds break on both sides of the checkpoint.
@@ -129,7 +131,8 @@ TEST_CASE("a uniaxial compression test resumed from a checkpoint ends bit-identi
   CHECK(a.peak.strain == b.peak.strain);
 }
 
-TEST_CASE("a direct tension test resumed from a checkpoint ends bit-identical to an uninterrupted one") {
+TEST_CASE("a direct tension test resumed from a checkpoint ends bit-identical to an uninterrupted "
+          "one") {
   const auto file = out("dt_run.ckpt");
   auto make = [](bonded_scene& sim) {
     return lab::make_tension_specimen(sim, lab::sample_region(sim, lab::sample_walls(sim)));
@@ -175,8 +178,8 @@ TEST_CASE("a damaged or mismatched test state is refused and leaves the scene un
     f.seekp(size / 2);
     f.put(static_cast<char>(c ^ 0x5a));
   }
-  CHECK_THROWS_WITH_AS(lab::uniaxial_compression<bonded_scene>::resume(other, file), doctest::Contains("hash"),
-                       io_error);
+  CHECK_THROWS_WITH_AS(lab::uniaxial_compression<bonded_scene>::resume(other, file),
+                       doctest::Contains("hash"), io_error);
   CHECK(other.particles().size() == 0);
   // A missing state file.
   std::filesystem::remove(lab_file);
@@ -224,7 +227,8 @@ TEST_CASE("a checkpoint and its test state are one unit: a pair from two saves i
   }
   CHECK(message.find(lab_of(other_file).string() + "' (step " + std::to_string(second_step)) !=
         std::string::npos);
-  CHECK(message.find(other_file.string() + "' (step " + std::to_string(first_step)) != std::string::npos);
+  CHECK(message.find(other_file.string() + "' (step " + std::to_string(first_step)) !=
+        std::string::npos);
   CHECK(fresh.particles().size() == 0);
   // Same step and time, another test (another strain rate): the checkpoint's hash differs.
   bonded_scene sim2 = sample_300();
@@ -239,6 +243,7 @@ TEST_CASE("a checkpoint and its test state are one unit: a pair from two saves i
   std::filesystem::copy_file(lab_of(file), lab_of(other_file),
                              std::filesystem::copy_options::overwrite_existing);
   CHECK_THROWS_WITH_AS(test_type::resume(fresh, other_file),
-                       doctest::Contains("the checkpoint is not the one saved with the state"), io_error);
+                       doctest::Contains("the checkpoint is not the one saved with the state"),
+                       io_error);
   CHECK(fresh.particles().size() == 0);
 }

@@ -65,7 +65,8 @@ lab::test_summary pull(double rate) {
   lab::dog_bone_params shape;
   shape.neck_width = 1.0;  // rectangular
   shape.grip_length = 0.15;
-  const auto spec = lab::make_tension_specimen(sim, lab::sample_region(sim, lab::sample_walls(sim)), shape);
+  const auto spec =
+      lab::make_tension_specimen(sim, lab::sample_region(sim, lab::sample_walls(sim)), shape);
   CHECK(spec.removed_by_cut == 0);
   lab::tension_params p;
   p.strain_rate = rate;
@@ -89,10 +90,12 @@ TEST_CASE("linear-elastic bonded sample: E from compression equals E from tensio
   const lab::test_summary t = pull(2.5);
   REQUIRE(c.elastic_ok);
   REQUIRE(t.elastic_ok);
-  MESSAGE("compression: E_gauge " << c.elastic.E_gauge / 1e9 << " GPa, E_platen " << c.elastic.E / 1e9
-                                  << " GPa, nu_gauge " << c.elastic.nu_gauge << ", imbalance " << c.force_imbalance);
+  MESSAGE("compression: E_gauge " << c.elastic.E_gauge / 1e9 << " GPa, E_platen "
+                                  << c.elastic.E / 1e9 << " GPa, nu_gauge " << c.elastic.nu_gauge
+                                  << ", imbalance " << c.force_imbalance);
   MESSAGE("tension:     E_gauge " << t.elastic.E_gauge / 1e9 << " GPa, E_grip " << t.elastic.E / 1e9
-                                  << " GPa, nu_gauge " << t.elastic.nu_gauge << ", imbalance " << t.force_imbalance);
+                                  << " GPa, nu_gauge " << t.elastic.nu_gauge << ", imbalance "
+                                  << t.force_imbalance);
   CHECK(c.elastic.E_gauge == doctest::Approx(t.elastic.E_gauge).epsilon(0.05));
   // Linear: the stress-gauge strain line fits to r^2 > 0.9999 in both (a bimodular or
   // breaking sample would bend it).
@@ -119,9 +122,9 @@ TEST_CASE("linear-elastic bonded sample: E and nu do not change when the loading
   REQUIRE(fast.elastic_ok);
   REQUIRE(slow.elastic_ok);
   MESSAGE("E_platen " << fast.elastic.E / 1e9 << " / " << slow.elastic.E / 1e9 << " GPa, E_gauge "
-                      << fast.elastic.E_gauge / 1e9 << " / " << slow.elastic.E_gauge / 1e9 << " GPa, nu "
-                      << fast.elastic.nu << " / " << slow.elastic.nu << ", nu_gauge " << fast.elastic.nu_gauge
-                      << " / " << slow.elastic.nu_gauge);
+                      << fast.elastic.E_gauge / 1e9 << " / " << slow.elastic.E_gauge / 1e9
+                      << " GPa, nu " << fast.elastic.nu << " / " << slow.elastic.nu << ", nu_gauge "
+                      << fast.elastic.nu_gauge << " / " << slow.elastic.nu_gauge);
   // Bounds: 1 % on the moduli; 0.02 on Poisson's ratio, whose lateral strain comes from the
   // few outermost particles of each side and is the noisiest measurement.
   CHECK(slow.elastic.E == doctest::Approx(fast.elastic.E).epsilon(0.01));

@@ -42,14 +42,15 @@ lab::compression_params ucs_params() {
 }
 
 template <class Sim>
-lab::test_summary compress(Sim& sim, lab::compression_params p, std::size_t* first_event = nullptr) {
+lab::test_summary compress(Sim& sim, lab::compression_params p,
+                           std::size_t* first_event = nullptr) {
   lab::uniaxial_compression<Sim> t(sim, lab::sample_walls(sim), p);
   t.advance();
   if (first_event) *first_event = t.first_loading_event();
   const auto s = t.summary();
   MESSAGE("  rest " << t.setup().at_rest << " after " << t.setup().rest_steps << " steps, stopped "
-                       << std::string(lab::to_string(s.stopped)) << ", imbalance " << s.force_imbalance << ", I " << s.inertial_number
-                       << ", records " << t.records().size());
+                    << std::string(lab::to_string(s.stopped)) << ", imbalance " << s.force_imbalance
+                    << ", I " << s.inertial_number << ", records " << t.records().size());
   return s;
 }
 
@@ -75,8 +76,9 @@ TEST_CASE("unbonded, weakly and strongly bonded samples order their strengths") 
   lab::compression_params lp = ucs_params();
   lp.rest.max_steps = 20000;
   const lab::test_summary u = compress(loose, lp);
-  MESSAGE("peak stress: unbonded " << u.peak.stress / 1e6 << " MPa, weak " << w.peak.stress / 1e6 << " MPa at "
-                                   << w.peak.strain << ", strong " << s.peak.stress / 1e6 << " MPa at " << s.peak.strain);
+  MESSAGE("peak stress: unbonded " << u.peak.stress / 1e6 << " MPa, weak " << w.peak.stress / 1e6
+                                   << " MPa at " << w.peak.strain << ", strong "
+                                   << s.peak.stress / 1e6 << " MPa at " << s.peak.strain);
   // Ordering, with margins far above the scatter of the measurement.
   CHECK(u.peak.stress < 0.25 * w.peak.stress);
   CHECK(w.peak.stress < 0.5 * s.peak.stress);
@@ -108,7 +110,8 @@ TEST_CASE("unbonded, weakly and strongly bonded samples order their strengths") 
   CHECK(w.elastic.E == doctest::Approx(s.elastic.E).epsilon(0.1));
 }
 
-TEST_CASE("uniaxial compression of the basalt sample: quasi-static, stops after the peak, fails in bands") {
+TEST_CASE("uniaxial compression of the basalt sample: quasi-static, stops after the peak, fails in "
+          "bands") {
   bonded_scene sim = strong_sample();
   std::size_t first = 0;
   lab::compression_params p = ucs_params();
@@ -116,8 +119,9 @@ TEST_CASE("uniaxial compression of the basalt sample: quasi-static, stops after 
   t.advance();
   first = t.first_loading_event();
   const lab::test_summary s = t.summary();
-  MESSAGE("E " << s.elastic.E / 1e9 << " GPa, nu " << s.elastic.nu << ", peak " << s.peak.stress / 1e6 << " MPa at "
-               << s.peak.strain << ", imbalance " << s.force_imbalance << ", I " << s.inertial_number);
+  MESSAGE("E " << s.elastic.E / 1e9 << " GPa, nu " << s.elastic.nu << ", peak "
+               << s.peak.stress / 1e6 << " MPa at " << s.peak.strain << ", imbalance "
+               << s.force_imbalance << ", I " << s.inertial_number);
   CHECK(t.setup().at_rest);
   // The stop rule: the last record is below 70 % of the peak, the one before was not.
   const auto& r = t.records();
@@ -132,7 +136,8 @@ TEST_CASE("uniaxial compression of the basalt sample: quasi-static, stops after 
   CHECK(s.inertial_number < 1e-3);
   CHECK(s.force_imbalance < 0.1);
   // Bonds broken during loading were counted by mode, and every event is one of them.
-  CHECK(s.broken_tension + s.broken_shear + s.broken_rolling + s.broken_compression == sim.events().size() - first);
+  CHECK(s.broken_tension + s.broken_shear + s.broken_rolling + s.broken_compression ==
+        sim.events().size() - first);
   // The record is monotone in strain and starts at zero strain near the seating stress.
   CHECK(r.front().axial_strain == 0.0);
   CHECK(std::abs(r.front().axial_stress - p.seating_stress) < 0.5 * p.seating_stress);
@@ -141,7 +146,8 @@ TEST_CASE("uniaxial compression of the basalt sample: quasi-static, stops after 
   CHECK(s.broken_tension + s.broken_shear + s.broken_rolling < s.bonds_at_start / 2);
 }
 
-TEST_CASE("direct tension of the dog-bone specimen: fails in the neck, in tension, far below the UCS") {
+TEST_CASE("direct tension of the dog-bone specimen: fails in the neck, in tension, far below the "
+          "UCS") {
   bonded_scene sim = strong_sample();
   const box<dim2> region = lab::sample_region(sim, lab::sample_walls(sim));
   const lab::dog_bone_params shape;  // the default: neck 0.5 W over 0.2 H, tapers 0.15 H
@@ -151,16 +157,18 @@ TEST_CASE("direct tension of the dog-bone specimen: fails in the neck, in tensio
   lab::direct_tension<bonded_scene> t(sim, spec, lab::tension_params{});
   t.advance();
   const lab::test_summary s = t.summary();
-  MESSAGE("tensile strength " << s.peak.stress / 1e6 << " MPa at " << s.peak.strain << ", E " << s.elastic.E / 1e9
-                              << " GPa, broken t/s/r " << s.broken_tension << "/" << s.broken_shear << "/"
-                              << s.broken_rolling << ", imbalance " << s.force_imbalance);
+  MESSAGE("tensile strength " << s.peak.stress / 1e6 << " MPa at " << s.peak.strain << ", E "
+                              << s.elastic.E / 1e9 << " GPa, broken t/s/r " << s.broken_tension
+                              << "/" << s.broken_shear << "/" << s.broken_rolling << ", imbalance "
+                              << s.force_imbalance);
   CHECK(s.stopped == lab::stop_reason::post_peak_drop);
   CHECK(s.quasi_static);
   // Tension failures dominate a direct tension test.
   CHECK(s.broken_tension > s.broken_shear + s.broken_rolling);
   // The crack runs through the narrowed part: most breaks lie between the ends of the tapers.
   const double H = region.hi[1] - region.lo[1];
-  const double lo = spec.neck_lo - shape.taper_length * H, hi = spec.neck_hi + shape.taper_length * H;
+  const double lo = spec.neck_lo - shape.taper_length * H,
+               hi = spec.neck_hi + shape.taper_length * H;
   std::size_t inside = 0, total = 0;
   const auto& ev = sim.events().events();
   for (std::size_t k = t.first_loading_event(); k < ev.size(); ++k) {
@@ -179,7 +187,8 @@ TEST_CASE("direct tension of the dog-bone specimen: fails in the neck, in tensio
   CHECK(u.peak.stress / s.peak.stress < 30.0);
 }
 
-TEST_CASE("compression of a sample copied into a fresh scene, whose detection domain was never set") {
+TEST_CASE("compression of a sample copied into a fresh scene, whose detection domain was never "
+          "set") {
   // A scene that never fixed or computed its domain has an empty one; the test's set-up
   // widens the domain from the walls (bench/tradeoff copies samples this way).
   using namespace lab_samples;

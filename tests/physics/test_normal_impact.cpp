@@ -39,12 +39,12 @@ using namespace lithodem;
 namespace {
 
 constexpr double pi = std::numbers::pi;
-constexpr double radius = 0.01;    // m
-constexpr double density = 2650;   // kg/m^3
-constexpr double kn = 1.0e7;       // N/m
-constexpr double v0 = 0.5;         // approach speed (m/s); peak overlap ~1 % of the radius
-constexpr double w0_dt = 2.0e-4;   // omega_0 dt, see the file comment
-constexpr double tolerance = 5e-3; // the 0.5 %
+constexpr double radius = 0.01;     // m
+constexpr double density = 2650;    // kg/m^3
+constexpr double kn = 1.0e7;        // N/m
+constexpr double v0 = 0.5;          // approach speed (m/s); peak overlap ~1 % of the radius
+constexpr double w0_dt = 2.0e-4;    // omega_0 dt, see the file comment
+constexpr double tolerance = 5e-3;  // the 0.5 %
 
 struct analytic {
   double tc;  // contact duration (s)
@@ -61,10 +61,10 @@ analytic spring_dashpot(double zeta, double m_eff, bool tension) {
 }
 
 struct measured {
-  double tc;        // contact duration (s)
-  double e;         // coefficient of restitution (-)
-  double ledger;    // dashpot dissipation booked by the ledger (J)
-  double lost_ke;   // kinetic energy lost in the impact (J)
+  double tc;       // contact duration (s)
+  double e;        // coefficient of restitution (-)
+  double ledger;   // dashpot dissipation booked by the ledger (J)
+  double lost_ke;  // kinetic energy lost in the impact (J)
 };
 
 // Runs one impact. Pair: two identical particles approach each other along x, each at v0/2.
@@ -117,9 +117,7 @@ measured run_impact(double zeta, bool tension, bool wall, double& m_eff) {
   // With the clamp the overlap outlives the force: the spring energy k x^2/2 left at t_off
   // can never return (the force is zero) and the ledger books it as dashpot work while the
   // overlap closes. Step on until it has.
-  auto open = [&] {
-    return wall ? sim.walls()[0].contacts == 0 : sim.touching_contacts() == 0;
-  };
+  auto open = [&] { return wall ? sim.walls()[0].contacts == 0 : sim.touching_contacts() == 0; };
   for (std::uint64_t k = 0; k < max_steps && !open(); ++k) sim.step();
   REQUIRE(open());
   const auto& v = sim.particles().velocities();

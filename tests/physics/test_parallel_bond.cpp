@@ -81,7 +81,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
   SUBCASE("pure tension at sigma_c A") {
     bonded_pair_rig<law> rig(p, r, 0.0, dt);
     const double v = 1e-4 * sigma_c * A2 / (knb * A2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec2(v, 0), 0, 0); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec2(v, 0), 0, 0); }, 30000);
     REQUIRE(rec.broke);
     CHECK(rig.sim().events().count(contact::failure_mode::tension) == 1);
     check_at_limit(-rec.last.normal, sigma_c * A2);
@@ -93,7 +94,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
   SUBCASE("pure shear at c A") {
     bonded_pair_rig<law> rig(p, r, 1e-6, dt);  // small gap: the linear contact stays open
     const double speed = 1e-4 * coh * A2 / (ksb * A2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
     REQUIRE(rec.broke);
     CHECK(rig.sim().events().count(contact::failure_mode::shear) == 1);
     check_at_limit(std::abs(rec.last.shear), coh * A2);
@@ -102,7 +104,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
     bonded_pair_rig<law> rig(p, r, 1e-6, dt);
     const double mlim = sigma_c * I2 / r;
     const double w = 1e-4 * mlim / (knb * I2 * 2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
     REQUIRE(rec.broke);
     CHECK(rig.sim().events().count(contact::failure_mode::tension) == 1);
     check_at_limit(std::abs(rec.last.bending), mlim);
@@ -112,7 +115,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
     const double fn = -0.5 * sigma_c * A2;
     rig.set_distance(2 * r + 1e-6 - fn / (knb * A2));
     const double w = 1e-4 * 0.5 * sigma_c * I2 / r / (knb * I2 * 2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
     REQUIRE(rec.broke);
     const double sigma = -rec.last.normal / A2 + std::abs(rec.last.bending) * r / I2;
     check_at_limit(sigma, sigma_c);
@@ -124,7 +128,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
     bonded_pair_rig<law> rig(q, r, 1e-6, dt);
     const double mlim = sigma_c * I2 / r / 0.5;
     const double w = 1e-4 * mlim / (knb * I2 * 2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(vec2::Zero(), -w, w); }, 30000);
     REQUIRE(rec.broke);
     check_at_limit(std::abs(rec.last.bending), mlim);
   }
@@ -136,7 +141,8 @@ TEST_CASE("parallel bond 2D: breaks when the periphery stresses reach the streng
     rig.set_distance(2 * r - fn / (knb * A2));
     const double tau_c = coh + fn / A2 * std::tan(std::numbers::pi / 6);
     const double speed = 1e-4 * tau_c * A2 / (ksb * A2 * dt);
-    const auto rec = run_to_break(rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
+    const auto rec = run_to_break(
+        rig, [&] { rig.drive(rig.tangent_velocity(speed), 0, 0); }, 30000);
     REQUIRE(rec.broke);
     CHECK(rig.sim().events().count(contact::failure_mode::shear) == 1);
     const double tau_c_actual = coh + rec.last.normal / A2 * std::tan(std::numbers::pi / 6);
@@ -187,10 +193,11 @@ namespace {
 
 // A driven pair of bonded spheres (3D).
 struct sphere_rig {
-  using scene = simulation<dim3, detect::brute_force, contact::parallel_bond, integrate::velocity_verlet,
-                           integrate::no_damping, boundary::no_walls>;
+  using scene = simulation<dim3, detect::brute_force, contact::parallel_bond,
+                           integrate::velocity_verlet, integrate::no_damping, boundary::no_walls>;
   scene sim;
-  explicit sphere_rig(const contact::parallel_bond_params& p, const vec3& axis, double gap = 1e-6) : sim(p) {
+  explicit sphere_rig(const contact::parallel_bond_params& p, const vec3& axis, double gap = 1e-6)
+      : sim(p) {
     sim.add_particle(vec3::Zero(), r, 2700.0);
     sim.add_particle((2 * r + gap) * axis.normalized(), r, 2700.0);
     for (auto& f : sim.particles().fixities()) f = fix_all;

@@ -105,7 +105,8 @@ TEST_CASE("rolling moment: elastic slope k_n B^2/12 (x 1/2 for jiang) and platea
   }
 }
 
-TEST_CASE("disc on an incline: at rest below the critical angle tan(theta_c) = beta/3, rolls above") {
+TEST_CASE("disc on an incline: at rest below the critical angle tan(theta_c) = beta/3, rolls "
+          "above") {
   // Static equilibrium on an incline of angle theta: the friction force m g sin(theta) at the
   // contact, at the lever l = r - overlap from the centre, must be balanced by the rolling
   // moment, M = m g sin(theta) l. The limit is M* = F_n B / 6 with F_n = m g cos(theta) and,
@@ -140,7 +141,7 @@ TEST_CASE("disc on an incline: at rest below the critical angle tan(theta_c) = b
     scene sim(p);
     sim.add_wall(boundary::wall<dim2>::plane(vec::Zero(), normal));
     const double overlap = m * g * std::cos(theta) / p.kn;  // at full gravity
-    sim.add_particle(vec(r * normal), r, density);           // touching, unloaded
+    sim.add_particle(vec(r * normal), r, density);          // touching, unloaded
     sim.set_time_step_from_critical(0.2);
     const double dt = sim.time_step();
     auto gravity_at = [&](double t) {

@@ -60,12 +60,14 @@ TEST_CASE("under-compaction fills the sample uniformly and jammed") {
   std::size_t contacts = 0;
   for (std::size_t a = 0; a < r.sample.size(); ++a)
     for (std::size_t b = a + 1; b < r.sample.size(); ++b)
-      if ((r.sample.positions[a] - r.sample.positions[b]).norm() < r.sample.radii[a] + r.sample.radii[b])
+      if ((r.sample.positions[a] - r.sample.positions[b]).norm() <
+          r.sample.radii[a] + r.sample.radii[b])
         ++contacts;
   CHECK(2.0 * static_cast<double>(contacts) / 600.0 > 3.0);
 }
 
-TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not in placement order") {
+TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not in placement "
+          "order") {
   // The engine visits pairs in id order: ids that follow space keep a pair's two particles
   // close in memory (docs/performance.md, "Particle order"). Measured on this 600-disc sample
   // (width 8.5 d_max): a mean step between consecutive ids of 1.17 d_max and a mean id
@@ -87,7 +89,8 @@ TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not
       }
   id_distance /= static_cast<double>(touching);
   const double d_max = p.size_distribution.d_max();
-  MESSAGE("mean step " << step / d_max << " d_max, mean id distance of touching discs " << id_distance);
+  MESSAGE("mean step " << step / d_max << " d_max, mean id distance of touching discs "
+                       << id_distance);
   CHECK(step < 2 * d_max);
   CHECK(id_distance < 0.05 * static_cast<double>(x.size()));
 }
@@ -119,16 +122,19 @@ TEST_CASE("consolidation reaches 529 kPa within 1 % and keeps the contact networ
   const auto& rad = sim.particles().radii();
   for (std::size_t a = 0; a < x.size(); ++a)
     for (std::size_t b = a + 1; b < x.size(); ++b)
-      max_overlap = std::max(max_overlap, (rad[a] + rad[b] - (x[a] - x[b]).norm()) / std::min(rad[a], rad[b]));
+      max_overlap = std::max(max_overlap,
+                             (rad[a] + rad[b] - (x[a] - x[b]).norm()) / std::min(rad[a], rad[b]));
   CHECK(max_overlap < 1e-3);
-  CHECK_THROWS_AS(sample::consolidate(sim, shared_sample().sample), invalid_parameter);  // not empty
+  CHECK_THROWS_AS(sample::consolidate(sim, shared_sample().sample),
+                  invalid_parameter);  // not empty
 }
 
-TEST_CASE("the lab rock sample is consolidated to 529 kPa within 1 %, bonded, and its porosity is bounded") {
+TEST_CASE("the lab rock sample is consolidated to 529 kPa within 1 %, bonded, and its porosity is "
+          "bounded") {
   // The sample of the laboratory tests (lab::prepare_rock_sample: its 10 % pressure match,
   // the Jiang bond with the paper's basalt, bonds at gaps up to 1 % of the mean radius).
-  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                           damping::local>;
+  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                           integrate::velocity_verlet, damping::local>;
   scene sim(lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0)), damping::local{0.7});
   lab::rock_sample_params rp;
   rp.generation = lab::paper_sample(300);
@@ -140,12 +146,14 @@ TEST_CASE("the lab rock sample is consolidated to 529 kPa within 1 %, bonded, an
   CHECK(c.mechanical_ratio < 1e-3);
   // Bonded coordination: 3.2 at the 1 % installation gap (docs/samples.md); between the
   // touching pairs alone (about 1.8 per disc at 529 kPa) and the 4 of a dense 2D packing.
-  const double zb = 2.0 * static_cast<double>(sim.bond_count()) / static_cast<double>(sim.particles().size());
-  const auto h = sample::measure_homogeneity(sample::packing_of(sim, lab::sample_region(sim, c.walls), rp.generation.density),
-                                             5, 3, 6);
-  MESSAGE("stress top/bottom " << c.top_stress << " / " << c.bottom_stress << " Pa, lateral " << c.lateral_stress
-                               << " Pa, bonds per disc x 2: " << zb << ", porosity " << h.porosity
-                               << ", layer void ratio cov " << h.layers.cov() << ", sub-region cov " << h.cells.cov());
+  const double zb =
+      2.0 * static_cast<double>(sim.bond_count()) / static_cast<double>(sim.particles().size());
+  const auto h = sample::measure_homogeneity(
+      sample::packing_of(sim, lab::sample_region(sim, c.walls), rp.generation.density), 5, 3, 6);
+  MESSAGE("stress top/bottom " << c.top_stress << " / " << c.bottom_stress << " Pa, lateral "
+                               << c.lateral_stress << " Pa, bonds per disc x 2: " << zb
+                               << ", porosity " << h.porosity << ", layer void ratio cov "
+                               << h.layers.cov() << ", sub-region cov " << h.cells.cov());
   CHECK(zb > 2.5);
   CHECK(zb < 4.0);
   // Porosity near the 0.16 at which the paper's PSD fills the paper's sample

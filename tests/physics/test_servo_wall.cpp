@@ -26,10 +26,10 @@ using scene = simulation<dim2, detect::cell_grid, contact::linear, integrate::ve
 using wall = boundary::wall<dim2>;
 using vec = dim2::vec;
 
-constexpr double r_mean = 1e-3;             // m
-constexpr int per_row = 16;                 // 16 x 16 particles
-constexpr double pitch = 2.4e-3;            // lattice pitch (m): 2 r_max
-constexpr double width = per_row * pitch;   // box width (m)
+constexpr double r_mean = 1e-3;            // m
+constexpr int per_row = 16;                // 16 x 16 particles
+constexpr double pitch = 2.4e-3;           // lattice pitch (m): 2 r_max
+constexpr double width = per_row * pitch;  // box width (m)
 
 struct box_walls {
   std::size_t bottom, top, left, right;

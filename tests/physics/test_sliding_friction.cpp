@@ -36,8 +36,8 @@ constexpr double radius = 0.01;   // m
 constexpr double density = 2650;  // kg/m^3
 constexpr double g = 9.81;        // m/s^2
 constexpr double mu = 0.3;
-constexpr double v0 = 0.5;        // m/s
-constexpr double kn = 1.0e6;      // N/m; overlap m g / k_n = 8e-6 m (2D)
+constexpr double v0 = 0.5;    // m/s
+constexpr double kn = 1.0e6;  // N/m; overlap m g / k_n = 8e-6 m (2D)
 
 template <class Space>
 struct slider {

@@ -15,14 +15,16 @@ namespace lab_samples {
 using namespace lithodem;
 
 /// The bonded scene of the lab tests.
-using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                                damping::local>;
+using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                                integrate::velocity_verlet, damping::local>;
 /// The same particles without bonds: the Jiang bond's particle part alone.
-using unbonded_scene = simulation<dim2, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
-                                  damping::local>;
+using unbonded_scene = simulation<dim2, detect::cell_grid, contact::linear_rolling,
+                                  integrate::velocity_verlet, damping::local>;
 
 /// The paper's basalt at t = 0 (Eqs. 11-14, Table 3) mapped onto the Jiang bond.
-inline contact::jiang_bond_params basalt() { return lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0)); }
+inline contact::jiang_bond_params basalt() {
+  return lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
+}
 
 /// Bonds that cannot break at the stresses of the tests (R_t = 1e12 N, R_c = 1e14 N).
 inline contact::jiang_bond_params unbreakable(contact::jiang_bond_params p) {
@@ -32,7 +34,8 @@ inline contact::jiang_bond_params unbreakable(contact::jiang_bond_params p) {
 }
 
 /// Prepares a bonded sample of n particles in the empty scene \p sim.
-inline sample::consolidation_result prepare(bonded_scene& sim, std::size_t n, std::uint64_t seed = 1) {
+inline sample::consolidation_result prepare(bonded_scene& sim, std::size_t n,
+                                            std::uint64_t seed = 1) {
   lab::rock_sample_params rp;
   rp.generation = lab::paper_sample(n, seed);
   return lab::prepare_rock_sample(sim, rp);

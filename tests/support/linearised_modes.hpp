@@ -27,8 +27,8 @@ namespace lithodem::testing {
 
 /// The highest mode of a linearised scene.
 struct highest_mode {
-  double omega = 0;            ///< angular frequency (rad/s)
-  double rotational_share = 0; ///< share of the mode's (mass-normalised) norm in rotations
+  double omega = 0;             ///< angular frequency (rad/s)
+  double rotational_share = 0;  ///< share of the mode's (mass-normalised) norm in rotations
   /// Exact critical step of velocity Verlet for this mode, 2 / omega (s).
   double critical_step() const { return 2.0 / omega; }
 };
@@ -102,7 +102,8 @@ highest_mode linearised_highest_mode(Scene& s, const spring_constants& k) {
     const auto f = p.fixities()[i];
     if (!(f & fix_x)) free.push_back(static_cast<int>(3 * i)), rotational.push_back(false);
     if (!(f & fix_y)) free.push_back(static_cast<int>(3 * i + 1)), rotational.push_back(false);
-    if (!(f & fix_rotation)) free.push_back(static_cast<int>(3 * i + 2)), rotational.push_back(true);
+    if (!(f & fix_rotation))
+      free.push_back(static_cast<int>(3 * i + 2)), rotational.push_back(true);
   }
   const auto nf = static_cast<Eigen::Index>(free.size());
   Eigen::MatrixXd A(nf, nf);

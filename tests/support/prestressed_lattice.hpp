@@ -79,11 +79,11 @@ inline double verlet_bound(double f) { return f * f / (1 - f * f); }
 /// What a vibration run measured.
 struct vibration_run {
   std::optional<instability_error> error;  ///< the guard's error, if it stopped the run
-  double worst_vibration = 0;  ///< max |E_vib(t) / E_vib(0) - 1|
-  double worst_residual = 0;   ///< max |ledger relative residual|
-  double friction = 0;         ///< friction dissipation / E_vib(0)
-  std::uint64_t steps = 0;     ///< steps taken
-  bool finite = true;          ///< every position finite at the end
+  double worst_vibration = 0;              ///< max |E_vib(t) / E_vib(0) - 1|
+  double worst_residual = 0;               ///< max |ledger relative residual|
+  double friction = 0;                     ///< friction dissipation / E_vib(0)
+  std::uint64_t steps = 0;                 ///< steps taken
+  bool finite = true;                      ///< every position finite at the end
 };
 
 /// Runs `steps` steps of dt (allowed above the estimate) with the ledger on, recording the

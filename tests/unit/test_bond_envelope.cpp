@@ -43,7 +43,8 @@ static_assert(shear_rolling_interaction<interaction::separate> &&
               shear_rolling_interaction<interaction::elliptical>);
 static_assert(!envelope_shape<interaction::separate>);
 
-TEST_CASE("logarithmic shape: zero at both cut-offs, peak (R_c + R_t)/e at F_n + R_t = (R_c + R_t)/e") {
+TEST_CASE("logarithmic shape: zero at both cut-offs, peak (R_c + R_t)/e at F_n + R_t = (R_c + "
+          "R_t)/e") {
   using S = envelope::logarithmic;
   CHECK(S::strength(-Rt, Rt, Rc) == 0.0);
   CHECK(S::strength(Rc, Rt, Rc) == 0.0);
@@ -117,7 +118,8 @@ TEST_CASE("envelope parameters are validated with name, value and range") {
   CHECK(m2.find("'jiang_bond.tensile_strength' = 30000") != std::string::npos);
   CHECK(m2.find("< jiang_bond.compressive_strength (= 2000)") != std::string::npos);
   CHECK(message_of({Rt, Rc, 0.0, 0.5}).find("jiang_bond.bond_friction") != std::string::npos);
-  CHECK(message_of({Rt, Rc, 0.5, -2}).find("jiang_bond.bond_rolling_coefficient") != std::string::npos);
+  CHECK(message_of({Rt, Rc, 0.5, -2}).find("jiang_bond.bond_rolling_coefficient") !=
+        std::string::npos);
   CHECK(message_of({Rt, Rc, 0.5, 0.5}).empty());
 }
 
@@ -131,14 +133,16 @@ TEST_CASE("the envelope works in single precision") {
 TEST_CASE("the logarithmic lower bound is below the shape and tight near the compressive cut-off") {
   for (int k = 1; k < 1000; ++k) {
     const double fn = -Rt + (Rc + Rt) * k / 1000.0;
-    const double s = envelope::logarithmic::strength(fn, Rt, Rc), lb = envelope::logarithmic::lower_bound(fn, Rt, Rc);
+    const double s = envelope::logarithmic::strength(fn, Rt, Rc),
+                 lb = envelope::logarithmic::lower_bound(fn, Rt, Rc);
     CAPTURE(fn);
     CHECK(lb > 0);
     CHECK(lb <= s);
   }
   // ln y = (y - 1) - (y - 1)^2 / 2 + ...: relative gap ~ (1 - x/W) / 2 as x -> W.
   const double fn = Rc - 1e-3 * (Rc + Rt);
-  const double s = envelope::logarithmic::strength(fn, Rt, Rc), lb = envelope::logarithmic::lower_bound(fn, Rt, Rc);
+  const double s = envelope::logarithmic::strength(fn, Rt, Rc),
+               lb = envelope::logarithmic::lower_bound(fn, Rt, Rc);
   CHECK(1 - lb / s == doctest::Approx(5e-4).epsilon(0.01));
 }
 
@@ -162,7 +166,8 @@ TEST_CASE_TEMPLATE("mode_of gives exactly the mode of check, near and far from t
     const double phi = 2 * std::numbers::pi * uniform();
     const double fs = u * std::cos(phi) * 0.5 * s, m = u * std::sin(phi) * 0.5 * rc * s / 6;
     for (int which = 0; which < 2; ++which) {
-      const failure_mode exact = which ? ell.check(fn, fs, m, rc).mode : sep.check(fn, fs, m, rc).mode;
+      const failure_mode exact =
+          which ? ell.check(fn, fs, m, rc).mode : sep.check(fn, fs, m, rc).mode;
       const failure_mode fast = which ? ell.mode_of(fn, fs, m, rc) : sep.mode_of(fn, fs, m, rc);
       if (exact != fast) ++disagreements;
       ++n;

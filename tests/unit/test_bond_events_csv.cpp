@@ -89,19 +89,20 @@ TEST_CASE("bond events CSV: files and errors") {
   std::ifstream f(path);
   REQUIRE(f.good());
   CHECK(io::read_bond_events_csv<dim2>(f).size() == 4);
-  CHECK_THROWS_AS(io::write_bond_events_csv("/nonexistent-dir/x/events.csv", sample_log<dim2>()), io_error);
+  CHECK_THROWS_AS(io::write_bond_events_csv("/nonexistent-dir/x/events.csv", sample_log<dim2>()),
+                  io_error);
   auto read = [](const std::string& text) {
     std::istringstream is(text);
     return io::read_bond_events_csv<dim2>(is);
   };
   const std::string h = io::bond_events_csv_header(2) + "\n";
   CHECK(read(h).empty());
-  CHECK_THROWS_AS(read("step,time\n"), io_error);                      // wrong header
+  CHECK_THROWS_AS(read("step,time\n"), io_error);                         // wrong header
   CHECK_THROWS_AS(read(io::bond_events_csv_header(3) + "\n"), io_error);  // 3D log read as 2D
-  CHECK_THROWS_AS(read(h + "1,0.5,0,1,0,0,tension\n"), io_error);      // missing field
-  CHECK_THROWS_AS(read(h + "1,0.5,0,1,0,0,melting,1\n"), io_error);    // unknown mode
-  CHECK_THROWS_AS(read(h + "1,abc,0,1,0,0,shear,1\n"), io_error);      // not a number
-  CHECK_THROWS_AS(read(h + "-1,0.5,0,1,0,0,shear,1\n"), io_error);     // negative step
+  CHECK_THROWS_AS(read(h + "1,0.5,0,1,0,0,tension\n"), io_error);         // missing field
+  CHECK_THROWS_AS(read(h + "1,0.5,0,1,0,0,melting,1\n"), io_error);       // unknown mode
+  CHECK_THROWS_AS(read(h + "1,abc,0,1,0,0,shear,1\n"), io_error);         // not a number
+  CHECK_THROWS_AS(read(h + "-1,0.5,0,1,0,0,shear,1\n"), io_error);        // negative step
   try {
     read(h + h + "1,0.5,0,1,0,0,shear,1\n");
   } catch (const io_error& e) {

@@ -57,7 +57,8 @@ TEST_CASE("bond_store insert keeps keys sorted and refuses duplicates") {
 TEST_CASE("candidate_sorter orders candidates as std::sort by key, dense ids or not") {
   // top: the largest id drawn. 5000 ids for 20000 pairs takes the counting sort; ids up to
   // 1e9 the comparison sort; 40 pairs (below 64) too.
-  for (const auto& [pairs, top] : {std::pair<std::size_t, particle_id>{20000, 5000}, {20000, 1000000000u}, {40, 100}}) {
+  for (const auto& [pairs, top] :
+       {std::pair<std::size_t, particle_id>{20000, 5000}, {20000, 1000000000u}, {40, 100}}) {
     std::mt19937 gen(static_cast<unsigned>(pairs + top));
     std::uniform_int_distribution<particle_id> id(0, top);
     std::set<pair_key> seen;
@@ -68,17 +69,21 @@ TEST_CASE("candidate_sorter orders candidates as std::sort by key, dense ids or 
       c.push_back({pair_key::of(a, b), a % 977, b % 977});
     }
     auto expected = c;
-    std::sort(expected.begin(), expected.end(), [](const pair_candidate& x, const pair_candidate& y) { return x.key < y.key; });
+    std::sort(expected.begin(), expected.end(),
+              [](const pair_candidate& x, const pair_candidate& y) { return x.key < y.key; });
     candidate_sorter sort;
     sort(c);
     REQUIRE(c.size() == expected.size());
     bool same = true;
     for (std::size_t k = 0; k < c.size(); ++k)
-      same = same && c[k].key == expected[k].key && c[k].slot_i == expected[k].slot_i && c[k].slot_j == expected[k].slot_j;
+      same = same && c[k].key == expected[k].key && c[k].slot_i == expected[k].slot_i &&
+             c[k].slot_j == expected[k].slot_j;
     CHECK(same);
     // Sorting again (reused scratch, already sorted input) changes nothing.
     sort(c);
     CHECK(std::equal(c.begin(), c.end(), expected.begin(),
-                     [](const pair_candidate& x, const pair_candidate& y) { return x.key == y.key; }));
+                     [](const pair_candidate& x, const pair_candidate& y) {
+      return x.key == y.key;
+    }));
   }
 }

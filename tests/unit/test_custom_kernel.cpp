@@ -48,9 +48,7 @@ class spring_law {
   static constexpr bool moment_free = true;
   using pair_kernel = Kernel;
 
-  explicit spring_law(const params_type& p = {}) : m_params(p) {
-    ld::check::positive("kn", p.kn);
-  }
+  explicit spring_law(const params_type& p = {}) : m_params(p) { ld::check::positive("kn", p.kn); }
   const params_type& params() const { return m_params; }
   ld::contact::contact_result<Space, contact_state> contact(
       const ld::contact::pair_geometry<Space>& g, const ld::contact::pair_kinematics<Space>&,
@@ -83,10 +81,10 @@ struct spring_kernel {
     return law.params().use_kernel;
   }
   template <bool Mixed, class Law, class ScalarPair>
-  static std::size_t evaluate(const Law& law,
-                              const ld::contact::kernel::pair_batch<ld::dim2,
-                                                                    typename Law::contact_state>& b,
-                              std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+  static std::size_t evaluate(
+      const Law& law,
+      const ld::contact::kernel::pair_batch<ld::dim2, typename Law::contact_state>& b,
+      std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
     const double kn = law.params().kn;
     std::size_t touching = 0, mine = 0;
     for (std::size_t c = begin; c < end; ++c) {

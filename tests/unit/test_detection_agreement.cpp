@@ -54,8 +54,7 @@ particle_store<Space> random_packing(std::size_t n, double ratio, double fractio
   double volume = 0;
   for (auto& r : radii) {
     r = r_min * std::exp(logr(gen));
-    volume += Space::dim == 2 ? std::numbers::pi * r * r
-                              : 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    volume += Space::dim == 2 ? std::numbers::pi * r * r : 4.0 / 3.0 * std::numbers::pi * r * r * r;
   }
   const double side = std::pow(volume / fraction, 1.0 / Space::dim);
   std::uniform_real_distribution<double> u(0.0, side);
@@ -115,8 +114,8 @@ void check_detectors_agree(std::size_t n, double ratio, double fraction, std::ui
 
 }  // namespace
 
-TEST_CASE_TEMPLATE("brute_force, cell_grid and rtree find identical pair sets", Space, dim2,
-                   dim3, dim2f, dim3f) {
+TEST_CASE_TEMPLATE("brute_force, cell_grid and rtree find identical pair sets", Space, dim2, dim3,
+                   dim2f, dim3f) {
   SUBCASE("monodisperse") { check_detectors_agree<Space>(1500, 1.0, 0.6, 11, 1000); }
   SUBCASE("size ratio 4") { check_detectors_agree<Space>(1500, 4.0, 0.6, 12, 1000); }
   SUBCASE("extreme size ratio 20") { check_detectors_agree<Space>(1500, 20.0, 0.5, 13, 1000); }
@@ -341,7 +340,8 @@ TEST_CASE("a sheared pair keeps its tangential spring across every kind of re-de
   CHECK(f_ref.back() == doctest::Approx(shear_scene::ks * u_t).epsilon(1e-3));
 }
 
-TEST_CASE_TEMPLATE("cell_grid on several threads gives one thread's pairs in the same order", Space, dim2, dim3) {
+TEST_CASE_TEMPLATE("cell_grid on several threads gives one thread's pairs in the same order", Space,
+                   dim2, dim3) {
   // 6000 particles: above the 4096 from which the search splits over the threads.
   const auto p = random_packing<Space>(6000, 4.0, 0.6, 21);
   const auto domain = bounding_box(p);
@@ -360,7 +360,8 @@ TEST_CASE_TEMPLATE("cell_grid on several threads gives one thread's pairs in the
       many.find_pairs(p, domain, skin, parallel);
       REQUIRE(parallel.size() == serial.size());
       bool same = true;
-      for (std::size_t k = 0; k < serial.size(); ++k) same = same && parallel[k].a == serial[k].a && parallel[k].b == serial[k].b;
+      for (std::size_t k = 0; k < serial.size(); ++k)
+        same = same && parallel[k].a == serial[k].a && parallel[k].b == serial[k].b;
       CHECK(same);
     }
   }

@@ -159,13 +159,14 @@ TEST_CASE("one, two and three threads and any split of the work give the same bi
   CHECK(on_walls > 100);
 }
 
-TEST_CASE("two threads: a thin shared band when ids follow space, most particles when they do not") {
+TEST_CASE("two threads: a thin shared band when ids follow space, most particles when they do "
+          "not") {
   std::size_t band_rows = 0, band_shuffled = 0;
   const auto rows = run(2, 1, false, &band_rows, {1.0, 1.0});
   const auto shuffled = run(2, 1, true, &band_shuffled, {1.0, 1.0});
   const std::size_t n = rows.x.size();
-  MESSAGE("particles gathered from the pair records: " << band_rows << " (ids along rows), " << band_shuffled
-                                                        << " (shuffled ids) of " << n);
+  MESSAGE("particles gathered from the pair records: "
+          << band_rows << " (ids along rows), " << band_shuffled << " (shuffled ids) of " << n);
   // Rows of 60: the particles of the rows on either side of the boundary.
   CHECK(band_rows > 0);
   CHECK(band_rows < n / 10);
@@ -186,9 +187,10 @@ TEST_CASE("thread shares: reported, validated") {
   REQUIRE(sh.size() == 2);
   CHECK(sh[0] == doctest::Approx(0.25).epsilon(1e-12));
   CHECK(sh[1] == doctest::Approx(0.75).epsilon(1e-12));
-  CHECK_THROWS_WITH_AS(s.set_thread_shares({1.0, 0.0}), doctest::Contains("thread_shares[1]"), invalid_parameter);
-  CHECK_THROWS_WITH_AS(s.set_thread_shares({std::nan(""), 1.0}), doctest::Contains("finite and > 0"),
+  CHECK_THROWS_WITH_AS(s.set_thread_shares({1.0, 0.0}), doctest::Contains("thread_shares[1]"),
                        invalid_parameter);
+  CHECK_THROWS_WITH_AS(s.set_thread_shares({std::nan(""), 1.0}),
+                       doctest::Contains("finite and > 0"), invalid_parameter);
   // Back to measured shares: still a split of the whole.
   s.set_thread_shares({});
   s.run(50);
@@ -201,8 +203,8 @@ TEST_CASE("thread shares: reported, validated") {
 #if LITHODEM_HAS_OPENMP
 namespace {
 
-using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                                damping::local, boundary::no_walls>;
+using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                                integrate::velocity_verlet, damping::local, boundary::no_walls>;
 
 struct bonded_snapshot {
   std::vector<vec> x, f;
@@ -221,7 +223,8 @@ bonded_snapshot run_bonded(int threads, int steps) {
   constexpr double r = 1e-3;
   constexpr int nx = 80, ny = 40;
   for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) s.add_particle(vec((2 * i + (j % 2)) * r, j * std::sqrt(3.0) * r), r, 2700.0);
+    for (int i = 0; i < nx; ++i)
+      s.add_particle(vec((2 * i + (j % 2)) * r, j * std::sqrt(3.0) * r), r, 2700.0);
   REQUIRE(s.install_bonds(0.0) > std::size_t(2 * nx * ny));
   std::mt19937 gen(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -233,7 +236,8 @@ bonded_snapshot run_bonded(int threads, int steps) {
   s.set_threads(threads);
   s.set_time_step_from_critical(0.5);
   s.run(static_cast<std::uint64_t>(steps));
-  return {s.particles().positions(), s.particles().forces(), s.bond_count(), s.events().events().size()};
+  return {s.particles().positions(), s.particles().forces(), s.bond_count(),
+          s.events().events().size()};
 }
 
 }  // namespace

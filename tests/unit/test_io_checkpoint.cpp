@@ -29,7 +29,8 @@ fs::path out_dir() {
 
 template <class T>
 bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 // Everything that must agree bit for bit between a resumed and an uninterrupted run.
@@ -61,7 +62,8 @@ void require_identical(const Sim& a, const Sim& b) {
       CHECK(std::memcmp(wa.point.data(), wb.point.data(), sizeof(wa.point)) == 0);
       CHECK(std::memcmp(wa.velocity.data(), wb.velocity.data(), sizeof(wa.velocity)) == 0);
       CHECK(std::memcmp(wa.force.data(), wb.force.data(), sizeof(wa.force)) == 0);
-      CHECK(std::memcmp(wa.displacement.data(), wb.displacement.data(), sizeof(wa.displacement)) == 0);
+      CHECK(std::memcmp(wa.displacement.data(), wb.displacement.data(), sizeof(wa.displacement)) ==
+            0);
       CHECK(std::memcmp(&wa.stiffness, &wb.stiffness, sizeof(wa.stiffness)) == 0);
       CHECK(wa.contacts == wb.contacts);
     }
@@ -81,8 +83,8 @@ void require_identical(const Sim& a, const Sim& b) {
 
 // ---------------------------------------------------------------- 2D: walls, friction, rolling
 
-using scene2 = simulation<dim2, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
-                          damping::local>;
+using scene2 = simulation<dim2, detect::cell_grid, contact::linear_rolling,
+                          integrate::velocity_verlet, damping::local>;
 
 contact::linear_rolling_params params2() {
   contact::linear_rolling_params p;
@@ -131,8 +133,8 @@ void build2(scene2& sim) {
 
 // ---------------------------------------------------------------- 3D
 
-using scene3 = simulation<dim3, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
-                          damping::local>;
+using scene3 = simulation<dim3, detect::cell_grid, contact::linear_rolling,
+                          integrate::velocity_verlet, damping::local>;
 
 contact::linear_rolling_params params3() {
   contact::linear_rolling_params p = params2();
@@ -166,15 +168,16 @@ void build3(scene3& sim) {
   sim.add_wall(wall::plane({0, 0, 0}, {0, 1, 0}));
   sim.add_wall(wall::plane({0, w, 0}, {0, -1, 0}));
   sim.add_wall(wall::plane({0, 0, 6 * cell}, {0, 0, -1}, {0, 0, -0.05}));
-  sim.set_domain(box<dim3>{dim3::vec(-0.01, -0.01, -0.01), dim3::vec(w + 0.01, w + 0.01, 7 * cell + 0.01)});
+  sim.set_domain(
+      box<dim3>{dim3::vec(-0.01, -0.01, -0.01), dim3::vec(w + 0.01, w + 0.01, 7 * cell + 0.01)});
   sim.set_gravity({0, 0, -9.81});
   sim.set_time_step_from_critical(0.4);
 }
 
 // ---------------------------------------------------------------- 2D bonded, with breakage
 
-using scene_bonded = simulation<dim2, detect::cell_grid, contact::parallel_bond, integrate::velocity_verlet,
-                                damping::none>;
+using scene_bonded = simulation<dim2, detect::cell_grid, contact::parallel_bond,
+                                integrate::velocity_verlet, damping::none>;
 
 contact::parallel_bond_params bonded_params() {
   contact::parallel_bond_params p;
@@ -192,7 +195,8 @@ contact::parallel_bond_params bonded_params() {
 void build_bonded(scene_bonded& sim) {
   const double r = 1.0e-3;
   for (int iy = 0; iy < 6; ++iy)
-    for (int ix = 0; ix < 10; ++ix) sim.add_particle(dim2::vec((2 * ix + 1) * r, (2 * iy + 1) * r), r, 2600.0);
+    for (int ix = 0; ix < 10; ++ix)
+      sim.add_particle(dim2::vec((2 * ix + 1) * r, (2 * iy + 1) * r), r, 2600.0);
   sim.install_bonds(1e-9);
   auto& p = sim.particles();
   for (std::size_t s = 0; s < p.size(); ++s) {
@@ -206,7 +210,8 @@ void build_bonded(scene_bonded& sim) {
 }
 
 template <class Sim, class Build, class... Args>
-void check_resume(Build build, std::uint64_t before, std::uint64_t after, const std::string& name, Args... args) {
+void check_resume(Build build, std::uint64_t before, std::uint64_t after, const std::string& name,
+                  Args... args) {
   const fs::path file = out_dir() / (name + ".ckpt");
   Sim reference(args...);
   build(reference);
@@ -279,8 +284,9 @@ TEST_CASE("bonded resume, with bonds breaking after the checkpoint, is bit-ident
   probe.run(before);
   REQUIRE(probe.events().size() > events_at_checkpoint);
   const std::uint64_t after = probe.step_count() - before;
-  MESSAGE("checkpoint after " << before << " steps (" << events_at_checkpoint << " events), resume for "
-                              << after << " steps (" << probe.events().size() << " events)");
+  MESSAGE("checkpoint after " << before << " steps (" << events_at_checkpoint
+                              << " events), resume for " << after << " steps ("
+                              << probe.events().size() << " events)");
   check_resume<scene_bonded>(build_bonded, before, after, "resume_bonded", bonded_params());
 }
 
@@ -317,12 +323,14 @@ TEST_CASE("loading refuses a file of another scene type, naming the difference")
   };
   scene3 s3(params2(), damping::local{0.3});
   CHECK(message_of(s3).find("dimension is 2 in the file and 3 in this scene") != std::string::npos);
-  simulation<dim2f, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet, damping::local> sf;
+  simulation<dim2f, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
+             damping::local>
+      sf;
   CHECK(message_of(sf).find("double scalars, this scene uses float") != std::string::npos);
   simulation<dim2, detect::cell_grid, contact::linear> s_lin;
   CHECK(message_of(s_lin).find("sizeof(contact_state)") != std::string::npos);
-  simulation<dim2, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet, damping::local,
-             boundary::no_walls>
+  simulation<dim2, detect::cell_grid, contact::linear_rolling, integrate::velocity_verlet,
+             damping::local, boundary::no_walls>
       s_nowall;
   CHECK(message_of(s_nowall).find("the file has walls") != std::string::npos);
   scene_bonded s_bond(bonded_params());
@@ -344,7 +352,8 @@ TEST_CASE("truncated, corrupted and foreign files throw io_error and leave the s
   REQUIRE(bytes.size() > 1000);
   auto write = [&](const std::string& name, const std::string& content) {
     const fs::path p = out_dir() / name;
-    std::ofstream(p, std::ios::binary | std::ios::trunc).write(content.data(), static_cast<std::streamsize>(content.size()));
+    std::ofstream(p, std::ios::binary | std::ios::trunc)
+        .write(content.data(), static_cast<std::streamsize>(content.size()));
     return p;
   };
   scene2 target(params2(), damping::local{0.3});
@@ -366,8 +375,8 @@ TEST_CASE("truncated, corrupted and foreign files throw io_error and leave the s
     CHECK(target.step_count() == step_before);
   };
 
-  for (std::size_t cut : {std::size_t{0}, std::size_t{5}, std::size_t{40}, std::size_t{100}, bytes.size() / 2,
-                          bytes.size() - 17, bytes.size() - 1}) {
+  for (std::size_t cut : {std::size_t{0}, std::size_t{5}, std::size_t{40}, std::size_t{100},
+                          bytes.size() / 2, bytes.size() - 17, bytes.size() - 1}) {
     CAPTURE(cut);
     refused(write("cut.ckpt", bytes.substr(0, cut)), "truncated");
   }
@@ -392,7 +401,8 @@ TEST_CASE("truncated, corrupted and foreign files throw io_error and leave the s
   h.update(renamed.data(), renamed.size() - 16);  // the trailer is 8 + 8 bytes
   const std::uint64_t hv = h.value();
   std::memcpy(renamed.data() + renamed.size() - 8, &hv, 8);
-  refused(write("renamed.ckpt", renamed), "entry 1 is 'Welocity' in the file, 'velocity' in this scene");
+  refused(write("renamed.ckpt", renamed),
+          "entry 1 is 'Welocity' in the file, 'velocity' in this scene");
   CHECK_THROWS_AS(io::read_checkpoint_info(out_dir() / "does_not_exist.ckpt"), io_error);
 
   // The good file still loads into the same object afterwards.

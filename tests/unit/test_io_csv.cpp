@@ -76,12 +76,14 @@ TEST_CASE("a time series written row by row reads back with the same columns and
       const double energy = std::exp(-static_cast<double>(k) / 37.0) / 3.0;
       t.push_back(time);
       e.push_back(energy);
-      w.row({time, k, -1234.5 + static_cast<double>(k), energy, k < 250 ? "fill" : "settle, damped"});
+      w.row(
+          {time, k, -1234.5 + static_cast<double>(k), energy, k < 250 ? "fill" : "settle, damped"});
     }
     CHECK(w.rows() == 500);
   }
   const auto table = io::read_csv(f);
-  REQUIRE(table.columns() == std::vector<std::string>{"time_s", "step", "wall0_stress_Pa", "kinetic_energy_J", "phase"});
+  REQUIRE(table.columns() == std::vector<std::string>{"time_s", "step", "wall0_stress_Pa",
+                                                      "kinetic_energy_J", "phase"});
   REQUIRE(table.rows() == 500);
   const auto time = table.column("time_s");
   const auto energy = table.column("kinetic_energy_J");
@@ -94,7 +96,8 @@ TEST_CASE("a time series written row by row reads back with the same columns and
   CHECK(table.text(300, 4) == "settle, damped");  // the comma was quoted
   CHECK(slurp(f).find("\"settle, damped\"") != std::string::npos);
   CHECK_THROWS_AS(table.column("missing_column"), io_error);
-  CHECK_THROWS_WITH_AS(table.number(0, 4), doctest::Contains("column 'phase': 'fill' is not a number"), io_error);
+  CHECK_THROWS_WITH_AS(table.number(0, 4),
+                       doctest::Contains("column 'phase': 'fill' is not a number"), io_error);
 }
 
 TEST_CASE("quoted cells with quotes, delimiters and line breaks survive the round trip") {
@@ -176,16 +179,21 @@ TEST_CASE("truncate_csv_after removes the rows written after a checkpoint time")
 TEST_CASE("bad columns, bad rows and bad files are refused with clear messages") {
   const fs::path f = out_dir() / "bad.csv";
   CHECK_THROWS_AS(io::csv_writer(f, {}), invalid_parameter);
-  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", ""}), doctest::Contains("csv.columns[1]"), invalid_parameter);
-  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", "b,c"}), doctest::Contains("'b,c'"), invalid_parameter);
-  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", "b", "a"}), doctest::Contains("duplicates column"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", ""}), doctest::Contains("csv.columns[1]"),
+                       invalid_parameter);
+  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", "b,c"}), doctest::Contains("'b,c'"),
+                       invalid_parameter);
+  CHECK_THROWS_WITH_AS(io::csv_writer(f, {"a", "b", "a"}), doctest::Contains("duplicates column"),
+                       invalid_parameter);
   io::csv_writer w(f, {"a", "b"});
-  CHECK_THROWS_WITH_AS(w.row({1.0}), doctest::Contains("== the number of columns (2)"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(w.row({1.0}), doctest::Contains("== the number of columns (2)"),
+                       invalid_parameter);
   CHECK_THROWS_AS(io::csv_writer(out_dir() / "missing_dir" / "x.csv", {"a"}), io_error);
   CHECK_THROWS_AS(io::read_csv(out_dir() / "missing.csv"), io_error);
-  CHECK_THROWS_WITH_AS(io::parse_csv("a,b\n1,2\n3\n", ',', "t.csv"), doctest::Contains("t.csv:3: 1 cells, the header has 2"),
-                       io_error);
-  CHECK_THROWS_WITH_AS(io::parse_csv("a\n\"open\n", ',', "q.csv"), doctest::Contains("q.csv:2: unterminated"), io_error);
+  CHECK_THROWS_WITH_AS(io::parse_csv("a,b\n1,2\n3\n", ',', "t.csv"),
+                       doctest::Contains("t.csv:3: 1 cells, the header has 2"), io_error);
+  CHECK_THROWS_WITH_AS(io::parse_csv("a\n\"open\n", ',', "q.csv"),
+                       doctest::Contains("q.csv:2: unterminated"), io_error);
   CHECK_THROWS_AS(io::parse_csv("", ','), io_error);
   const auto crlf = io::parse_csv("a,b\r\n1,2\r\n\r\n3,4\r\n");
   CHECK(crlf.rows() == 2);

@@ -29,10 +29,10 @@ using namespace lithodem;
 namespace fs = std::filesystem;
 
 // CHECK that the text \p expr contains \p text, printing it otherwise.
-#define CHECK_CONTAINS(expr, text)                                 \
-  do {                                                             \
-    const std::string msg_ = (expr);                               \
-    CHECK_MESSAGE(msg_.find(text) != std::string::npos, msg_);     \
+#define CHECK_CONTAINS(expr, text)                             \
+  do {                                                         \
+    const std::string msg_ = (expr);                           \
+    CHECK_MESSAGE(msg_.find(text) != std::string::npos, msg_); \
   } while (0)
 
 namespace {
@@ -131,30 +131,21 @@ TEST_CASE("a re-hashed checkpoint with impossible particle values is refused, na
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // The fuzzer's first finding: a zero radius ran silently.
-  CHECK_CONTAINS(refusal(good, "radius", 3, 0.0),
-                 "'radius' of particle slot 3 is 0");
-  CHECK_CONTAINS(refusal(good, "radius", 0, -1e-3),
-                 "must be finite and > 0");
-  CHECK_CONTAINS(refusal(good, "inv_mass", 5, 0.0),
-                 "'inv_mass' of particle slot 5 is 0");
-  CHECK_CONTAINS(refusal(good, "mass", 1, nan),
-                 "'mass' of particle slot 1");
+  CHECK_CONTAINS(refusal(good, "radius", 3, 0.0), "'radius' of particle slot 3 is 0");
+  CHECK_CONTAINS(refusal(good, "radius", 0, -1e-3), "must be finite and > 0");
+  CHECK_CONTAINS(refusal(good, "inv_mass", 5, 0.0), "'inv_mass' of particle slot 5 is 0");
+  CHECK_CONTAINS(refusal(good, "mass", 1, nan), "'mass' of particle slot 1");
   CHECK_CONTAINS(refusal(good, "position", 2 * 4 + 1, nan),
                  "'position' of particle slot 4 is not finite");
-  CHECK_CONTAINS(refusal(good, "dt", 0, 0.0),
-                 "'dt' is 0");
-  CHECK_CONTAINS(refusal(good, "dt", 0, nan),
-                 "'dt' is");
-  CHECK_CONTAINS(refusal(good, "mass_scale", 0, -2.0),
-                 "'mass_scale' is -2");
+  CHECK_CONTAINS(refusal(good, "dt", 0, 0.0), "'dt' is 0");
+  CHECK_CONTAINS(refusal(good, "dt", 0, nan), "'dt' is");
+  CHECK_CONTAINS(refusal(good, "mass_scale", 0, -2.0), "'mass_scale' is -2");
   // A bool byte other than 0 or 1 is undefined behaviour once loaded (UBSan).
   CHECK_CONTAINS(refusal(good, "forces_valid", 0, std::uint8_t{2}),
                  "'forces_valid' is the byte 2, a bool must be 0 or 1");
   // Wall 0's normal (the second vec of boundary::wall) no longer a unit vector.
-  CHECK_CONTAINS(refusal(good, "walls", 2, 5.0),
-                 "wall 0: ");
-  CHECK_CONTAINS(refusal(good, "walls", 2, 5.0),
-                 "wall.normal.norm");
+  CHECK_CONTAINS(refusal(good, "walls", 2, 5.0), "wall 0: ");
+  CHECK_CONTAINS(refusal(good, "walls", 2, 5.0), "wall.normal.norm");
 }
 
 TEST_CASE("a re-hashed checkpoint with indices or ids out of range is refused, naming them") {
@@ -162,8 +153,7 @@ TEST_CASE("a re-hashed checkpoint with indices or ids out of range is refused, n
   // An id at or above next_id overflowed the id -> slot map (heap overflow under ASan).
   CHECK_CONTAINS(refusal(good, "id", 2, std::uint32_t{1000}),
                  "'id' of particle slot 2 is 1000, not below 'next_id' 12");
-  CHECK_CONTAINS(refusal(good, "id", 2, std::uint32_t{0}),
-                 "particle id 0 appears twice");
+  CHECK_CONTAINS(refusal(good, "id", 2, std::uint32_t{0}), "particle id 0 appears twice");
   CHECK_CONTAINS(refusal(good, "next_id", 0, std::uint32_t{0xffffffffu}),
                  "'next_id' is 4294967295");
   // A slot index out of range segfaulted in the force loop.
@@ -175,8 +165,7 @@ TEST_CASE("a re-hashed checkpoint with indices or ids out of range is refused, n
                  "'wall_contacts' entry 0 has key (7, 0)");
   CHECK_CONTAINS(refusal(good, "bond_contact", 0, std::uint32_t{5000}),
                  "'bond_contact' entry 0 is 5000");
-  CHECK_CONTAINS(refusal(good, "contacts.keys", 1, pair_key{0, 0}),
-                 "out of order");
+  CHECK_CONTAINS(refusal(good, "contacts.keys", 1, pair_key{0, 0}), "out of order");
 }
 
 TEST_CASE("a re-hashed checkpoint whose header and entries disagree is refused") {
@@ -213,18 +202,13 @@ TEST_CASE("bond-event log: non-finite numbers and out-of-range integers are refu
   // The fuzzer's finding: an exponent out of range read as inf.
   CHECK_CONTAINS(message("455,0.002,2,3,0.006,0.001,tension,0.0080e301521740829135"),
                  "line 2: released_energy '0.0080e301521740829135' is not a finite number");
-  CHECK_CONTAINS(message("1,nan,2,3,0,0,tension,1"),
-                 "time 'nan' is not a finite number");
-  CHECK_CONTAINS(message("1,0.5,2,3,inf,0,shear,1"),
-                 "x 'inf' is not a finite number");
-  CHECK_CONTAINS(message("1,0.5,4294967296,3,0,0,shear,1"),
-                 "id_i '4294967296' is out of range");
+  CHECK_CONTAINS(message("1,nan,2,3,0,0,tension,1"), "time 'nan' is not a finite number");
+  CHECK_CONTAINS(message("1,0.5,2,3,inf,0,shear,1"), "x 'inf' is not a finite number");
+  CHECK_CONTAINS(message("1,0.5,4294967296,3,0,0,shear,1"), "id_i '4294967296' is out of range");
   CHECK_CONTAINS(message("18446744073709551616,0.5,2,3,0,0,shear,1"),
                  "step '18446744073709551616' is out of range");
-  CHECK_CONTAINS(message("1,0.5, -5,3,0,0,shear,1"),
-                 "id_i ' -5' is not a non-negative integer");
-  CHECK_CONTAINS(message("1,0.5,2,3,0,0,none,1"),
-                 "mode 'none' is not a failure mode");
+  CHECK_CONTAINS(message("1,0.5, -5,3,0,0,shear,1"), "id_i ' -5' is not a non-negative integer");
+  CHECK_CONTAINS(message("1,0.5,2,3,0,0,none,1"), "mode 'none' is not a failure mode");
 }
 
 TEST_CASE("pvd reader: a non-finite timestep or a non-integer part is refused") {

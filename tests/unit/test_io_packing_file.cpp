@@ -40,13 +40,12 @@ std::string error_of(std::string_view text) {
 }  // namespace
 
 TEST_CASE("parse: comments, blank lines, 4 or 7 fields, CRLF") {
-  const auto recs = io::parse_packing(
-      "# benchmark packing\n"
-      "\n"
-      "   # indented comment\n"
-      "0 0.001 0.002 0.0005\r\n"
-      "7\t-1e-3  2.5e-3 1e-3 0.1 -0.2 30\n"
-      "3 0 0 2e-3");
+  const auto recs = io::parse_packing("# benchmark packing\n"
+                                      "\n"
+                                      "   # indented comment\n"
+                                      "0 0.001 0.002 0.0005\r\n"
+                                      "7\t-1e-3  2.5e-3 1e-3 0.1 -0.2 30\n"
+                                      "3 0 0 2e-3");
   REQUIRE(recs.size() == 3);
   CHECK(recs[0].id == 0);
   CHECK(recs[0].x == 0.001);
@@ -64,19 +63,23 @@ TEST_CASE("parse: comments, blank lines, 4 or 7 fields, CRLF") {
 }
 
 TEST_CASE("malformed lines are reported with their line number and what is wrong") {
-  CHECK(error_of("# c\n1 0 0\n") == "lithodem: p.txt:2: expected 4 fields (id x y r) or 7 (id x y r vx vy omega), found 3");
+  CHECK(error_of("# c\n1 0 0\n") ==
+        "lithodem: p.txt:2: expected 4 fields (id x y r) or 7 (id x y r vx vy omega), found 3");
   CHECK(error_of("1 0 0 1e-3 0 0\n").find("p.txt:1: expected 4 fields") != std::string::npos);
   CHECK(error_of("1 0 0 1e-3 0 0 0 0 0 0\n").find("found 10") != std::string::npos);
-  CHECK(error_of("\n\n-1 0 0 1e-3\n") == "lithodem: p.txt:3: field 1 (id) '-1' is not a non-negative integer");
+  CHECK(error_of("\n\n-1 0 0 1e-3\n") ==
+        "lithodem: p.txt:3: field 1 (id) '-1' is not a non-negative integer");
   CHECK(error_of("1.5 0 0 1e-3\n").find("field 1 (id) '1.5'") != std::string::npos);
   CHECK(error_of("1 0 abc 1e-3\n") == "lithodem: p.txt:1: field 3 (y) 'abc' is not a number");
-  CHECK(error_of("1 0 0 1e-3 0 nan 0\n") == "lithodem: p.txt:1: field 6 (vy) is nan, it must be finite");
+  CHECK(error_of("1 0 0 1e-3 0 nan 0\n") ==
+        "lithodem: p.txt:1: field 6 (vy) is nan, it must be finite");
   CHECK(error_of("1 0 0 0\n") == "lithodem: p.txt:1: field 4 (r) is 0: the radius must be > 0 (m)");
   CHECK(error_of("1 0 0 -2e-3\n").find("the radius must be > 0") != std::string::npos);
-  CHECK(error_of("4 0 0 1e-3\n5 1 1 1e-3\n4 2 2 1e-3\n") == "lithodem: p.txt:3: id 4 was already used on line 1");
+  CHECK(error_of("4 0 0 1e-3\n5 1 1 1e-3\n4 2 2 1e-3\n") ==
+        "lithodem: p.txt:3: id 4 was already used on line 1");
   CHECK(error_of("1 0 0 1e-3 # trailing\n").find("expected 4 fields") != std::string::npos);
-  CHECK_THROWS_WITH_AS(io::read_packing(out_dir() / "missing.txt"), doctest::Contains("cannot open packing file"),
-                       io_error);
+  CHECK_THROWS_WITH_AS(io::read_packing(out_dir() / "missing.txt"),
+                       doctest::Contains("cannot open packing file"), io_error);
 }
 
 TEST_CASE("write and read back is bit-identical, with and without velocities") {
@@ -140,7 +143,8 @@ TEST_CASE("add_packing: disc masses per unit thickness, or the LAMMPS sphere con
   CHECK(q.inertias()[q.slot_of(lids[1])] == doctest::Approx(0.4 * ms * 4e-6).epsilon(1e-14));
   CHECK(q.radii()[q.slot_of(lids[0])] == 1e-3);
 
-  CHECK_THROWS_WITH_AS(io::add_packing(disc, recs, 0.0), doctest::Contains("add_packing.density"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(io::add_packing(disc, recs, 0.0), doctest::Contains("add_packing.density"),
+                       invalid_parameter);
   CHECK(disc.particles().size() == 2);  // nothing was added by the failed call
 }
 
@@ -164,8 +168,10 @@ TEST_CASE("a scene written as a packing file and read into a new scene has the s
   const auto& pa = a.particles();
   const auto& pb = b.particles();
   REQUIRE(pb.size() == pa.size());
-  CHECK(std::memcmp(pa.positions().data(), pb.positions().data(), pa.size() * sizeof(dim2::vec)) == 0);
-  CHECK(std::memcmp(pa.velocities().data(), pb.velocities().data(), pa.size() * sizeof(dim2::vec)) == 0);
+  CHECK(std::memcmp(pa.positions().data(), pb.positions().data(), pa.size() * sizeof(dim2::vec)) ==
+        0);
+  CHECK(std::memcmp(pa.velocities().data(), pb.velocities().data(),
+                    pa.size() * sizeof(dim2::vec)) == 0);
   CHECK(pa.radii() == pb.radii());
   CHECK(pa.omegas() == pb.omegas());
   CHECK(pa.masses() == pb.masses());

@@ -80,8 +80,8 @@ class xml_parser {
   }
   std::string name() {
     const std::size_t b = m_pos;
-    while (m_pos < m_s.size() && (std::isalnum(static_cast<unsigned char>(m_s[m_pos])) || m_s[m_pos] == '_' ||
-                                  m_s[m_pos] == ':' || m_s[m_pos] == '-'))
+    while (m_pos < m_s.size() && (std::isalnum(static_cast<unsigned char>(m_s[m_pos])) ||
+                                  m_s[m_pos] == '_' || m_s[m_pos] == ':' || m_s[m_pos] == '-'))
       ++m_pos;
     if (b == m_pos) fail("expected a name");
     return m_s.substr(b, m_pos - b);
@@ -184,7 +184,8 @@ struct vtp {
     CHECK(root.at("type") == "PolyData");
     CHECK(root.at("version") == "0.1");
     CHECK(root.at("header_type") == "UInt64");
-    CHECK(root.at("byte_order") == (std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian"));
+    CHECK(root.at("byte_order") ==
+          (std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian"));
     piece = &root.child("PolyData").child("Piece");
     points = std::stoull(piece->at("NumberOfPoints"));
     std::size_t kinds = 0;
@@ -218,7 +219,8 @@ struct vtp {
       expect = off + 8 + n;
     }
     REQUIRE(ad.raw_begin + expect <= ad.raw_end);
-    for (std::size_t k = ad.raw_begin + expect; k < ad.raw_end; ++k) CHECK(std::isspace(static_cast<unsigned char>(bytes[k])));
+    for (std::size_t k = ad.raw_begin + expect; k < ad.raw_end; ++k)
+      CHECK(std::isspace(static_cast<unsigned char>(bytes[k])));
   }
   static void collect_offsets(const xml_node& n, std::vector<std::size_t>& out) {
     if (n.tag == "DataArray" && n.attr.count("offset")) out.push_back(std::stoull(n.at("offset")));
@@ -276,7 +278,8 @@ struct vtp {
 
   // An array of a section with its declared number of components checked against the count.
   std::vector<double> get(const std::string& section, const std::string& name, int comps) const {
-    const xml_node& sec = section == "FieldData" ? root.child("PolyData").child("FieldData") : piece->child(section);
+    const xml_node& sec =
+        section == "FieldData" ? root.child("PolyData").child("FieldData") : piece->child(section);
     const xml_node& da = find_array(sec, name);
     CHECK(std::stoi(da.at("NumberOfComponents")) == comps);
     auto v = decode(da);
@@ -287,7 +290,9 @@ struct vtp {
     CHECK(v.size() == tuples * static_cast<std::size_t>(comps));
     return v;
   }
-  std::vector<double> connectivity() const { return decode(find_array(piece->child(cell_kind), "connectivity")); }
+  std::vector<double> connectivity() const {
+    return decode(find_array(piece->child(cell_kind), "connectivity"));
+  }
   std::vector<double> offsets() const {
     auto o = decode(find_array(piece->child(cell_kind), "offsets"));
     CHECK(o.size() == cells);
@@ -330,7 +335,8 @@ TEST_CASE("particles: every array holds the scene's values exactly, in both enco
   sim.run(50);
   for (auto enc : {io::vtk_encoding::appended_raw, io::vtk_encoding::ascii}) {
     CAPTURE(static_cast<int>(enc));
-    const fs::path f = out_dir() / (enc == io::vtk_encoding::ascii ? "particles_ascii.vtp" : "particles_raw.vtp");
+    const fs::path f =
+        out_dir() / (enc == io::vtk_encoding::ascii ? "particles_ascii.vtp" : "particles_raw.vtp");
     io::write_particles_vtp(sim, f, {enc});
     const vtp v(f);
     const auto& p = sim.particles();
@@ -382,7 +388,8 @@ TEST_CASE("contacts: one line per touching pair with the law's normal and shear 
   build_pair_scene(sim);
   sim.run(200);
   for (auto enc : {io::vtk_encoding::appended_raw, io::vtk_encoding::ascii}) {
-    const fs::path f = out_dir() / (enc == io::vtk_encoding::ascii ? "contacts_ascii.vtp" : "contacts_raw.vtp");
+    const fs::path f =
+        out_dir() / (enc == io::vtk_encoding::ascii ? "contacts_ascii.vtp" : "contacts_raw.vtp");
     io::write_contacts_vtp(sim, f, {enc});
     const vtp v(f);
     CHECK(v.points == sim.particles().size());
@@ -452,7 +459,8 @@ TEST_CASE("walls: clipped to the domain, measured force and stress, far walls st
   const vtp c(f);
   const auto p2 = c.get("Points", "Points", 3);
   CHECK(std::abs(p2[3] - p2[0]) == doctest::Approx(2e-3));
-  CHECK_THROWS_AS(io::write_walls_vtp(sim, f, {}, box<dim2>{dim2::vec(0, 0), dim2::vec(0, 1)}), invalid_parameter);
+  CHECK_THROWS_AS(io::write_walls_vtp(sim, f, {}, box<dim2>{dim2::vec(0, 0), dim2::vec(0, 1)}),
+                  invalid_parameter);
 }
 
 TEST_CASE("3D: quaternions, and planes clipped to a cube are the right polygons") {
@@ -463,7 +471,7 @@ TEST_CASE("3D: quaternions, and planes clipped to a cube are the right polygons"
   sim.add_particle({0.8, 0.6, 0.7}, 0.01, 2500.0);
   sim.add_wall(boundary::wall<dim3>::plane({0, 0, 0.2}, {0, 0, 1}));
   sim.add_wall(boundary::wall<dim3>::plane({0.5, 0.5, 0.5}, {1, 1, 1}));  // normalised by plane()
-  sim.add_wall(boundary::wall<dim3>::plane({1, 1, 1}, {-1, 0, 0}));      // lies in the face x = 1
+  sim.add_wall(boundary::wall<dim3>::plane({1, 1, 1}, {-1, 0, 0}));       // lies in the face x = 1
   sim.set_domain(box<dim3>{dim3::vec(0, 0, 0), dim3::vec(1, 1, 1)});
   sim.set_time_step(1e-5);
   sim.run(100);
@@ -508,17 +516,17 @@ TEST_CASE("3D: quaternions, and planes clipped to a cube are the right polygons"
     }
     return 0.5 * std::sqrt(ax * ax + ay * ay + az * az);
   };
-  CHECK(offs[0] == 4);                                   // z = 0.2 cuts the cube in a square
+  CHECK(offs[0] == 4);  // z = 0.2 cuts the cube in a square
   CHECK(area(0) == doctest::Approx(1.0));
-  CHECK(offs[1] - offs[0] == 6);                         // x + y + z = 1.5: a regular hexagon
+  CHECK(offs[1] - offs[0] == 6);  // x + y + z = 1.5: a regular hexagon
   CHECK(area(1) == doctest::Approx(3.0 * std::sqrt(3.0) / 4.0));
-  CHECK(offs[2] - offs[1] == 4);                         // the face x = 1 itself
+  CHECK(offs[2] - offs[1] == 4);  // the face x = 1 itself
   CHECK(area(2) == doctest::Approx(1.0));
 }
 
 TEST_CASE("bonded laws: bonds are written with bonded = 1, also when stretched apart") {
-  using scene_b = simulation<dim2, detect::brute_force, contact::parallel_bond, integrate::velocity_verlet,
-                             damping::none, boundary::no_walls>;
+  using scene_b = simulation<dim2, detect::brute_force, contact::parallel_bond,
+                             integrate::velocity_verlet, damping::none, boundary::no_walls>;
   scene_b sim;
   const double r = 1e-3;
   sim.add_particle({0, 0}, r, 2500.0);

@@ -25,8 +25,8 @@ std::filesystem::path out(const std::string& name) {
 // A record with a straight pre-peak branch of slope E up to the peak at strain ep, a lateral
 // strain -nu x axial, a gauge strain 0.8 x axial (the sample's middle strains less than the
 // platen distance), then a linear drop.
-std::vector<lab::test_record> synthetic(double E, double nu, double ep, std::size_t n_pre, std::size_t n_post,
-                                        double drop_to) {
+std::vector<lab::test_record> synthetic(double E, double nu, double ep, std::size_t n_pre,
+                                        std::size_t n_post, double drop_to) {
   std::vector<lab::test_record> r;
   const double de = ep / static_cast<double>(n_pre);
   for (std::size_t k = 0; k <= n_pre + n_post; ++k) {
@@ -61,10 +61,10 @@ void hex_block(Sim& sim, std::size_t nx, std::size_t ny, double r) {
                        r, 2700.0);
 }
 
-using loose_scene = simulation<dim2, detect::cell_grid, contact::linear, integrate::velocity_verlet, damping::none,
-                               boundary::no_walls>;
-using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>, integrate::velocity_verlet,
-                                damping::local>;
+using loose_scene = simulation<dim2, detect::cell_grid, contact::linear, integrate::velocity_verlet,
+                               damping::none, boundary::no_walls>;
+using bonded_scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                                integrate::velocity_verlet, damping::local>;
 
 }  // namespace
 
@@ -81,7 +81,8 @@ TEST_CASE("fit_line recovers a line exactly and refuses degenerate input") {
   CHECK(g.r_squared < 1.0);
   CHECK_THROWS_AS(lab::fit_line({1}, {1}), invalid_parameter);
   CHECK_THROWS_AS(lab::fit_line({1, 2}, {1}), invalid_parameter);
-  CHECK_THROWS_WITH_AS(lab::fit_line({2, 2, 2}, {1, 2, 3}), doctest::Contains("x spread"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(lab::fit_line({2, 2, 2}, {1, 2, 3}), doctest::Contains("x spread"),
+                       invalid_parameter);
 }
 
 TEST_CASE("E and nu come from the records between 10 % and 50 % of the peak") {
@@ -113,9 +114,10 @@ TEST_CASE("E and nu come from the records between 10 % and 50 % of the peak") {
   CHECK(f2.last == 20);
   // Too few records in the window, and a bad window.
   const auto coarse = synthetic(E, nu, ep, 3, 2, 0.4);
-  CHECK_THROWS_WITH_AS(lab::fit_elastic(coarse), doctest::Contains("fit window"), invalid_parameter);
-  CHECK_THROWS_WITH_AS(lab::fit_elastic(r, lab::fit_range{0.5, 0.4}), doctest::Contains("fit_range.low"),
+  CHECK_THROWS_WITH_AS(lab::fit_elastic(coarse), doctest::Contains("fit window"),
                        invalid_parameter);
+  CHECK_THROWS_WITH_AS(lab::fit_elastic(r, lab::fit_range{0.5, 0.4}),
+                       doctest::Contains("fit_range.low"), invalid_parameter);
   CHECK_THROWS_AS(lab::find_peak({}), invalid_parameter);
 }
 
@@ -142,7 +144,8 @@ TEST_CASE("the stop rule fires after the post-peak drop, not on an early transie
   // Max strain: record 12 is the first at or beyond 1e-3.
   lab::stop_rule tight = rule;
   tight.max_strain = 0.001;
-  const std::vector<lab::test_record> first12(r.begin(), r.begin() + 12), first13(r.begin(), r.begin() + 13);
+  const std::vector<lab::test_record> first12(r.begin(), r.begin() + 12),
+      first13(r.begin(), r.begin() + 13);
   CHECK(lab::check_stop(first12, tight) == lab::stop_reason::running);
   CHECK(lab::check_stop(first13, tight) == lab::stop_reason::max_strain);
   CHECK(std::string(lab::to_string(lab::stop_reason::post_peak_drop)) == "post_peak_drop");
@@ -156,21 +159,25 @@ TEST_CASE("summary: force balance, inertial number, failures") {
   // The two ends differ by 2 % of their mean everywhere.
   CHECK(lab::max_force_imbalance(r) == doctest::Approx(0.02).epsilon(1e-12));
   // I = eps_dot d sqrt(rho / p).
-  CHECK(lab::inertial_number(2.0, 1e-3, 2700, 1e6) == doctest::Approx(2.0 * 1e-3 * std::sqrt(2700 / 1e6)).epsilon(1e-14));
+  CHECK(lab::inertial_number(2.0, 1e-3, 2700, 1e6) ==
+        doctest::Approx(2.0 * 1e-3 * std::sqrt(2700 / 1e6)).epsilon(1e-14));
   CHECK(std::isinf(lab::inertial_number(1.0, 1e-3, 2700, 0.0)));
   const lab::test_summary s =
       lab::summarize(r, {}, {}, 5.0, 1.3e-3, 2700, 1000, lab::stop_reason::post_peak_drop);
   CHECK(s.elastic_ok);
   CHECK(s.peak.index == 45);
   CHECK(s.force_imbalance == doctest::Approx(0.02).epsilon(1e-12));
-  CHECK(s.inertial_number == doctest::Approx(5.0 * 1.3e-3 * std::sqrt(2700 / (0.5 * 50e9 * 0.004))).epsilon(1e-12));
+  CHECK(s.inertial_number ==
+        doctest::Approx(5.0 * 1.3e-3 * std::sqrt(2700 / (0.5 * 50e9 * 0.004))).epsilon(1e-12));
   CHECK(s.quasi_static);
   CHECK(s.broken_tension == r.back().broken_tension);
   CHECK(s.broken_shear == r.back().broken_shear);
   CHECK(s.bonds_at_start == 1000);
   lab::quasi_static_limits strict;
   strict.force_imbalance = 0.01;
-  CHECK_FALSE(lab::summarize(r, {}, strict, 5.0, 1.3e-3, 2700, 1000, lab::stop_reason::post_peak_drop).quasi_static);
+  CHECK_FALSE(
+      lab::summarize(r, {}, strict, 5.0, 1.3e-3, 2700, 1000, lab::stop_reason::post_peak_drop)
+          .quasi_static);
   // Too coarse a record: summarised, with elastic_ok false, not thrown.
   CHECK_FALSE(lab::summarize(synthetic(50e9, 0.2, 0.004, 3, 2, 0.4), {}, {}, 5.0, 1.3e-3, 2700, 10,
                              lab::stop_reason::max_strain)
@@ -184,7 +191,8 @@ TEST_CASE("the record CSV reads back bit-identical") {
   const io::csv_table t = io::read_csv(file);
   REQUIRE(t.rows() == r.size());
   CHECK(t.columns() == lab::record_csv_columns());
-  const auto stress = t.column("axial_stress_Pa"), strain = t.column("axial_strain"), rate = t.column("tension_failure_rate");
+  const auto stress = t.column("axial_stress_Pa"), strain = t.column("axial_strain"),
+             rate = t.column("tension_failure_rate");
   const auto sr = t.column("shear_rolling_failure_rate");
   for (std::size_t k = 0; k < r.size(); ++k) {
     CHECK(stress[k] == r[k].axial_stress);
@@ -224,10 +232,12 @@ TEST_CASE("state archive: exact round trip; wrong, truncated and corrupted files
   CHECK(t.b == s.b);
   CHECK(t.ids == s.ids);
   REQUIRE(t.records.size() == s.records.size());
-  CHECK(std::memcmp(t.records.data(), s.records.data(), s.records.size() * sizeof(lab::test_record)) == 0);
+  CHECK(std::memcmp(t.records.data(), s.records.data(),
+                    s.records.size() * sizeof(lab::test_record)) == 0);
   toy_state u;
   u.a = 7;
-  CHECK_THROWS_WITH_AS(lab::load_state(u, "other", file), doctest::Contains("'toy' test"), io_error);
+  CHECK_THROWS_WITH_AS(lab::load_state(u, "other", file), doctest::Contains("'toy' test"),
+                       io_error);
   CHECK(u.a == 7);
   // Truncated.
   std::string bytes;
@@ -259,7 +269,8 @@ TEST_CASE("dog-bone notches: two trapezoids that leave the neck and spare the gr
   // beyond the side (0.25 W wide, over neck + 2 tapers).
   const double W = 0.04, H = 0.08, d = 0.25 * W, a = 0.2 * H, t = 0.15 * H;
   const double inside = d * a + d * t, beyond = 0.25 * W * (a + 2 * t);
-  for (const auto& n : notches) CHECK(boost::geometry::area(n) == doctest::Approx(inside + beyond).epsilon(1e-12));
+  for (const auto& n : notches)
+    CHECK(boost::geometry::area(n) == doctest::Approx(inside + beyond).epsilon(1e-12));
   // No notch for a full-width neck.
   lab::dog_bone_params rect = p;
   rect.neck_width = 1.0;
@@ -267,7 +278,8 @@ TEST_CASE("dog-bone notches: two trapezoids that leave the neck and spare the gr
   // Notches reaching into the grips, and a zero-length cut, are refused.
   lab::dog_bone_params long_cut = p;
   long_cut.neck_length = 0.5;
-  CHECK_THROWS_WITH_AS(lab::dog_bone_notches(region, long_cut), doctest::Contains("grip"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(lab::dog_bone_notches(region, long_cut), doctest::Contains("grip"),
+                       invalid_parameter);
   lab::dog_bone_params flat = p;
   flat.neck_length = 0;
   flat.taper_length = 0;
@@ -285,7 +297,8 @@ TEST_CASE("cut_particles removes exactly the particles whose centre lies in a no
   // The notch as inequalities: |y - ym| <= a + t and x beyond the notch's slanted or
   // vertical edge, on either side.
   const double W = region.hi[0] - region.lo[0], H = region.hi[1] - region.lo[1];
-  const double ym = 0.5 * H, a = 0.5 * p.neck_length * H, t = p.taper_length * H, d = 0.5 * (1 - p.neck_width) * W;
+  const double ym = 0.5 * H, a = 0.5 * p.neck_length * H, t = p.taper_length * H,
+               d = 0.5 * (1 - p.neck_width) * W;
   auto in_notch = [&](const dim2::vec& x) {
     const double dy = std::abs(x[1] - ym);
     if (dy > a + t) return false;
@@ -334,7 +347,8 @@ TEST_CASE("make_tension_specimen: walls go, debris goes, grips are the end bands
   }
   CHECK(spec.bottom_grip.size() == bottom);
   CHECK(spec.top_grip.size() == top);
-  for (particle_id id : spec.bottom_grip) CHECK(sim.particles().positions()[sim.particles().slot_of(id)][1] < 0.15 * H);
+  for (particle_id id : spec.bottom_grip)
+    CHECK(sim.particles().positions()[sim.particles().slot_of(id)][1] < 0.15 * H);
 }
 
 TEST_CASE("gauges follow their particles: an affine deformation is measured exactly") {
@@ -347,7 +361,8 @@ TEST_CASE("gauges follow their particles: an affine deformation is measured exac
   // One left and one right marker per slice; the left ones are on the left edge.
   CHECK(side.left().size() == 8);
   CHECK(side.right().size() == 8);
-  for (particle_id id : side.left()) CHECK(sim.particles().positions()[sim.particles().slot_of(id)][0] < 2.5 * r);
+  for (particle_id id : side.left())
+    CHECK(sim.particles().positions()[sim.particles().slot_of(id)][0] < 2.5 * r);
   CHECK(side.initial_width() > 22 * r);
   CHECK(axial.initial_length() == doctest::Approx(0.5 * H).epsilon(0.1));
   // Stretch x by 1e-3 and y by -2e-3 about the origin (radii unchanged).
@@ -357,12 +372,14 @@ TEST_CASE("gauges follow their particles: an affine deformation is measured exac
     x[0] *= 1 + ex;
     x[1] *= 1 + ey;
   }
-  CHECK(side.extension(sim) == doctest::Approx(ex * centre_span / side.initial_width()).epsilon(1e-9));
+  CHECK(side.extension(sim) ==
+        doctest::Approx(ex * centre_span / side.initial_width()).epsilon(1e-9));
   CHECK(axial.extension(sim) == doctest::Approx(ey).epsilon(1e-9));
   // A gauge whose particle was removed cannot measure.
   const particle_id gone = side.left().front();
   sim.remove_particles([&](slot_index s) { return sim.particles().ids()[s] == gone; });
-  CHECK_THROWS_WITH_AS(side.width(sim), doctest::Contains("gauge particle was removed"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(side.width(sim), doctest::Contains("gauge particle was removed"),
+                       invalid_parameter);
   CHECK_THROWS_AS(lab::axial_gauge::select(sim, 0.5 * H, 0.4 * H, r), invalid_parameter);
   CHECK_THROWS_AS(lab::side_gauge::select(sim, 10 * H, 11 * H, 4), invalid_parameter);
 }
@@ -388,7 +405,8 @@ TEST_CASE("the weathering chain's micro-parameters map onto the Jiang bond") {
   CHECK(w.tensile_strength < p.tensile_strength);
   weathering::jiang_micro_parameters bad = m;
   bad.rc = 0.5 * bad.rt;
-  CHECK_THROWS_WITH_AS(lab::jiang_bond_params_from(bad), doctest::Contains("tensile_strength"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(lab::jiang_bond_params_from(bad), doctest::Contains("tensile_strength"),
+                       invalid_parameter);
   CHECK_THROWS_AS(lab::jiang_bond_params_from(m, 0.0), invalid_parameter);
 }
 
@@ -401,7 +419,8 @@ TEST_CASE("paper_sample scales the paper's sample; parameters are checked") {
   CHECK_THROWS_AS(lab::paper_sample(10), invalid_parameter);
   lab::compression_params c;
   c.strain_rate = 0;
-  CHECK_THROWS_WITH_AS(c.validate(), doctest::Contains("compression.strain_rate"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(c.validate(), doctest::Contains("compression.strain_rate"),
+                       invalid_parameter);
   lab::tension_params t;
   t.record_strain = 1.0;
   CHECK_THROWS_WITH_AS(t.validate(), doctest::Contains("tension.record_strain"), invalid_parameter);
@@ -410,7 +429,8 @@ TEST_CASE("paper_sample scales the paper's sample; parameters are checked") {
   CHECK_THROWS_WITH_AS(rp.validate(), doctest::Contains("bond_gap_ratio"), invalid_parameter);
   using walled = simulation<dim2, detect::cell_grid, contact::linear, integrate::velocity_verlet>;
   walled w;
-  CHECK_THROWS_WITH_AS(lab::sample_walls(w), doctest::Contains("number of walls"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(lab::sample_walls(w), doctest::Contains("number of walls"),
+                       invalid_parameter);
 }
 
 TEST_CASE("failure pictures: every particle, intact bond and failed bond is drawn") {
@@ -451,7 +471,8 @@ TEST_CASE("failure pictures: every particle, intact bond and failed bond is draw
   // Outlines, one line per failed bond, four legend lines.
   CHECK(count(out("failed.svg"), "<circle") == n);
   CHECK(count(out("failed.svg"), "<line") == broken + 4);
-  CHECK(count(out("failed.svg"), "stroke=\"#d62728\"") >= sim.events().count(contact::failure_mode::tension));
+  CHECK(count(out("failed.svg"), "stroke=\"#d62728\"") >=
+        sim.events().count(contact::failure_mode::tension));
   lab::write_failure_figure_svg(sim, out("figure.svg"), first);
   CHECK(count(out("figure.svg"), "<circle") == 2 * n);
   CHECK(count(out("figure.svg"), "<line") == sim.bond_count() + broken + 4);
@@ -466,7 +487,8 @@ TEST_CASE("a test whose ends move less per step than the scalar resolves is refu
   const double step = 0.17 * 1e-7, x = 0.07;
   CHECK_NOTHROW(lab::check_motion_resolution<double>(step, x, "uniaxial_compression"));
   // float resolves 0.07 m to 8.3e-9 m: the step is 2 resolutions, not 1000.
-  CHECK_THROWS_AS(lab::check_motion_resolution<float>(step, x, "uniaxial_compression"), domain_error);
+  CHECK_THROWS_AS(lab::check_motion_resolution<float>(step, x, "uniaxial_compression"),
+                  domain_error);
   try {
     lab::check_motion_resolution<float>(step, x, "direct_tension");
   } catch (const domain_error& e) {
@@ -479,5 +501,6 @@ TEST_CASE("a test whose ends move less per step than the scalar resolves is refu
   const double res = std::numeric_limits<float>::epsilon() * x;
   CHECK_NOTHROW(lab::check_motion_resolution<float>(1001 * res, x, "t"));
   CHECK_THROWS_AS(lab::check_motion_resolution<float>(999 * res, x, "t"), domain_error);
-  CHECK_NOTHROW(lab::check_motion_resolution<float>(step, 0.0, "t"));  // at the origin any step is resolved
+  CHECK_NOTHROW(
+      lab::check_motion_resolution<float>(step, 0.0, "t"));  // at the origin any step is resolved
 }

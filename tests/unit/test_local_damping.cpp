@@ -39,14 +39,13 @@ particle_store<Space> random_store(std::size_t n, std::uint64_t seed) {
       v[d] = (k + d) % 5 == 0 ? 0 : static_cast<typename Space::scalar>(u(rng));
     }
     typename Space::angvel w;
-    if constexpr (Space::dim == 2)
-      w = k % 7 == 0 ? 0 : static_cast<typename Space::scalar>(u(rng));
+    if constexpr (Space::dim == 2) w = k % 7 == 0 ? 0 : static_cast<typename Space::scalar>(u(rng));
     else
       for (int d = 0; d < 3; ++d) w[d] = static_cast<typename Space::scalar>(u(rng));
     p.add(x, 0.01, 1.0, 1e-4, v, w);
-    for (int d = 0; d < Space::dim; ++d) p.forces()[k][d] = static_cast<typename Space::scalar>(100 * u(rng));
-    if constexpr (Space::dim == 2)
-      p.torques()[k] = static_cast<typename Space::scalar>(u(rng));
+    for (int d = 0; d < Space::dim; ++d)
+      p.forces()[k][d] = static_cast<typename Space::scalar>(100 * u(rng));
+    if constexpr (Space::dim == 2) p.torques()[k] = static_cast<typename Space::scalar>(u(rng));
     else
       for (int d = 0; d < 3; ++d) p.torques()[k][d] = static_cast<typename Space::scalar>(u(rng));
   }
@@ -60,8 +59,8 @@ particle_store<Space> random_store(std::size_t n, std::uint64_t seed) {
 
 }  // namespace
 
-TEST_CASE_TEMPLATE("local damping: F - alpha |F| sign(v) per free component, fixed ones untouched", Space, dim2,
-                   dim3, dim2f) {
+TEST_CASE_TEMPLATE("local damping: F - alpha |F| sign(v) per free component, fixed ones untouched",
+                   Space, dim2, dim3, dim2f) {
   using S = typename Space::scalar;
   const std::size_t n = 257;  // odd, so that no split is even
   const double alpha = 0.7;
@@ -73,17 +72,23 @@ TEST_CASE_TEMPLATE("local damping: F - alpha |F| sign(v) per free component, fix
   for (std::size_t s = 0; s < n; ++s) {
     const std::uint8_t fx = p.fixities()[s];
     for (int d = 0; d < Space::dim; ++d) {
-      const S want = (fx & (1u << d)) ? f0[s][d] : reference_force(static_cast<S>(alpha), f0[s][d], p.velocities()[s][d]);
+      const S want = (fx & (1u << d))
+                         ? f0[s][d]
+                         : reference_force(static_cast<S>(alpha), f0[s][d], p.velocities()[s][d]);
       CHECK(p.forces()[s][d] == want);  // bit for bit
       expected_power += (static_cast<double>(p.forces()[s][d]) - f0[s][d]) * p.velocities()[s][d];
     }
     if constexpr (Space::dim == 2) {
-      const S want = (fx & fix_rotation) ? t0[s] : reference_force(static_cast<S>(alpha), t0[s], p.omegas()[s]);
+      const S want = (fx & fix_rotation)
+                         ? t0[s]
+                         : reference_force(static_cast<S>(alpha), t0[s], p.omegas()[s]);
       CHECK(p.torques()[s] == want);
       expected_power += (static_cast<double>(p.torques()[s]) - t0[s]) * p.omegas()[s];
     } else {
       for (int d = 0; d < 3; ++d) {
-        const S want = (fx & fix_rotation) ? t0[s][d] : reference_force(static_cast<S>(alpha), t0[s][d], p.omegas()[s][d]);
+        const S want = (fx & fix_rotation)
+                           ? t0[s][d]
+                           : reference_force(static_cast<S>(alpha), t0[s][d], p.omegas()[s][d]);
         CHECK(p.torques()[s][d] == want);
         expected_power += (static_cast<double>(p.torques()[s][d]) - t0[s][d]) * p.omegas()[s][d];
       }
@@ -96,8 +101,8 @@ TEST_CASE_TEMPLATE("local damping: F - alpha |F| sign(v) per free component, fix
   CHECK(static_cast<double>(power) == doctest::Approx(expected_power).epsilon(tol));
 }
 
-TEST_CASE_TEMPLATE("local damping: the same bits for any split of the slots (the engine's threads)", Space, dim2,
-                   dim3) {
+TEST_CASE_TEMPLATE("local damping: the same bits for any split of the slots (the engine's threads)",
+                   Space, dim2, dim3) {
   using S = typename Space::scalar;
   const std::size_t n = 257;
   particle_store<Space> whole = random_store<Space>(n, 7);
@@ -106,12 +111,14 @@ TEST_CASE_TEMPLATE("local damping: the same bits for any split of the slots (the
   const S p_whole = d.apply(whole);
   S p_parts = 0;
   const std::size_t cuts[] = {0, 1, 100, 101, 256, n};
-  for (std::size_t k = 0; k + 1 < std::size(cuts); ++k) p_parts += d.apply(parts, cuts[k], cuts[k + 1]);
+  for (std::size_t k = 0; k + 1 < std::size(cuts); ++k)
+    p_parts += d.apply(parts, cuts[k], cuts[k + 1]);
   for (std::size_t s = 0; s < n; ++s) {
     CHECK(whole.forces()[s] == parts.forces()[s]);
     CHECK(whole.torques()[s] == parts.torques()[s]);
   }
-  CHECK(static_cast<double>(p_parts) == doctest::Approx(static_cast<double>(p_whole)).epsilon(1e-12));
+  CHECK(static_cast<double>(p_parts) ==
+        doctest::Approx(static_cast<double>(p_whole)).epsilon(1e-12));
 }
 
 TEST_CASE("local damping: alpha = 0 leaves every force and returns zero power") {

@@ -19,9 +19,9 @@ using namespace lithodem;
 namespace {
 
 template <class Space>
-using pair_scene = simulation<Space, detect::brute_force, contact::linear_rolling,
-                              integrate::velocity_verlet, integrate::no_damping,
-                              boundary::no_walls>;
+using pair_scene =
+    simulation<Space, detect::brute_force, contact::linear_rolling, integrate::velocity_verlet,
+               integrate::no_damping, boundary::no_walls>;
 
 // Angular momentum about the origin (scalar about z in 2D).
 template <class Space>
@@ -46,9 +46,8 @@ double norm_of(const A& a) {
 
 template <class Space>
 void check_isolated_pair(const typename Space::vec& xi, const typename Space::vec& xj,
-                         const typename Space::vec& vi,
-                         const typename Space::vec& vj, const typename Space::angvel& wi,
-                         const typename Space::angvel& wj) {
+                         const typename Space::vec& vi, const typename Space::vec& vj,
+                         const typename Space::angvel& wi, const typename Space::angvel& wj) {
   using vec = typename Space::vec;
   contact::linear_rolling_params p;
   p.kn = 1.0e6;
@@ -113,11 +112,12 @@ TEST_CASE("isolated disc pair with friction and rolling: forces cancel, angular 
   // placed away from the origin: the balance of moments must hold about any point.
   check_isolated_pair<dim2>(vec(0.1, -0.05), vec(0.126, -0.041), vec(0.3, 0.05), vec(-0.2, 0.0),
                             40.0, -25.0);
-  check_isolated_pair<dim2>(vec(-0.03, 0.2), vec(-0.05, 0.216), vec(-0.1, 0.25),
-                            vec(0.15, -0.2), -10.0, 60.0);
+  check_isolated_pair<dim2>(vec(-0.03, 0.2), vec(-0.05, 0.216), vec(-0.1, 0.25), vec(0.15, -0.2),
+                            -10.0, 60.0);
 }
 
-TEST_CASE("isolated sphere pair with friction and rolling: forces cancel, angular momentum is kept") {
+TEST_CASE("isolated sphere pair with friction and rolling: forces cancel, angular momentum is "
+          "kept") {
   using vec = dim3::vec;
   check_isolated_pair<dim3>(vec(0.05, 0.1, -0.07), vec(0.07, 0.11, -0.059), vec(0.3, 0.05, 0.0),
                             vec(-0.2, 0.0, -0.1), vec(10.0, -20.0, 30.0), vec(-15.0, 5.0, 25.0));

@@ -56,9 +56,8 @@ struct plain_history {
 TEST_CASE_TEMPLATE("a default pair_force is zero, force and moment", Space, dim2, dim3, dim2f,
                    dim3f) {
   in_dirty_memory<contact::pair_force<Space>>([](const auto& f) { check_zero<Space>(f); });
-  in_dirty_memory<contact::contact_result<Space, int>>([](const auto& r) {
-    check_zero<Space>(r.f);
-  });
+  in_dirty_memory<contact::contact_result<Space, int>>(
+      [](const auto& r) { check_zero<Space>(r.f); });
 }
 
 TEST_CASE("bytewise_copyable: the laws' states pass, owners of memory do not") {

@@ -34,8 +34,8 @@ constexpr bool exact = true;
 constexpr double kn = 1e7, mu = 0.4;
 
 // 50 x 50 discs, radii 0.92-1 mm in every other row (polydisperse: odd and even runs of
-// pairs per particle), overlapping by 2-10 % of r, random velocities and spins, in a closed box under gravity:
-// many contacts slide, rebuilds merge the store.
+// pairs per particle), overlapping by 2-10 % of r, random velocities and spins, in a closed box
+// under gravity: many contacts slide, rebuilds merge the store.
 scene make_scene(bool shuffled, int threads, bool vectorised) {
   contact::linear_params p;
   p.kn = kn;
@@ -143,7 +143,8 @@ void check_same(const snapshot& a, const snapshot& b) {
 
 TEST_CASE("the two-pair kernel applies to the 2D linear scene") {
 #if defined(__SSE2__) || defined(_M_X64)
-  static_assert(scene::has_pair_kernel, "x86-64: the linear 2D double scene must use the SSE2 kernel");
+  static_assert(scene::has_pair_kernel,
+                "x86-64: the linear 2D double scene must use the SSE2 kernel");
 #endif
   // Not for a law it does not implement, nor for float or 3D.
   static_assert(!simulation<dim2, detect::cell_grid, contact::linear_rolling>::has_pair_kernel);
@@ -159,8 +160,8 @@ TEST_CASE("kernel and scalar loop give the same trajectory (one thread)") {
     const auto a = run(shuffled, 1, true, 400);
     const auto b = run(shuffled, 1, false, 400);
     // The scene exercises the kernel's branches: touching and open pairs, sliding contacts.
-    MESSAGE("touching " << a.touching << " of " << a.shear.size() << " candidate pairs, " << a.sliding
-                        << " on the Coulomb limit");
+    MESSAGE("touching " << a.touching << " of " << a.shear.size() << " candidate pairs, "
+                        << a.sliding << " on the Coulomb limit");
     CHECK(a.touching > a.x.size() / 2);
     CHECK(a.touching < a.shear.size());
     CHECK(a.sliding > 20);
@@ -169,7 +170,8 @@ TEST_CASE("kernel and scalar loop give the same trajectory (one thread)") {
 }
 
 #if LITHODEM_HAS_OPENMP
-TEST_CASE("kernel and scalar loop give the same trajectory (two threads, buffered and direct pairs)") {
+TEST_CASE("kernel and scalar loop give the same trajectory (two threads, buffered and direct "
+          "pairs)") {
   for (bool shuffled : {false, true}) {
     CAPTURE(shuffled);
     check_same(run(shuffled, 2, true, 300), run(shuffled, 2, false, 300));
@@ -253,8 +255,8 @@ namespace {
 template <class Shape, class Interaction>
 struct bonded_run {
   using law = contact::jiang_bond<Shape, Interaction>;
-  using bonded_scene = simulation<dim2, detect::cell_grid, law, integrate::velocity_verlet, damping::local,
-                                  boundary::no_walls>;
+  using bonded_scene = simulation<dim2, detect::cell_grid, law, integrate::velocity_verlet,
+                                  damping::local, boundary::no_walls>;
   std::vector<vec> x, v, f;
   std::vector<double> w, t, bond_values, contact_values;
   std::vector<std::uint64_t> event_keys;
@@ -272,7 +274,8 @@ struct bonded_run {
     constexpr double r = 1e-3, pitch = 2 * r * 0.995;
     for (int j = 0; j < 20; ++j)
       for (int i = 0; i < 40; ++i)
-        s.add_particle(vec((i + 0.5 * (j % 2)) * pitch, j * std::sqrt(3.0) * 0.5 * pitch), r, 2700.0);
+        s.add_particle(vec((i + 0.5 * (j % 2)) * pitch, j * std::sqrt(3.0) * 0.5 * pitch), r,
+                       2700.0);
     REQUIRE(s.install_bonds(0.0) > std::size_t(2 * 40 * 20));
     std::mt19937 gen(5);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -301,7 +304,8 @@ struct bonded_run {
       contact_values.push_back(c.rolling);
     }
     for (const auto& e : s.events().events())
-      event_keys.push_back(e.step * 1000003u + e.id_i * 1009u + e.id_j * 7u + static_cast<std::uint64_t>(e.mode));
+      event_keys.push_back(e.step * 1000003u + e.id_i * 1009u + e.id_j * 7u +
+                           static_cast<std::uint64_t>(e.mode));
     bonds = s.bond_count();
     touching = s.touching_contacts();
   }
@@ -335,17 +339,21 @@ void check_bonded(contact::envelope_force input, int threads = 1) {
 
 TEST_CASE("bond kernel and scalar bond loop give the same trajectory, breaks and states") {
   SUBCASE("logarithmic envelope, elliptical interaction, bond action") {
-    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::bond);
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(
+        contact::envelope_force::bond);
   }
   SUBCASE("logarithmic envelope, elliptical interaction, total action") {
-    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::total);
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(
+        contact::envelope_force::total);
   }
   SUBCASE("parabolic envelope, separate criteria") {
-    check_bonded<contact::envelope::parabolic, contact::interaction::separate>(contact::envelope_force::bond);
+    check_bonded<contact::envelope::parabolic, contact::interaction::separate>(
+        contact::envelope_force::bond);
   }
 #if LITHODEM_HAS_OPENMP
   SUBCASE("two threads") {
-    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(contact::envelope_force::bond, 2);
+    check_bonded<contact::envelope::logarithmic, contact::interaction::elliptical>(
+        contact::envelope_force::bond, 2);
   }
 #endif
 }

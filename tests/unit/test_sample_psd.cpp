@@ -60,15 +60,20 @@ TEST_CASE("linear and quadratic generators hit their targets or refuse clearly")
 TEST_CASE("disc-rectangle intersection areas are exact") {
   const double r = 0.7;
   const double pi = std::numbers::pi;
-  CHECK(sample::disc_rectangle_area(0, 0, r, -1, 1, -1, 1) == doctest::Approx(pi * r * r).epsilon(1e-14));
-  CHECK(sample::disc_rectangle_area(0, 0, r, 0, 1, -1, 1) == doctest::Approx(0.5 * pi * r * r).epsilon(1e-14));
-  CHECK(sample::disc_rectangle_area(0, 0, r, 0, 1, 0, 1) == doctest::Approx(0.25 * pi * r * r).epsilon(1e-14));
+  CHECK(sample::disc_rectangle_area(0, 0, r, -1, 1, -1, 1) ==
+        doctest::Approx(pi * r * r).epsilon(1e-14));
+  CHECK(sample::disc_rectangle_area(0, 0, r, 0, 1, -1, 1) ==
+        doctest::Approx(0.5 * pi * r * r).epsilon(1e-14));
+  CHECK(sample::disc_rectangle_area(0, 0, r, 0, 1, 0, 1) ==
+        doctest::Approx(0.25 * pi * r * r).epsilon(1e-14));
   CHECK(sample::disc_rectangle_area(0, 0, r, 2, 3, -1, 1) == 0.0);
   // Circular segment of height h: r^2 acos((r-h)/r) - (r-h) sqrt(2 r h - h^2).
   const double h = 0.2;
   const double seg = r * r * std::acos((r - h) / r) - (r - h) * std::sqrt(2 * r * h - h * h);
-  CHECK(sample::disc_rectangle_area(0, 0, r, r - h, 5, -5, 5) == doctest::Approx(seg).epsilon(1e-13));
-  CHECK(sample::disc_rectangle_area(0, 0, r, -5, 5, r - h, 5) == doctest::Approx(seg).epsilon(1e-13));
+  CHECK(sample::disc_rectangle_area(0, 0, r, r - h, 5, -5, 5) ==
+        doctest::Approx(seg).epsilon(1e-13));
+  CHECK(sample::disc_rectangle_area(0, 0, r, -5, 5, r - h, 5) ==
+        doctest::Approx(seg).epsilon(1e-13));
   // A general corner case against a fine midpoint-rule quadrature.
   const double x0 = -0.3, x1 = 0.5, y0 = 0.1, y1 = 0.9;
   double q = 0;

@@ -69,7 +69,7 @@ TEST_CASE("a user integrator steps the scene through the step view") {
   CHECK(view_steps == n);
   CHECK(s.step_count() == n);
   const auto& v = s.particles().velocities();
-  CHECK(std::abs(v[0][0] + v[1][0]) < 1e-12);          // momentum, equal masses
+  CHECK(std::abs(v[0][0] + v[1][0]) < 1e-12);            // momentum, equal masses
   CHECK(v[0][0] == doctest::Approx(-v0).epsilon(1e-3));  // the velocities swapped
   CHECK(v[1][0] == doctest::Approx(v0).epsilon(1e-3));
 }

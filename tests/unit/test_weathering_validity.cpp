@@ -192,10 +192,10 @@ TEST_CASE("bad coefficient sets and rocks are refused by name") {
                        invalid_parameter);
   jiang_fixed_parameters f;
   f.density = 0.0;
-  CHECK_THROWS_WITH_AS(
-      weathering_chain(paper::macro_laws(), macro_micro_relations(paper::coefficients()),
-                       basalt_unweathered(), f),
-      doctest::Contains("density"), invalid_parameter);
+  CHECK_THROWS_WITH_AS(weathering_chain(paper::macro_laws(),
+                                        macro_micro_relations(paper::coefficients()),
+                                        basalt_unweathered(), f),
+                       doctest::Contains("density"), invalid_parameter);
 }
 
 TEST_CASE("coefficient sets the bond law could not use are refused, naming the coefficient") {
@@ -229,8 +229,7 @@ TEST_CASE("a chain that asks for Rt >= Rc supports no time and names Eq. (14)") 
   // ln rho = (k_0 - 6.29/c_t)/k_1 = 3.4 at t = 0, so Rt/Rc ~ 30.
   auto c = paper::coefficients();
   c.compressive_k0 = 5e-3;
-  const weathering_chain chain(paper::macro_laws(), macro_micro_relations(c),
-                               basalt_unweathered());
+  const weathering_chain chain(paper::macro_laws(), macro_micro_relations(c), basalt_unweathered());
   CHECK(chain.supported_range().empty());
   const std::string m = message_of([&] { (void)chain.micro(0.0); });
   CHECK(m.find("Eq. (14)") != std::string::npos);

@@ -21,18 +21,21 @@ using namespace lithodem;
 namespace lw = lithodem::weathering;
 constexpr double eps = std::numeric_limits<double>::epsilon();
 
-const std::string calibrated_file = std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients.txt";
+const std::string calibrated_file =
+    std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients.txt";
 // The set calibrated at the paper's size (docs/weathering.md, section 10).
 const std::string calibrated_file_10k =
     std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients_10000.txt";
 const std::string calibrated_file_10k_rhyolite =
-    std::string(LITHODEM_SOURCE_DIR) + "/examples/calibrate/lithodem_coefficients_10000_rhyolite.txt";
+    std::string(LITHODEM_SOURCE_DIR) +
+    "/examples/calibrate/lithodem_coefficients_10000_rhyolite.txt";
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
 }  // namespace
 
-TEST_CASE("calibration fits: the forms of Eqs. (5)-(9) recover the paper's coefficients from exact data") {
+TEST_CASE("calibration fits: the forms of Eqs. (5)-(9) recover the paper's coefficients from exact "
+          "data") {
   const lw::macro_micro_coefficients p = lw::paper::coefficients();
   const lw::macro_micro_relations rel59(p);
   const std::vector<double> r{0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
@@ -85,14 +88,18 @@ TEST_CASE("calibration fits: noisy data give the least-squares optimum, bad inpu
   CHECK(fn.fit.rms < std::sqrt(ss_gen / 7.0));
   CHECK(fn.fit.rms > 0);
 
-  CHECK_THROWS_AS(relation_fits::fit_modulus({0.3, 0.5}, {1.0, 1.1}, 0.0013), std::invalid_argument);
+  CHECK_THROWS_AS(relation_fits::fit_modulus({0.3, 0.5}, {1.0, 1.1}, 0.0013),
+                  std::invalid_argument);
   CHECK_THROWS_AS(relation_fits::fit_poisson({0.3, 0.5, 0.7}, {0.2, 0.2}), std::invalid_argument);
   CHECK_THROWS_AS(relation_fits::fit_tensile({1.0}, {std::nan("")}, 0.0013), std::invalid_argument);
-  CHECK_THROWS_AS(relation_fits::fit_compressive({-3.0, -3.0}, {1e-3, 2e-3}), std::invalid_argument);
+  CHECK_THROWS_AS(relation_fits::fit_compressive({-3.0, -3.0}, {1e-3, 2e-3}),
+                  std::invalid_argument);
 }
 
-TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, round trip to machine precision") {
-  for (const std::string& file : {calibrated_file, calibrated_file_10k, calibrated_file_10k_rhyolite}) {
+TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, round trip to "
+          "machine precision") {
+  for (const std::string& file :
+       {calibrated_file, calibrated_file_10k, calibrated_file_10k_rhyolite}) {
     CAPTURE(file);
     const lw::macro_micro_coefficients c = lw::load_coefficients(file);
     CHECK(c.name.rfind("lithodem-", 0) == 0);
@@ -100,7 +107,8 @@ TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, r
     // the paper's at ks/kn = 0.7 (docs/weathering.md, section 10).
     const lw::macro_micro_relations rc(c), rp(lw::paper::coefficients());
     CHECK(rc.elastic_modulus(1.0, 0.7) > 1.5 * rp.elastic_modulus(1.0, 0.7));
-    for (const lw::unweathered_rock& rock : {lw::basalt_unweathered(), lw::rhyolite_unweathered()}) {
+    for (const lw::unweathered_rock& rock :
+         {lw::basalt_unweathered(), lw::rhyolite_unweathered()}) {
       const lw::weathering_chain chain(lw::paper::macro_laws(), rc, rock);
       CHECK(chain.supported_range().lo == 0.0);
       CHECK(units::to_ka(chain.supported_range().hi) == doctest::Approx(12.0).epsilon(1e-15));
@@ -113,7 +121,8 @@ TEST_CASE("calibrated coefficient sets: files load, chain supports [0, 12] ka, r
         REQUIRE(m.ks > 0);
         REQUIRE(m.rc > m.rt);
         const lw::macro_properties a = chain.macro(t), b = chain.macro_from_micro(m);
-        worst = std::max({worst, rel(b.E, a.E), rel(b.nu, a.nu), rel(b.sigma_c, a.sigma_c), rel(b.sigma_t, a.sigma_t)});
+        worst = std::max({worst, rel(b.E, a.E), rel(b.nu, a.nu), rel(b.sigma_c, a.sigma_c),
+                          rel(b.sigma_t, a.sigma_t)});
       }
       CHECK(worst <= 8 * eps);
       CHECK_THROWS_AS(chain.micro(units::from_ka(12.5)), lw::out_of_range_error);

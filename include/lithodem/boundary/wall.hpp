@@ -41,22 +41,22 @@ struct wall {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
 
-  vec point = vec::Zero();       ///< a point of the wall (m)
-  vec normal = vec::UnitY();     ///< unit normal pointing towards the particles
-  vec velocity = vec::Zero();    ///< velocity (m/s); the servo sets its normal component
+  vec point = vec::Zero();     ///< a point of the wall (m)
+  vec normal = vec::UnitY();   ///< unit normal pointing towards the particles
+  vec velocity = vec::Zero();  ///< velocity (m/s); the servo sets its normal component
   wall_control control = wall_control::velocity;  ///< velocity or servo control
-  scalar target_stress = 0;      ///< servo target (Pa), compression positive
-  scalar relaxation = scalar(0.5);  ///< servo relaxation factor, (0, 1]
+  scalar target_stress = 0;                       ///< servo target (Pa), compression positive
+  scalar relaxation = scalar(0.5);                ///< servo relaxation factor, (0, 1]
   /// Servo speed limit (m/s): finite and > 0 for a servo wall (its approach speed while it
   /// touches nothing); unused by velocity-controlled walls.
   scalar max_speed = std::numeric_limits<scalar>::infinity();
-  scalar area = 1;               ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
+  scalar area = 1;  ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
 
   // Measured at every force evaluation (read them, do not set them).
-  vec force = vec::Zero();       ///< force exerted by the particles on the wall (N)
-  scalar stiffness = 0;          ///< summed normal stiffness of the touching contacts (N/m)
-  std::uint32_t contacts = 0;    ///< number of touching particles
-  vec displacement = vec::Zero(); ///< displacement since the wall was added (m)
+  vec force = vec::Zero();         ///< force exerted by the particles on the wall (N)
+  scalar stiffness = 0;            ///< summed normal stiffness of the touching contacts (N/m)
+  std::uint32_t contacts = 0;      ///< number of touching particles
+  vec displacement = vec::Zero();  ///< displacement since the wall was added (m)
 
   /// A velocity-controlled wall through \p p with normal \p n (normalised here).
   static wall plane(const vec& p, const vec& n, const vec& v = vec::Zero()) {

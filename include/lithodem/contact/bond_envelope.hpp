@@ -91,7 +91,7 @@ struct parabolic {
     const S x = fn + rt, y = rc - fn;
     if (!(x > S(0)) || !(y > S(0))) return S(0);
     const S w = rc + rt;
-    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
+    return S(4) * (w / std::numbers::e_v<S>)*x * y / (w * w);
   }
 };
 
@@ -255,8 +255,8 @@ class bond_envelope {
       // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
       if (fn > -m_rt && fn < m_rc) {
         const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
-        if (l > S(0) &&
-            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+        if (l > S(0) && Interaction::below(std::abs(fs) * r_common * m_w_over_mu,
+                                           std::abs(m) * m_6w_over_beta, l, S(0.999)))
           return failure_mode::none;
       }
     } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {

@@ -34,8 +34,7 @@ class bonded_law_base {
 
   /// Unbonded contact (after breakage, or a pair that was never bonded): the contact law's.
   contact_result<space_type, contact_state> contact(const pair_geometry<space_type>& g,
-                                                    const pair_kinematics<space_type>& k,
-                                                    scalar dt,
+                                                    const pair_kinematics<space_type>& k, scalar dt,
                                                     const contact_state& prev) const noexcept {
     return m_contact.contact(g, k, dt, prev);
   }
@@ -44,8 +43,7 @@ class bonded_law_base {
     return m_contact.stiffness(g);
   }
   /// Elastic energy of the contact part (J).
-  scalar elastic_energy(const pair_geometry<space_type>& g,
-                        const contact_state& s) const noexcept {
+  scalar elastic_energy(const pair_geometry<space_type>& g, const contact_state& s) const noexcept {
     return m_contact.elastic_energy(g, s);
   }
 

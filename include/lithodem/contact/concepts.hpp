@@ -20,7 +20,9 @@ namespace lithodem::contact {
 
 /// The policy names a law for a space through `bind<Space>`.
 template <class P, class Space>
-concept law_policy_binds = requires { typename P::template bind<Space>; };
+concept law_policy_binds = requires {
+  typename P::template bind<Space>;
+};
 
 /// The law declares space_type, params_type and contact_state.
 template <class L>
@@ -34,7 +36,7 @@ concept law_has_types = requires {
 /// (lithodem::bytewise_copyable, the rule every bytewise copier of the library applies).
 template <class L>
 concept law_state_storable = law_has_types<L> && std::semiregular<typename L::contact_state> &&
-                             bytewise_copyable<typename L::contact_state>;
+    bytewise_copyable<typename L::contact_state>;
 
 /// The law is constructible from its parameters (which it validates).
 template <class L>
@@ -50,49 +52,54 @@ concept law_has_params = law_has_types<L> && requires(const L& law) {
 template <class L>
 concept law_computes_contact = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& prev) {
-      { law.contact(g, k, dt, prev) }
-          -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
-    };
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& prev) {
+  {
+    law.contact(g, k, dt, prev)
+    } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
+};
 
 /// contact() exists but is not a const member function (the one diagnosis: "add const").
 template <class L>
-concept law_contact_not_const = law_has_types<L> && !law_computes_contact<L> &&
-    requires(L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& prev) {
-      { law.contact(g, k, dt, prev) }
-          -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
-    };
+concept law_contact_not_const =
+    law_has_types<L> && !law_computes_contact<L> &&
+    requires(L & law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& prev) {
+  {
+    law.contact(g, k, dt, prev)
+    } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
+};
 
 /// Optional promise of a law: its results never carry a pure moment (`pair_force::moment` is
 /// always zero), declared as `static constexpr bool moment_free = true;`. The engine then
 /// skips adding the moment to the torques. A law without the declaration is treated as one
 /// that may apply moments.
 template <class L>
-concept moment_free = requires { requires L::moment_free; };
+concept moment_free = requires {
+  requires L::moment_free;
+};
 
 /// The law reports its stiffness for the critical time-step estimate.
 template <class L>
 concept law_reports_stiffness = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g) {
-      { law.stiffness(g) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
-    };
+  { law.stiffness(g) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
+};
 
 /// The law reports the elastic energy stored in a contact state.
 template <class L>
 concept law_reports_energy = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
              const typename L::contact_state& s) {
-      { law.elastic_energy(g, s) } -> std::convertible_to<typename L::space_type::scalar>;
-    };
+  { law.elastic_energy(g, s) } -> std::convertible_to<typename L::space_type::scalar>;
+};
 
 /// A contact law: every requirement above.
 template <class L>
-concept contact_law = law_has_types<L> && law_state_storable<L> && law_constructible<L> &&
-                      law_has_params<L> && law_computes_contact<L> && law_reports_stiffness<L> &&
-                      law_reports_energy<L>;
+concept contact_law =
+    law_has_types<L> && law_state_storable<L> && law_constructible<L> && law_has_params<L> &&
+    law_computes_contact<L> && law_reports_stiffness<L> && law_reports_energy<L>;
 
 namespace detail {
 struct bonded_probe {
@@ -118,69 +125,80 @@ consteval bool names_bonded() {
 /// named `bonded`. Such a law is held to every bonded_law requirement (a slip in one of them
 /// must not quietly give a scene without bonds).
 template <class L>
-concept meant_to_be_bonded = requires { typename L::bond_state; } ||
-                             requires { typename L::bond_params; } || detail::names_bonded<L>();
+concept meant_to_be_bonded = requires {
+  typename L::bond_state;
+}
+|| requires { typename L::bond_params; }
+|| detail::names_bonded<L>();
 
 /// The per-bond state is a regular value type that can be copied bytewise to checkpoints.
 template <class L>
-concept law_bond_state_storable = requires { typename L::bond_state; } &&
-                                  std::semiregular<typename L::bond_state> &&
-                                  bytewise_copyable<typename L::bond_state>;
+concept law_bond_state_storable = requires {
+  typename L::bond_state;
+}
+&&std::semiregular<typename L::bond_state>&& bytewise_copyable<typename L::bond_state>;
 
 /// The law installs a bond on a pair from its geometry.
 template <class L>
-concept law_installs_bond = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g) {
-      { law.install(g) } -> std::same_as<typename L::bond_state>;
-    };
+concept law_installs_bond = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g) {
+  { law.install(g) } -> std::same_as<typename L::bond_state>;
+};
 
 /// The law computes one step of a bonded pair.
 template <class L>
-concept law_computes_bonded = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& c,
-             const typename L::bond_state& b) {
-      { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
-                                                typename L::contact_state, typename L::bond_state>>;
-    };
+concept law_computes_bonded = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+              const typename L::contact_state& c, const typename L::bond_state& b) {
+  {
+    law.bonded(g, k, dt, c, b)
+    } -> std::same_as<
+        bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
+};
 
 /// bonded() exists with the right parameters but is not a const member function.
 template <class L>
-concept law_bonded_not_const = law_has_types<L> && requires { typename L::bond_state; } &&
-    !law_computes_bonded<L> &&
-    requires(L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& c,
-             const typename L::bond_state& b) {
-      { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
-                                                typename L::contact_state, typename L::bond_state>>;
-    };
+concept law_bonded_not_const = law_has_types<L> && requires {
+  typename L::bond_state;
+} && !law_computes_bonded<L> &&
+    requires(L & law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& c, const typename L::bond_state& b) {
+  {
+    law.bonded(g, k, dt, c, b)
+    } -> std::same_as<
+        bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
+};
 
 /// The law reports the stiffness and the strain energy of a bond.
 template <class L>
-concept law_reports_bond_stiffness = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const typename L::bond_state& b) {
-      { law.bond_stiffness(g, b) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
-    };
+concept law_reports_bond_stiffness = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const typename L::bond_state& b) {
+  { law.bond_stiffness(g, b) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
+};
 template <class L>
-concept law_reports_bond_energy = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const typename L::bond_state& b) {
-      { law.bond_energy(g, b) } -> std::convertible_to<typename L::space_type::scalar>;
-    };
+concept law_reports_bond_energy = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const typename L::bond_state& b) {
+  { law.bond_energy(g, b) } -> std::convertible_to<typename L::space_type::scalar>;
+};
 
 /// A bonded law: a contact law that also carries bonds (bond_state, install, bonded,
 /// bond_stiffness, bond_energy).
 template <class L>
 concept bonded_law = contact_law<L> && law_bond_state_storable<L> && law_installs_bond<L> &&
-                     law_computes_bonded<L> && law_reports_bond_stiffness<L> &&
-                     law_reports_bond_energy<L>;
+    law_computes_bonded<L> && law_reports_bond_stiffness<L> && law_reports_bond_energy<L>;
 
 /// A contact-law policy for a space.
 template <class P, class Space>
-concept contact_law_policy = law_policy_binds<P, Space> && contact_law<typename P::template bind<Space>>;
+concept contact_law_policy =
+    law_policy_binds<P, Space> && contact_law<typename P::template bind<Space>>;
 
 /// Checks the bond part of a law that is meant to be bonded (true for any other law), one
 /// static_assert line per unmet requirement.
@@ -189,9 +207,10 @@ consteval bool diagnose_bonded_law() {
   if constexpr (!meant_to_be_bonded<L>) {
     return true;
   } else if constexpr (!requires { typename L::bond_state; }) {
-    static_assert(requires { typename L::bond_state; },
-                  "bonded law: needs 'using bond_state = ...;' (per-bond state), or no member "
-                  "named 'bonded' or 'bond_params' for a law without bonds");
+    static_assert(
+        requires { typename L::bond_state; },
+        "bonded law: needs 'using bond_state = ...;' (per-bond state), or no member "
+        "named 'bonded' or 'bond_params' for a law without bonds");
     return false;
   } else {
     static_assert(law_bond_state_storable<L>,
@@ -234,13 +253,15 @@ consteval bool diagnose_contact_law() {
   } else {
     using L = typename P::template bind<Space>;
     if constexpr (!law_has_types<L>) {
-      static_assert(requires { typename L::space_type; },
-                    "contact law: needs 'using space_type = Space;'");
-      static_assert(requires { typename L::params_type; },
-                    "contact law: needs 'using params_type = ...;' (the parameter aggregate)");
-      static_assert(requires { typename L::contact_state; },
-                    "contact law: needs 'using contact_state = ...;' (per-contact state; an "
-                    "empty struct for a history-free law)");
+      static_assert(
+          requires { typename L::space_type; }, "contact law: needs 'using space_type = Space;'");
+      static_assert(
+          requires { typename L::params_type; },
+          "contact law: needs 'using params_type = ...;' (the parameter aggregate)");
+      static_assert(
+          requires { typename L::contact_state; },
+          "contact law: needs 'using contact_state = ...;' (per-contact state; an "
+          "empty struct for a history-free law)");
       return false;
     } else {
       static_assert(std::is_same_v<typename L::space_type, Space>,
@@ -252,8 +273,7 @@ consteval bool diagnose_contact_law() {
       static_assert(law_constructible<L>,
                     "contact law: needs a constructor 'explicit your_law(const params_type&)' "
                     "that validates the parameters");
-      static_assert(law_has_params<L>,
-                    "contact law: needs 'const params_type& params() const'");
+      static_assert(law_has_params<L>, "contact law: needs 'const params_type& params() const'");
       if constexpr (law_contact_not_const<L>) {
         static_assert(law_computes_contact<L>,
                       "contact law: 'contact()' must be a const member function: add 'const' "

@@ -5,8 +5,9 @@
 /// using a novel bond contact model" (section 3.1, Figs. 4-6, Table 3).
 ///
 ///     using scene = simulation<dim2, detect::cell_grid,
-///                              contact::jiang_bond<envelope::logarithmic, interaction::elliptical>,
-///                              integrate::velocity_verlet, damping::local>;
+///                              contact::jiang_bond<envelope::logarithmic,
+///                              interaction::elliptical>, integrate::velocity_verlet,
+///                              damping::local>;
 ///
 /// Equations (conventions of contact/pair.hpp; 2D per unit thickness; the reconstruction
 /// status of each item is given in docs/contact-laws.md, the reasoning behind each
@@ -77,8 +78,8 @@ struct jiang_bond_params {
   double ks = 5.0e7;                 ///< particle tangential stiffness k_s (N/m), >= 0
   double friction = 1.0;             ///< inter-particle friction mu_p (-), >= 0
   double rolling_coefficient = 1.5;  ///< inter-particle rolling coefficient beta_p (-), >= 0
-  double normal_damping = 0.0;       ///< critical damping ratio of the particle normal dashpot, [0, 1)
-  double tangential_damping = 0.0;   ///< critical damping ratio of the tangential dashpot, [0, 1)
+  double normal_damping = 0.0;  ///< critical damping ratio of the particle normal dashpot, [0, 1)
+  double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
   rolling_angle convention = rolling_angle::jiang;  ///< rolling angle of contact and bond
   // Bond.
   double bond_normal_stiffness_ratio = 1.0;  ///< k_n^b / k_n (-), > 0
@@ -111,7 +112,8 @@ struct bond_action_2d {
 /// The Jiang bond law for a 2D space.
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
 /// \tparam Interaction interaction::elliptical (default) or interaction::separate
-template <class Space, class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
+template <class Space, class Shape = envelope::logarithmic,
+          class Interaction = interaction::elliptical>
 class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params> {
   static_assert(Space::dim == 2,
                 "contact::jiang_bond is a 2D model (discs, per unit thickness); use "
@@ -159,7 +161,9 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   /// True when the envelope is checked against the total action (envelope_force::total).
   bool envelope_on_total() const noexcept { return m_total; }
   /// Bond width B_b = bond_width_ratio r_common (m).
-  scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
+  scalar bond_width(const pair_geometry<Space>& g) const noexcept {
+    return m_lambda * g.radius_common;
+  }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
   scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
     // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
@@ -180,14 +184,15 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   }
 
   /// The bond's action on j for state b at geometry g (without advancing it).
-  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g,
+                                     const bond_state& b) const noexcept {
     return {m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment};
   }
 
   /// One step of a bonded pair: particle part and bond part in parallel, envelope check.
   bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
+                                                         const pair_kinematics<Space>& k, scalar dt,
+                                                         const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
     const auto cr = this->contact_part(r, g, k, dt, c);
@@ -216,7 +221,8 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   }
 
   /// Bond stiffness for the critical time step (added to the particle part by the engine).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g,
+                                        const bond_state&) const noexcept {
     pair_stiffness<scalar> s;
     s.normal = m_kn_b;
     s.tangential = m_ks_b;
@@ -263,7 +269,8 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
     return c;
   }
   static bond_strength strength_params(const params_type& p) {
-    return {p.tensile_strength, p.compressive_strength, p.bond_friction, p.bond_rolling_coefficient};
+    return {p.tensile_strength, p.compressive_strength, p.bond_friction,
+            p.bond_rolling_coefficient};
   }
   scalar strain_energy(scalar fn, scalar fs, scalar m, scalar kr) const noexcept {
     scalar e = scalar(0.5) * fn * fn / m_kn_b;

@@ -41,36 +41,36 @@ inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
 /// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
 template <class ContactState, class BondState>
 struct jiang_bonds_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each bond's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each bond's higher id
+  const Eigen::Vector2d* x = nullptr;      ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;      ///< velocities (m/s)
+  const double* w = nullptr;               ///< angular velocities (rad/s)
+  const double* r = nullptr;               ///< radii (m)
+  const std::uint32_t* si = nullptr;       ///< slot of each bond's lower id
+  const std::uint32_t* sj = nullptr;       ///< slot of each bond's higher id
   const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
-  ContactState* contacts = nullptr;    ///< contact states (in and out)
-  BondState* bonds = nullptr;          ///< bond states (in and out)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  ContactState* contacts = nullptr;        ///< contact states (in and out)
+  BondState* bonds = nullptr;              ///< bond states (in and out)
+  Eigen::Vector2d* F = nullptr;            ///< force accumulators (N)
   /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
   const std::uint8_t* shared = nullptr;
   double* rec = nullptr;
-  double* T = nullptr;                 ///< torque accumulators (N m)
+  double* T = nullptr;  ///< torque accumulators (N m)
 };
 
 /// The laws' parameters for one step.
 struct jiang_bonds_2d_params {
-  double kn = 0;              ///< particle normal stiffness k_n (N/m)
-  double ks_dt = 0;           ///< particle tangential stiffness x dt, k_s dt
-  double mu = 0;              ///< particle friction coefficient
-  double beta = 0;            ///< particle rolling coefficient (contact width B = beta r_c)
-  double kr_per_r2 = 0;       ///< particle rolling stiffness / r_c^2
-  double limit_factor = 0;    ///< M* / (F_n B) of the particle rolling limit
-  double kn_b = 0;            ///< bond normal stiffness (N/m)
-  double ks_b = 0;            ///< bond shear stiffness (N/m)
-  double kr_b_per_r2 = 0;     ///< bond rolling stiffness / r_c^2
-  double dt = 0;              ///< time step (s)
-  double guard = 0;           ///< overlap guard ratio
-  bool total = false;         ///< the envelope sees the total action (bond + contact part)
+  double kn = 0;            ///< particle normal stiffness k_n (N/m)
+  double ks_dt = 0;         ///< particle tangential stiffness x dt, k_s dt
+  double mu = 0;            ///< particle friction coefficient
+  double beta = 0;          ///< particle rolling coefficient (contact width B = beta r_c)
+  double kr_per_r2 = 0;     ///< particle rolling stiffness / r_c^2
+  double limit_factor = 0;  ///< M* / (F_n B) of the particle rolling limit
+  double kn_b = 0;          ///< bond normal stiffness (N/m)
+  double ks_b = 0;          ///< bond shear stiffness (N/m)
+  double kr_b_per_r2 = 0;   ///< bond rolling stiffness / r_c^2
+  double dt = 0;            ///< time step (s)
+  double guard = 0;         ///< overlap guard ratio
+  bool total = false;       ///< the envelope sees the total action (bond + contact part)
   std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
 };
 
@@ -82,16 +82,18 @@ struct jiang_bonds_2d_params {
 /// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
 /// view::shared (\p scalar_bond must do the same).
 template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
-inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
-                                  const Envelope& envelope, std::size_t begin, std::size_t end,
-                                  ScalarBond&& scalar_bond) {
+inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a,
+                                  const jiang_bonds_2d_params& p, const Envelope& envelope,
+                                  std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d two = _mm_set1_pd(2.0);
   const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
   const __m128d kn = _mm_set1_pd(p.kn), ks_dt = _mm_set1_pd(p.ks_dt), mu = _mm_set1_pd(p.mu);
-  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2), lf = _mm_set1_pd(p.limit_factor);
-  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b), krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
+  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2),
+                lf = _mm_set1_pd(p.limit_factor);
+  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b),
+                krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
   const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
@@ -115,7 +117,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d RS = _mm_add_pd(RI, RJ);
     const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
     // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
-    const __m128d odd = _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    const __m128d odd =
+        _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
     if (LITHODEM_UNLIKELY(_mm_movemask_pd(odd) != 0)) {
       touching += static_cast<std::size_t>(scalar_bond(b));
       touching += static_cast<std::size_t>(scalar_bond(b + 1));
@@ -123,7 +126,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     }
     const __m128d NX = _mm_div_pd(DX, D);
     const __m128d NY = _mm_div_pd(DY, D);
-    const __m128d RC = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
+    const __m128d RC =
+        _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
     const __m128d H = _mm_mul_pd(half, OV);
     const __m128d LI = _mm_sub_pd(RI, H);
     const __m128d LJ = _mm_sub_pd(RJ, H);
@@ -137,7 +141,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const std::uint32_t c0 = a.contact[b], c1 = a.contact[b + 1];
     const __m128d touch = _mm_cmpgt_pd(OV, zero);
     const __m128d PS = _mm_set_pd(c1 != none ? cs[c1].shear : 0.0, c0 != none ? cs[c0].shear : 0.0);
-    const __m128d PR = _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
+    const __m128d PR =
+        _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
     const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 on touching lanes: max(F_n, 0) is F_n
     __m128d S = _mm_sub_pd(PS, _mm_mul_pd(ks_dt, VS));
     const __m128d LIM = _mm_mul_pd(mu, FN);
@@ -151,7 +156,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d MMAG = _mm_and_pd(MR, abs_mask);
     const __m128d rslip = _mm_and_pd(_mm_cmpgt_pd(MMAG, MLIM), touch);
     if (_mm_movemask_pd(rslip) != 0)
-      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))), _mm_andnot_pd(rslip, MR));
+      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))),
+                     _mm_andnot_pd(rslip, MR));
     S = _mm_and_pd(touch, S);
     MR = _mm_and_pd(touch, MR);
     const __m128d CFX = _mm_and_pd(touch, _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY)));
@@ -215,7 +221,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
       if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
         // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
         const __m128d TI = _mm_load_pd(ti);
-        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
+        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI),
+                                   _mm_load_pd(tj));
         alignas(16) double fx[2], fy[2];
         _mm_store_pd(fx, FX);
         _mm_store_pd(fy, FY);

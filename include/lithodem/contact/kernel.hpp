@@ -68,20 +68,20 @@ struct pair_batch {
   /// Scalars per pair record (pair_record<Space>::stride).
   static constexpr std::size_t record_stride = pair_record<Space>::stride;
 
-  const vec* x = nullptr;              ///< positions (m)
-  const vec* v = nullptr;              ///< velocities (m/s)
-  const angvel* w = nullptr;           ///< angular velocities (rad/s)
-  const scalar* r = nullptr;           ///< radii (m)
-  const scalar* inv_mass = nullptr;    ///< inverse inertial masses (1/kg; 0: fixed)
-  const slot_index* si = nullptr;      ///< slot of each pair's lower id
-  const slot_index* sj = nullptr;      ///< slot of each pair's higher id
-  ContactState* states = nullptr;      ///< previous states in, next states out
-  vec* F = nullptr;                    ///< force accumulators (N)
-  angvel* T = nullptr;                 ///< torque accumulators (N m)
+  const vec* x = nullptr;            ///< positions (m)
+  const vec* v = nullptr;            ///< velocities (m/s)
+  const angvel* w = nullptr;         ///< angular velocities (rad/s)
+  const scalar* r = nullptr;         ///< radii (m)
+  const scalar* inv_mass = nullptr;  ///< inverse inertial masses (1/kg; 0: fixed)
+  const slot_index* si = nullptr;    ///< slot of each pair's lower id
+  const slot_index* sj = nullptr;    ///< slot of each pair's higher id
+  ContactState* states = nullptr;    ///< previous states in, next states out
+  vec* F = nullptr;                  ///< force accumulators (N)
+  angvel* T = nullptr;               ///< torque accumulators (N m)
   /// Mixed variant only: per slot, 1 where the engine gathers the forces from the records.
   const std::uint8_t* shared = nullptr;
-  scalar* rec = nullptr;               ///< mixed variant only: record_stride scalars per pair
-  scalar dt = 0;                       ///< time step (s)
+  scalar* rec = nullptr;  ///< mixed variant only: record_stride scalars per pair
+  scalar dt = 0;          ///< time step (s)
   /// Overlap guard: a pair with overlap / min(r_i, r_j) above it goes to the scalar path,
   /// which reports it.
   scalar guard = 0;
@@ -130,10 +130,14 @@ struct scalar_path {
 
 /// The law declares a pair kernel (kernel::none included).
 template <class Law>
-concept declares_pair_kernel = requires { typename Law::pair_kernel; };
+concept declares_pair_kernel = requires {
+  typename Law::pair_kernel;
+};
 /// The law declares a bond kernel (kernel::none included).
 template <class Law>
-concept declares_bond_kernel = requires { typename Law::bond_kernel; };
+concept declares_bond_kernel = requires {
+  typename Law::bond_kernel;
+};
 
 /// K says whether it serves the law as configured.
 template <class K, class Law>
@@ -144,8 +148,7 @@ concept kernel_applies = requires(const Law& law) {
 /// K evaluates a range of pairs of Law, in both variants.
 template <class K, class Law>
 concept pair_kernel_evaluates = requires(
-    const Law& law,
-    const pair_batch<typename Law::space_type, typename Law::contact_state>& batch,
+    const Law& law, const pair_batch<typename Law::space_type, typename Law::contact_state>& batch,
     std::size_t n, scalar_path one) {
   { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
   { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
@@ -153,11 +156,11 @@ concept pair_kernel_evaluates = requires(
 
 /// K evaluates a range of bonds of Law, in both variants.
 template <class K, class Law>
-concept bond_kernel_evaluates = requires(
-    const Law& law,
-    const bond_batch<typename Law::space_type, typename Law::contact_state,
-                     typename Law::bond_state>& batch,
-    std::size_t n, scalar_path one) {
+concept bond_kernel_evaluates =
+    requires(const Law& law,
+             const bond_batch<typename Law::space_type, typename Law::contact_state,
+                              typename Law::bond_state>& batch,
+             std::size_t n, scalar_path one) {
   { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
   { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
 };
@@ -171,13 +174,13 @@ concept bond_kernel_for = kernel_applies<K, Law> && bond_kernel_evaluates<K, Law
 
 /// The law has a pair kernel the engine can use (declared, not none, complete).
 template <class Law>
-concept has_pair_kernel = declares_pair_kernel<Law> &&
-    !std::is_same_v<typename Law::pair_kernel, none> &&
+concept has_pair_kernel =
+    declares_pair_kernel<Law> && !std::is_same_v<typename Law::pair_kernel, none> &&
     pair_kernel_for<typename Law::pair_kernel, Law>;
 /// The law has a bond kernel the engine can use (declared, not none, complete).
 template <class Law>
-concept has_bond_kernel = declares_bond_kernel<Law> &&
-    !std::is_same_v<typename Law::bond_kernel, none> &&
+concept has_bond_kernel =
+    declares_bond_kernel<Law> && !std::is_same_v<typename Law::bond_kernel, none> &&
     bond_kernel_for<typename Law::bond_kernel, Law>;
 
 /// Checks the kernels a law declares and prints one static_assert line per unmet requirement.

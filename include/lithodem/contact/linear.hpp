@@ -52,22 +52,23 @@ enum class rolling_angle : std::uint8_t {
 
 /// Parameters of the linear contact (SI; in 2D per unit thickness).
 struct linear_params {
-  double kn = 1.0e8;               ///< normal stiffness k_n (N/m), > 0
-  double ks = 5.0e7;               ///< tangential stiffness k_s (N/m), >= 0
-  double friction = 0.5;           ///< Coulomb friction coefficient mu (-), >= 0
-  double normal_damping = 0.0;     ///< critical damping ratio zeta_n of the normal dashpot, [0, 1)
-  double tangential_damping = 0.0; ///< critical damping ratio zeta_s of the tangential dashpot, [0, 1)
-  bool dashpot_tension = false;    ///< let the dashpot pull while the discs separate
+  double kn = 1.0e8;            ///< normal stiffness k_n (N/m), > 0
+  double ks = 5.0e7;            ///< tangential stiffness k_s (N/m), >= 0
+  double friction = 0.5;        ///< Coulomb friction coefficient mu (-), >= 0
+  double normal_damping = 0.0;  ///< critical damping ratio zeta_n of the normal dashpot, [0, 1)
+  double tangential_damping =
+      0.0;  ///< critical damping ratio zeta_s of the tangential dashpot, [0, 1)
+  bool dashpot_tension = false;  ///< let the dashpot pull while the discs separate
 };
 
 /// Parameters of the linear contact with Jiang rolling resistance.
 struct linear_rolling_params {
-  double kn = 1.0e8;               ///< normal stiffness k_n (N/m), > 0
-  double ks = 5.0e7;               ///< tangential stiffness k_s (N/m), >= 0
-  double friction = 0.5;           ///< Coulomb friction coefficient mu (-), >= 0
-  double normal_damping = 0.0;     ///< critical damping ratio zeta_n, [0, 1)
-  double tangential_damping = 0.0; ///< critical damping ratio zeta_s, [0, 1)
-  bool dashpot_tension = false;    ///< let the dashpot pull while the discs separate
+  double kn = 1.0e8;                 ///< normal stiffness k_n (N/m), > 0
+  double ks = 5.0e7;                 ///< tangential stiffness k_s (N/m), >= 0
+  double friction = 0.5;             ///< Coulomb friction coefficient mu (-), >= 0
+  double normal_damping = 0.0;       ///< critical damping ratio zeta_n, [0, 1)
+  double tangential_damping = 0.0;   ///< critical damping ratio zeta_s, [0, 1)
+  bool dashpot_tension = false;      ///< let the dashpot pull while the discs separate
   double rolling_coefficient = 0.5;  ///< beta: contact width B = beta r_common (-), >= 0
   rolling_angle convention = rolling_angle::jiang;  ///< definition of the rolling angle
 };
@@ -137,7 +138,7 @@ LITHODEM_ALWAYS_INLINE V limited_dashpot(const V& s, const V& d, S limit) {
 /// Projects a 3D history vector onto the plane normal to n, keeping its magnitude.
 template <class S>
 LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_rescale(const Eigen::Matrix<S, 3, 1>& h,
-                                                            const Eigen::Matrix<S, 3, 1>& n) {
+                                                             const Eigen::Matrix<S, 3, 1>& n) {
   const S m2 = h.squaredNorm();
   if (m2 == S(0)) return h;
   Eigen::Matrix<S, 3, 1> p = h - h.dot(n) * n;
@@ -197,16 +198,12 @@ class basic_linear_law {
   bool damped() const noexcept { return m_damped; }
 
   /// Contact width B = beta r_common (m) (rolling law only).
-  scalar contact_width(const pair_geometry<Space>& g) const noexcept
-    requires Rolling
-  {
+  scalar contact_width(const pair_geometry<Space>& g) const noexcept requires Rolling {
     return m_beta * g.radius_common;
   }
 
   /// Rolling stiffness per radian of relative rotation omega_j - omega_i (N m/rad).
-  scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept
-    requires Rolling
-  {
+  scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept requires Rolling {
     // k_n B^2 I/A (x the angle factor) with B = beta r_common; the factor of r_common^2 is
     // kept from the constructor.
     return m_kr_per_r2 * g.radius_common * g.radius_common;
@@ -214,18 +211,12 @@ class basic_linear_law {
 
   /// Rolling stiffness / r_common^2 (N m/rad/m^2) (rolling law only): rolling_stiffness(g) is
   /// this x r_common x r_common (the two-pair kernels form it the same way).
-  scalar rolling_stiffness_per_r2() const noexcept
-    requires Rolling
-  {
-    return m_kr_per_r2;
-  }
+  scalar rolling_stiffness_per_r2() const noexcept requires Rolling { return m_kr_per_r2; }
   /// M* / (F_n B) of the rolling limit: 1/6 in 2D, 1/8 in 3D.
   static constexpr scalar rolling_limit_factor() noexcept { return limit_factor(); }
 
   /// Rolling moment limit M* for a normal force fn (N m).
-  scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept
-    requires Rolling
-  {
+  scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept requires Rolling {
     return fn * contact_width(g) * limit_factor();
   }
 
@@ -272,8 +263,9 @@ class basic_linear_law {
       spring_prev = detail::rotate_rescale(prev.shear, n);
     }
     shear_t spring = spring_prev - m_ks * dt * vs;
-    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
-                                                              : scalar(0);
+    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0
+                          ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
+                          : scalar(0);
     // A tensile normal force (dashpot_tension) gives no friction capacity: the limit is
     // mu max(F_n, 0), never negative (a negative limit would reverse the friction force).
     const scalar fn_pos = std::max(fn, scalar(0));
@@ -302,9 +294,9 @@ class basic_linear_law {
     // elastic range) minus the change of stored energy = sliding dissipation.
     if (m_ks > 0) {
       const scalar absorbed = -scalar(0.5) * detail::dotp(shear_t(spring_prev + spring), vs) * dt;
-      const scalar stored = scalar(0.5) *
-                            (detail::dotp(spring, spring) - detail::dotp(spring_prev, spring_prev)) /
-                            m_ks;
+      const scalar stored =
+          scalar(0.5) * (detail::dotp(spring, spring) - detail::dotp(spring_prev, spring_prev)) /
+          m_ks;
       r.friction_work = std::max(scalar(0), absorbed - stored);
     }
     r.next.shear = spring;
@@ -329,7 +321,8 @@ class basic_linear_law {
       }
       angvel m_roll = m_prev - kr * dt * w_roll;
       // Rolling dashpot of the distributed normal dashpots: c_r = c_n B^2/12 (2D).
-      const scalar cr = LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
+      const scalar cr =
+          LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
       const scalar mlim = fn_pos * b * limit_factor();
       angvel m_tot;
       const scalar m_mag = detail::mag(m_roll);
@@ -393,7 +386,9 @@ class basic_linear_law {
   }
 
   // I/A of the contact width: B^2/12 (strip, 2D) or B^2/16 (disc, 3D).
-  static constexpr scalar inertia_factor() { return Space::dim == 2 ? scalar(1) / 12 : scalar(1) / 16; }
+  static constexpr scalar inertia_factor() {
+    return Space::dim == 2 ? scalar(1) / 12 : scalar(1) / 16;
+  }
   // M*/(F_n B): 1/6 (2D) or 1/8 (3D).
   static constexpr scalar limit_factor() { return Space::dim == 2 ? scalar(1) / 6 : scalar(1) / 8; }
 

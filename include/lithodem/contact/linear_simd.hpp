@@ -76,8 +76,9 @@ namespace detail {
 // pair k of the group: (i0, j0) and (i1, j1).
 
 /// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
-LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0, std::uint32_t i1,
-                                             std::uint32_t j0, std::uint32_t j1, __m128d& X, __m128d& Y) {
+LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0,
+                                             std::uint32_t i1, std::uint32_t j0, std::uint32_t j1,
+                                             __m128d& X, __m128d& Y) {
   const __m128d d0 = _mm_sub_pd(_mm_loadu_pd(a[j0].data()), _mm_loadu_pd(a[i0].data()));
   const __m128d d1 = _mm_sub_pd(_mm_loadu_pd(a[j1].data()), _mm_loadu_pd(a[i1].data()));
   X = _mm_unpacklo_pd(d0, d1);
@@ -92,8 +93,9 @@ LITHODEM_ALWAYS_INLINE __m128d lanes(const double* s, std::uint32_t k0, std::uin
 /// Tangential relative velocity of the contact points, v_rel . t with t = (-n_y, n_x), where
 /// v_rel = (v_j - v_i) + (w_i l_i + w_j l_j) (n_y, -n_x), as the engine's pair kinematics form
 /// it; v_x (-n_y) + v_y n_x is written as a difference (the same IEEE result).
-LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0, std::uint32_t i1,
-                                                   std::uint32_t j0, std::uint32_t j1, __m128d WI, __m128d WJ,
+LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0,
+                                                   std::uint32_t i1, std::uint32_t j0,
+                                                   std::uint32_t j1, __m128d WI, __m128d WJ,
                                                    __m128d LI, __m128d LJ, __m128d NX, __m128d NY) {
   __m128d DVX, DVY;
   lane_differences(v, i0, i1, j0, j1, DVX, DVY);
@@ -104,14 +106,15 @@ LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std
 }
 
 /// F_j += f, F_i -= f (f packed as (f_x, f_y)).
-LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j, __m128d f) {
+LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j,
+                                           __m128d f) {
   _mm_storeu_pd(F[j].data(), _mm_add_pd(_mm_loadu_pd(F[j].data()), f));
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
 /// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
-LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
-                                               __m128d TJ) {
+LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY,
+                                               __m128d TI, __m128d TJ) {
   double* const q = rec + 4 * k;
   _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
   _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));

@@ -31,17 +31,17 @@ template <class Space>
 struct pair_geometry {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
-  vec normal;             ///< unit vector from i to j (or towards the wall)
-  scalar distance;        ///< centre distance (m); centre-to-plane distance for a wall
-  scalar overlap;         ///< r_i + r_j - distance (m), > 0 in compression
-  scalar radius_i;        ///< radius of i (m)
-  scalar radius_j;        ///< radius of j (m); +infinity for a wall
-  scalar radius_common;   ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
-  scalar radius_min;      ///< min(r_i, r_j) (m); r_i for a wall
-  scalar lever_i;         ///< centre of i to the contact point (m)
-  scalar lever_j;         ///< centre of j to the contact point (m); 0 for a wall
-  scalar mass_eff;        ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
-  bool wall = false;      ///< j is a wall
+  vec normal;            ///< unit vector from i to j (or towards the wall)
+  scalar distance;       ///< centre distance (m); centre-to-plane distance for a wall
+  scalar overlap;        ///< r_i + r_j - distance (m), > 0 in compression
+  scalar radius_i;       ///< radius of i (m)
+  scalar radius_j;       ///< radius of j (m); +infinity for a wall
+  scalar radius_common;  ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
+  scalar radius_min;     ///< min(r_i, r_j) (m); r_i for a wall
+  scalar lever_i;        ///< centre of i to the contact point (m)
+  scalar lever_j;        ///< centre of j to the contact point (m); 0 for a wall
+  scalar mass_eff;       ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
+  bool wall = false;     ///< j is a wall
 };
 
 /// Relative motion of one pair.
@@ -55,17 +55,17 @@ struct pair_kinematics {
 /// zero, so a law that sets only the force applies no moment.
 template <class Space>
 struct pair_force {
-  typename Space::vec force = Space::vec::Zero();                ///< force on j, global frame (N)
+  typename Space::vec force = Space::vec::Zero();              ///< force on j, global frame (N)
   typename Space::angvel moment = geom::zero_angvel<Space>();  ///< pure moment on j (N m)
 };
 
 /// Result of one unbonded contact evaluation: force, next state and dissipated energy.
 template <class Space, class State>
 struct contact_result {
-  pair_force<Space> f;                      ///< force and moment on j
-  State next;                               ///< the state to commit after this step
-  typename Space::scalar friction_work = 0; ///< energy dissipated by sliding/rolling slip (J)
-  typename Space::scalar dashpot_work = 0;  ///< energy dissipated by dashpots this step (J)
+  pair_force<Space> f;                       ///< force and moment on j
+  State next;                                ///< the state to commit after this step
+  typename Space::scalar friction_work = 0;  ///< energy dissipated by sliding/rolling slip (J)
+  typename Space::scalar dashpot_work = 0;   ///< energy dissipated by dashpots this step (J)
 };
 
 /// How a bond broke.
@@ -92,13 +92,13 @@ inline const char* to_string(failure_mode m) noexcept {
 /// Result of one bonded-pair evaluation: bond and contact part together.
 template <class Space, class ContactState, class BondState>
 struct bonded_result {
-  pair_force<Space> f;                           ///< total force and moment on j
-  ContactState next_contact;                     ///< contact part to commit
-  BondState next_bond;                           ///< bond part to commit (ignored if broken)
-  failure_mode broken = failure_mode::none;      ///< != none: the bond broke this step
-  typename Space::scalar released_energy = 0;    ///< bond strain energy released on breakage (J)
-  typename Space::scalar friction_work = 0;      ///< sliding dissipation of the contact part (J)
-  typename Space::scalar dashpot_work = 0;       ///< dashpot dissipation (J)
+  pair_force<Space> f;                         ///< total force and moment on j
+  ContactState next_contact;                   ///< contact part to commit
+  BondState next_bond;                         ///< bond part to commit (ignored if broken)
+  failure_mode broken = failure_mode::none;    ///< != none: the bond broke this step
+  typename Space::scalar released_energy = 0;  ///< bond strain energy released on breakage (J)
+  typename Space::scalar friction_work = 0;    ///< sliding dissipation of the contact part (J)
+  typename Space::scalar dashpot_work = 0;     ///< dashpot dissipation (J)
 };
 
 /// Stiffness of one pair, used by the critical time-step estimate.

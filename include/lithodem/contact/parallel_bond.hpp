@@ -61,13 +61,13 @@ struct parallel_bond_params {
   double normal_damping = 0.0;      ///< critical damping ratio of the normal dashpot, [0, 1)
   double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
   // Parallel bond.
-  double radius_multiplier = 1.0;      ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
+  double radius_multiplier = 1.0;         ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
   double bond_normal_stiffness = 5.0e10;  ///< k_n_bar, normal stiffness per area (Pa/m), > 0
   double bond_shear_stiffness = 2.0e10;   ///< k_s_bar, shear stiffness per area (Pa/m), > 0
-  double tensile_strength = 1.0e7;     ///< sigma_c_bar (Pa), > 0
-  double shear_strength = 1.0e7;       ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
-  double friction_angle = 0.0;         ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
-  double moment_factor = 1.0;          ///< beta_bar, moment contribution to the stresses, [0, 1]
+  double tensile_strength = 1.0e7;        ///< sigma_c_bar (Pa), > 0
+  double shear_strength = 1.0e7;          ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
+  double friction_angle = 0.0;            ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
+  double moment_factor = 1.0;             ///< beta_bar, moment contribution to the stresses, [0, 1]
 };
 
 namespace detail {
@@ -84,20 +84,21 @@ struct parallel_bond_state<space<2, S>> {
 
 template <class S>
 struct parallel_bond_state<space<3, S>> {
-  S reference_distance = 0;            ///< centre distance d_0 at installation (m)
-  Eigen::Matrix<S, 3, 1> normal;       ///< contact normal of the last committed step
-  Eigen::Matrix<S, 3, 1> shear;        ///< bond shear force on j, tangent to the contact plane (N)
-  Eigen::Matrix<S, 3, 1> bending;      ///< bond bending moment on j, in the contact plane (N m)
-  S twist = 0;                         ///< bond twisting moment on j along n (N m)
-  parallel_bond_state() : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
-                          bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
+  S reference_distance = 0;        ///< centre distance d_0 at installation (m)
+  Eigen::Matrix<S, 3, 1> normal;   ///< contact normal of the last committed step
+  Eigen::Matrix<S, 3, 1> shear;    ///< bond shear force on j, tangent to the contact plane (N)
+  Eigen::Matrix<S, 3, 1> bending;  ///< bond bending moment on j, in the contact plane (N m)
+  S twist = 0;                     ///< bond twisting moment on j along n (N m)
+  parallel_bond_state()
+      : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
+        bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
 };
 
 /// Rotates v by the minimal rotation taking unit a to unit b (Rodrigues, axis a x b).
 template <class S>
 LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_between(const Eigen::Matrix<S, 3, 1>& v,
-                                                            const Eigen::Matrix<S, 3, 1>& a,
-                                                            const Eigen::Matrix<S, 3, 1>& b) {
+                                                             const Eigen::Matrix<S, 3, 1>& a,
+                                                             const Eigen::Matrix<S, 3, 1>& b) {
   const Eigen::Matrix<S, 3, 1> w = a.cross(b);
   const S c = a.dot(b);
   if (c <= S(-1) + std::numeric_limits<S>::epsilon()) return v - v.dot(b) * b;  // reversal
@@ -158,8 +159,7 @@ class parallel_bond_law
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
-  explicit parallel_bond_law(const params_type& p = {})
-      : base{validated(p), contact_params(p)} {
+  explicit parallel_bond_law(const params_type& p = {}) : base{validated(p), contact_params(p)} {
     m_knb = static_cast<scalar>(p.bond_normal_stiffness);
     m_ksb = static_cast<scalar>(p.bond_shear_stiffness);
     m_lambda = static_cast<scalar>(p.radius_multiplier);
@@ -214,14 +214,15 @@ class parallel_bond_law
   }
 
   /// Maximum periphery stresses for state b at geometry g.
-  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g,
+                                             const bond_state& b) const noexcept {
     return stresses(bond_section(g), bond_forces(g, b));
   }
 
   /// One step of a bonded pair: linear contact and parallel bond, strength check.
   bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
+                                                         const pair_kinematics<Space>& k, scalar dt,
+                                                         const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
     const auto cr = this->contact_part(r, g, k, dt, c);
@@ -276,7 +277,8 @@ class parallel_bond_law
 
   /// Bond stiffness for the critical time step: k_n_bar A, k_s_bar A and the bending stiffness
   /// k_n_bar I (the larger of bending and twisting in 3D).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g,
+                                        const bond_state&) const noexcept {
     const section s = bond_section(g);
     pair_stiffness<scalar> p;
     p.normal = m_knb * s.area;

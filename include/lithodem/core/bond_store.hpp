@@ -46,7 +46,8 @@ class bond_store {
 
   /// Inserts bonds (any order). Existing keys are kept unchanged (a pair is bonded at most
   /// once). Returns the number of bonds actually added.
-  std::size_t insert(const std::vector<pair_candidate>& pairs, const std::vector<BondState>& states) {
+  std::size_t insert(const std::vector<pair_candidate>& pairs,
+                     const std::vector<BondState>& states) {
     std::size_t added = 0;
     std::vector<std::size_t> order(pairs.size());
     std::iota(order.begin(), order.end(), std::size_t{0});

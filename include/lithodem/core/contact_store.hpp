@@ -13,8 +13,8 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace lithodem {
@@ -22,9 +22,9 @@ namespace lithodem {
 /// One candidate pair of a detection rebuild: key by stable ids and the current slots of
 /// key.lo (slot_i) and key.hi (slot_j).
 struct pair_candidate {
-  pair_key key;        ///< canonical key (i has the smaller id)
-  slot_index slot_i;   ///< slot of key.lo (for wall contacts: the particle's slot)
-  slot_index slot_j;   ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
+  pair_key key;       ///< canonical key (i has the smaller id)
+  slot_index slot_i;  ///< slot of key.lo (for wall contacts: the particle's slot)
+  slot_index slot_j;  ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
 };
 
 /// Sorts candidate pairs by key (lower id, then higher id), as a merge needs them. Keys are
@@ -41,7 +41,8 @@ class candidate_sorter {
     particle_id top = 0;
     for (const pair_candidate& x : c) top = std::max(top, x.key.lo);
     if (m < 64 || static_cast<std::size_t>(top) > 4 * m + 1024) {
-      std::sort(c.begin(), c.end(), [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+      std::sort(c.begin(), c.end(),
+                [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
       return;
     }
     // m_start[lo]: first position of the pairs whose lower id is lo.

@@ -42,8 +42,8 @@ struct energy_ledger {
   double residual() const noexcept { return balance() - reference; }
   /// residual relative to the largest energy term seen (0 if all are zero).
   double relative_residual() const noexcept {
-    const double scale = std::max({std::abs(reference), mechanical(), dissipated(),
-                                   std::abs(input())});
+    const double scale =
+        std::max({std::abs(reference), mechanical(), dissipated(), std::abs(input())});
     return scale > 0 ? residual() / scale : 0.0;
   }
 };

@@ -61,8 +61,8 @@ class instability_error : public error {
   /// \param suggested_dt a time step that the critical-step estimate considers safe (s).
   instability_error(const std::string& what, std::uint64_t step, std::uint64_t particle_id,
                     double suggested_dt)
-      : error(format(what, step, particle_id, suggested_dt)), m_step(step),
-        m_particle(particle_id), m_suggested_dt(suggested_dt) {}
+      : error(format(what, step, particle_id, suggested_dt)), m_step(step), m_particle(particle_id),
+        m_suggested_dt(suggested_dt) {}
   /// Step at which the instability was detected.
   std::uint64_t step() const noexcept { return m_step; }
   /// Stable id of the particle concerned.
@@ -75,8 +75,8 @@ class instability_error : public error {
                             double dt) {
     std::ostringstream os;
     os.precision(6);
-    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": "
-       << what << ". Reduce the time step to at most " << dt
+    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what
+       << ". Reduce the time step to at most " << dt
        << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
           "loading rate";
     return os.str();
@@ -142,8 +142,7 @@ inline void in_open(std::string_view name, double v, double lo, double hi) {
   }
 }
 /// v < bound, where bound is another parameter (named in the message).
-inline void less_than(std::string_view name, double v, std::string_view bound_name,
-                      double bound) {
+inline void less_than(std::string_view name, double v, std::string_view bound_name, double bound) {
   if (!(v < bound)) {
     std::ostringstream os;
     os.precision(17);

@@ -237,7 +237,8 @@ class particle_store {
  private:
   void rebuild_slot_map() {
     m_slot_of_id.assign(m_next_id, npos32);
-    for (std::size_t s = 0; s < m_id.size(); ++s) m_slot_of_id[m_id[s]] = static_cast<slot_index>(s);
+    for (std::size_t s = 0; s < m_id.size(); ++s)
+      m_slot_of_id[m_id[s]] = static_cast<slot_index>(s);
   }
 
   std::vector<vec> m_position, m_velocity, m_force;

@@ -89,7 +89,7 @@ typename Space::orientation identity_orientation() {
 /// the vector in 3D. This is the torque of force b applied at lever a.
 template <class Space>
 LITHODEM_ALWAYS_INLINE typename Space::angvel cross(const typename Space::vec& a,
-                                                   const typename Space::vec& b) {
+                                                    const typename Space::vec& b) {
   if constexpr (Space::dim == 2) {
     return a[0] * b[1] - a[1] * b[0];
   } else {
@@ -100,7 +100,7 @@ LITHODEM_ALWAYS_INLINE typename Space::angvel cross(const typename Space::vec& a
 /// Velocity of a point at lever \p r from a centre rotating with \p w: w x r.
 template <class Space>
 LITHODEM_ALWAYS_INLINE typename Space::vec rotational_velocity(const typename Space::angvel& w,
-                                                              const typename Space::vec& r) {
+                                                               const typename Space::vec& r) {
   if constexpr (Space::dim == 2) {
     return typename Space::vec(-w * r[1], w * r[0]);
   } else {

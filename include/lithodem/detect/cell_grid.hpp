@@ -89,7 +89,8 @@ class cell_grid_detector {
     for (std::int64_t c = 0; c < ncell; ++c) m_start[c + 1] += m_start[c];
     m_sorted.resize(n);
     m_fill.assign(m_start.begin(), m_start.end() - 1);
-    for (std::size_t s = 0; s < n; ++s) m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
+    for (std::size_t s = 0; s < n; ++s)
+      m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
 
     // Half stencil: offsets whose first non-zero component is positive (plus the cell itself).
     std::vector<std::array<int, 3>>& stencil = m_stencil;
@@ -155,7 +156,8 @@ class cell_grid_detector {
         const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
         auto first_cell = [&](std::size_t k) -> std::int64_t {
           if (k >= team) return ncell;
-          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
+          return std::lower_bound(m_start.begin(), m_start.begin() + ncell,
+                                  static_cast<std::uint32_t>(n * k / team)) -
                  m_start.begin();
         };
         scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
@@ -181,7 +183,7 @@ class cell_grid_detector {
   int m_threads = 1;
 };
 
-}  // inline namespace LITHODEM_ABI_NAMESPACE
+}  // namespace LITHODEM_ABI_NAMESPACE
 
 /// Policy: linked-cell grid with a Verlet skin.
 struct cell_grid {

@@ -26,19 +26,22 @@ struct slot_pair {
 
 /// The policy names a detector for a space through `bind<Space>`.
 template <class P, class Space>
-concept detector_policy_binds = requires { typename P::template bind<Space>; };
+concept detector_policy_binds = requires {
+  typename P::template bind<Space>;
+};
 
 /// A bound detector.
 template <class D, class Space>
 concept detector = std::default_initializable<D> &&
     requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
              typename Space::scalar skin, std::vector<slot_pair>& out) {
-      d.find_pairs(p, domain, skin, out);
-    };
+  d.find_pairs(p, domain, skin, out);
+};
 
 /// A detection policy for a space.
 template <class P, class Space>
-concept detector_policy = detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
+concept detector_policy =
+    detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
 
 /// Checks a detection policy, one static_assert line per unmet requirement.
 template <class P, class Space>
@@ -50,15 +53,14 @@ consteval bool diagnose_detector() {
     return false;
   } else {
     using D = typename P::template bind<Space>;
-    static_assert(std::default_initializable<D>,
-                  "detector: must be default-constructible");
-    static_assert(requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
-                           typename Space::scalar skin, std::vector<slot_pair>& out) {
-                    d.find_pairs(p, domain, skin, out);
-                  },
-                  "detector: needs 'void find_pairs(const particle_store<Space>&, const "
-                  "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
-                  "appends every pair closer than r_a + r_b + skin");
+    static_assert(std::default_initializable<D>, "detector: must be default-constructible");
+    static_assert(
+        requires(D & d, const particle_store<Space>& p, const box<Space>& domain,
+                 typename Space::scalar skin,
+                 std::vector<slot_pair>& out) { d.find_pairs(p, domain, skin, out); },
+        "detector: needs 'void find_pairs(const particle_store<Space>&, const "
+        "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
+        "appends every pair closer than r_a + r_b + skin");
     return detector<D, Space>;
   }
 }

@@ -43,7 +43,8 @@ class rtree_detector {
     const std::size_t n = p.size();
     m_values.clear();
     m_values.reserve(n);
-    for (std::size_t s = 0; s < n; ++s) m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
+    for (std::size_t s = 0; s < n; ++s)
+      m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
     bgi::rtree<value, bgi::quadratic<16>> tree(m_values.begin(), m_values.end());
     for (std::size_t s = 0; s < n; ++s) {
       m_hits.clear();

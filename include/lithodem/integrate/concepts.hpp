@@ -42,7 +42,7 @@ struct bound_integrator {
   using type = I;
 };
 template <class I, class Space>
-  requires requires { typename I::template bind<Space>; }
+requires requires { typename I::template bind<Space>; }
 struct bound_integrator<I, Space> {
   using type = typename I::template bind<Space>;
 };
@@ -60,42 +60,46 @@ concept integrator_has_order = requires {
 
 /// An integrator policy (the step() member template is checked when the scene steps).
 template <class I, class Space>
-concept integrator_policy = std::default_initializable<bound_integrator_t<I, Space>> &&
-                            integrator_has_order<I, Space>;
+concept integrator_policy =
+    std::default_initializable<bound_integrator_t<I, Space>> && integrator_has_order<I, Space>;
 
 /// Checks an integrator policy, one static_assert line per unmet requirement.
 template <class I, class Space>
 consteval bool diagnose_integrator() {
   static_assert(std::default_initializable<bound_integrator_t<I, Space>>,
                 "integrator: must be default-constructible");
-  static_assert(integrator_has_order<I, Space>,
-                "integrator: needs 'static constexpr int order = ...;' (nominal order of accuracy)");
+  static_assert(integrator_has_order<I, Space>, "integrator: needs 'static constexpr int order = "
+                                                "...;' (nominal order of accuracy)");
   return integrator_policy<I, Space>;
 }
 
 /// Checks that an integrator can step a system (used inside simulation::step()).
 template <class I, class System>
-concept integrator_steps = requires(I& i, System& s) { i.step(s); };
+concept integrator_steps = requires(I& i, System& s) {
+  i.step(s);
+};
 
 /// A damping policy for a space.
 template <class P, class Space>
 concept damping_policy = std::default_initializable<P> &&
     requires(const P& d, particle_store<Space>& p) {
-      { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-      d.validate();
-    };
+  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+  d.validate();
+};
 
 /// Checks a damping policy, one static_assert line per unmet requirement.
 template <class P, class Space>
 consteval bool diagnose_damping() {
   static_assert(std::default_initializable<P>, "damping: must be default-constructible");
-  static_assert(requires(const P& d, particle_store<Space>& p) {
-                  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-                },
-                "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
-                "const' returning the power of the damping forces (W)");
-  static_assert(requires(const P& d) { d.validate(); },
-                "damping: needs 'void validate() const' that throws on bad parameters");
+  static_assert(
+      requires(const P& d, particle_store<Space>& p) {
+        { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+      },
+      "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
+      "const' returning the power of the damping forces (W)");
+  static_assert(
+      requires(const P& d) { d.validate(); },
+      "damping: needs 'void validate() const' that throws on bad parameters");
   return damping_policy<P, Space>;
 }
 

@@ -57,7 +57,8 @@ struct local_damping {
   /// The same on the particle slots [begin, end) (the engine splits the particles over its
   /// threads; each slot is damped independently of the others).
   template <class Space>
-  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
+  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin,
+                               std::size_t end) const noexcept {
     using S = typename Space::scalar;
     const S a = static_cast<S>(alpha);
     if (a == S(0)) return S(0);
@@ -138,7 +139,8 @@ struct local_damping {
  private:
   // Damps only the free components of a particle with some fixity bits set.
   template <class V, class W, class S>
-  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a, S& power) noexcept {
+  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a,
+                            S& power) noexcept {
     for (int d = 0; d < static_cast<int>(V::RowsAtCompileTime); ++d) {
       if (fx & (1u << d)) continue;
       const S fd = -a * std::abs(f[d]) * sign(v[d]);

@@ -84,12 +84,12 @@ using odeint_euler_of =
 template <class State>
 using odeint_rk4_of =
     odeint::runge_kutta4<State, typename State::value_type, State, typename State::value_type,
-                         odeint::range_algebra, odeint::default_operations,
-                         odeint::always_resizer>;
+                         odeint::range_algebra, odeint::default_operations, odeint::always_resizer>;
 template <class State>
-using odeint_cash_karp54_of = odeint::runge_kutta_cash_karp54<
-    State, typename State::value_type, State, typename State::value_type, odeint::range_algebra,
-    odeint::default_operations, odeint::always_resizer>;
+using odeint_cash_karp54_of =
+    odeint::runge_kutta_cash_karp54<State, typename State::value_type, State,
+                                    typename State::value_type, odeint::range_algebra,
+                                    odeint::default_operations, odeint::always_resizer>;
 }  // namespace detail
 
 /// Odeint explicit Euler (order 1).

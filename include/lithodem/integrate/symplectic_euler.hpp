@@ -1,5 +1,6 @@
 /// \file symplectic_euler.hpp
-/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt).
+/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt
+/// v(t+dt).
 ///
 /// First order, symplectic for conservative forces; one force evaluation per step like
 /// velocity Verlet, with the velocity and position at the same time level.

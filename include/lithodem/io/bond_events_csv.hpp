@@ -18,9 +18,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <limits>
-#include <istream>
 #include <fstream>
+#include <istream>
+#include <limits>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -102,10 +102,10 @@ std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
                      std::to_string(f.size()) + " fields, expected " + std::to_string(want));
     // Cells are named after their header column in messages.
     auto column = [&](std::size_t k) {
-      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j", "x", "y", "mode",
-                                               "released_energy"};
-      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j", "x", "y", "z",
-                                               "mode", "released_energy"};
+      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j",
+                                               "x",    "y",    "mode", "released_energy"};
+      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j",           "x",
+                                               "y",    "z",    "mode", "released_energy"};
       return std::string(Space::dim == 2 ? names2[k] : names3[k]);
     };
     auto bad = [&](std::size_t k, const std::string& what) {

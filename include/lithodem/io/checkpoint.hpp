@@ -64,21 +64,21 @@ inline constexpr std::uint32_t checkpoint_format_version = 1;
 
 /// What the header of a checkpoint file says.
 struct checkpoint_info {
-  std::uint32_t format_version = 0;        ///< format version of the file
-  std::uint32_t dimension = 0;             ///< 2 or 3
-  std::uint32_t scalar_size = 0;           ///< sizeof(scalar): 4 (float) or 8 (double)
-  std::uint32_t vec_size = 0;              ///< sizeof(vec)
-  std::uint32_t angvel_size = 0;           ///< sizeof(angvel)
-  std::uint32_t orientation_size = 0;      ///< sizeof(orientation)
-  std::uint32_t contact_state_size = 0;    ///< sizeof(contact_state)
-  std::uint32_t bond_state_size = 0;       ///< sizeof(bond_state), 0 without bonds
-  std::uint32_t wall_size = 0;             ///< sizeof(wall), 0 without walls
-  bool has_bonds = false;                  ///< written by a bonded law
-  bool has_walls = false;                  ///< written by a scene with walls
-  std::uint64_t step = 0;                  ///< step count when saved
-  double time = 0;                         ///< simulated time when saved (s)
-  std::uint64_t particles = 0;             ///< number of particles
-  std::uint64_t entries = 0;               ///< number of state entries
+  std::uint32_t format_version = 0;      ///< format version of the file
+  std::uint32_t dimension = 0;           ///< 2 or 3
+  std::uint32_t scalar_size = 0;         ///< sizeof(scalar): 4 (float) or 8 (double)
+  std::uint32_t vec_size = 0;            ///< sizeof(vec)
+  std::uint32_t angvel_size = 0;         ///< sizeof(angvel)
+  std::uint32_t orientation_size = 0;    ///< sizeof(orientation)
+  std::uint32_t contact_state_size = 0;  ///< sizeof(contact_state)
+  std::uint32_t bond_state_size = 0;     ///< sizeof(bond_state), 0 without bonds
+  std::uint32_t wall_size = 0;           ///< sizeof(wall), 0 without walls
+  bool has_bonds = false;                ///< written by a bonded law
+  bool has_walls = false;                ///< written by a scene with walls
+  std::uint64_t step = 0;                ///< step count when saved
+  double time = 0;                       ///< simulated time when saved (s)
+  std::uint64_t particles = 0;           ///< number of particles
+  std::uint64_t entries = 0;             ///< number of state entries
 };
 
 namespace detail {
@@ -137,12 +137,14 @@ inline std::string checkpoint_errno() { return std::strerror(errno); }
 // Sequential writer that hashes what it writes.
 class checkpoint_sink {
  public:
-  checkpoint_sink(std::ofstream& out, const std::filesystem::path& path) : m_out(out), m_path(path) {}
+  checkpoint_sink(std::ofstream& out, const std::filesystem::path& path)
+      : m_out(out), m_path(path) {}
   void bytes(const void* p, std::size_t n) {
     m_hash.update(p, n);
     m_out.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
     if (!m_out)
-      throw io_error("lithodem: writing checkpoint '" + m_path.string() + "' failed: " + checkpoint_errno());
+      throw io_error("lithodem: writing checkpoint '" + m_path.string() +
+                     "' failed: " + checkpoint_errno());
   }
   template <class T>
   void pod(const T& v) {
@@ -184,7 +186,8 @@ struct checkpoint_writer {
                   "checkpoint: every state value must be a trivially copyable type");
     entry(name, 0, sizeof(T), 1, &v);
   }
-  void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count, const void* data) {
+  void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count,
+             const void* data) {
     const auto len = static_cast<std::uint32_t>(std::strlen(name));
     sink.pod(len);
     sink.bytes(name, len);
@@ -211,9 +214,9 @@ class checkpoint_source {
       : m_in(in), m_path(path), m_size(size) {}
   void bytes(void* p, std::size_t n, const char* what) {
     if (m_pos + n > m_size)
-      throw io_error("lithodem: checkpoint '" + m_path.string() + "' is truncated: " +
-                     std::to_string(m_size) + " bytes, but reading " + what + " needs bytes up to " +
-                     std::to_string(m_pos + n));
+      throw io_error("lithodem: checkpoint '" + m_path.string() +
+                     "' is truncated: " + std::to_string(m_size) + " bytes, but reading " + what +
+                     " needs bytes up to " + std::to_string(m_pos + n));
     m_in.read(static_cast<char*>(p), static_cast<std::streamsize>(n));
     if (!m_in)
       throw io_error("lithodem: reading checkpoint '" + m_path.string() + "' failed at byte " +
@@ -262,7 +265,8 @@ checkpoint_info checkpoint_info_of(const Sim& sim) {
   h.angvel_size = sizeof(typename Sim::angvel);
   h.orientation_size = sizeof(typename Sim::orientation);
   h.contact_state_size = sizeof(typename Sim::contact_state);
-  h.bond_state_size = Sim::has_bonds ? static_cast<std::uint32_t>(sizeof(typename Sim::bond_state)) : 0u;
+  h.bond_state_size =
+      Sim::has_bonds ? static_cast<std::uint32_t>(sizeof(typename Sim::bond_state)) : 0u;
   h.wall_size = Sim::has_walls ? static_cast<std::uint32_t>(sizeof(typename Sim::wall_type)) : 0u;
   h.has_bonds = Sim::has_bonds;
   h.has_walls = Sim::has_walls;
@@ -272,17 +276,20 @@ checkpoint_info checkpoint_info_of(const Sim& sim) {
   return h;
 }
 
-inline checkpoint_info read_checkpoint_header(checkpoint_source& src, const std::filesystem::path& path) {
+inline checkpoint_info read_checkpoint_header(checkpoint_source& src,
+                                              const std::filesystem::path& path) {
   char magic[8];
   src.bytes(magic, 8, "the header");
   if (std::memcmp(magic, checkpoint_magic, 8) != 0)
-    throw io_error("lithodem: '" + path.string() + "' is not a lithodem checkpoint (bad magic number)");
+    throw io_error("lithodem: '" + path.string() +
+                   "' is not a lithodem checkpoint (bad magic number)");
   checkpoint_info h;
   h.format_version = src.pod<std::uint32_t>("the header");
   const auto bom = src.pod<std::uint32_t>("the header");
   if (bom != checkpoint_byte_order_mark)
-    throw io_error("lithodem: checkpoint '" + path.string() +
-                   "' was written on a machine of the other byte order; lithodem cannot read it here");
+    throw io_error(
+        "lithodem: checkpoint '" + path.string() +
+        "' was written on a machine of the other byte order; lithodem cannot read it here");
   if (h.format_version != checkpoint_format_version)
     throw io_error("lithodem: checkpoint '" + path.string() + "' has format version " +
                    std::to_string(h.format_version) + ", this lithodem reads version " +
@@ -320,20 +327,25 @@ inline void check_compatible(const checkpoint_info& file, const checkpoint_info&
   };
   field("the dimension", file.dimension, scene.dimension, "a 2D and a 3D scene do not mix");
   if (file.scalar_size != scene.scalar_size)
-    throw io_error(pre + "the file holds " + scalar_name(file.scalar_size) + " scalars, this scene uses " +
-                   scalar_name(scene.scalar_size) + " (dim2/dim3 are double, dim2f/dim3f float)");
+    throw io_error(pre + "the file holds " + scalar_name(file.scalar_size) +
+                   " scalars, this scene uses " + scalar_name(scene.scalar_size) +
+                   " (dim2/dim3 are double, dim2f/dim3f float)");
   if (file.has_bonds != scene.has_bonds)
-    throw io_error(pre + (file.has_bonds ? "the file has bonds, this scene's contact law has none"
-                                         : "this scene's contact law has bonds, the file has none"));
+    throw io_error(pre + (file.has_bonds
+                              ? "the file has bonds, this scene's contact law has none"
+                              : "this scene's contact law has bonds, the file has none"));
   if (file.has_walls != scene.has_walls)
-    throw io_error(pre + (file.has_walls ? "the file has walls, this scene has boundary::no_walls"
-                                         : "this scene has walls, the file was written without walls"));
+    throw io_error(pre + (file.has_walls
+                              ? "the file has walls, this scene has boundary::no_walls"
+                              : "this scene has walls, the file was written without walls"));
   field("sizeof(vec)", file.vec_size, scene.vec_size, "different vector type");
   field("sizeof(angvel)", file.angvel_size, scene.angvel_size, "different angular-velocity type");
-  field("sizeof(orientation)", file.orientation_size, scene.orientation_size, "different orientation type");
+  field("sizeof(orientation)", file.orientation_size, scene.orientation_size,
+        "different orientation type");
   field("sizeof(contact_state)", file.contact_state_size, scene.contact_state_size,
         "the contact law differs");
-  field("sizeof(bond_state)", file.bond_state_size, scene.bond_state_size, "the bonded law differs");
+  field("sizeof(bond_state)", file.bond_state_size, scene.bond_state_size,
+        "the bonded law differs");
   field("sizeof(wall)", file.wall_size, scene.wall_size, "the wall type differs");
 }
 
@@ -352,20 +364,22 @@ struct checkpoint_checker {
     check(name, 0, sizeof(T));
   }
   void check(const char* name, std::uint8_t kind, std::uint64_t elem) {
-    const std::string pre = "lithodem: checkpoint '" + path.string() + "' does not fit this scene: ";
+    const std::string pre =
+        "lithodem: checkpoint '" + path.string() + "' does not fit this scene: ";
     if (next >= entries.size())
       throw io_error(pre + "the file ends after " + std::to_string(entries.size()) +
                      " entries, this scene also has '" + name + "'");
     const auto& e = entries[next++];
     if (e.name != name)
-      throw io_error(pre + "entry " + std::to_string(next - 1) + " is '" + e.name + "' in the file, '" +
-                     name + "' in this scene");
+      throw io_error(pre + "entry " + std::to_string(next - 1) + " is '" + e.name +
+                     "' in the file, '" + name + "' in this scene");
     if (e.kind != kind)
       throw io_error(pre + "'" + e.name + "' is " + (e.kind ? "an array" : "a value") +
                      " in the file and " + (kind ? "an array" : "a value") + " in this scene");
     if (e.element_size != elem)
-      throw io_error(pre + "the elements of '" + e.name + "' have " + std::to_string(e.element_size) +
-                     " bytes in the file and " + std::to_string(elem) + " in this scene");
+      throw io_error(pre + "the elements of '" + e.name + "' have " +
+                     std::to_string(e.element_size) + " bytes in the file and " +
+                     std::to_string(elem) + " in this scene");
     if (kind == 0 && e.count != 1)
       throw io_error(pre + "value '" + e.name + "' has " + std::to_string(e.count) + " elements");
   }
@@ -574,8 +588,7 @@ void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std:
       // relinks them, is pending.
       if (v.size() != size && !needs_rebuild)
         throw io_error(pre + "'" + name + "' holds " + std::to_string(v.size()) +
-                       " elements, expected " + std::to_string(size) +
-                       " (or a pending rebuild)");
+                       " elements, expected " + std::to_string(size) + " (or a pending rebuild)");
       if (v.size() != size) return;
       for (std::size_t k = 0; k < v.size(); ++k)
         if (v[k] != npos32 && v[k] >= bound)
@@ -595,10 +608,12 @@ void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std:
 inline std::ifstream open_checkpoint(const std::filesystem::path& path, std::uint64_t& size) {
   std::error_code ec;
   size = std::filesystem::file_size(path, ec);
-  if (ec) throw io_error("lithodem: cannot open checkpoint '" + path.string() + "': " + ec.message());
+  if (ec)
+    throw io_error("lithodem: cannot open checkpoint '" + path.string() + "': " + ec.message());
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open checkpoint '" + path.string() + "' for reading: " + checkpoint_errno());
+    throw io_error("lithodem: cannot open checkpoint '" + path.string() +
+                   "' for reading: " + checkpoint_errno());
   return in;
 }
 
@@ -631,8 +646,8 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
-      throw io_error("lithodem: cannot open checkpoint '" + tmp.string() + "' for writing: " +
-                     detail::checkpoint_errno());
+      throw io_error("lithodem: cannot open checkpoint '" + tmp.string() +
+                     "' for writing: " + detail::checkpoint_errno());
     try {
       detail::checkpoint_sink sink(out, tmp);
       sink.bytes(detail::checkpoint_magic, 8);
@@ -660,7 +675,8 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
       out.write(reinterpret_cast<const char*>(&hash), sizeof(hash));
       out.flush();
       if (!out)
-        throw io_error("lithodem: writing checkpoint '" + tmp.string() + "' failed: " + detail::checkpoint_errno());
+        throw io_error("lithodem: writing checkpoint '" + tmp.string() +
+                       "' failed: " + detail::checkpoint_errno());
     } catch (...) {
       out.close();
       std::error_code ignore;
@@ -697,8 +713,9 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   // Pass 1: locate every entry and hash the whole file.
   std::vector<detail::checkpoint_entry> entries;
   if (h.entries > src.remaining() / 21)  // each entry takes at least 21 bytes
-    throw io_error("lithodem: checkpoint '" + path.string() + "' is truncated or corrupted: it announces " +
-                   std::to_string(h.entries) + " entries in " + std::to_string(src.remaining()) + " bytes");
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' is truncated or corrupted: it announces " + std::to_string(h.entries) +
+                   " entries in " + std::to_string(src.remaining()) + " bytes");
   entries.reserve(static_cast<std::size_t>(h.entries));
   for (std::uint64_t k = 0; k < h.entries; ++k) {
     detail::checkpoint_entry e;
@@ -726,20 +743,22 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   src.bytes(end, 8, "the trailer");
   const auto stored = src.pod<std::uint64_t>("the trailer");
   if (std::memcmp(end, detail::checkpoint_end, 8) != 0)
-    throw io_error("lithodem: checkpoint '" + path.string() + "' is corrupted: no end marker after the last entry");
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' is corrupted: no end marker after the last entry");
   if (stored != hash)
     throw io_error("lithodem: checkpoint '" + path.string() +
                    "' is corrupted: its content does not match the hash in its trailer");
   if (src.remaining() != 0)
-    throw io_error("lithodem: checkpoint '" + path.string() + "' has " + std::to_string(src.remaining()) +
-                   " unexpected bytes after its trailer");
+    throw io_error("lithodem: checkpoint '" + path.string() + "' has " +
+                   std::to_string(src.remaining()) + " unexpected bytes after its trailer");
 
   // Pass 2: the scene must visit exactly these entries (names, kinds, element sizes).
   detail::checkpoint_checker checker{entries, path};
   sim.visit_state(checker);
   if (checker.next != entries.size())
-    throw io_error("lithodem: checkpoint '" + path.string() + "' does not fit this scene: the file has " +
-                   std::to_string(entries.size()) + " entries, this scene " + std::to_string(checker.next) +
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' does not fit this scene: the file has " + std::to_string(entries.size()) +
+                   " entries, this scene " + std::to_string(checker.next) +
                    " (first extra entry: '" + entries[checker.next].name + "')");
 
   // Pass 3: the content must be a state the engine can run.

@@ -43,16 +43,17 @@ class csv_cell {
  public:
   /// A floating-point cell (written in its shortest exact form).
   template <class T>
-    requires std::is_floating_point_v<T>
-  csv_cell(T v) noexcept : m_kind(kind::floating), m_double(static_cast<double>(v)) {}  // NOLINT: implicit by design
+  requires std::is_floating_point_v<T> csv_cell(T v)
+  noexcept
+      : m_kind(kind::floating), m_double(static_cast<double>(v)) {}  // NOLINT: implicit by design
   /// An integer cell (written exactly).
   template <class T>
-    requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_signed_v<T>)
-  csv_cell(T v) noexcept : m_kind(kind::signed_int), m_int(static_cast<std::int64_t>(v)) {}  // NOLINT
+  requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_signed_v<T>) csv_cell(T v)
+  noexcept : m_kind(kind::signed_int), m_int(static_cast<std::int64_t>(v)) {}  // NOLINT
   /// An unsigned integer cell (written exactly).
   template <class T>
-    requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_unsigned_v<T>)
-  csv_cell(T v) noexcept : m_kind(kind::unsigned_int), m_uint(static_cast<std::uint64_t>(v)) {}  // NOLINT
+  requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_unsigned_v<T>) csv_cell(T v)
+  noexcept : m_kind(kind::unsigned_int), m_uint(static_cast<std::uint64_t>(v)) {}  // NOLINT
   /// A boolean cell, written as 0 or 1.
   csv_cell(bool v) noexcept : m_kind(kind::unsigned_int), m_uint(v ? 1u : 0u) {}  // NOLINT
   /// A text cell (quoted when needed).
@@ -75,8 +76,9 @@ class csv_cell {
   /// Appends \p s, quoted if it contains the delimiter, a quote, a line break or leading or
   /// trailing blanks (which some readers would strip).
   static void append_text(std::string& out, std::string_view s, char delimiter) {
-    const bool quote = s.find_first_of(std::string{delimiter, '"', '\n', '\r'}) != std::string_view::npos ||
-                       (!s.empty() && (s.front() == ' ' || s.back() == ' '));
+    const bool quote =
+        s.find_first_of(std::string{delimiter, '"', '\n', '\r'}) != std::string_view::npos ||
+        (!s.empty() && (s.front() == ' ' || s.back() == ' '));
     if (!quote) {
       out.append(s);
       return;
@@ -176,8 +178,8 @@ inline bool csv_split_record(std::string_view text, std::size_t& pos, char delim
 inline std::string csv_read_all(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open CSV file '" + path.string() + "' for reading: " +
-                   csv_errno_text());
+    throw io_error("lithodem: cannot open CSV file '" + path.string() +
+                   "' for reading: " + csv_errno_text());
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
@@ -202,16 +204,17 @@ class csv_writer {
       const std::string pname = "csv.columns[" + std::to_string(c) + "]";
       if (name.empty())
         throw invalid_parameter(pname + ".size", 0, ">= 1 (a column needs a name, e.g. time_s)");
-      if (name.find_first_of(std::string{m_options.delimiter, '"', '\n', '\r'}) != std::string::npos)
+      if (name.find_first_of(std::string{m_options.delimiter, '"', '\n', '\r'}) !=
+          std::string::npos)
         throw invalid_parameter(pname + " ('" + name + "') position of a forbidden character",
-                                static_cast<double>(name.find_first_of(std::string{
-                                    m_options.delimiter, '"', '\n', '\r'})),
+                                static_cast<double>(name.find_first_of(
+                                    std::string{m_options.delimiter, '"', '\n', '\r'})),
                                 "none: a column name may not contain the delimiter, a quote or "
                                 "a line break");
       for (std::size_t k = 0; k < c; ++k) {
         if (m_columns[k] == name)
-          throw invalid_parameter(pname + " ('" + name + "') duplicates column", static_cast<double>(k),
-                                  "unique column names");
+          throw invalid_parameter(pname + " ('" + name + "') duplicates column",
+                                  static_cast<double>(k), "unique column names");
       }
     }
     std::string header;
@@ -244,8 +247,8 @@ class csv_writer {
     m_out.open(path, m_options.append ? std::ios::binary | std::ios::app
                                       : std::ios::binary | std::ios::trunc);
     if (!m_out)
-      throw io_error("lithodem: cannot open CSV file '" + path.string() + "' for writing: " +
-                     detail::csv_errno_text());
+      throw io_error("lithodem: cannot open CSV file '" + path.string() +
+                     "' for writing: " + detail::csv_errno_text());
     if (write_header) {
       header.push_back('\n');
       m_out << header;
@@ -305,8 +308,10 @@ class csv_writer {
   }
   void check_size(std::size_t n) const {
     if (n != m_columns.size())
-      throw invalid_parameter("csv row size (file '" + m_path.string() + "')", static_cast<double>(n),
-                              "== the number of columns (" + std::to_string(m_columns.size()) + ")");
+      throw invalid_parameter("csv row size (file '" + m_path.string() + "')",
+                              static_cast<double>(n),
+                              "== the number of columns (" + std::to_string(m_columns.size()) +
+                                  ")");
   }
   void emit() {
     m_line.push_back('\n');
@@ -317,8 +322,8 @@ class csv_writer {
   }
   void check_stream() const {
     if (!m_out)
-      throw io_error("lithodem: writing CSV file '" + m_path.string() + "' failed: " +
-                     detail::csv_errno_text());
+      throw io_error("lithodem: writing CSV file '" + m_path.string() +
+                     "' failed: " + detail::csv_errno_text());
   }
 
   std::filesystem::path m_path;
@@ -342,7 +347,9 @@ class csv_table {
   /// Number of data rows.
   std::size_t rows() const noexcept { return m_cells.size(); }
   /// Text of cell (row, column).
-  const std::string& text(std::size_t row, std::size_t column) const { return m_cells.at(row).at(column); }
+  const std::string& text(std::size_t row, std::size_t column) const {
+    return m_cells.at(row).at(column);
+  }
   /// True if the table has a column of this name.
   bool has_column(std::string_view name) const noexcept {
     for (const auto& c : m_columns)
@@ -364,9 +371,9 @@ class csv_table {
     const std::string& t = text(row, column);
     const auto v = parse_number<double>(t);
     if (!v)
-      throw io_error("lithodem: " + m_source + ": data row " + std::to_string(row + 1) +
-                     " (line " + std::to_string(row + 2) + "), column '" + m_columns[column] +
-                     "': '" + t + "' is not a number");
+      throw io_error("lithodem: " + m_source + ": data row " + std::to_string(row + 1) + " (line " +
+                     std::to_string(row + 2) + "), column '" + m_columns[column] + "': '" + t +
+                     "' is not a number");
     return *v;
   }
   /// A whole column as numbers.
@@ -399,8 +406,8 @@ inline csv_table parse_csv(std::string_view text, char delimiter = ',',
     if (!detail::csv_split_record(text, pos, delimiter, cells, line, source)) break;
     if (cells.size() == 1 && cells[0].empty()) continue;  // blank line
     if (cells.size() != header.size())
-      throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(record_line) +
-                     ": " + std::to_string(cells.size()) + " cells, the header has " +
+      throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(record_line) + ": " +
+                     std::to_string(cells.size()) + " cells, the header has " +
                      std::to_string(header.size()));
     rows.push_back(cells);
   }
@@ -414,8 +421,8 @@ inline csv_table read_csv(const std::filesystem::path& path, char delimiter = ',
 
 /// Removes every data row from the first one whose numeric cell in \p column is greater
 /// than \p value (the rows a run wrote after the checkpoint it is resumed from), and a
-/// partial last line. Returns the number of complete rows removed. \throws io_error if the file cannot be read or written or has no
-/// such column.
+/// partial last line. Returns the number of complete rows removed. \throws io_error if the file
+/// cannot be read or written or has no such column.
 inline std::size_t truncate_csv_after(const std::filesystem::path& path, std::string_view column,
                                       double value, char delimiter = ',') {
   const std::string text = detail::csv_read_all(path);

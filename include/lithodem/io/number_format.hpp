@@ -22,7 +22,7 @@ namespace lithodem::io {
 /// Appends \p v to \p out in its shortest round-trip form (floating point) or exactly
 /// (integers, bool as 0/1).
 template <class T>
-  requires std::is_arithmetic_v<T>
+requires std::is_arithmetic_v<T>
 void append_number(std::string& out, T v) {
   if constexpr (std::is_same_v<T, bool>) {
     out.push_back(v ? '1' : '0');
@@ -41,8 +41,7 @@ void append_number(std::string& out, T v) {
 
 /// \p v as a string (see append_number()).
 template <class T>
-  requires std::is_arithmetic_v<T>
-std::string format_number(T v) {
+requires std::is_arithmetic_v<T> std::string format_number(T v) {
   std::string s;
   append_number(s, v);
   return s;
@@ -52,8 +51,8 @@ std::string format_number(T v) {
 /// "nan", "inf", "infinity" (any case) for floating-point types. Returns nullopt if \p text is
 /// empty, has trailing characters, or does not fit T.
 template <class T>
-  requires std::is_arithmetic_v<T> && (!std::is_same_v<T, bool>)
-std::optional<T> parse_number(std::string_view text) noexcept {
+requires std::is_arithmetic_v<T> &&
+    (!std::is_same_v<T, bool>)std::optional<T> parse_number(std::string_view text) noexcept {
   if (!text.empty() && text.front() == '+') text.remove_prefix(1);
   if (text.empty()) return std::nullopt;
   T v{};

@@ -68,7 +68,8 @@ namespace detail {
 
 inline std::string packing_errno() { return std::strerror(errno); }
 
-[[noreturn]] inline void packing_fail(std::string_view source, std::size_t line, const std::string& what) {
+[[noreturn]] inline void packing_fail(std::string_view source, std::size_t line,
+                                      const std::string& what) {
   throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(line) + ": " + what);
 }
 
@@ -108,7 +109,7 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
       }
       ++nf;
     }
-    if (nf == 0) continue;                 // blank line
+    if (nf == 0) continue;                   // blank line
     if (fields[0].front() == '#') continue;  // comment
     if ((nf != 4 && nf != 7) || too_many)
       detail::packing_fail(source, line_no,
@@ -118,7 +119,8 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
     const auto id = parse_number<std::uint64_t>(fields[0]);
     if (!id)
       detail::packing_fail(source, line_no,
-                           "field 1 (id) '" + std::string(fields[0]) + "' is not a non-negative integer");
+                           "field 1 (id) '" + std::string(fields[0]) +
+                               "' is not a non-negative integer");
     rec.id = *id;
     double v[7] = {};
     for (std::size_t f = 1; f < nf; ++f) {
@@ -137,8 +139,9 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
     rec.y = v[2];
     rec.radius = v[3];
     if (!(rec.radius > 0))
-      detail::packing_fail(source, line_no, "field 4 (r) is " + std::string(fields[3]) +
-                                                ": the radius must be > 0 (m)");
+      detail::packing_fail(source, line_no,
+                           "field 4 (r) is " + std::string(fields[3]) +
+                               ": the radius must be > 0 (m)");
     if (nf == 7) {
       rec.has_velocity = true;
       rec.vx = v[4];
@@ -160,15 +163,16 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
 inline std::vector<packing_record> read_packing(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open packing file '" + path.string() + "' for reading: " +
-                   detail::packing_errno());
+    throw io_error("lithodem: cannot open packing file '" + path.string() +
+                   "' for reading: " + detail::packing_errno());
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return parse_packing(text, "packing file '" + path.string() + "'");
 }
 
 /// Writes records to a packing file (a header comment, then one line per record).
 /// \throws io_error if the file cannot be written.
-inline void write_packing(const std::filesystem::path& path, const std::vector<packing_record>& records,
+inline void write_packing(const std::filesystem::path& path,
+                          const std::vector<packing_record>& records,
                           const packing_write_options& options = {}) {
   std::string s = options.velocities ? "# lithodem packing: id x y r vx vy omega (m, m/s, rad/s)\n"
                                      : "# lithodem packing: id x y r (m)\n";
@@ -200,12 +204,13 @@ inline void write_packing(const std::filesystem::path& path, const std::vector<p
   }
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out)
-    throw io_error("lithodem: cannot open packing file '" + path.string() + "' for writing: " +
-                   detail::packing_errno());
+    throw io_error("lithodem: cannot open packing file '" + path.string() +
+                   "' for writing: " + detail::packing_errno());
   out.write(s.data(), static_cast<std::streamsize>(s.size()));
   out.flush();
   if (!out)
-    throw io_error("lithodem: writing packing file '" + path.string() + "' failed: " + detail::packing_errno());
+    throw io_error("lithodem: writing packing file '" + path.string() +
+                   "' failed: " + detail::packing_errno());
 }
 
 /// The particles of a 2D scene as records (id = the scene's stable id, in slot order).
@@ -240,8 +245,8 @@ void write_packing(const Sim& sim, const std::filesystem::path& path,
 /// in record order.
 /// \throws invalid_parameter if density is not > 0 (before anything is added).
 template <class Sim>
-std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>& records, double density,
-                                     packing_mass mass = packing_mass::disc) {
+std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>& records,
+                                     double density, packing_mass mass = packing_mass::disc) {
   static_assert(Sim::dim == 2, "packing files hold 2D packings (id x y r [vx vy omega])");
   using scalar = typename Sim::scalar;
   using vec = typename Sim::vec;
@@ -258,7 +263,8 @@ std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>
     } else {
       const double m = 4.0 / 3.0 * std::numbers::pi * r.radius * r.radius * r.radius * density;
       const double inertia = 0.4 * m * r.radius * r.radius;
-      ids.push_back(sim.add_particle_with_mass(x, rad, static_cast<scalar>(m), static_cast<scalar>(inertia), v, w));
+      ids.push_back(sim.add_particle_with_mass(x, rad, static_cast<scalar>(m),
+                                               static_cast<scalar>(inertia), v, w));
     }
   }
   return ids;

@@ -40,16 +40,17 @@ namespace lithodem::io {
 
 /// How progress lines are separated.
 enum class progress_style : std::uint8_t {
-  automatic,        ///< carriage return when the stream is std::cout/std::cerr on a terminal, else new lines
+  automatic,  ///< carriage return when the stream is std::cout/std::cerr on a terminal, else new
+              ///< lines
   carriage_return,  ///< always overwrite the line ('\r')
   new_lines,        ///< always one line per update
 };
 
 /// Options of progress_meter.
 struct progress_options {
-  double interval_s = 1.0;                       ///< at most one line per this many wall-clock seconds (> 0)
+  double interval_s = 1.0;  ///< at most one line per this many wall-clock seconds (> 0)
   progress_style style = progress_style::automatic;  ///< line separation
-  std::string label{};                           ///< printed before the line (e.g. "settle")
+  std::string label{};                               ///< printed before the line (e.g. "settle")
 };
 
 /// A monotonic wall clock in seconds: the default clock of progress_meter.
@@ -138,14 +139,16 @@ class progress_meter {
   const std::string& last_line() const noexcept { return m_last_line; }
 
  private:
-  std::string compose(std::uint64_t step, double sim_time, double rate, bool final, double now) const {
+  std::string compose(std::uint64_t step, double sim_time, double rate, bool final,
+                      double now) const {
     std::string s;
     char buf[96];
     if (!m_options.label.empty()) s += m_options.label + ": ";
     if (m_total > 0) {
       const double pct = 100.0 * static_cast<double>(step) / static_cast<double>(m_total);
-      std::snprintf(buf, sizeof(buf), "step %llu/%llu (%.1f%%)", static_cast<unsigned long long>(step),
-                    static_cast<unsigned long long>(m_total), pct);
+      std::snprintf(buf, sizeof(buf), "step %llu/%llu (%.1f%%)",
+                    static_cast<unsigned long long>(step), static_cast<unsigned long long>(m_total),
+                    pct);
     } else {
       std::snprintf(buf, sizeof(buf), "step %llu", static_cast<unsigned long long>(step));
     }
@@ -156,7 +159,8 @@ class progress_meter {
       s += "  elapsed " + format_duration(now - m_start_time);
     } else if (m_total > 0 && step <= m_total) {
       s += "  remaining ";
-      s += rate > 0 ? format_duration(static_cast<double>(m_total - step) / rate) : std::string("?");
+      s +=
+          rate > 0 ? format_duration(static_cast<double>(m_total - step) / rate) : std::string("?");
     }
     return s;
   }

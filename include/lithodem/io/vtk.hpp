@@ -266,7 +266,8 @@ class vtp_builder {
     }
     x += "    <Piece NumberOfPoints=\"";
     append_number(x, m_npoints);
-    for (auto [k, name] : {std::pair{vtk_cells::verts, "NumberOfVerts"}, std::pair{vtk_cells::lines, "NumberOfLines"}}) {
+    for (auto [k, name] : {std::pair{vtk_cells::verts, "NumberOfVerts"},
+                           std::pair{vtk_cells::lines, "NumberOfLines"}}) {
       x += "\" ";
       x += name;
       x += "=\"";
@@ -275,8 +276,8 @@ class vtp_builder {
     x += "\" NumberOfStrips=\"0\" NumberOfPolys=\"";
     append_number(x, m_kind == vtk_cells::polys ? m_ncells : std::size_t{0});
     x += "\">\n";
-    auto data_section = [&](const char* tag, const std::vector<vtk_array>& arrays, const std::string& scalars,
-                            const std::string& vectors) {
+    auto data_section = [&](const char* tag, const std::vector<vtk_array>& arrays,
+                            const std::string& scalars, const std::string& vectors) {
       x += "      <";
       x += tag;
       if (!scalars.empty()) x += " Scalars=\"" + xml_escape(scalars) + "\"";
@@ -292,7 +293,9 @@ class vtp_builder {
     x += "      <Points>\n";
     array_xml(m_points, "        ", false);
     x += "      </Points>\n";
-    const char* cell_tag = m_kind == vtk_cells::verts ? "Verts" : m_kind == vtk_cells::lines ? "Lines" : "Polys";
+    const char* cell_tag = m_kind == vtk_cells::verts   ? "Verts"
+                           : m_kind == vtk_cells::lines ? "Lines"
+                                                        : "Polys";
     x += "      <";
     x += cell_tag;
     x += ">\n";
@@ -308,13 +311,15 @@ class vtp_builder {
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
       if (!out)
-        throw io_error("lithodem: cannot open VTK file '" + tmp.string() + "' for writing: " + vtk_errno());
+        throw io_error("lithodem: cannot open VTK file '" + tmp.string() +
+                       "' for writing: " + vtk_errno());
       out.write(x.data(), static_cast<std::streamsize>(x.size()));
       if (!ascii) {
         for (const vtk_array* a : appended) {
           const std::uint64_t n = a->bytes.size();
           out.write(reinterpret_cast<const char*>(&n), sizeof(n));
-          out.write(reinterpret_cast<const char*>(a->bytes.data()), static_cast<std::streamsize>(n));
+          out.write(reinterpret_cast<const char*>(a->bytes.data()),
+                    static_cast<std::streamsize>(n));
         }
         out << "\n  </AppendedData>\n";
       }
@@ -329,7 +334,9 @@ class vtp_builder {
     }
     std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
-    if (ec) throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + path.string() +
+                     "': " + ec.message());
   }
 
  private:
@@ -368,7 +375,8 @@ void push_angular(std::vector<S>& out, const W& w) {
 /// Relative kinematics of pair (i, j) as the engine computes them (contact/pair.hpp).
 template <class Sim>
 contact::pair_kinematics<typename Sim::space_type> pair_kinematics_of(
-    const Sim& sim, slot_index i, slot_index j, const contact::pair_geometry<typename Sim::space_type>& g) {
+    const Sim& sim, slot_index i, slot_index j,
+    const contact::pair_geometry<typename Sim::space_type>& g) {
   using Space = typename Sim::space_type;
   using vec = typename Sim::vec;
   const auto& v = sim.particles().velocities();
@@ -383,11 +391,13 @@ contact::pair_kinematics<typename Sim::space_type> pair_kinematics_of(
 /// The box walls are clipped to: the given one, else the domain, else the particles'
 /// bounding box grown by the largest radius.
 template <class Sim>
-box<typename Sim::space_type> wall_clip_box(const Sim& sim, const std::optional<box<typename Sim::space_type>>& clip) {
+box<typename Sim::space_type> wall_clip_box(
+    const Sim& sim, const std::optional<box<typename Sim::space_type>>& clip) {
   using Space = typename Sim::space_type;
   if (clip) {
     if (!clip->valid())
-      throw invalid_parameter("write_walls_vtp.clip.extent_min", static_cast<double>(clip->extent().minCoeff()),
+      throw invalid_parameter("write_walls_vtp.clip.extent_min",
+                              static_cast<double>(clip->extent().minCoeff()),
                               "> 0 (hi must exceed lo along every axis)");
     return *clip;
   }
@@ -405,7 +415,8 @@ box<typename Sim::space_type> wall_clip_box(const Sim& sim, const std::optional<
   }
   if (!b.valid())
     throw invalid_parameter("write_walls_vtp.clip", 0,
-                            "a box of positive extent: set a domain, add a particle, or pass a clip box");
+                            "a box of positive extent: set a domain, add a particle, or pass a "
+                            "clip box");
   return b;
 }
 
@@ -468,7 +479,8 @@ std::vector<typename Space::vec> wall_outline(const Wall& w, const box<Space>& b
       for (const auto& y : pts) m += y;
       m /= static_cast<S>(pts.size());
       std::sort(pts.begin(), pts.end(), [&](const vec& p1, const vec& p2) {
-        return std::atan2((p1 - m).dot(v), (p1 - m).dot(u)) < std::atan2((p2 - m).dot(v), (p2 - m).dot(u));
+        return std::atan2((p1 - m).dot(v), (p1 - m).dot(u)) <
+               std::atan2((p2 - m).dot(v), (p2 - m).dot(u));
       });
     } else {
       pts.clear();
@@ -486,7 +498,8 @@ std::vector<typename Space::vec> wall_outline(const Wall& w, const box<Space>& b
 /// Writes the particles of \p sim to a .vtp file (see the file comment for the arrays).
 /// \throws io_error if the file cannot be written.
 template <class Sim>
-void write_particles_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {}) {
+void write_particles_vtp(const Sim& sim, const std::filesystem::path& path,
+                         const vtk_options& options = {}) {
   using S = typename Sim::scalar;
   const auto& p = sim.particles();
   const std::size_t n = p.size();
@@ -541,7 +554,8 @@ void write_particles_vtp(const Sim& sim, const std::filesystem::path& path, cons
 /// include every touching pair.
 /// \throws io_error if the file cannot be written.
 template <class Sim>
-void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {}) {
+void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path,
+                        const vtk_options& options = {}) {
   using S = typename Sim::scalar;
   using vec = typename Sim::vec;
   using Space = typename Sim::space_type;
@@ -591,7 +605,8 @@ void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const
       const auto g = sim.geometry(i, j);
       const auto k = detail::pair_kinematics_of(sim, i, j, g);
       const std::uint32_t c = cs.find(bs.keys()[q]);
-      const typename Sim::contact_state st = c != npos32 ? cs.state(c) : typename Sim::contact_state{};
+      const typename Sim::contact_state st =
+          c != npos32 ? cs.state(c) : typename Sim::contact_state{};
       record(i, j, g, sim.law().bonded(g, k, S(0), st, bs.states()[q]).f, true);
     }
   }
@@ -614,9 +629,9 @@ void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const
 /// \throws invalid_parameter if no clip box of positive extent exists; io_error if the file
 /// cannot be written.
 template <class Sim>
-  requires(Sim::has_walls)
-void write_walls_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {},
-                     const std::optional<box<typename Sim::space_type>>& clip = std::nullopt) {
+requires(Sim::has_walls) void write_walls_vtp(
+    const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {},
+    const std::optional<box<typename Sim::space_type>>& clip = std::nullopt) {
   using S = typename Sim::scalar;
   using Space = typename Sim::space_type;
   const auto& walls = sim.walls();
@@ -671,7 +686,9 @@ struct pvd_entry {
 /// or its part is not an integer.
 inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw io_error("lithodem: cannot open '" + path.string() + "' for reading: " + detail::vtk_errno());
+  if (!in)
+    throw io_error("lithodem: cannot open '" + path.string() +
+                   "' for reading: " + detail::vtk_errno());
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (text.find("type=\"Collection\"") == std::string::npos)
     throw io_error("lithodem: '" + path.string() + "' is not a VTK collection (.pvd) file");
@@ -679,7 +696,8 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::size_t pos = 0;
   while ((pos = text.find("<DataSet", pos)) != std::string::npos) {
     const std::size_t end = text.find("/>", pos);
-    if (end == std::string::npos) throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
+    if (end == std::string::npos)
+      throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
     const std::string_view el(text.data() + pos, end - pos);
     auto attr = [&](std::string_view name) -> std::optional<std::string> {
       // Appended piecewise: GCC 12 warns about "..." + std::string (a false
@@ -696,7 +714,8 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     const auto t = attr("timestep");
     const auto f = attr("file");
     if (!t || !f || !parse_number<double>(*t))
-      throw io_error("lithodem: '" + path.string() + "': a DataSet element lacks a numeric timestep or a file");
+      throw io_error("lithodem: '" + path.string() +
+                     "': a DataSet element lacks a numeric timestep or a file");
     e.time = *parse_number<double>(*t);
     if (!std::isfinite(e.time))
       throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
@@ -746,7 +765,8 @@ class pvd_writer {
   }
   /// Writes the collection now (to <path>.tmp, then renamed).
   void write() const {
-    std::string x = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
+    std::string x =
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
     x += std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
     x += "\">\n  <Collection>\n";
     for (const auto& e : m_entries) {
@@ -763,14 +783,19 @@ class pvd_writer {
     tmp += ".tmp";
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw io_error("lithodem: cannot open '" + tmp.string() + "' for writing: " + detail::vtk_errno());
+      if (!out)
+        throw io_error("lithodem: cannot open '" + tmp.string() +
+                       "' for writing: " + detail::vtk_errno());
       out.write(x.data(), static_cast<std::streamsize>(x.size()));
       out.flush();
-      if (!out) throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
+      if (!out)
+        throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
     }
     std::error_code ec;
     std::filesystem::rename(tmp, m_path, ec);
-    if (ec) throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() +
+                     "': " + ec.message());
   }
   /// The data sets listed so far.
   const std::vector<pvd_entry>& entries() const noexcept { return m_entries; }
@@ -805,7 +830,9 @@ class vtk_series {
         m_walls(m_dir / (m_options.prefix + "walls.pvd"), m_options.resume) {
     std::error_code ec;
     std::filesystem::create_directories(m_dir, ec);
-    if (ec) throw io_error("lithodem: cannot create output folder '" + m_dir.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot create output folder '" + m_dir.string() +
+                     "': " + ec.message());
   }
 
   /// Writes one snapshot of \p sim and updates the collections.
@@ -813,7 +840,9 @@ class vtk_series {
   void write(const Sim& sim) {
     std::string step = std::to_string(sim.step_count());
     if (step.size() < 10) step.insert(0, 10 - step.size(), '0');
-    const auto name = [&](const char* kind) { return m_dir / (m_options.prefix + kind + "_" + step + ".vtp"); };
+    const auto name = [&](const char* kind) {
+      return m_dir / (m_options.prefix + kind + "_" + step + ".vtp");
+    };
     if (m_options.particles) {
       const auto f = name("particles");
       write_particles_vtp(sim, f, m_options.vtk);

@@ -13,7 +13,8 @@
 ///    cut and by the removal of the walls and balances through the bonds. Then every grip
 ///    particle gets fix_all with the prescribed velocity of its grip: (0, -v) at the bottom,
 ///    (0, +v) at the top, no rotation, v = eps_dot L0 / 2 with L0 the free length between the
-///    grips, reached by a linear ramp over the first ramp_strain. Gauges are chosen in the neck and the first record is taken.
+///    grips, reached by a linear ramp over the first ramp_strain. Gauges are chosen in the neck and
+///    the first record is taken.
 /// 2. Loading (advance()): records every record_strain of axial strain, stop rule after each.
 /// 3. Evaluation (summary()).
 ///
@@ -48,19 +49,21 @@ namespace lithodem::lab {
 
 /// Settings of the direct tension test.
 struct tension_params {
-  double strain_rate = 5.0;        ///< axial strain rate eps_dot (1/s), > 0
-  double record_strain = 5.0e-6;   ///< axial strain between records (-), > 0
+  double strain_rate = 5.0;       ///< axial strain rate eps_dot (1/s), > 0
+  double record_strain = 5.0e-6;  ///< axial strain between records (-), > 0
   /// The grip speed rises linearly from 0 to its full value while the axial strain grows by
   /// this much (-), >= 0 (0: full speed at once; see compression_params::ramp_strain).
   double ramp_strain = 1.0e-5;
-  stop_rule stop{0.3, 10, 0.01};   ///< stop once the stress fell to 30 % of the peak (a crack across the neck)
-  fit_range fit{0.1, 0.5};         ///< stress window of E and nu (fractions of the peak)
-  quasi_static_limits limits;      ///< quasi-static acceptance
-  double time_step_safety = 0.5;   ///< time step / critical-step estimate, (0, 1]
-  std::uint64_t time_step_every = 50;  ///< re-estimate the time step every this many records (0: never)
+  stop_rule stop{
+      0.3, 10, 0.01};  ///< stop once the stress fell to 30 % of the peak (a crack across the neck)
+  fit_range fit{0.1, 0.5};        ///< stress window of E and nu (fractions of the peak)
+  quasi_static_limits limits;     ///< quasi-static acceptance
+  double time_step_safety = 0.5;  ///< time step / critical-step estimate, (0, 1]
+  std::uint64_t time_step_every =
+      50;  ///< re-estimate the time step every this many records (0: never)
   sample::rest_criterion rest{1e-3, 200, 400000};  ///< when the released specimen is at rest
-  double gauge_fraction = 0.8;     ///< gauge bands at mid-height -/+ f/2 x neck length, (0, 1]
-  double lateral_fraction = 1.0;   ///< side markers over the middle f of the neck, (0, 1]
+  double gauge_fraction = 0.8;    ///< gauge bands at mid-height -/+ f/2 x neck length, (0, 1]
+  double lateral_fraction = 1.0;  ///< side markers over the middle f of the neck, (0, 1]
 
   /// \throws invalid_parameter naming the first bad field.
   void validate() const {
@@ -82,21 +85,21 @@ struct tension_params {
 
 /// The state of a direct tension test (what save() writes besides the scene).
 struct tension_state {
-  tension_params params;           ///< the settings it runs with
-  test_setup setup;                ///< geometry and loading
+  tension_params params;                           ///< the settings it runs with
+  test_setup setup;                                ///< geometry and loading
   std::vector<particle_id> bottom_grip, top_grip;  ///< grip particles
-  double grip_distance0 = 0;       ///< distance of the grips' mean heights when loading began (m)
-  double neck_width = 0;           ///< narrowest width (m)
-  failure_counter failures;        ///< failure counts at the start of loading
-  std::uint64_t bonds0 = 0;        ///< intact bonds when loading began
-  double time0 = 0;                ///< simulated time when loading began (s)
-  double ramp_time = 0;            ///< duration of the speed ramp (s)
-  double next_record = 0;          ///< axial strain of the next record
-  std::uint64_t records_since_dt = 0;  ///< records since the last time-step estimate
+  double grip_distance0 = 0;  ///< distance of the grips' mean heights when loading began (m)
+  double neck_width = 0;      ///< narrowest width (m)
+  failure_counter failures;   ///< failure counts at the start of loading
+  std::uint64_t bonds0 = 0;   ///< intact bonds when loading began
+  double time0 = 0;           ///< simulated time when loading began (s)
+  double ramp_time = 0;       ///< duration of the speed ramp (s)
+  double next_record = 0;     ///< axial strain of the next record
+  std::uint64_t records_since_dt = 0;          ///< records since the last time-step estimate
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
-  side_gauge lateral;              ///< markers on the sides of the neck
-  axial_gauge gauge;               ///< gauge bands in the neck
-  std::vector<test_record> records;  ///< the record so far
+  side_gauge lateral;                          ///< markers on the sides of the neck
+  axial_gauge gauge;                           ///< gauge bands in the neck
+  std::vector<test_record> records;            ///< the record so far
 
   /// Visits every field (lab/state_archive.hpp).
   template <class V>
@@ -154,16 +157,20 @@ class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_sta
     this->start_ramp();
     st.grip_distance0 = grip_distance();
     // Gauges in the neck, centred at mid-height.
-    const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi), L = specimen.neck_hi - specimen.neck_lo;
-    const double ya = ym - 0.5 * params.gauge_fraction * L, yb = ym + 0.5 * params.gauge_fraction * L;
+    const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi),
+                 L = specimen.neck_hi - specimen.neck_lo;
+    const double ya = ym - 0.5 * params.gauge_fraction * L,
+                 yb = ym + 0.5 * params.gauge_fraction * L;
     if (!(yb - ya > 2 * sc.max_radius))
-      throw invalid_parameter("direct_tension: gauge length (gauge_fraction x neck length, m)", yb - ya,
+      throw invalid_parameter("direct_tension: gauge length (gauge_fraction x neck length, m)",
+                              yb - ya,
                               "> 2 x the largest radius (" + std::to_string(2 * sc.max_radius) +
                                   " m): lengthen the neck or raise gauge_fraction");
     st.gauge = axial_gauge::select(sim, ya, yb, sc.max_radius);
     const double lat = params.lateral_fraction * L;
     st.lateral = side_gauge::select(sim, ym - 0.5 * lat, ym + 0.5 * lat,
-                                    std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
+                                    std::max<std::size_t>(1, static_cast<std::size_t>(
+                                                                 lat / (2 * sc.max_radius))));
     sim.invalidate();  // velocities of the grips changed by hand
     this->start_loading();
   }

@@ -121,23 +121,30 @@ inline std::string damage_colour(double f) {
 class svg_document {
  public:
   void begin(double w, double h) {
-    m_text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
+    m_text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg "
+             "xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
              px(w) + "\" height=\"" + px(h) + "\" viewBox=\"0 0 " + px(w) + " " + px(h) + "\">\n" +
-             "<rect x=\"0\" y=\"0\" width=\"" + px(w) + "\" height=\"" + px(h) + "\" fill=\"#ffffff\"/>\n";
+             "<rect x=\"0\" y=\"0\" width=\"" + px(w) + "\" height=\"" + px(h) +
+             "\" fill=\"#ffffff\"/>\n";
   }
   void raw(const std::string& s) { m_text += s; }
-  void circle(double cx, double cy, double r, const std::string& fill, const std::string& stroke, double sw) {
-    m_text += "<circle cx=\"" + px(cx) + "\" cy=\"" + px(cy) + "\" r=\"" + width(r) + "\" fill=\"" + fill + "\"";
+  void circle(double cx, double cy, double r, const std::string& fill, const std::string& stroke,
+              double sw) {
+    m_text += "<circle cx=\"" + px(cx) + "\" cy=\"" + px(cy) + "\" r=\"" + width(r) + "\" fill=\"" +
+              fill + "\"";
     if (!stroke.empty()) m_text += " stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) + "\"";
     m_text += "/>\n";
   }
   void line(double x0, double y0, double x1, double y1, const std::string& stroke, double sw) {
-    m_text += "<line x1=\"" + px(x0) + "\" y1=\"" + px(y0) + "\" x2=\"" + px(x1) + "\" y2=\"" + px(y1) +
-              "\" stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) + "\" stroke-linecap=\"round\"/>\n";
+    m_text += "<line x1=\"" + px(x0) + "\" y1=\"" + px(y0) + "\" x2=\"" + px(x1) + "\" y2=\"" +
+              px(y1) + "\" stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) +
+              "\" stroke-linecap=\"round\"/>\n";
   }
-  void text(double x, double y, const std::string& s, double size, const std::string& fill = "#000000") {
-    m_text += "<text x=\"" + px(x) + "\" y=\"" + px(y) + "\" font-family=\"sans-serif\" font-size=\"" + px(size) +
-              "\" fill=\"" + fill + "\">" + s + "</text>\n";
+  void text(double x, double y, const std::string& s, double size,
+            const std::string& fill = "#000000") {
+    m_text += "<text x=\"" + px(x) + "\" y=\"" + px(y) +
+              "\" font-family=\"sans-serif\" font-size=\"" + px(size) + "\" fill=\"" + fill +
+              "\">" + s + "</text>\n";
   }
   void write(const std::filesystem::path& path) {
     m_text += "</svg>\n";
@@ -179,7 +186,8 @@ std::vector<double> damage_of(const Sim& sim, std::size_t first_event) {
       }
     }
   }
-  for (std::size_t s = 0; s < n; ++s) d[s] = broken[s] + intact[s] > 0 ? broken[s] / (broken[s] + intact[s]) : 0.0;
+  for (std::size_t s = 0; s < n; ++s)
+    d[s] = broken[s] + intact[s] > 0 ? broken[s] / (broken[s] + intact[s]) : 0.0;
   return d;
 }
 
@@ -189,8 +197,8 @@ void draw_sample(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
   const auto& r = sim.particles().radii();
   const std::vector<double> dmg = damage_of(sim, first_event);
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               damage_colour(dmg[s]), "#555555", 0.15);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, damage_colour(dmg[s]), "#555555", 0.15);
 }
 
 template <class Sim>
@@ -201,8 +209,8 @@ void draw_bonds(svg_document& doc, const Sim& sim, const panel_frame& f) {
     for (const auto& key : sim.bonds().keys()) {
       const slot_index a = sim.particles().slot_of(key.lo), b = sim.particles().slot_of(key.hi);
       if (a == npos32 || b == npos32) continue;
-      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])), f.x(static_cast<double>(x[b][0])),
-               f.y(static_cast<double>(x[b][1])), "#202020", sw);
+      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])),
+               f.x(static_cast<double>(x[b][0])), f.y(static_cast<double>(x[b][1])), "#202020", sw);
     }
   } else {
     (void)doc, (void)sim, (void)f;
@@ -214,8 +222,8 @@ void draw_failed(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
   const auto& x = sim.particles().positions();
   const auto& r = sim.particles().radii();
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               "none", "#c8c8c8", 0.3);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, "none", "#c8c8c8", 0.3);
   const auto& ev = sim.events().events();
   const double rm = mean_radius(sim) * f.scale;
   const double sw = std::max(0.6, 0.45 * rm);
@@ -225,21 +233,25 @@ void draw_failed(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
     ++counts[static_cast<int>(e.mode)];
     const slot_index a = sim.particles().slot_of(e.id_i), b = sim.particles().slot_of(e.id_j);
     if (a != npos32 && b != npos32) {
-      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])), f.x(static_cast<double>(x[b][0])),
-               f.y(static_cast<double>(x[b][1])), mode_colour(e.mode), sw);
+      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])),
+               f.x(static_cast<double>(x[b][0])), f.y(static_cast<double>(x[b][1])),
+               mode_colour(e.mode), sw);
     } else {
-      doc.circle(f.x(static_cast<double>(e.position[0])), f.y(static_cast<double>(e.position[1])), 0.5 * rm,
-                 mode_colour(e.mode), "", 0);
+      doc.circle(f.x(static_cast<double>(e.position[0])), f.y(static_cast<double>(e.position[1])),
+                 0.5 * rm, mode_colour(e.mode), "", 0);
     }
   }
   // Legend with counts, below the panel.
   double ly = f.top + f.height + 14;
-  const contact::failure_mode modes[4] = {contact::failure_mode::tension, contact::failure_mode::shear,
-                                          contact::failure_mode::rolling, contact::failure_mode::compression};
+  const contact::failure_mode modes[4] = {contact::failure_mode::tension,
+                                          contact::failure_mode::shear,
+                                          contact::failure_mode::rolling,
+                                          contact::failure_mode::compression};
   double lx = f.left;
   for (auto m : modes) {
     doc.line(lx, ly - 4, lx + 14, ly - 4, mode_colour(m), 3);
-    const std::string label = std::string(contact::to_string(m)) + " " + std::to_string(counts[static_cast<int>(m)]);
+    const std::string label =
+        std::string(contact::to_string(m)) + " " + std::to_string(counts[static_cast<int>(m)]);
     doc.text(lx + 18, ly, label, 10);
     lx += 18 + 7.0 * static_cast<double>(label.size()) + 8;
     if (lx > f.left + f.width - 40) {
@@ -269,20 +281,22 @@ void write_sample_svg(const Sim& sim, const std::filesystem::path& path, std::si
 
 /// The network of intact bonds.
 template <class Sim>
-void write_bond_network_svg(const Sim& sim, const std::filesystem::path& path, const picture_options& o = {}) {
+void write_bond_network_svg(const Sim& sim, const std::filesystem::path& path,
+                            const picture_options& o = {}) {
   o.validate();
   const detail::panel_frame f = detail::frame_of(sim, o, 0);
   detail::svg_document doc;
   doc.begin(f.width + 2 * o.margin, f.top + f.height + o.margin);
-  doc.text(f.left, o.margin + 12, "bond network (" + std::to_string(sim.bond_count()) + " intact bonds)", 12);
+  doc.text(f.left, o.margin + 12,
+           "bond network (" + std::to_string(sim.bond_count()) + " intact bonds)", 12);
   detail::draw_bonds(doc, sim, f);
   doc.write(path);
 }
 
 /// The bonds broken during loading, coloured by mode, with a legend.
 template <class Sim>
-void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path, std::size_t first_event,
-                            const picture_options& o = {}) {
+void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path,
+                            std::size_t first_event, const picture_options& o = {}) {
   o.validate();
   const detail::panel_frame f = detail::frame_of(sim, o, 0);
   detail::svg_document doc;
@@ -295,8 +309,8 @@ void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path, s
 /// The three panels side by side, like Fig. 16 of the weathering paper: post-failure
 /// sample, bond network, failed bonds by mode.
 template <class Sim>
-void write_failure_figure_svg(const Sim& sim, const std::filesystem::path& path, std::size_t first_event,
-                              const picture_options& o = {}) {
+void write_failure_figure_svg(const Sim& sim, const std::filesystem::path& path,
+                              std::size_t first_event, const picture_options& o = {}) {
   o.validate();
   const double step = o.panel_width + 2 * o.margin;
   const detail::panel_frame f0 = detail::frame_of(sim, o, 0), f1 = detail::frame_of(sim, o, step),
@@ -331,8 +345,9 @@ void write_specimen_svg(const Sim& sim, const std::filesystem::path& path,
   const auto& x = sim.particles().positions();
   const auto& r = sim.particles().radii();
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               mark[s] ? "#6f8fbf" : "#d4d4d4", "#555555", 0.15);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, mark[s] ? "#6f8fbf" : "#d4d4d4", "#555555",
+               0.15);
   doc.write(path);
 }
 

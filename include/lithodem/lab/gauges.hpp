@@ -65,7 +65,8 @@ class side_gauge {
     for (std::size_t s = 0; s < x.size(); ++s) {
       const double y = static_cast<double>(x[s][1]);
       if (y < y_lo || y > y_hi) continue;
-      const auto k = std::min(slices - 1, static_cast<std::size_t>((y - y_lo) / (y_hi - y_lo) * static_cast<double>(slices)));
+      const auto k = std::min(slices - 1, static_cast<std::size_t>((y - y_lo) / (y_hi - y_lo) *
+                                                                   static_cast<double>(slices)));
       const double a = static_cast<double>(x[s][0] - r[s]), b = static_cast<double>(x[s][0] + r[s]);
       if (a < lo[k]) {
         lo[k] = a;
@@ -149,8 +150,10 @@ class axial_gauge {
       if (std::abs(y - y_a) <= half_band) g.m_lower.push_back(ids[s]);
       if (std::abs(y - y_b) <= half_band) g.m_upper.push_back(ids[s]);
     }
-    if (g.m_lower.empty()) throw invalid_parameter("axial_gauge: particles in the lower band", 0, ">= 1");
-    if (g.m_upper.empty()) throw invalid_parameter("axial_gauge: particles in the upper band", 0, ">= 1");
+    if (g.m_lower.empty())
+      throw invalid_parameter("axial_gauge: particles in the lower band", 0, ">= 1");
+    if (g.m_upper.empty())
+      throw invalid_parameter("axial_gauge: particles in the upper band", 0, ">= 1");
     g.m_length0 = g.length(sim);
     return g;
   }
@@ -160,8 +163,10 @@ class axial_gauge {
   double length(const Sim& sim) const {
     const auto& x = sim.particles().positions();
     double a = 0, b = 0;
-    for (particle_id id : m_lower) a += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
-    for (particle_id id : m_upper) b += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
+    for (particle_id id : m_lower)
+      a += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
+    for (particle_id id : m_upper)
+      b += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
     return b / static_cast<double>(m_upper.size()) - a / static_cast<double>(m_lower.size());
   }
   /// Gauge length when the bands were chosen (m).

@@ -26,8 +26,8 @@ namespace lithodem::lab {
 
 /// The Jiang bond parameters for the micro-parameters \p m (see the file comment).
 /// \throws invalid_parameter if a value is out of the law's range (e.g. R_c <= R_t).
-inline contact::jiang_bond_params jiang_bond_params_from(const weathering::jiang_micro_parameters& m,
-                                                        double bond_stiffness_ratio = 1.0) {
+inline contact::jiang_bond_params jiang_bond_params_from(
+    const weathering::jiang_micro_parameters& m, double bond_stiffness_ratio = 1.0) {
   check::positive("jiang_parameters.bond_stiffness_ratio", bond_stiffness_ratio);
   contact::jiang_bond_params p;
   p.kn = m.kn;

@@ -81,8 +81,8 @@ inline std::uint64_t checkpoint_trailer_hash(const std::filesystem::path& path) 
 
 // A run id: the clock and the address space mixed (not a secret, only distinct per test).
 inline std::uint64_t new_run_id() {
-  std::uint64_t h = static_cast<std::uint64_t>(
-      std::chrono::system_clock::now().time_since_epoch().count());
+  std::uint64_t h =
+      static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
   h ^= std::random_device{}() + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
   return h;
 }
@@ -137,8 +137,8 @@ class loading_test {
     std::error_code ec;
     std::filesystem::rename(fresh, path, ec);
     if (ec)
-      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" + path.string() +
-                     "': " + ec.message());
+      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" +
+                     path.string() + "': " + ec.message());
   }
 
   /// The note given to the save() this test was resumed from (empty for a new test).

@@ -55,14 +55,14 @@ namespace lithodem::lab {
 /// One recorded state of a loading test (SI; positive in the loading sense, see the file
 /// comment).
 struct test_record {
-  std::uint64_t step = 0;         ///< step count of the scene
-  double time = 0;                ///< simulated time (s)
-  double axial_strain = 0;        ///< from the platen (grip) displacement (-)
-  double gauge_strain = 0;        ///< from the two gauge bands inside the sample (-)
-  double lateral_strain = 0;      ///< from the sample's sides (-)
-  double axial_stress = 0;        ///< mean of the two end stresses (Pa)
-  double stress_bottom = 0;       ///< stress from the bottom platen or grip (Pa)
-  double stress_top = 0;          ///< stress from the top platen or grip (Pa)
+  std::uint64_t step = 0;                ///< step count of the scene
+  double time = 0;                       ///< simulated time (s)
+  double axial_strain = 0;               ///< from the platen (grip) displacement (-)
+  double gauge_strain = 0;               ///< from the two gauge bands inside the sample (-)
+  double lateral_strain = 0;             ///< from the sample's sides (-)
+  double axial_stress = 0;               ///< mean of the two end stresses (Pa)
+  double stress_bottom = 0;              ///< stress from the bottom platen or grip (Pa)
+  double stress_top = 0;                 ///< stress from the top platen or grip (Pa)
   std::uint64_t broken_tension = 0;      ///< bonds broken in tension since loading began
   std::uint64_t broken_compression = 0;  ///< bonds broken in compression since loading began
   std::uint64_t broken_shear = 0;        ///< bonds broken in shear since loading began
@@ -100,7 +100,8 @@ struct stop_rule {
   /// \throws invalid_parameter naming the bad field.
   void validate() const {
     check::in_open("stop_rule.post_peak_fraction", post_peak_fraction, 0.0, 1.0);
-    if (min_records_before_peak < 1) throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
+    if (min_records_before_peak < 1)
+      throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
     check::positive("stop_rule.max_strain", max_strain);
   }
 };
@@ -170,7 +171,8 @@ inline line_fit fit_line(const std::vector<double>& x, const std::vector<double>
   if (x.size() != y.size())
     throw invalid_parameter("fit_line.y.size", static_cast<double>(y.size()),
                             "equal to x.size() (" + std::to_string(x.size()) + ")");
-  if (x.size() < 2) throw invalid_parameter("fit_line.points", static_cast<double>(x.size()), ">= 2");
+  if (x.size() < 2)
+    throw invalid_parameter("fit_line.points", static_cast<double>(x.size()), ">= 2");
   const double n = static_cast<double>(x.size());
   double mx = 0, my = 0;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -196,17 +198,17 @@ inline line_fit fit_line(const std::vector<double>& x, const std::vector<double>
 
 /// Elastic constants from the initial linear part of the curve.
 struct elastic_fit {
-  double E = 0;              ///< Young's modulus from the axial (platen/grip) strain (Pa)
-  double nu = 0;             ///< Poisson's ratio -d eps_lat / d eps_ax (-)
-  double E_gauge = 0;        ///< Young's modulus from the gauge strain (Pa)
-  double nu_gauge = 0;       ///< Poisson's ratio -d eps_lat / d eps_gauge (-)
-  double r_squared = 0;      ///< of the stress-axial strain line
+  double E = 0;                ///< Young's modulus from the axial (platen/grip) strain (Pa)
+  double nu = 0;               ///< Poisson's ratio -d eps_lat / d eps_ax (-)
+  double E_gauge = 0;          ///< Young's modulus from the gauge strain (Pa)
+  double nu_gauge = 0;         ///< Poisson's ratio -d eps_lat / d eps_gauge (-)
+  double r_squared = 0;        ///< of the stress-axial strain line
   double r_squared_gauge = 0;  ///< of the stress-gauge strain line
-  std::size_t first = 0;     ///< first record of the fit
-  std::size_t last = 0;      ///< last record of the fit
-  double stress_low = 0;     ///< stress at the first record (Pa)
-  double stress_high = 0;    ///< stress at the last record (Pa)
-  std::size_t points = 0;    ///< records used
+  std::size_t first = 0;       ///< first record of the fit
+  std::size_t last = 0;        ///< last record of the fit
+  double stress_low = 0;       ///< stress at the first record (Pa)
+  double stress_high = 0;      ///< stress at the last record (Pa)
+  std::size_t points = 0;      ///< records used
 };
 
 /// E and nu over the records of the pre-peak branch with stress in [low, high] x peak: from
@@ -277,7 +279,8 @@ inline double max_force_imbalance(const std::vector<test_record>& r, double low_
 /// Inertial number I = strain_rate d sqrt(rho / p) (GDR MiDi 2004) of a test at mean stress
 /// p (Pa), mean particle diameter d (m) and inertial density rho (kg/m^3); infinity for
 /// p <= 0.
-inline double inertial_number(double strain_rate, double diameter, double density, double mean_stress) {
+inline double inertial_number(double strain_rate, double diameter, double density,
+                              double mean_stress) {
   if (!(mean_stress > 0)) return std::numeric_limits<double>::infinity();
   return std::abs(strain_rate) * diameter * std::sqrt(density / mean_stress);
 }
@@ -290,18 +293,18 @@ struct quasi_static_limits {
 
 /// The evaluation of a loading test.
 struct test_summary {
-  elastic_fit elastic;             ///< E and nu (valid if elastic_ok)
-  bool elastic_ok = false;         ///< the fit window held enough records
-  peak_point peak;                 ///< peak stress and strain
-  double force_imbalance = 0;      ///< max end-force imbalance before the peak (-)
-  double force_imbalance_at_peak = 0;  ///< the imbalance at the peak record (-)
-  double inertial_number = 0;      ///< at the peak (-)
-  bool quasi_static = false;       ///< both checks within quasi_static_limits
-  std::uint64_t bonds_at_start = 0;  ///< intact bonds when loading began
-  std::uint64_t broken_tension = 0;      ///< bonds broken in tension during loading
-  std::uint64_t broken_compression = 0;  ///< bonds broken in compression during loading
-  std::uint64_t broken_shear = 0;        ///< bonds broken in shear during loading
-  std::uint64_t broken_rolling = 0;      ///< bonds broken in rolling during loading
+  elastic_fit elastic;                         ///< E and nu (valid if elastic_ok)
+  bool elastic_ok = false;                     ///< the fit window held enough records
+  peak_point peak;                             ///< peak stress and strain
+  double force_imbalance = 0;                  ///< max end-force imbalance before the peak (-)
+  double force_imbalance_at_peak = 0;          ///< the imbalance at the peak record (-)
+  double inertial_number = 0;                  ///< at the peak (-)
+  bool quasi_static = false;                   ///< both checks within quasi_static_limits
+  std::uint64_t bonds_at_start = 0;            ///< intact bonds when loading began
+  std::uint64_t broken_tension = 0;            ///< bonds broken in tension during loading
+  std::uint64_t broken_compression = 0;        ///< bonds broken in compression during loading
+  std::uint64_t broken_shear = 0;              ///< bonds broken in shear during loading
+  std::uint64_t broken_rolling = 0;            ///< bonds broken in rolling during loading
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
 };
 
@@ -322,9 +325,11 @@ inline test_summary summarize(const std::vector<test_record>& r, const fit_range
   s.force_imbalance = max_force_imbalance(r, range.low);
   const test_record& pk = r[s.peak.index];
   const double m = 0.5 * (pk.stress_bottom + pk.stress_top);
-  s.force_imbalance_at_peak = std::abs(m) > 0 ? std::abs(pk.stress_bottom - pk.stress_top) / std::abs(m) : 0.0;
+  s.force_imbalance_at_peak =
+      std::abs(m) > 0 ? std::abs(pk.stress_bottom - pk.stress_top) / std::abs(m) : 0.0;
   s.inertial_number = inertial_number(strain_rate, diameter, density, 0.5 * s.peak.stress);
-  s.quasi_static = s.force_imbalance <= limits.force_imbalance && s.inertial_number <= limits.inertial_number;
+  s.quasi_static =
+      s.force_imbalance <= limits.force_imbalance && s.inertial_number <= limits.inertial_number;
   s.bonds_at_start = bonds_at_start;
   s.broken_tension = r.back().broken_tension;
   s.broken_compression = r.back().broken_compression;
@@ -336,16 +341,16 @@ inline test_summary summarize(const std::vector<test_record>& r, const fit_range
 
 /// How a loading test was set up and run (reported with its summary).
 struct test_setup {
-  double width = 0;             ///< width the stress is taken over (m): sample or neck width
-  double length = 0;            ///< initial distance between the platens or grips (m)
-  double strain_rate = 0;       ///< prescribed axial strain rate (1/s)
-  double end_velocity = 0;      ///< speed of each platen or grip (m/s)
-  double time_step = 0;         ///< time step when loading began (s)
-  double mass_scale = 1;        ///< density-scaling factor of the scene (-)
-  double mean_diameter = 0;     ///< mean particle diameter (m)
-  double inertial_density = 0;  ///< mean particle density times the mass scale (kg/m^3)
-  bool at_rest = false;         ///< the sample came to rest before loading
-  std::uint64_t rest_steps = 0; ///< steps taken to bring it to rest
+  double width = 0;                  ///< width the stress is taken over (m): sample or neck width
+  double length = 0;                 ///< initial distance between the platens or grips (m)
+  double strain_rate = 0;            ///< prescribed axial strain rate (1/s)
+  double end_velocity = 0;           ///< speed of each platen or grip (m/s)
+  double time_step = 0;              ///< time step when loading began (s)
+  double mass_scale = 1;             ///< density-scaling factor of the scene (-)
+  double mean_diameter = 0;          ///< mean particle diameter (m)
+  double inertial_density = 0;       ///< mean particle density times the mass scale (kg/m^3)
+  bool at_rest = false;              ///< the sample came to rest before loading
+  std::uint64_t rest_steps = 0;      ///< steps taken to bring it to rest
   double rest_mechanical_ratio = 0;  ///< mechanical ratio when loading began
   std::uint64_t loading_steps = 0;   ///< steps of the loading so far
 };
@@ -363,13 +368,14 @@ struct test_setup {
 template <class Scalar>
 void check_motion_resolution(double end_step, double coordinate, const char* test) {
   static_assert(std::is_floating_point_v<Scalar>);
-  const double resolution = static_cast<double>(std::numeric_limits<Scalar>::epsilon()) * std::abs(coordinate);
+  const double resolution =
+      static_cast<double>(std::numeric_limits<Scalar>::epsilon()) * std::abs(coordinate);
   if (end_step >= 1000.0 * resolution) return;
   std::ostringstream os;
   os.precision(3);
   os << "lithodem: " << test << ": the loaded ends move " << end_step << " m per step, but "
-     << (std::is_same_v<Scalar, float> ? "float" : "this scalar's") << " positions near " << coordinate
-     << " m are resolved only to " << resolution
+     << (std::is_same_v<Scalar, float> ? "float" : "this scalar's") << " positions near "
+     << coordinate << " m are resolved only to " << resolution
      << " m (required: a step >= 1000 x the resolution); use a double space (dim2), or move the "
         "sample to the origin";
   throw domain_error(os.str());
@@ -379,7 +385,8 @@ void check_motion_resolution(double end_step, double coordinate, const char* tes
 template <class Sim>
 double farthest_coordinate(const Sim& sim) {
   const auto& d = sim.domain();
-  return std::max(static_cast<double>(d.lo.cwiseAbs().maxCoeff()), static_cast<double>(d.hi.cwiseAbs().maxCoeff()));
+  return std::max(static_cast<double>(d.lo.cwiseAbs().maxCoeff()),
+                  static_cast<double>(d.hi.cwiseAbs().maxCoeff()));
 }
 
 /// Mean diameter (m), largest radius (m) and mean inertial density (kg/m^3, density
@@ -400,7 +407,8 @@ struct particle_scales {
       const double r = static_cast<double>(p.radii()[k]);
       s.mean_diameter += 2 * r;
       s.max_radius = std::max(s.max_radius, r);
-      s.inertial_density += static_cast<double>(p.masses()[k]) / (std::numbers::pi * r * r * units::unit_thickness);
+      s.inertial_density +=
+          static_cast<double>(p.masses()[k]) / (std::numbers::pi * r * r * units::unit_thickness);
     }
     s.mean_diameter /= static_cast<double>(p.size());
     s.inertial_density *= static_cast<double>(p.mass_scale()) / static_cast<double>(p.size());
@@ -417,7 +425,8 @@ struct failure_counter {
   template <class Sim>
   static failure_counter start(const Sim& sim) {
     failure_counter c;
-    for (int m = 0; m < 5; ++m) c.base[m] = sim.events().count(static_cast<contact::failure_mode>(m));
+    for (int m = 0; m < 5; ++m)
+      c.base[m] = sim.events().count(static_cast<contact::failure_mode>(m));
     c.events = sim.events().size();
     return c;
   }
@@ -435,15 +444,27 @@ struct failure_counter {
 
 /// Column names of write_records_csv().
 inline std::vector<std::string> record_csv_columns() {
-  return {"step", "time_s", "axial_strain", "gauge_strain", "lateral_strain", "axial_stress_Pa",
-          "stress_bottom_Pa", "stress_top_Pa", "broken_tension", "broken_compression",
-          "broken_shear", "broken_rolling", "tension_failure_rate", "shear_rolling_failure_rate"};
+  return {"step",
+          "time_s",
+          "axial_strain",
+          "gauge_strain",
+          "lateral_strain",
+          "axial_stress_Pa",
+          "stress_bottom_Pa",
+          "stress_top_Pa",
+          "broken_tension",
+          "broken_compression",
+          "broken_shear",
+          "broken_rolling",
+          "tension_failure_rate",
+          "shear_rolling_failure_rate"};
 }
 
 /// Writes one record as a row of \p w (columns of record_csv_columns(); the failure rates are
 /// broken bonds over \p bonds_at_start). Rows streamed one by one and write_records_csv()
 /// give the same bytes.
-inline void write_record_row(io::csv_writer& w, const test_record& x, std::uint64_t bonds_at_start) {
+inline void write_record_row(io::csv_writer& w, const test_record& x,
+                             std::uint64_t bonds_at_start) {
   const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
   w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
          x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,

@@ -72,10 +72,12 @@ struct rock_sample_params {
 /// scene \p sim (the consolidation's generation field is replaced by p.generation, which made
 /// the packing, and its bond gap by p.bond_gap_ratio x the mean radius of the packing).
 template <class Sim>
-sample::consolidation_result prepare_rock_sample(Sim& sim, const rock_sample_params& p,
-                                                 const std::function<void(const std::string&)>& report = {}) {
+sample::consolidation_result prepare_rock_sample(
+    Sim& sim, const rock_sample_params& p,
+    const std::function<void(const std::string&)>& report = {}) {
   p.validate();
-  const sample::undercompaction_result ucm = sample::multilayer_undercompaction(p.generation, report);
+  const sample::undercompaction_result ucm =
+      sample::multilayer_undercompaction(p.generation, report);
   sample::consolidation_params c = p.consolidation;
   c.generation = p.generation;
   double r_mean = 0;
@@ -92,14 +94,18 @@ sample::box_walls sample_walls(const Sim& sim) {
   static_assert(Sim::has_walls, "sample_walls: a scene with walls");
   const sample::box_walls w;
   if (sim.walls().size() != 4)
-    throw invalid_parameter("sample_walls: number of walls", static_cast<double>(sim.walls().size()),
+    throw invalid_parameter("sample_walls: number of walls",
+                            static_cast<double>(sim.walls().size()),
                             "4 (bottom, top, left, right of a consolidated sample)");
   auto expect = [&](std::size_t k, double nx, double ny, const char* name) {
     const auto& n = sim.wall(k).normal;
-    if (std::abs(static_cast<double>(n[0]) - nx) > 1e-12 || std::abs(static_cast<double>(n[1]) - ny) > 1e-12)
+    if (std::abs(static_cast<double>(n[0]) - nx) > 1e-12 ||
+        std::abs(static_cast<double>(n[1]) - ny) > 1e-12)
       throw invalid_parameter(std::string("sample_walls: wall ") + std::to_string(k) + " (" + name +
                                   ") normal x",
-                              static_cast<double>(n[0]), "the normal of a consolidated sample's " + std::string(name) + " wall");
+                              static_cast<double>(n[0]),
+                              "the normal of a consolidated sample's " + std::string(name) +
+                                  " wall");
   };
   expect(w.bottom, 0, 1, "bottom");
   expect(w.top, 0, -1, "top");

@@ -47,7 +47,8 @@ using polygon2 = boost::geometry::model::polygon<point2>;
 /// A polygon through the given corners (in any order of traversal; corrected here).
 /// \throws invalid_parameter for fewer than three corners or a polygon of zero area.
 inline polygon2 make_polygon(const std::vector<point2>& corners) {
-  if (corners.size() < 3) throw invalid_parameter("polygon corners", static_cast<double>(corners.size()), ">= 3");
+  if (corners.size() < 3)
+    throw invalid_parameter("polygon corners", static_cast<double>(corners.size()), ">= 3");
   polygon2 p;
   for (const auto& c : corners) {
     check::finite("polygon corner x", c.x());
@@ -63,10 +64,11 @@ inline polygon2 make_polygon(const std::vector<point2>& corners) {
 /// Geometry of the default direct-tension specimen, as fractions of the sample's width W and
 /// height H.
 struct dog_bone_params {
-  double neck_width = 0.5;    ///< width of the narrow middle / W, (0, 1]; 1: no notch (a rectangular specimen)
-  double neck_length = 0.2;   ///< length of the straight narrow part / H, >= 0
-  double taper_length = 0.15; ///< length of each taper between neck and full width / H, >= 0
-  double grip_length = 0.15;  ///< height of each gripped end band / H, (0, 0.5)
+  double neck_width =
+      0.5;  ///< width of the narrow middle / W, (0, 1]; 1: no notch (a rectangular specimen)
+  double neck_length = 0.2;    ///< length of the straight narrow part / H, >= 0
+  double taper_length = 0.15;  ///< length of each taper between neck and full width / H, >= 0
+  double grip_length = 0.15;   ///< height of each gripped end band / H, (0, 0.5)
 
   /// \throws invalid_parameter naming the bad fraction; the notch must leave the grips whole.
   void validate() const {
@@ -77,7 +79,8 @@ struct dog_bone_params {
     if (neck_width < 1.0) {
       const double cut = neck_length + 2 * taper_length;
       if (!(cut > 0))
-        throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut, "> 0 when neck_width < 1");
+        throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut,
+                                "> 0 when neck_width < 1");
       if (cut > 1.0 - 2 * grip_length)
         throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut,
                                 "<= 1 - 2 grip_length (= " + std::to_string(1.0 - 2 * grip_length) +
@@ -151,12 +154,12 @@ struct tension_specimen {
   std::vector<polygon2> notches;         ///< the notch polygons (m)
   std::vector<particle_id> bottom_grip;  ///< ids of the bottom grip band
   std::vector<particle_id> top_grip;     ///< ids of the top grip band
-  double neck_width = 0;                 ///< narrowest width (m): the stress is the grip force over it
-  double neck_lo = 0;                    ///< bottom of the straight neck (m)
-  double neck_hi = 0;                    ///< top of the straight neck (m)
-  double free_length = 0;                ///< distance between the grip bands' inner edges (m)
-  std::size_t removed_by_cut = 0;        ///< particles inside the notches
-  std::size_t removed_unbonded = 0;      ///< particles left without a bond by the cut
+  double neck_width = 0;             ///< narrowest width (m): the stress is the grip force over it
+  double neck_lo = 0;                ///< bottom of the straight neck (m)
+  double neck_hi = 0;                ///< top of the straight neck (m)
+  double free_length = 0;            ///< distance between the grip bands' inner edges (m)
+  std::size_t removed_by_cut = 0;    ///< particles inside the notches
+  std::size_t removed_unbonded = 0;  ///< particles left without a bond by the cut
 
   /// Height of the middle of the specimen (m).
   double mid_height() const noexcept { return 0.5 * (region.lo[1] + region.hi[1]); }
@@ -167,7 +170,8 @@ struct tension_specimen {
 /// the grip bands (without fixing them: the test does that when loading starts).
 /// \throws invalid_parameter for a bad shape, or a grip band without particles.
 template <class Sim>
-tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region, const dog_bone_params& shape = {}) {
+tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region,
+                                       const dog_bone_params& shape = {}) {
   static_assert(Sim::dim == 2, "make_tension_specimen: 2D samples");
   shape.validate();
   tension_specimen sp;
@@ -199,8 +203,10 @@ tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region, const 
     if (y < region.lo[1] + g) sp.bottom_grip.push_back(ids[s]);
     if (y > region.hi[1] - g) sp.top_grip.push_back(ids[s]);
   }
-  if (sp.bottom_grip.empty()) throw invalid_parameter("tension specimen: particles in the bottom grip", 0, ">= 1");
-  if (sp.top_grip.empty()) throw invalid_parameter("tension specimen: particles in the top grip", 0, ">= 1");
+  if (sp.bottom_grip.empty())
+    throw invalid_parameter("tension specimen: particles in the bottom grip", 0, ">= 1");
+  if (sp.top_grip.empty())
+    throw invalid_parameter("tension specimen: particles in the top grip", 0, ">= 1");
   sim.invalidate();
   return sp;
 }

@@ -101,7 +101,9 @@ struct archive_reader {
   }
   std::string text() {
     const auto n = pod<std::uint32_t>();
-    if (n > 4096) throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " + std::to_string(n) + ")");
+    if (n > 4096)
+      throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " +
+                     std::to_string(n) + ")");
     need(n);
     std::string s(reinterpret_cast<const char*>(bytes.data() + pos), n);
     pos += n;
@@ -118,7 +120,8 @@ struct archive_reader {
                      std::to_string(size) + " bytes, this program's have " + std::to_string(elem));
     count = pod<std::uint64_t>();
     if (!is_array && count != 1)
-      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " + std::to_string(count) + " elements");
+      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " +
+                     std::to_string(count) + " elements");
     if (elem > 0 && count > (end - pos) / elem)
       throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
   }
@@ -134,7 +137,8 @@ struct archive_reader {
     std::uint64_t count = 0;
     header(name, sizeof(T), true, count);
     v.resize(static_cast<std::size_t>(count));
-    if (count > 0) std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
+    if (count > 0)
+      std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
     pos += static_cast<std::size_t>(count) * sizeof(T);
   }
 };
@@ -158,13 +162,16 @@ void save_state(State& state, const std::string& kind, const std::filesystem::pa
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw io_error("lithodem: cannot write lab state '" + tmp.string() + "'");
-    out.write(reinterpret_cast<const char*>(w.bytes.data()), static_cast<std::streamsize>(w.bytes.size()));
+    out.write(reinterpret_cast<const char*>(w.bytes.data()),
+              static_cast<std::streamsize>(w.bytes.size()));
     out.flush();
     if (!out) throw io_error("lithodem: writing lab state '" + tmp.string() + "' failed");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+  if (ec)
+    throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() +
+                   "': " + ec.message());
 }
 
 /// Reads a state written by save_state() into \p state (through its visit()). The whole
@@ -175,7 +182,8 @@ void load_state(State& state, const std::string& kind, const std::filesystem::pa
   const std::string src = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw io_error("lithodem: cannot open lab state '" + src + "'");
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
   if (bytes.size() < 8 + 4 + 4 + 4 + 16 || std::memcmp(bytes.data(), detail::archive_magic, 8) != 0)
     throw io_error("lithodem: '" + src + "' is not a lithodem lab state");
   const std::size_t body = bytes.size() - 16;
@@ -188,12 +196,15 @@ void load_state(State& state, const std::string& kind, const std::filesystem::pa
   detail::archive_reader r{bytes, 8, body, src};
   const auto version = r.pod<std::uint32_t>();
   if (version != detail::archive_version)
-    throw io_error("lithodem: lab state '" + src + "' has format version " + std::to_string(version) +
-                   ", this program reads " + std::to_string(detail::archive_version));
+    throw io_error("lithodem: lab state '" + src + "' has format version " +
+                   std::to_string(version) + ", this program reads " +
+                   std::to_string(detail::archive_version));
   if (r.pod<std::uint32_t>() != detail::archive_bom)
     throw io_error("lithodem: lab state '" + src + "' was written with another byte order");
   const std::string k = r.text();
-  if (k != kind) throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind + "'");
+  if (k != kind)
+    throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind +
+                   "'");
   State copy = state;
   copy.visit(r);
   if (r.pos != body) throw io_error("lithodem: lab state '" + src + "' has trailing entries");

@@ -15,9 +15,10 @@
 ///    contact. Gauges are chosen (lab/gauges.hpp), the failure counter is zeroed and the
 ///    first record is taken.
 /// 2. Loading (advance()). Both platens move under velocity control at
-///    v = eps_dot H0 / 2 each, reached by a linear ramp over the first ramp_strain. A record is taken every record_strain of axial strain, the
-///    stop rule is checked after each record (lab/measurements.hpp), and the time step is
-///    re-estimated every time_step_every records (new contacts stiffen the packing).
+///    v = eps_dot H0 / 2 each, reached by a linear ramp over the first ramp_strain. A record is
+///    taken every record_strain of axial strain, the stop rule is checked after each record
+///    (lab/measurements.hpp), and the time step is re-estimated every time_step_every records (new
+///    contacts stiffen the packing).
 /// 3. Evaluation (summary()): E, nu, peak, bond failures by mode, quasi-static checks.
 ///
 /// The axial strain is (H0 - H)/H0 from the platen positions, the stress the mean of the two
@@ -51,22 +52,24 @@ namespace lithodem::lab {
 
 /// Settings of the uniaxial compression test.
 struct compression_params {
-  double strain_rate = 5.0;        ///< axial strain rate eps_dot (1/s), > 0
-  double seating_stress = 5.0e3;   ///< platen stress while the sample comes to rest (Pa), >= 0
-  double record_strain = 1.0e-5;   ///< axial strain between records (-), > 0
+  double strain_rate = 5.0;       ///< axial strain rate eps_dot (1/s), > 0
+  double seating_stress = 5.0e3;  ///< platen stress while the sample comes to rest (Pa), >= 0
+  double record_strain = 1.0e-5;  ///< axial strain between records (-), > 0
   /// The platen speed rises linearly from 0 to its full value while the axial strain grows
   /// by this much (-), >= 0 (0: full speed at once). A sudden start sends a stress wave
   /// through the sample that unbalances the two platens for the first few 1e-5 of strain.
   double ramp_strain = 2.0e-5;
-  stop_rule stop{0.7, 10, 0.02};   ///< stop after the post-peak drop to 70 % of the peak
-  fit_range fit{0.1, 0.5};         ///< stress window of E and nu (fractions of the peak)
-  quasi_static_limits limits;      ///< quasi-static acceptance
-  double time_step_safety = 0.5;   ///< time step / critical-step estimate, (0, 1]
-  std::uint64_t time_step_every = 50;  ///< re-estimate the time step every this many records (0: never)
-  double max_platen_step = 1.0e-5; ///< seating servo speed limit: platen advance per step / smallest radius, > 0
+  stop_rule stop{0.7, 10, 0.02};  ///< stop after the post-peak drop to 70 % of the peak
+  fit_range fit{0.1, 0.5};        ///< stress window of E and nu (fractions of the peak)
+  quasi_static_limits limits;     ///< quasi-static acceptance
+  double time_step_safety = 0.5;  ///< time step / critical-step estimate, (0, 1]
+  std::uint64_t time_step_every =
+      50;  ///< re-estimate the time step every this many records (0: never)
+  double max_platen_step =
+      1.0e-5;  ///< seating servo speed limit: platen advance per step / smallest radius, > 0
   sample::rest_criterion rest{1e-3, 200, 400000};  ///< when the seated sample is at rest
-  double gauge_fraction = 0.5;     ///< gauge bands at heights (1 -/+ f)/2 of the sample, (0, 1)
-  double lateral_fraction = 0.8;   ///< side markers over the middle f of the height, (0, 1]
+  double gauge_fraction = 0.5;    ///< gauge bands at heights (1 -/+ f)/2 of the sample, (0, 1)
+  double lateral_fraction = 0.8;  ///< side markers over the middle f of the height, (0, 1]
 
   /// \throws invalid_parameter naming the first bad field.
   void validate() const {
@@ -90,21 +93,21 @@ struct compression_params {
 
 /// The state of a uniaxial compression test (what save() writes besides the scene).
 struct compression_state {
-  compression_params params;       ///< the settings it runs with
-  std::uint64_t bottom = 0;        ///< wall index of the bottom platen
-  std::uint64_t top = 1;           ///< wall index of the top platen
-  test_setup setup;                ///< geometry and loading
-  double bottom0 = 0, top0 = 0;    ///< platen heights when loading began (m)
-  double time0 = 0;                ///< simulated time when loading began (s)
-  double ramp_time = 0;            ///< duration of the speed ramp (s)
-  failure_counter failures;        ///< failure counts at the start of loading
-  std::uint64_t bonds0 = 0;        ///< intact bonds when loading began
-  double next_record = 0;          ///< axial strain of the next record
-  std::uint64_t records_since_dt = 0;  ///< records since the last time-step estimate
+  compression_params params;                   ///< the settings it runs with
+  std::uint64_t bottom = 0;                    ///< wall index of the bottom platen
+  std::uint64_t top = 1;                       ///< wall index of the top platen
+  test_setup setup;                            ///< geometry and loading
+  double bottom0 = 0, top0 = 0;                ///< platen heights when loading began (m)
+  double time0 = 0;                            ///< simulated time when loading began (s)
+  double ramp_time = 0;                        ///< duration of the speed ramp (s)
+  failure_counter failures;                    ///< failure counts at the start of loading
+  std::uint64_t bonds0 = 0;                    ///< intact bonds when loading began
+  double next_record = 0;                      ///< axial strain of the next record
+  std::uint64_t records_since_dt = 0;          ///< records since the last time-step estimate
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
-  side_gauge lateral;              ///< markers on the sides
-  axial_gauge gauge;               ///< gauge bands
-  std::vector<test_record> records;  ///< the record so far
+  side_gauge lateral;                          ///< markers on the sides
+  axial_gauge gauge;                           ///< gauge bands
+  std::vector<test_record> records;            ///< the record so far
 
   /// Visits every field (lab/state_archive.hpp).
   template <class V>
@@ -145,13 +148,15 @@ class uniaxial_compression
   /// Sets the test up on \p sim, whose walls are those of sample::consolidate() (\p walls):
   /// removes the lateral walls, seats the sample and takes the first record.
   /// \throws invalid_parameter for bad settings or wall indices.
-  uniaxial_compression(Sim& sim, const sample::box_walls& walls, const compression_params& params = {})
+  uniaxial_compression(Sim& sim, const sample::box_walls& walls,
+                       const compression_params& params = {})
       : base(sim) {
     params.validate();
     const std::size_t nw = sim.walls().size();
     for (std::size_t k : {walls.bottom, walls.top, walls.left, walls.right})
-      if (k >= nw) throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
-                                           "< number of walls (" + std::to_string(nw) + ")");
+      if (k >= nw)
+        throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
+                                "< number of walls (" + std::to_string(nw) + ")");
     auto& st = this->m_state;
     st.params = params;
     st.setup.width = sim.wall(walls.right).point[0] - sim.wall(walls.left).point[0];
@@ -170,7 +175,8 @@ class uniaxial_compression
       const scalar h = y1 - y0;
       check::positive("uniaxial_compression: sample height", static_cast<double>(h));
       box<typename Sim::space_type> d{vec(sim.wall(walls.left).point[0] - w, y0 - scalar(0.5) * h),
-                                      vec(sim.wall(walls.right).point[0] + w, y1 + scalar(0.5) * h)};
+                                      vec(sim.wall(walls.right).point[0] + w,
+                                          y1 + scalar(0.5) * h)};
       const auto& old = sim.domain();
       if (old.valid()) {
         d.lo = d.lo.cwiseMin(old.lo);
@@ -179,7 +185,8 @@ class uniaxial_compression
       sim.set_domain(d);
     }
     // Remove the lateral walls, the later index first so that the earlier keeps its index.
-    const std::size_t hi = std::max(walls.left, walls.right), lo = std::min(walls.left, walls.right);
+    const std::size_t hi = std::max(walls.left, walls.right),
+                      lo = std::min(walls.left, walls.right);
     sim.remove_wall(hi);
     sim.remove_wall(lo);
     auto shifted = [&](std::size_t k) { return k - (k > hi ? 1 : 0) - (k > lo ? 1 : 0); };
@@ -212,7 +219,8 @@ class uniaxial_compression
                                    y0 + 0.5 * (1 + params.gauge_fraction) * H, sc.max_radius);
     const double lat = params.lateral_fraction * H;
     st.lateral = side_gauge::select(sim, y0 + 0.5 * (H - lat), y0 + 0.5 * (H + lat),
-                                    std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
+                                    std::max<std::size_t>(1, static_cast<std::size_t>(
+                                                                 lat / (2 * sc.max_radius))));
     this->start_loading();
   }
 

@@ -14,10 +14,10 @@
 #define LITHODEM_SAMPLE_CONSOLIDATION_HPP
 
 #include <lithodem/boundary/wall.hpp>
+#include <lithodem/contact/pair.hpp>
 #include <lithodem/core/error.hpp>
 #include <lithodem/core/units.hpp>
 #include <lithodem/sample/equilibrate.hpp>
-#include <lithodem/contact/pair.hpp>
 #include <lithodem/sample/packing.hpp>
 #include <lithodem/sample/undercompaction.hpp>
 
@@ -32,22 +32,23 @@ namespace lithodem::sample {
 
 /// Parameters of the vertical consolidation.
 struct consolidation_params {
-  double vertical_stress = 529.0 * units::kPa;  ///< target vertical stress (Pa), the paper's 529 kPa
-  double tolerance = 0.005;                     ///< relative stress tolerance of top and bottom walls
-  double relaxation = 0.2;                      ///< servo relaxation factor (0, 1]
-  double max_wall_step = 1e-5;                  ///< servo speed limit: wall advance per step / smallest radius
-  double isotropic_fraction = 0.1;              ///< stage 1 isotropic stress / vertical_stress, (0, 1]
-  bool match_pressure = true;                   ///< first bring the packing to stress/k_n in its generation scene
+  double vertical_stress =
+      529.0 * units::kPa;           ///< target vertical stress (Pa), the paper's 529 kPa
+  double tolerance = 0.005;         ///< relative stress tolerance of top and bottom walls
+  double relaxation = 0.2;          ///< servo relaxation factor (0, 1]
+  double max_wall_step = 1e-5;      ///< servo speed limit: wall advance per step / smallest radius
+  double isotropic_fraction = 0.1;  ///< stage 1 isotropic stress / vertical_stress, (0, 1]
+  bool match_pressure = true;  ///< first bring the packing to stress/k_n in its generation scene
   /// Relative stress tolerance of that pressure matching, (0, 1). The consolidation stages
   /// set the final stress to `tolerance` anyway; a looser match (0.1) is many times faster
   /// near jamming (stress/k_n ~ 1e-6), where the walls creep to their target.
   double match_tolerance = 0.01;
-  undercompaction_params generation;            ///< the generation scene (stiffness, friction, damping)
-  double time_step_safety = 0.5;                ///< time step / critical-step estimate
-  double bond_gap_tolerance = 0.0;              ///< bonds at pairs with gap <= this (m)
-  std::uint64_t check_every = 200;              ///< steps between convergence checks
-  std::uint64_t max_steps = 3000000;            ///< give up (throw) after this many steps
-  double mechanical_ratio = 1e-3;               ///< at rest: mean resultant / mean contact force below this
+  undercompaction_params generation;  ///< the generation scene (stiffness, friction, damping)
+  double time_step_safety = 0.5;      ///< time step / critical-step estimate
+  double bond_gap_tolerance = 0.0;    ///< bonds at pairs with gap <= this (m)
+  std::uint64_t check_every = 200;    ///< steps between convergence checks
+  std::uint64_t max_steps = 3000000;  ///< give up (throw) after this many steps
+  double mechanical_ratio = 1e-3;     ///< at rest: mean resultant / mean contact force below this
 
   /// Throws invalid_parameter naming the first bad parameter.
   void validate() const {
@@ -74,15 +75,15 @@ struct box_walls {
 
 /// Result of consolidate().
 struct consolidation_result {
-  box_walls walls;               ///< wall indices
-  double top_stress = 0;         ///< final stress on the top wall (Pa)
-  double bottom_stress = 0;      ///< final stress on the bottom wall (Pa)
-  double lateral_stress = 0;     ///< mean final stress on the lateral walls (Pa)
-  double width = 0;              ///< sample width between the lateral walls (m)
-  double height = 0;             ///< sample height between the walls (m)
-  std::size_t bonds = 0;         ///< bonds installed
-  std::uint64_t steps = 0;       ///< time steps taken
-  double mechanical_ratio = 0;   ///< mechanical ratio at the end
+  box_walls walls;              ///< wall indices
+  double top_stress = 0;        ///< final stress on the top wall (Pa)
+  double bottom_stress = 0;     ///< final stress on the bottom wall (Pa)
+  double lateral_stress = 0;    ///< mean final stress on the lateral walls (Pa)
+  double width = 0;             ///< sample width between the lateral walls (m)
+  double height = 0;            ///< sample height between the walls (m)
+  std::size_t bonds = 0;        ///< bonds installed
+  std::uint64_t steps = 0;      ///< time steps taken
+  double mechanical_ratio = 0;  ///< mechanical ratio at the end
 };
 
 /// Consolidates \p p in the (empty) scene \p sim, then installs bonds if the law has them.
@@ -116,7 +117,9 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     kn_real = static_cast<double>(sim.law().stiffness(g).normal);
   }
   const packing<typename Sim::space_type> q =
-      c.match_pressure ? compress_isotropic(p, c.isotropic_fraction * c.vertical_stress * c.generation.stiffness / kn_real,
+      c.match_pressure ? compress_isotropic(p,
+                                            c.isotropic_fraction * c.vertical_stress *
+                                                c.generation.stiffness / kn_real,
                                             c.generation, 1e-3, 2000000, c.match_tolerance, report)
                        : p;
   add_to(sim, q);
@@ -182,7 +185,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
       if (report && stage_steps / 100000 != (stage_steps - c.check_every) / 100000) {
         report("consolidation stage " + std::to_string(stage) + ": " + std::to_string(stage_steps) +
                " steps, top " + std::to_string(sim.wall(out.walls.top).stress()) + " Pa, bottom " +
-               std::to_string(sim.wall(out.walls.bottom).stress()) + " Pa, target " + std::to_string(target) + " Pa");
+               std::to_string(sim.wall(out.walls.bottom).stress()) + " Pa, target " +
+               std::to_string(target) + " Pa");
       }
       bool stress_ok = near(out.walls.top) && near(out.walls.bottom);
       if (stage == 1) stress_ok = stress_ok && near(out.walls.left) && near(out.walls.right);
@@ -193,10 +197,9 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     out.steps += stage_steps;
     if (!converged) {
       throw error("lithodem: consolidation stage " + std::to_string(stage) + " did not reach " +
-                  std::to_string(target) + " Pa at rest within " +
-                  std::to_string(c.max_steps) + " steps (top " +
-                  std::to_string(sim.wall(out.walls.top).stress()) + " Pa, bottom " +
-                  std::to_string(sim.wall(out.walls.bottom).stress()) +
+                  std::to_string(target) + " Pa at rest within " + std::to_string(c.max_steps) +
+                  " steps (top " + std::to_string(sim.wall(out.walls.top).stress()) +
+                  " Pa, bottom " + std::to_string(sim.wall(out.walls.bottom).stress()) +
                   " Pa): raise consolidation.max_steps or the servo relaxation");
     }
     if (report) {
@@ -207,7 +210,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   }
   out.top_stress = sim.wall(out.walls.top).stress();
   out.bottom_stress = sim.wall(out.walls.bottom).stress();
-  out.lateral_stress = 0.5 * (sim.wall(out.walls.left).stress() + sim.wall(out.walls.right).stress());
+  out.lateral_stress =
+      0.5 * (sim.wall(out.walls.left).stress() + sim.wall(out.walls.right).stress());
   out.width = sim.wall(out.walls.right).point[0] - sim.wall(out.walls.left).point[0];
   out.height = sim.wall(out.walls.top).point[1] - sim.wall(out.walls.bottom).point[1];
   // Hold the walls where they are while the bonds form.
@@ -219,8 +223,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   if (report) {
     report("consolidation: " + std::to_string(out.steps) + " steps, top " +
            std::to_string(out.top_stress) + " Pa, bottom " + std::to_string(out.bottom_stress) +
-           " Pa, lateral " + std::to_string(out.lateral_stress) + " Pa, " + std::to_string(out.bonds) +
-           " bonds");
+           " Pa, lateral " + std::to_string(out.lateral_stress) + " Pa, " +
+           std::to_string(out.bonds) + " bonds");
   }
   return out;
 }

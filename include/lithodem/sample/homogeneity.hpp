@@ -9,9 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <utility>
-#include <cstddef>
 #include <vector>
 
 namespace lithodem::sample {
@@ -19,8 +19,8 @@ namespace lithodem::sample {
 /// Exact area (m^2) of the intersection of the disc (cx, cy, r) with the rectangle
 /// [x0, x1] x [y0, y1]: the vertical chord length min(y1, s) - max(y0, -s), s = sqrt(r^2 - x^2),
 /// is integrated piecewise with the antiderivative of s, G(x) = (x s + r^2 asin(x/r)) / 2.
-inline double disc_rectangle_area(double cx, double cy, double r, double x0, double x1,
-                                  double y0, double y1) {
+inline double disc_rectangle_area(double cx, double cy, double r, double x0, double x1, double y0,
+                                  double y1) {
   const double a = y0 - cy, b = y1 - cy;
   const double xl = std::max(x0 - cx, -r), xr = std::min(x1 - cx, r);
   if (!(xr > xl) || !(b > a) || b <= -r || a >= r) return 0.0;
@@ -45,7 +45,7 @@ inline double disc_rectangle_area(double cx, double cy, double r, double x0, dou
     const double u = cuts[k], v = cuts[k + 1];
     if (!(v > u)) continue;
     const double m = 0.5 * (u + v), sm = s(m);
-    const bool top_is_b = b < sm, bottom_is_a = a > -sm;
+    const bool top_is_b = b<sm, bottom_is_a = a> - sm;
     const double top = top_is_b ? b : sm, bottom = bottom_is_a ? a : -sm;
     if (!(top > bottom)) continue;
     const double int_top = top_is_b ? b * (v - u) : G(v) - G(u);
@@ -57,10 +57,10 @@ inline double disc_rectangle_area(double cx, double cy, double r, double x0, dou
 
 /// Statistics of a set of local void ratios.
 struct spread {
-  double mean = 0;      ///< mean void ratio
-  double std_dev = 0;   ///< standard deviation
-  double min = 0;       ///< smallest value
-  double max = 0;       ///< largest value
+  double mean = 0;     ///< mean void ratio
+  double std_dev = 0;  ///< standard deviation
+  double min = 0;      ///< smallest value
+  double max = 0;      ///< largest value
   /// Coefficient of variation std/mean.
   double cov() const noexcept { return mean != 0 ? std_dev / mean : 0.0; }
 };

@@ -22,10 +22,10 @@ namespace lithodem::sample {
 template <class Space>
 struct packing {
   using vec = typename Space::vec;
-  std::vector<vec> positions;   ///< centres (m)
-  std::vector<double> radii;    ///< radii (m)
-  box<Space> region;            ///< the sample's rectangle (2D) or box (3D) (m)
-  double density = 2700;        ///< particle density (kg/m^3)
+  std::vector<vec> positions;  ///< centres (m)
+  std::vector<double> radii;   ///< radii (m)
+  box<Space> region;           ///< the sample's rectangle (2D) or box (3D) (m)
+  double density = 2700;       ///< particle density (kg/m^3)
 
   /// Number of particles.
   std::size_t size() const noexcept { return radii.size(); }
@@ -56,7 +56,8 @@ template <class Sim, class Space = typename Sim::space_type>
 void add_to(Sim& sim, const packing<Space>& p) {
   using scalar = typename Space::scalar;
   for (std::size_t k = 0; k < p.size(); ++k)
-    sim.add_particle(p.positions[k], static_cast<scalar>(p.radii[k]), static_cast<scalar>(p.density));
+    sim.add_particle(p.positions[k], static_cast<scalar>(p.radii[k]),
+                     static_cast<scalar>(p.density));
 }
 
 /// The packing of a simulation's current particles within a region.

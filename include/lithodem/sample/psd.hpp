@@ -43,7 +43,8 @@ class psd {
     if (m_d.empty()) throw invalid_parameter("psd.diameters.size", 0, ">= 1");
     if (m_d.size() != m_f.size())
       throw invalid_parameter("psd.mass_fractions.size", static_cast<double>(m_f.size()),
-                              "equal to the number of diameters (" + std::to_string(m_d.size()) + ")");
+                              "equal to the number of diameters (" + std::to_string(m_d.size()) +
+                                  ")");
     double sum = 0;
     for (std::size_t k = 0; k < m_d.size(); ++k) {
       check::positive("psd.diameters[" + std::to_string(k) + "]", m_d[k]);
@@ -127,14 +128,18 @@ class psd {
       // Tighten the bounds to the edge of validity.
       for (double* b : {&lo, &hi}) {
         double in = 0, out = *b * 2;
-        if (valid(out, c)) { *b = out; continue; }
+        if (valid(out, c)) {
+          *b = out;
+          continue;
+        }
         for (int it = 0; it < 60; ++it) {
           const double m = 0.5 * (in + out);
           (valid(m, c) ? in : out) = m;
         }
         *b = in;
       }
-      if (psd(d, fractions(lo, c)).mass_median() > d50 || psd(d, fractions(hi, c)).mass_median() < d50)
+      if (psd(d, fractions(lo, c)).mass_median() > d50 ||
+          psd(d, fractions(hi, c)).mass_median() < d50)
         return false;
       for (int it = 0; it < 200; ++it) {
         const double m = 0.5 * (lo + hi);
@@ -164,7 +169,8 @@ class psd {
     }
     if (std::isnan(best_lo)) {
       throw invalid_parameter("psd.mean_measure", mean_measure,
-                              "a mean particle measure reachable with d50 = " + std::to_string(d50) +
+                              "a mean particle measure reachable with d50 = " +
+                                  std::to_string(d50) +
                                   " m by a non-negative quadratic mass profile");
     }
     const double m_lo = measure_for(best_lo, s);

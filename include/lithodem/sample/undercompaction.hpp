@@ -53,23 +53,25 @@ namespace lithodem::sample {
 /// Parameters of the multilayer under-compaction method. Defaults: the paper's sample
 /// (section 3.2): 10,000 discs of the paper's PSD in 6.9 cm (width) x 13.8 cm (height).
 struct undercompaction_params {
-  double width = 6.9 * units::cm;         ///< sample width W (m)
-  double height = 13.8 * units::cm;       ///< sample height H (m)
-  std::size_t particles = 10000;          ///< number of discs
+  double width = 6.9 * units::cm;             ///< sample width W (m)
+  double height = 13.8 * units::cm;           ///< sample height H (m)
+  std::size_t particles = 10000;              ///< number of discs
   psd size_distribution = psd::paper_rock();  ///< particle size distribution
-  std::size_t layers = 5;                 ///< number of layers N
-  double undercompaction_bottom = 0.08;   ///< U_1, under-compaction of the bottom layer (-)
-  double undercompaction_top = 0.0;       ///< U_N, under-compaction of the top layer (-)
-  double criterion_exponent = 2.0;        ///< p of the nonlinear criterion (1 = linear)
-  double density = 2700;                  ///< particle density (kg/m^3)
-  double stiffness = 1.0e8;               ///< generation contact stiffness k_n (N/m); k_s = k_n/2
-  double friction = 0.1;                  ///< generation friction coefficient (-)
-  double damping = 0.7;                   ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;             ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;                  ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;     ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;                 ///< random seed (placement and size order)
-  rest_criterion rest{1e-2, 200, 400000}; ///< when a compacted layer is at rest (the layers above disturb it anyway)
+  std::size_t layers = 5;                     ///< number of layers N
+  double undercompaction_bottom = 0.08;       ///< U_1, under-compaction of the bottom layer (-)
+  double undercompaction_top = 0.0;           ///< U_N, under-compaction of the top layer (-)
+  double criterion_exponent = 2.0;            ///< p of the nonlinear criterion (1 = linear)
+  double density = 2700;                      ///< particle density (kg/m^3)
+  double stiffness = 1.0e8;            ///< generation contact stiffness k_n (N/m); k_s = k_n/2
+  double friction = 0.1;               ///< generation friction coefficient (-)
+  double damping = 0.7;                ///< local damping coefficient during generation (-)
+  double platen_step = 0.005;          ///< platen advance per step / smallest radius (-)
+  double gravity = 9.81;               ///< gravity during deposition (m/s^2, downwards)
+  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  rest_criterion rest{
+      1e-2, 200,
+      400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
 
   /// Throws invalid_parameter naming the first bad parameter.
   void validate() const {
@@ -94,7 +96,8 @@ struct undercompaction_params {
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
                                   std::to_string(2.0 * size_distribution.d_max()) + " m)");
-    const double solid = static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
+    const double solid =
+        static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
     if (!(solid < 0.9 * width * height))
       throw invalid_parameter("undercompaction.particles", static_cast<double>(particles),
                               "a count whose solid area (" + std::to_string(solid) +
@@ -106,7 +109,8 @@ struct undercompaction_params {
   double undercompaction(std::size_t n) const noexcept {
     if (layers == 1) return undercompaction_top;
     const double x = static_cast<double>(n - 1) / static_cast<double>(layers - 1);
-    return undercompaction_top + (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
+    return undercompaction_top +
+           (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
   }
 };
 
@@ -122,11 +126,12 @@ namespace detail {
 // Random sequential addition of discs (largest first) in [x0, x1] x [y0, y0 + h] without
 // overlap; the strip grows by 10 % when a disc finds no place after many attempts.
 template <class Rng>
-std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1,
-                                         double y0, double& h, Rng& rng) {
+std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1, double y0,
+                                         double& h, Rng& rng) {
   std::vector<std::size_t> order(radii.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
   const double rmax = *std::max_element(radii.begin(), radii.end());
   const double cell = 2.0 * rmax;
   const int nx = std::max(1, static_cast<int>((x1 - x0) / cell));
@@ -183,7 +188,8 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
 // id order, so ids that follow space keep the particles a pair reads close in memory
 // (docs/performance.md, "Particle order"); the random order of place_loose would scatter
 // them over the whole layer.
-inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0, double row) {
+inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0,
+                                              double row) {
   std::vector<std::size_t> order(pos.size());
   std::vector<long long> band(pos.size());
   for (std::size_t k = 0; k < pos.size(); ++k) {
@@ -213,9 +219,9 @@ inline undercompaction_result multilayer_undercompaction(
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{p.damping});
   const double W = p.width, H = p.height;
-  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));  // floor
-  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));  // left
-  sim.add_wall(scene::wall_type::plane(vec(W, 0), vec(-1, 0))); // right
+  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));   // floor
+  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));   // left
+  sim.add_wall(scene::wall_type::plane(vec(W, 0), vec(-1, 0)));  // right
   const std::size_t platen = sim.add_wall(scene::wall_type::plane(vec(0, H), vec(0, -1)));
   for (std::size_t k = 0; k < 3; ++k) sim.wall(k).area = k == 0 ? W : H;
   sim.set_gravity(vec(0, -p.gravity));
@@ -243,12 +249,14 @@ inline undercompaction_result multilayer_undercompaction(
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
     const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
-    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max)) sim.add_particle(pos[k], radii[k], p.density);
+    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max))
+      sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
     auto& pl = sim.wall(platen);
     pl.point = vec(0, std::max(top + h, target) + 0.5 * r_min);
     pl.velocity = vec::Zero();
-    sim.set_domain(box<dim2>{vec(-r_max, -r_max), vec(W + r_max, std::max(H, top + h) * 1.5 + 4 * r_max)});
+    sim.set_domain(
+        box<dim2>{vec(-r_max, -r_max), vec(W + r_max, std::max(H, top + h) * 1.5 + 4 * r_max)});
     sim.set_time_step_from_critical(0.5);
     const double speed = p.platen_step * r_min / sim.time_step();
     sim.wall(platen).velocity = vec(0, -speed);
@@ -265,8 +273,9 @@ inline undercompaction_result multilayer_undercompaction(
     top = target;
     if (report) {
       report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layers) +
-             " held at y = " + std::to_string(target) + " m (U = " + std::to_string(p.undercompaction(n)) +
-             "), " + std::to_string(rest.steps) + " steps to rest");
+             " held at y = " + std::to_string(target) +
+             " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
+             std::to_string(rest.steps) + " steps to rest");
     }
   }
   out.sample = packing_of(sim, box<dim2>{vec(0, 0), vec(W, H)}, p.density);
@@ -283,8 +292,7 @@ inline undercompaction_result multilayer_undercompaction(
 inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
                                         const undercompaction_params& gen = {},
                                         double mechanical_ratio = 1e-3,
-                                        std::uint64_t max_steps = 2000000,
-                                        double tolerance = 0.01,
+                                        std::uint64_t max_steps = 2000000, double tolerance = 0.01,
                                         const std::function<void(const std::string&)>& report = {},
                                         std::uint64_t report_every = 100000) {
   check::positive("compress_isotropic.stress", stress);
@@ -307,7 +315,8 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
   const double rmax = *std::max_element(p.radii.begin(), p.radii.end());
   const double rmin = *std::min_element(p.radii.begin(), p.radii.end());
   const vec ext = hi - lo;
-  sim.set_domain(box<dim2>{lo - 0.5 * ext - vec::Constant(2 * rmax), hi + 0.5 * ext + vec::Constant(2 * rmax)});
+  sim.set_domain(box<dim2>{lo - 0.5 * ext - vec::Constant(2 * rmax),
+                           hi + 0.5 * ext + vec::Constant(2 * rmax)});
   sim.set_time_step_from_critical(0.5);
   for (std::size_t k : walls) {
     auto& w = sim.wall(k);
@@ -325,13 +334,15 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
     sim.wall(walls[0]).area = sim.wall(walls[1]).area = w;
     sim.wall(walls[2]).area = sim.wall(walls[3]).area = h;
     double worst = 0;
-    for (std::size_t k : walls) worst = std::max(worst, std::abs(sim.wall(k).stress() - stress) / stress);
+    for (std::size_t k : walls)
+      worst = std::max(worst, std::abs(sim.wall(k).stress() - stress) / stress);
     const bool ok = worst <= tolerance;
     if (ok && sim.mechanical_ratio() < mechanical_ratio) break;
     if (report && report_every > 0 && steps / report_every != (steps - 200) / report_every) {
       report("pressure matching: " + std::to_string(steps) + " steps, walls within " +
              std::to_string(100 * worst) + " % of " + std::to_string(stress) + " Pa (goal " +
-             std::to_string(100 * tolerance) + " %), mechanical ratio " + std::to_string(sim.mechanical_ratio()));
+             std::to_string(100 * tolerance) + " %), mechanical ratio " +
+             std::to_string(sim.mechanical_ratio()));
     }
     if (steps >= max_steps) {
       throw error("lithodem: compress_isotropic did not reach " + std::to_string(stress) +

@@ -15,13 +15,13 @@ namespace lithodem {
 /// One bond breakage.
 template <class Space>
 struct break_event {
-  std::uint64_t step = 0;                    ///< step at which the bond broke
-  double time = 0;                           ///< simulated time (s)
-  particle_id id_i = 0;                      ///< smaller particle id
-  particle_id id_j = 0;                      ///< larger particle id
-  typename Space::vec position;              ///< contact point (m)
+  std::uint64_t step = 0;                                    ///< step at which the bond broke
+  double time = 0;                                           ///< simulated time (s)
+  particle_id id_i = 0;                                      ///< smaller particle id
+  particle_id id_j = 0;                                      ///< larger particle id
+  typename Space::vec position;                              ///< contact point (m)
   contact::failure_mode mode = contact::failure_mode::none;  ///< how it broke
-  double released_energy = 0;                ///< bond strain energy released (J)
+  double released_energy = 0;                                ///< bond strain energy released (J)
 };
 
 /// Breakage events in the order they happened; within a step, in bond-key order.

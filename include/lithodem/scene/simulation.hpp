@@ -55,7 +55,7 @@ namespace lithodem {
 
 /// Whether set_time_step() accepts a step above the critical-step estimate.
 enum class time_step_check : std::uint8_t {
-  checked,               ///< throw if dt exceeds the critical-step estimate
+  checked,  ///< throw if dt exceeds the critical-step estimate
   /// Accept it. The instability guard still watches the run, but it catches only blow-ups
   /// that move a particle far in one step or overlap a pair deeply: an unstable mode capped by
   /// slip, or a pair flying apart with energy made from nothing, shows only in the energy
@@ -158,7 +158,9 @@ class simulation {
   static constexpr bool s_detect_ok = detect::diagnose_detector<DetectPolicy, Space>();
   static constexpr bool s_integrator_ok = integrate::diagnose_integrator<Integrator, Space>();
   static constexpr bool s_damping_ok = integrate::diagnose_damping<Damping, Space>();
-  static constexpr bool s_walls_ok = requires { { WallPolicy::enabled } -> std::convertible_to<bool>; };
+  static constexpr bool s_walls_ok = requires {
+    { WallPolicy::enabled } -> std::convertible_to<bool>;
+  };
   static_assert(s_walls_ok,
                 "wall policy: needs 'static constexpr bool enabled' (use boundary::rigid_walls "
                 "or boundary::no_walls)");
@@ -219,8 +221,8 @@ class simulation {
     for (int d = 0; d < dim; ++d) {
       if (!(b.hi[d] > b.lo[d]))
         throw invalid_parameter("domain.hi[" + std::to_string(d) + "]", b.hi[d],
-                                "> domain.lo[" + std::to_string(d) + "] (= " +
-                                    std::to_string(b.lo[d]) + ")");
+                                "> domain.lo[" + std::to_string(d) +
+                                    "] (= " + std::to_string(b.lo[d]) + ")");
     }
     m_domain = b;
     m_domain_fixed = true;
@@ -231,8 +233,7 @@ class simulation {
 
   /// Adds a particle of radius r (m) and density rho (kg/m^3); returns its stable id.
   /// \throws invalid_parameter for non-positive radius or density, or non-finite state.
-  particle_id add_particle(const vec& x, scalar radius, scalar density,
-                           const vec& v = vec::Zero(),
+  particle_id add_particle(const vec& x, scalar radius, scalar density, const vec& v = vec::Zero(),
                            const angvel& w = geom::zero_angvel<Space>()) {
     check::positive("particle.radius", radius);
     check::positive("particle.density", density);
@@ -252,7 +253,8 @@ class simulation {
   std::size_t remove_particles(Pred&& pred) {
     const std::size_t n = m_particles.remove_if(std::forward<Pred>(pred));
     if (n > 0) {
-      if constexpr (has_bonds) m_bonds.refresh_slots([&](particle_id id) { return m_particles.slot_of(id); });
+      if constexpr (has_bonds)
+        m_bonds.refresh_slots([&](particle_id id) { return m_particles.slot_of(id); });
       invalidate();
     }
     return n;
@@ -268,18 +270,14 @@ class simulation {
   }
 
   /// Adds a wall; returns its index.
-  std::size_t add_wall(const wall_type& w)
-    requires has_walls
-  {
+  std::size_t add_wall(const wall_type& w) requires has_walls {
     w.validate();
     m_walls.push_back(w);
     invalidate();
     return m_walls.size() - 1;
   }
   /// Removes wall k (later walls shift down by one); the other walls keep their contacts.
-  void remove_wall(std::size_t k)
-    requires has_walls
-  {
+  void remove_wall(std::size_t k) requires has_walls {
     if (k >= m_walls.size())
       throw invalid_parameter("wall index", static_cast<double>(k),
                               "[0, " + std::to_string(m_walls.size()) + ")");
@@ -300,27 +298,11 @@ class simulation {
     invalidate();
   }
   /// Wall k.
-  wall_type& wall(std::size_t k)
-    requires has_walls
-  {
-    return m_walls.at(k);
-  }
-  const wall_type& wall(std::size_t k) const
-    requires has_walls
-  {
-    return m_walls.at(k);
-  }
+  wall_type& wall(std::size_t k) requires has_walls { return m_walls.at(k); }
+  const wall_type& wall(std::size_t k) const requires has_walls { return m_walls.at(k); }
   /// All walls.
-  std::vector<wall_type>& walls()
-    requires has_walls
-  {
-    return m_walls;
-  }
-  const std::vector<wall_type>& walls() const
-    requires has_walls
-  {
-    return m_walls;
-  }
+  std::vector<wall_type>& walls() requires has_walls { return m_walls; }
+  const std::vector<wall_type>& walls() const requires has_walls { return m_walls; }
 
   /// Body force per unit mass (m/s^2), acting on the physical mass.
   void set_gravity(const vec& g) {
@@ -386,9 +368,7 @@ class simulation {
   /// Installs a bond, with stress-free reference geometry, at every pair whose gap is at
   /// most gap_tolerance (m) (0: touching pairs only). Already bonded pairs are kept. Returns
   /// the number of new bonds.
-  std::size_t install_bonds(scalar gap_tolerance = 0)
-    requires has_bonds
-  {
+  std::size_t install_bonds(scalar gap_tolerance = 0) requires has_bonds {
     check::non_negative("install_bonds.gap_tolerance", gap_tolerance);
     m_pairs.clear();
     prepare_domain();
@@ -418,11 +398,10 @@ class simulation {
     return added;
   }
   /// Installs one bond between two particles, whatever their distance.
-  bool install_bond(particle_id a, particle_id b)
-    requires has_bonds
-  {
+  bool install_bond(particle_id a, particle_id b) requires has_bonds {
     const slot_index sa = m_particles.slot_of(a), sb = m_particles.slot_of(b);
-    if (sa == npos32) throw invalid_parameter("install_bond.a", a, "the id of an existing particle");
+    if (sa == npos32)
+      throw invalid_parameter("install_bond.a", a, "the id of an existing particle");
     if (sb == npos32 || a == b)
       throw invalid_parameter("install_bond.b", b, "the id of another existing particle");
     const pair_candidate c = candidate_of(sa, sb, m_particles.ids());
@@ -433,11 +412,7 @@ class simulation {
     return added;
   }
   /// The intact bonds.
-  const bond_store<bond_state>& bonds() const
-    requires has_bonds
-  {
-    return m_bonds;
-  }
+  const bond_store<bond_state>& bonds() const requires has_bonds { return m_bonds; }
   /// Number of intact bonds (0 for a law without bonds).
   std::size_t bond_count() const noexcept {
     if constexpr (has_bonds) return m_bonds.size();
@@ -523,7 +498,7 @@ class simulation {
 #endif
     m_threads = n;
     // A detector that can search on several threads (detect::cell_grid) gets the same count.
-    if constexpr (requires(detector_type& d) { d.set_threads(1); }) m_detector.set_threads(n);
+    if constexpr (requires(detector_type & d) { d.set_threads(1); }) m_detector.set_threads(n);
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
@@ -587,7 +562,8 @@ class simulation {
         if (m_contact_bond[c] != npos32) continue;
       }
       const auto g = geometry(cs.slots_i()[c], cs.slots_j()[c]);
-      if (g.overlap > 0) e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
+      if (g.overlap > 0)
+        e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
     }
     if constexpr (has_bonds) {
       for (std::size_t b = 0; b < m_bonds.size(); ++b) {
@@ -603,7 +579,8 @@ class simulation {
         const auto& key = m_wall_contacts.keys()[c];
         const auto g = wall_geometry(m_walls[key.lo], m_wall_contacts.slots_i()[c], 0);
         if (g.overlap > 0)
-          e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, m_wall_contacts.state(c)));
+          e.elastic_contact +=
+              static_cast<double>(m_law.elastic_energy(g, m_wall_contacts.state(c)));
       }
     }
     return e;
@@ -637,9 +614,7 @@ class simulation {
   /// The contact store (candidate pairs of the last rebuild and their states).
   const contact_store<contact_state>& contacts() const noexcept { return m_contacts; }
   /// The wall-contact store (keys: lo = wall index, hi = particle id).
-  const contact_store<contact_state>& wall_contacts() const
-    requires has_walls
-  {
+  const contact_store<contact_state>& wall_contacts() const requires has_walls {
     return m_wall_contacts;
   }
   /// Number of touching particle pairs (bonded ones included) at the last force evaluation.
@@ -651,9 +626,7 @@ class simulation {
   /// or the energy ledger is on (even shares), the shares follow the threads' measured
   /// speeds. The forces do not depend on them: a team adds each particle's pair forces in
   /// the one-thread order, so results are the same bits for any shares and thread count.
-  std::vector<double> thread_shares() const {
-    return m_team.shares();
-  }
+  std::vector<double> thread_shares() const { return m_team.shares(); }
   /// Particles whose pair forces the last multi-thread force pass gathered from the pair
   /// records because their pairs lie in more than one thread's share (0 after a one-thread
   /// pass). A diagnostic of particle order: with ids that follow space (as sample
@@ -666,7 +639,8 @@ class simulation {
   void set_thread_shares(std::vector<double> shares) {
     for (std::size_t t = 0; t < shares.size(); ++t) {
       if (!(shares[t] > 0) || !std::isfinite(shares[t]))
-        throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t], "finite and > 0");
+        throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t],
+                                "finite and > 0");
     }
     m_team.fix_shares(std::move(shares));  // replan at the next pass
   }
@@ -683,7 +657,9 @@ class simulation {
       const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
       const auto g = geometry(i, j);
       if (!(g.overlap > 0)) continue;
-      sum += static_cast<double>(m_law.contact(g, make_kinematics(i, j, g), scalar(0), m_contacts.state(c)).f.force.norm());
+      sum += static_cast<double>(
+          m_law.contact(g, make_kinematics(i, j, g), scalar(0), m_contacts.state(c))
+              .f.force.norm());
       ++count;
     }
     if constexpr (has_bonds) {
@@ -692,7 +668,9 @@ class simulation {
         const auto g = geometry(i, j);
         const std::uint32_t c = m_bond_contact[b];
         const contact_state cs = c != npos32 ? m_contacts.state(c) : contact_state{};
-        sum += static_cast<double>(m_law.bonded(g, make_kinematics(i, j, g), scalar(0), cs, m_bonds.states()[b]).f.force.norm());
+        sum += static_cast<double>(
+            m_law.bonded(g, make_kinematics(i, j, g), scalar(0), cs, m_bonds.states()[b])
+                .f.force.norm());
         ++count;
       }
     }
@@ -714,7 +692,8 @@ class simulation {
     const auto& f = m_particles.forces();
     double sum = 0;
     for (std::size_t s = 0; s < m_particles.size(); ++s) sum += static_cast<double>(f[s].norm());
-    const double mean_f = m_particles.size() > 0 ? sum / static_cast<double>(m_particles.size()) : 0.0;
+    const double mean_f =
+        m_particles.size() > 0 ? sum / static_cast<double>(m_particles.size()) : 0.0;
     const double mean_c = mean_contact_force();
     if (mean_c > 0) return mean_f / mean_c;
     // No contact force to compare with: at rest only if nothing is pushed either (a pair
@@ -765,7 +744,9 @@ class simulation {
     const scalar* const im = m_particles.inverse_inertial_masses().data();
     const scalar* const ii = m_particles.inverse_inertial_inertias().data();
     const std::uint8_t* const fx = m_particles.fixities().data();
-    for_particles([=](int, std::size_t begin, std::size_t end) { kick_block(v, w, f, t, im, ii, fx, h, begin, end); });
+    for_particles([=](int, std::size_t begin, std::size_t end) {
+      kick_block(v, w, f, t, im, ii, fx, h, begin, end);
+    });
   }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
   /// schedules a detection rebuild when needed.
@@ -780,7 +761,9 @@ class simulation {
     // One partial per thread, combined in thread order (max is exact; the sum only feeds
     // the finiteness test).
     motion_partial* const part = motion_partials();
-    for_particles([=](int k, std::size_t begin, std::size_t end) { part[k] = drift_block(x, q, v, w, r, h, begin, end); });
+    for_particles([=](int k, std::size_t begin, std::size_t end) {
+      part[k] = drift_block(x, q, v, w, r, h, begin, end);
+    });
     finish_drift(h);
   }
   /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
@@ -973,7 +956,8 @@ class simulation {
       spin2 = std::max(spin2, w2 * rad[s] * rad[s]);
       sum += v2 + w2 + (x[s] - x0).squaredNorm();
       if (m_track)
-        m_acc.body_force_work += static_cast<double>(m_particles.masses()[s] * m_gravity.dot(x[s] - x0));
+        m_acc.body_force_work +=
+            static_cast<double>(m_particles.masses()[s] * m_gravity.dot(x[s] - x0));
     }
     if (m_track) {
       for (const auto& l : m_loads) {
@@ -989,7 +973,6 @@ class simulation {
     m_last_vmax = std::sqrt(vmax2);
     note_displacement(std::sqrt(dmax2));
   }
-
 
  public:
   // ------------------------------------------------------------------ checkpoint
@@ -1067,13 +1050,15 @@ class simulation {
     slot_index slot;
   };
 
-  static pair_candidate candidate_of(slot_index a, slot_index b, const std::vector<particle_id>& ids) {
+  static pair_candidate candidate_of(slot_index a, slot_index b,
+                                     const std::vector<particle_id>& ids) {
     return ids[a] < ids[b] ? pair_candidate{pair_key{ids[a], ids[b]}, a, b}
                            : pair_candidate{pair_key{ids[b], ids[a]}, b, a};
   }
 
   LITHODEM_ALWAYS_INLINE contact::pair_geometry<Space> make_geometry(slot_index i, slot_index j,
-                                                                    const vec& dx, scalar d) const {
+                                                                     const vec& dx,
+                                                                     scalar d) const {
     const auto& r = m_particles.radii();
     const auto& im = m_particles.inverse_inertial_masses();
     return pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
@@ -1124,7 +1109,8 @@ class simulation {
     return k;
   }
 
-  contact::pair_geometry<Space> wall_geometry(const wall_type& wl, slot_index i, scalar offset) const {
+  contact::pair_geometry<Space> wall_geometry(const wall_type& wl, slot_index i,
+                                              scalar offset) const {
     const auto& x = m_particles.positions();
     const auto& r = m_particles.radii();
     const auto& im = m_particles.inverse_inertial_masses();
@@ -1155,8 +1141,10 @@ class simulation {
     apply_torque_i(T, i, g, f, c);
     apply_torque_j(T, j, g, f, c);
   }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i, const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f, const angvel& c) {
+  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
     if constexpr (contact::moment_free<law_type>) {
       // The law never applies a pure moment: skip the additions of zero (which IEEE
       // arithmetic does not let the compiler drop).
@@ -1165,8 +1153,10 @@ class simulation {
       T[i] -= g.lever_i * c + f.moment;
     }
   }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j, const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f, const angvel& c) {
+  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
     if constexpr (contact::moment_free<law_type>) {
       T[j] -= g.lever_j * c;
     } else {
@@ -1209,7 +1199,8 @@ class simulation {
   struct scatter_sink {
     vec* F;
     angvel* T;
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
                                      const contact::pair_force<Space>& f) const {
       apply_pair(F, T, i, j, g, f);
     }
@@ -1218,9 +1209,10 @@ class simulation {
   struct team_sink {
     vec* F;
     angvel* T;
-    scalar* rec;                  // record_stride scalars per pair, indexed by the loop's pair index
-    const std::uint8_t* shared;   // per slot: 1 where the forces are gathered from the records
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+    scalar* rec;                 // record_stride scalars per pair, indexed by the loop's pair index
+    const std::uint8_t* shared;  // per slot: 1 where the forces are gathered from the records
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
                                      const contact::pair_force<Space>& f) const {
       if (!LITHODEM_UNLIKELY(shared[i] | shared[j])) {
         apply_pair(F, T, i, j, g, f);
@@ -1247,13 +1239,15 @@ class simulation {
   static constexpr bool mixed = std::is_same_v<Sink, team_sink>;
 
   template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
+  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                                      scalar dt) {
     // Everything the loop reads is held in locals: Eigen stores F and T through SSE vector
     // types, which may alias anything, so members would be reloaded for every pair (every
     // array pointer, every law parameter). A small trivially copyable law is copied for the
     // same reason.
-    using law_ref = std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                                       const law_type, const law_type&>;
+    using law_ref =
+        std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                           const law_type, const law_type&>;
     law_ref law = m_law;
     const vec* const x = m_particles.positions().data();
     const vec* const v = m_particles.velocities().data();
@@ -1289,7 +1283,8 @@ class simulation {
           if constexpr (Track) {
             const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, std::sqrt(d2));
             acc.friction += static_cast<double>(
-                law.contact(g, pair_kinematics_of(v[i], v[j], w[i], w[j], g), dt, state_of(c)).friction_work);
+                law.contact(g, pair_kinematics_of(v[i], v[j], w[i], w[j], g), dt, state_of(c))
+                    .friction_work);
           }
           states[c] = contact_state{};
         }
@@ -1351,10 +1346,12 @@ class simulation {
   }
 
   template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
+  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                                  scalar dt) {
     if constexpr (has_bonds) {
-      using law_ref = std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                                         const law_type, const law_type&>;
+      using law_ref =
+          std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                             const law_type, const law_type&>;
       law_ref law = m_law;
       const vec* const x = m_particles.positions().data();
       const vec* const v = m_particles.velocities().data();
@@ -1480,8 +1477,8 @@ class simulation {
   // the particles, and the walls' force, stiffness, contact count and power added to the
   // walls and wall_power, or written to rec[contact] when rec is not null.
   template <bool Commit>
-  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset,
-                  double& wall_power, wall_record* rec) {
+  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt,
+                  scalar offset, double& wall_power, wall_record* rec) {
     if constexpr (has_walls) {
       const auto& v = m_particles.velocities();
       const auto& w = m_particles.omegas();
@@ -1497,9 +1494,11 @@ class simulation {
             // Open wall contact: book the energy of the reset history (see contact_range).
             if (m_track) {
               contact::pair_kinematics<Space> k0;
-              k0.v_rel = wl.velocity - (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+              k0.v_rel = wl.velocity -
+                         (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
               k0.omega_rel = -w[i];
-              acc.friction += static_cast<double>(m_law.contact(g, k0, dt, m_wall_contacts.state(c)).friction_work);
+              acc.friction += static_cast<double>(
+                  m_law.contact(g, k0, dt, m_wall_contacts.state(c)).friction_work);
             }
             m_wall_contacts.states()[c] = contact_state{};
           }
@@ -1507,7 +1506,8 @@ class simulation {
           continue;
         }
         contact::pair_kinematics<Space> k;
-        k.v_rel = wl.velocity - (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+        k.v_rel = wl.velocity -
+                  (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
         k.omega_rel = -w[i];
         if (LITHODEM_UNLIKELY(g.overlap > m_guard_overlap * g.radius_min))
           note_overlap(acc, static_cast<std::uint32_t>(c) | 0x40000000u, g);
@@ -1526,13 +1526,15 @@ class simulation {
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
     } else {
-      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power, (void)rec;
+      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power,
+          (void)rec;
     }
   }
 
   // One touching wall contact's share of its wall's sums and of the walls' power.
   template <class Wall>
-  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness, double& wall_power) {
+  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness,
+                                                 double& wall_power) {
     wl.force += f;
     wl.stiffness += stiffness;
     ++wl.contacts;
@@ -1553,7 +1555,8 @@ class simulation {
     }
   }
 
-  void note_overlap(pass_acc& acc, std::uint32_t index, const contact::pair_geometry<Space>& g) const {
+  void note_overlap(pass_acc& acc, std::uint32_t index,
+                    const contact::pair_geometry<Space>& g) const {
     const scalar ratio = g.overlap / g.radius_min;
     if (ratio > acc.bad_ratio) {
       acc.bad_ratio = ratio;
@@ -1569,8 +1572,9 @@ class simulation {
   // The per-particle steps and the blocks that loop over them take every array as an
   // argument: locals, which Eigen's stores cannot alias (pointers captured by the lambdas of
   // for_particles would be reloaded after every store).
-  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
-                                              const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t s) {
+  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t,
+                                              const scalar* im, const scalar* ii,
+                                              const std::uint8_t* fx, scalar h, std::size_t s) {
     if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
       for (int d = 0; d < dim; ++d)
         if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
@@ -1580,35 +1584,41 @@ class simulation {
     v[s] += (h * im[s]) * f[s];
     w[s] += (h * ii[s]) * t[s];
   }
-  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r,
-                                               scalar h, std::size_t s, motion_partial& m) {
+  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v,
+                                               const angvel* w, const scalar* r, scalar h,
+                                               std::size_t s, motion_partial& m) {
     x[s] += h * v[s];
     if constexpr (dim == 2) {
       q[s] += h * w[s];
     } else {
       const scalar a = w[s].norm() * h;
-      if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
+      if (a > 0)
+        q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s])
+                   .normalized();
     }
     const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
     m.vmax2 = std::max(m.vmax2, v2);
     m.spin2 = std::max(m.spin2, w2 * r[s] * r[s]);
     m.sum += v2 + w2;
   }
-  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
-                                                const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t begin,
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t,
+                                                const scalar* im, const scalar* ii,
+                                                const std::uint8_t* fx, scalar h, std::size_t begin,
                                                 std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) kick_one(v, w, f, t, im, ii, fx, h, s);
   }
-  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w,
-                                                           const scalar* r, scalar h, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v,
+                                                           const angvel* w, const scalar* r,
+                                                           scalar h, std::size_t begin,
+                                                           std::size_t end) {
     motion_partial m;
     for (std::size_t s = begin; s < end; ++s) drift_one(x, q, v, w, r, h, s, m);
     return m;
   }
-  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(vec* x, orientation* q, vec* v, angvel* w, const vec* f,
-                                                                const angvel* t, const scalar* im, const scalar* ii,
-                                                                const std::uint8_t* fx, const scalar* r, scalar hk,
-                                                                scalar hd, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(
+      vec* x, orientation* q, vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
+      const scalar* ii, const std::uint8_t* fx, const scalar* r, scalar hk, scalar hd,
+      std::size_t begin, std::size_t end) {
     motion_partial m;
     for (std::size_t s = begin; s < end; ++s) {
       kick_one(v, w, f, t, im, ii, fx, hk, s);
@@ -1616,7 +1626,8 @@ class simulation {
     }
     return m;
   }
-  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g,
+                                                      std::size_t begin, std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) {
       f[s] = m[s] * g;
       t[s] = geom::zero_angvel<Space>();
@@ -1655,7 +1666,8 @@ class simulation {
           // The blocks of the last force pass (the particles this thread gathered).
           body(t, m_team.share_bound(ut, n), m_team.share_bound(ut + 1, n));
         } else {
-          const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
+          const std::size_t chunk =
+              (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
           body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
         }
       }
@@ -1676,8 +1688,10 @@ class simulation {
                   }) {
       if (!m_damping.active()) return scalar(0);
     }
-    if constexpr (requires(particle_store<Space>& p) {
-                    { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+    if constexpr (requires(particle_store<Space> & p) {
+                    {
+                      m_damping.apply(p, std::size_t(0), std::size_t(0))
+                      } -> std::convertible_to<scalar>;
                   }) {
       if (parallel_pass()) {
         motion_partial* const part = motion_partials();
@@ -1757,7 +1771,7 @@ class simulation {
     bool walls_done = false;  // the team's pass took the wall contacts
     // The fused kick needs the damping on the threads' blocks first: a policy that damps a
     // range of slots, or none this time.
-    constexpr bool ranged_damping = requires(particle_store<Space>& p) {
+    constexpr bool ranged_damping = requires(particle_store<Space> & p) {
       { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
     };
     bool damping_on = true;
@@ -1811,15 +1825,19 @@ class simulation {
         m_team.gather(ut, F.data(), T.data());
         if constexpr (has_walls) {
           double unused = 0;  // the walls' power is summed from the records
-          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
+          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused,
+                             m_wall_rec.data());
         }
         if (fuse_kick) {
           if constexpr (ranged_damping) {
-            if (damping_on) m_motion_part[ut].sum = static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
+            if (damping_on)
+              m_motion_part[ut].sum =
+                  static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
           }
-          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(), T.data(),
-                     m_particles.inverse_inertial_masses().data(), m_particles.inverse_inertial_inertias().data(),
-                     m_particles.fixities().data(), kick_h, rg.p0, rg.p1);
+          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(),
+                     T.data(), m_particles.inverse_inertial_masses().data(),
+                     m_particles.inverse_inertial_inertias().data(), m_particles.fixities().data(),
+                     kick_h, rg.p0, rg.p1);
         }
         m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
       }
@@ -1828,7 +1846,8 @@ class simulation {
       if (fuse_kick) {
         kicked = true;
         if (damping_on) {
-          for (int t = 0; t < team; ++t) damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
+          for (int t = 0; t < team; ++t)
+            damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
         }
       }
       sum_wall_records(wall_power);
@@ -1985,7 +2004,8 @@ class simulation {
   // radius in one step, or a non-finite velocity anywhere, stops the run.
   void guard_motion(scalar vmax2, scalar spin2, scalar finite_sum, scalar h) {
     const scalar lim = m_guard_disp * m_r_min;
-    const bool ok = vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
+    const bool ok =
+        vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
     if (LITHODEM_UNLIKELY(!ok)) report_motion(h);
   }
 
@@ -2014,7 +2034,8 @@ class simulation {
     if (nonfinite) {
       os << "non-finite position, velocity or angular velocity";
     } else {
-      os << "particle centre or surface moved " << static_cast<double>(std::sqrt(worst_v) * h / m_r_min)
+      os << "particle centre or surface moved "
+         << static_cast<double>(std::sqrt(worst_v) * h / m_r_min)
          << " x the smallest radius in one step (guard limit " << static_cast<double>(m_guard_disp)
          << ")";
     }
@@ -2082,9 +2103,11 @@ class simulation {
           os << "lithodem: particle " << m_particles.ids()[s] << " at (";
           for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[s][d]);
           os << ") is outside the detection domain [";
-          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(m_domain.lo[d]);
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(m_domain.lo[d]);
           os << "] - [";
-          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(m_domain.hi[d]);
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(m_domain.hi[d]);
           os << "]: enlarge the domain with set_domain() or remove the particle";
           throw domain_error(os.str());
         }
@@ -2125,13 +2148,15 @@ class simulation {
       }
     }
     const scalar r_min = m_particles.min_radius();
-    const double resolution = static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
+    const double resolution =
+        static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
     if (!(resolution > static_cast<double>(m_precision_limit) * static_cast<double>(r_min))) return;
     std::ostringstream os;
     os.precision(4);
     os << "lithodem: particle " << m_particles.ids()[worst] << " at (";
     for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[worst][d]);
-    os << ") is too far from the origin for " << (std::is_same_v<scalar, float> ? "float" : "double")
+    os << ") is too far from the origin for "
+       << (std::is_same_v<scalar, float> ? "float" : "double")
        << " positions: they are resolved to " << resolution << " m there, "
        << resolution / static_cast<double>(r_min) << " x the smallest radius (precision limit "
        << static_cast<double>(m_precision_limit) << "), so a contact overlap of 1 % of a radius "
@@ -2147,7 +2172,8 @@ class simulation {
     m_pairs.clear();
     m_detector.find_pairs(m_particles, m_domain, m_skin, m_pairs);
     m_candidates.resize(m_pairs.size());
-    for (std::size_t k = 0; k < m_pairs.size(); ++k) m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
+    for (std::size_t k = 0; k < m_pairs.size(); ++k)
+      m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
     m_sort(m_candidates);
     m_contacts.merge(m_candidates);
     if constexpr (has_walls) {
@@ -2291,7 +2317,7 @@ class simulation {
   std::uint64_t m_topology = 0;  // changes of the pair stores' slots (thread_team::plan)
 };
 
-}  // inline namespace LITHODEM_ABI_NAMESPACE
+}  // namespace LITHODEM_ABI_NAMESPACE
 
 }  // namespace lithodem
 

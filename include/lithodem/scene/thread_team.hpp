@@ -128,8 +128,8 @@ class thread_team {
       }
       const pair_span& sp = m_span[s];
       if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
-      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &range::c0)
-                                        : thread_of(sp.b_lo, &range::b0);
+      const std::size_t t =
+          sp.c_hi > 0 ? thread_of(sp.c_lo, &range::c0) : thread_of(sp.b_lo, &range::b0);
       const range& rg = m_ranges[t];
       const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
                           (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));

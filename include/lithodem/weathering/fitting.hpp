@@ -92,10 +92,8 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
                             ">= " + std::to_string(min_n));
   for (std::size_t i = 0; i < t.size(); ++i) {
     check::non_negative("fit: t[" + std::to_string(i) + "] (s)", t[i]);
-    if (positive_y)
-      check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
-    else
-      check::finite("fit: y[" + std::to_string(i) + "]", y[i]);
+    if (positive_y) check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
+    else check::finite("fit: y[" + std::to_string(i) + "]", y[i]);
   }
 }
 
@@ -130,8 +128,9 @@ double minimise_rate(const S& s, const G& g) {
   const double gb = g(b);
   if (ga < 0 && gb > 0) {
     std::uintmax_t iters = 200;
-    const auto r = boost::math::tools::toms748_solve(
-        g, a, b, ga, gb, boost::math::tools::eps_tolerance<double>(52), iters);
+    const auto r =
+        boost::math::tools::toms748_solve(g, a, b, ga, gb,
+                                          boost::math::tools::eps_tolerance<double>(52), iters);
     return 0.5 * (r.first + r.second);
   }
   return boost::math::tools::brent_find_minima(s, a, b, std::numeric_limits<double>::digits).first;

@@ -83,8 +83,8 @@ struct macro_micro_coefficients {
     // has E/kn of order 1/m (Eq. (5): E/kn = (c_E/d50) (r - q_E)/(r - p_E)) and sigma_t d50/Rt
     // of order 1/m (Eq. (7): sigma_t d50/Rt = 1/(c_t d50)); six decades either side of 1/m
     // catch a factor given in the wrong units (GPa for Pa, m for mm) without judging a fit.
-    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50,
-                     scale_min, scale_max);
+    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50, scale_min,
+                     scale_max);
     check::in_closed(n + "1/(tensile_c d50) (sigma_t d50/Rt of Eq. (7), 1/m)",
                      1.0 / (tensile_c * d50), scale_min, scale_max);
     check::positive(n + "ratio_min", ratio_min);

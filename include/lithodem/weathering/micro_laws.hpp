@@ -294,10 +294,9 @@ class basic_weathering_chain {
       return {"Eq. (11) (Rt from Eqs. (2) and (7) must be finite and > 0)", false};
     const double rc = rt / std::exp(m_rel.log_strength_ratio(compressive_at(t), rt));
     if (!(std::isfinite(rc) && rc > 0))
-      return {
-          "Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
-          "Rc finite and > 0)",
-          false};
+      return {"Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
+              "Rc finite and > 0)",
+              false};
     // The Jiang bond law refuses Rt >= Rc (its envelope has no compressive branch then).
     if (!(rt < rc))
       return {"Eq. (14) (Rt/Rc from Eqs. (1), (10), (11) must be < 1, as the bond law "
@@ -329,10 +328,8 @@ class basic_weathering_chain {
     for (int k = 0; k < 4096; ++k) {
       const double m = pass + 0.5 * (fail - pass);
       if (m == pass || m == fail) break;
-      if (holds(m))
-        pass = m;
-      else
-        fail = m;
+      if (holds(m)) pass = m;
+      else fail = m;
     }
     return {pass, fail};
   }

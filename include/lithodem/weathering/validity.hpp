@@ -85,9 +85,7 @@ class out_of_range_error : public lithodem::error {
   /// \param supported the range of time the law (or the whole chain) supports.
   /// \param detail    what goes wrong there, e.g. "ks/kn = 0.28 leaves [0.3, 0.9]" (may be empty).
   out_of_range_error(std::string law, double time, time_range supported, std::string detail = {})
-      : error(format(law, time, supported, detail)),
-        m_law(std::move(law)),
-        m_time(time),
+      : error(format(law, time, supported, detail)), m_law(std::move(law)), m_time(time),
         m_supported(supported) {}
   /// The law that fails.
   const std::string& law() const noexcept { return m_law; }

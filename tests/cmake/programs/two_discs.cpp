@@ -25,9 +25,9 @@
 namespace ld = lithodem;
 
 int main() {
-  using scene = ld::simulation<ld::dim2, ld::detect::brute_force, ld::contact::linear,
-                               ld::integrate::velocity_verlet, ld::damping::none,
-                               ld::boundary::no_walls>;
+  using scene =
+      ld::simulation<ld::dim2, ld::detect::brute_force, ld::contact::linear,
+                     ld::integrate::velocity_verlet, ld::damping::none, ld::boundary::no_walls>;
   ld::contact::linear_params p;
   p.kn = 1.0e6;  // N/m (per metre of thickness)
   p.ks = 5.0e5;
@@ -70,10 +70,10 @@ int main() {
               "%.6e s), momentum error %.3e kg m/s\n",
               ld::version_string, e, e_exact, t_contact, t_c, momentum);
   bool ok = touched;
-  ok = ok && std::abs(e - e_exact) <= 0.005 * e_exact;         // 0.5 %
-  ok = ok && std::abs(t_contact - t_c) <= 2.0 * dt;           // within the step resolution
-  ok = ok && std::abs(momentum) <= 1e-12 * m * v0;            // exact to round-off
-  ok = ok && std::abs(v[0][1]) + std::abs(v[1][1]) == 0.0;    // head-on: no lateral motion
+  ok = ok && std::abs(e - e_exact) <= 0.005 * e_exact;      // 0.5 %
+  ok = ok && std::abs(t_contact - t_c) <= 2.0 * dt;         // within the step resolution
+  ok = ok && std::abs(momentum) <= 1e-12 * m * v0;          // exact to round-off
+  ok = ok && std::abs(v[0][1]) + std::abs(v[1][1]) == 0.0;  // head-on: no lateral motion
   std::puts(ok ? "two_discs: OK" : "two_discs: FAILED");
   return ok ? 0 : 1;
 }
