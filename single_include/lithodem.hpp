@@ -187,7 +187,7 @@ typename Space::orientation identity_orientation() {
 /// the vector in 3D. This is the torque of force b applied at lever a.
 template <class Space>
 LITHODEM_ALWAYS_INLINE typename Space::angvel cross(const typename Space::vec& a,
-                                                   const typename Space::vec& b) {
+                                                    const typename Space::vec& b) {
   if constexpr (Space::dim == 2) {
     return a[0] * b[1] - a[1] * b[0];
   } else {
@@ -198,7 +198,7 @@ LITHODEM_ALWAYS_INLINE typename Space::angvel cross(const typename Space::vec& a
 /// Velocity of a point at lever \p r from a centre rotating with \p w: w x r.
 template <class Space>
 LITHODEM_ALWAYS_INLINE typename Space::vec rotational_velocity(const typename Space::angvel& w,
-                                                              const typename Space::vec& r) {
+                                                               const typename Space::vec& r) {
   if constexpr (Space::dim == 2) {
     return typename Space::vec(-w * r[1], w * r[0]);
   } else {
@@ -300,8 +300,8 @@ struct energy_ledger {
   double residual() const noexcept { return balance() - reference; }
   /// residual relative to the largest energy term seen (0 if all are zero).
   double relative_residual() const noexcept {
-    const double scale = std::max({std::abs(reference), mechanical(), dissipated(),
-                                   std::abs(input())});
+    const double scale =
+        std::max({std::abs(reference), mechanical(), dissipated(), std::abs(input())});
     return scale > 0 ? residual() / scale : 0.0;
   }
 };
@@ -374,8 +374,8 @@ class instability_error : public error {
   /// \param suggested_dt a time step that the critical-step estimate considers safe (s).
   instability_error(const std::string& what, std::uint64_t step, std::uint64_t particle_id,
                     double suggested_dt)
-      : error(format(what, step, particle_id, suggested_dt)), m_step(step),
-        m_particle(particle_id), m_suggested_dt(suggested_dt) {}
+      : error(format(what, step, particle_id, suggested_dt)), m_step(step), m_particle(particle_id),
+        m_suggested_dt(suggested_dt) {}
   /// Step at which the instability was detected.
   std::uint64_t step() const noexcept { return m_step; }
   /// Stable id of the particle concerned.
@@ -388,8 +388,8 @@ class instability_error : public error {
                             double dt) {
     std::ostringstream os;
     os.precision(6);
-    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": "
-       << what << ". Reduce the time step to at most " << dt
+    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what
+       << ". Reduce the time step to at most " << dt
        << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
           "loading rate";
     return os.str();
@@ -455,8 +455,7 @@ inline void in_open(std::string_view name, double v, double lo, double hi) {
   }
 }
 /// v < bound, where bound is another parameter (named in the message).
-inline void less_than(std::string_view name, double v, std::string_view bound_name,
-                      double bound) {
+inline void less_than(std::string_view name, double v, std::string_view bound_name, double bound) {
   if (!(v < bound)) {
     std::ostringstream os;
     os.precision(17);
@@ -819,7 +818,8 @@ class particle_store {
  private:
   void rebuild_slot_map() {
     m_slot_of_id.assign(m_next_id, npos32);
-    for (std::size_t s = 0; s < m_id.size(); ++s) m_slot_of_id[m_id[s]] = static_cast<slot_index>(s);
+    for (std::size_t s = 0; s < m_id.size(); ++s)
+      m_slot_of_id[m_id[s]] = static_cast<slot_index>(s);
   }
 
   std::vector<vec> m_position, m_velocity, m_force;
@@ -909,17 +909,17 @@ template <class Space>
 struct pair_geometry {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
-  vec normal;             ///< unit vector from i to j (or towards the wall)
-  scalar distance;        ///< centre distance (m); centre-to-plane distance for a wall
-  scalar overlap;         ///< r_i + r_j - distance (m), > 0 in compression
-  scalar radius_i;        ///< radius of i (m)
-  scalar radius_j;        ///< radius of j (m); +infinity for a wall
-  scalar radius_common;   ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
-  scalar radius_min;      ///< min(r_i, r_j) (m); r_i for a wall
-  scalar lever_i;         ///< centre of i to the contact point (m)
-  scalar lever_j;         ///< centre of j to the contact point (m); 0 for a wall
-  scalar mass_eff;        ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
-  bool wall = false;      ///< j is a wall
+  vec normal;            ///< unit vector from i to j (or towards the wall)
+  scalar distance;       ///< centre distance (m); centre-to-plane distance for a wall
+  scalar overlap;        ///< r_i + r_j - distance (m), > 0 in compression
+  scalar radius_i;       ///< radius of i (m)
+  scalar radius_j;       ///< radius of j (m); +infinity for a wall
+  scalar radius_common;  ///< 2 r_i r_j / (r_i + r_j) (m), Jiang et al. (2005); 2 r_i for a wall
+  scalar radius_min;     ///< min(r_i, r_j) (m); r_i for a wall
+  scalar lever_i;        ///< centre of i to the contact point (m)
+  scalar lever_j;        ///< centre of j to the contact point (m); 0 for a wall
+  scalar mass_eff;       ///< m_i m_j / (m_i + m_j) with inertial masses (kg); m_i for a wall
+  bool wall = false;     ///< j is a wall
 };
 
 /// Relative motion of one pair.
@@ -933,17 +933,17 @@ struct pair_kinematics {
 /// zero, so a law that sets only the force applies no moment.
 template <class Space>
 struct pair_force {
-  typename Space::vec force = Space::vec::Zero();                ///< force on j, global frame (N)
+  typename Space::vec force = Space::vec::Zero();              ///< force on j, global frame (N)
   typename Space::angvel moment = geom::zero_angvel<Space>();  ///< pure moment on j (N m)
 };
 
 /// Result of one unbonded contact evaluation: force, next state and dissipated energy.
 template <class Space, class State>
 struct contact_result {
-  pair_force<Space> f;                      ///< force and moment on j
-  State next;                               ///< the state to commit after this step
-  typename Space::scalar friction_work = 0; ///< energy dissipated by sliding/rolling slip (J)
-  typename Space::scalar dashpot_work = 0;  ///< energy dissipated by dashpots this step (J)
+  pair_force<Space> f;                       ///< force and moment on j
+  State next;                                ///< the state to commit after this step
+  typename Space::scalar friction_work = 0;  ///< energy dissipated by sliding/rolling slip (J)
+  typename Space::scalar dashpot_work = 0;   ///< energy dissipated by dashpots this step (J)
 };
 
 /// How a bond broke.
@@ -970,13 +970,13 @@ inline const char* to_string(failure_mode m) noexcept {
 /// Result of one bonded-pair evaluation: bond and contact part together.
 template <class Space, class ContactState, class BondState>
 struct bonded_result {
-  pair_force<Space> f;                           ///< total force and moment on j
-  ContactState next_contact;                     ///< contact part to commit
-  BondState next_bond;                           ///< bond part to commit (ignored if broken)
-  failure_mode broken = failure_mode::none;      ///< != none: the bond broke this step
-  typename Space::scalar released_energy = 0;    ///< bond strain energy released on breakage (J)
-  typename Space::scalar friction_work = 0;      ///< sliding dissipation of the contact part (J)
-  typename Space::scalar dashpot_work = 0;       ///< dashpot dissipation (J)
+  pair_force<Space> f;                         ///< total force and moment on j
+  ContactState next_contact;                   ///< contact part to commit
+  BondState next_bond;                         ///< bond part to commit (ignored if broken)
+  failure_mode broken = failure_mode::none;    ///< != none: the bond broke this step
+  typename Space::scalar released_energy = 0;  ///< bond strain energy released on breakage (J)
+  typename Space::scalar friction_work = 0;    ///< sliding dissipation of the contact part (J)
+  typename Space::scalar dashpot_work = 0;     ///< dashpot dissipation (J)
 };
 
 /// Stiffness of one pair, used by the critical time-step estimate.
@@ -1046,7 +1046,7 @@ struct parabolic {
     const S x = fn + rt, y = rc - fn;
     if (!(x > S(0)) || !(y > S(0))) return S(0);
     const S w = rc + rt;
-    return S(4) * (w / std::numbers::e_v<S>) * x * y / (w * w);
+    return S(4) * (w / std::numbers::e_v<S>)*x * y / (w * w);
   }
 };
 
@@ -1210,8 +1210,8 @@ class bond_envelope {
       // B = |M| 6 W / beta_b (W / mu_b and 6 W / beta_b are kept from the constructor).
       if (fn > -m_rt && fn < m_rc) {
         const S l = Shape::scaled_lower_bound(fn, m_rt, m_rc) * r_common;
-        if (l > S(0) &&
-            Interaction::below(std::abs(fs) * r_common * m_w_over_mu, std::abs(m) * m_6w_over_beta, l, S(0.999)))
+        if (l > S(0) && Interaction::below(std::abs(fs) * r_common * m_w_over_mu,
+                                           std::abs(m) * m_6w_over_beta, l, S(0.999)))
           return failure_mode::none;
       }
     } else if constexpr (requires { Shape::lower_bound(fn, m_rt, m_rc); }) {
@@ -1292,7 +1292,9 @@ namespace lithodem::contact {
 
 /// The policy names a law for a space through `bind<Space>`.
 template <class P, class Space>
-concept law_policy_binds = requires { typename P::template bind<Space>; };
+concept law_policy_binds = requires {
+  typename P::template bind<Space>;
+};
 
 /// The law declares space_type, params_type and contact_state.
 template <class L>
@@ -1306,7 +1308,7 @@ concept law_has_types = requires {
 /// (lithodem::bytewise_copyable, the rule every bytewise copier of the library applies).
 template <class L>
 concept law_state_storable = law_has_types<L> && std::semiregular<typename L::contact_state> &&
-                             bytewise_copyable<typename L::contact_state>;
+    bytewise_copyable<typename L::contact_state>;
 
 /// The law is constructible from its parameters (which it validates).
 template <class L>
@@ -1322,49 +1324,54 @@ concept law_has_params = law_has_types<L> && requires(const L& law) {
 template <class L>
 concept law_computes_contact = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& prev) {
-      { law.contact(g, k, dt, prev) }
-          -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
-    };
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& prev) {
+  {
+    law.contact(g, k, dt, prev)
+    } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
+};
 
 /// contact() exists but is not a const member function (the one diagnosis: "add const").
 template <class L>
-concept law_contact_not_const = law_has_types<L> && !law_computes_contact<L> &&
-    requires(L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& prev) {
-      { law.contact(g, k, dt, prev) }
-          -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
-    };
+concept law_contact_not_const =
+    law_has_types<L> && !law_computes_contact<L> &&
+    requires(L & law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& prev) {
+  {
+    law.contact(g, k, dt, prev)
+    } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
+};
 
 /// Optional promise of a law: its results never carry a pure moment (`pair_force::moment` is
 /// always zero), declared as `static constexpr bool moment_free = true;`. The engine then
 /// skips adding the moment to the torques. A law without the declaration is treated as one
 /// that may apply moments.
 template <class L>
-concept moment_free = requires { requires L::moment_free; };
+concept moment_free = requires {
+  requires L::moment_free;
+};
 
 /// The law reports its stiffness for the critical time-step estimate.
 template <class L>
 concept law_reports_stiffness = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g) {
-      { law.stiffness(g) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
-    };
+  { law.stiffness(g) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
+};
 
 /// The law reports the elastic energy stored in a contact state.
 template <class L>
 concept law_reports_energy = law_has_types<L> &&
     requires(const L& law, const pair_geometry<typename L::space_type>& g,
              const typename L::contact_state& s) {
-      { law.elastic_energy(g, s) } -> std::convertible_to<typename L::space_type::scalar>;
-    };
+  { law.elastic_energy(g, s) } -> std::convertible_to<typename L::space_type::scalar>;
+};
 
 /// A contact law: every requirement above.
 template <class L>
-concept contact_law = law_has_types<L> && law_state_storable<L> && law_constructible<L> &&
-                      law_has_params<L> && law_computes_contact<L> && law_reports_stiffness<L> &&
-                      law_reports_energy<L>;
+concept contact_law =
+    law_has_types<L> && law_state_storable<L> && law_constructible<L> && law_has_params<L> &&
+    law_computes_contact<L> && law_reports_stiffness<L> && law_reports_energy<L>;
 
 namespace detail {
 struct bonded_probe {
@@ -1390,69 +1397,80 @@ consteval bool names_bonded() {
 /// named `bonded`. Such a law is held to every bonded_law requirement (a slip in one of them
 /// must not quietly give a scene without bonds).
 template <class L>
-concept meant_to_be_bonded = requires { typename L::bond_state; } ||
-                             requires { typename L::bond_params; } || detail::names_bonded<L>();
+concept meant_to_be_bonded = requires {
+  typename L::bond_state;
+}
+|| requires { typename L::bond_params; }
+|| detail::names_bonded<L>();
 
 /// The per-bond state is a regular value type that can be copied bytewise to checkpoints.
 template <class L>
-concept law_bond_state_storable = requires { typename L::bond_state; } &&
-                                  std::semiregular<typename L::bond_state> &&
-                                  bytewise_copyable<typename L::bond_state>;
+concept law_bond_state_storable = requires {
+  typename L::bond_state;
+}
+&&std::semiregular<typename L::bond_state>&& bytewise_copyable<typename L::bond_state>;
 
 /// The law installs a bond on a pair from its geometry.
 template <class L>
-concept law_installs_bond = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g) {
-      { law.install(g) } -> std::same_as<typename L::bond_state>;
-    };
+concept law_installs_bond = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g) {
+  { law.install(g) } -> std::same_as<typename L::bond_state>;
+};
 
 /// The law computes one step of a bonded pair.
 template <class L>
-concept law_computes_bonded = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& c,
-             const typename L::bond_state& b) {
-      { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
-                                                typename L::contact_state, typename L::bond_state>>;
-    };
+concept law_computes_bonded = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+              const typename L::contact_state& c, const typename L::bond_state& b) {
+  {
+    law.bonded(g, k, dt, c, b)
+    } -> std::same_as<
+        bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
+};
 
 /// bonded() exists with the right parameters but is not a const member function.
 template <class L>
-concept law_bonded_not_const = law_has_types<L> && requires { typename L::bond_state; } &&
-    !law_computes_bonded<L> &&
-    requires(L& law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k,
-             typename L::space_type::scalar dt, const typename L::contact_state& c,
-             const typename L::bond_state& b) {
-      { law.bonded(g, k, dt, c, b) } -> std::same_as<bonded_result<typename L::space_type,
-                                                typename L::contact_state, typename L::bond_state>>;
-    };
+concept law_bonded_not_const = law_has_types<L> && requires {
+  typename L::bond_state;
+} && !law_computes_bonded<L> &&
+    requires(L & law, const pair_geometry<typename L::space_type>& g,
+             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
+             const typename L::contact_state& c, const typename L::bond_state& b) {
+  {
+    law.bonded(g, k, dt, c, b)
+    } -> std::same_as<
+        bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
+};
 
 /// The law reports the stiffness and the strain energy of a bond.
 template <class L>
-concept law_reports_bond_stiffness = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const typename L::bond_state& b) {
-      { law.bond_stiffness(g, b) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
-    };
+concept law_reports_bond_stiffness = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const typename L::bond_state& b) {
+  { law.bond_stiffness(g, b) } -> std::same_as<pair_stiffness<typename L::space_type::scalar>>;
+};
 template <class L>
-concept law_reports_bond_energy = law_has_types<L> && requires { typename L::bond_state; } &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
-             const typename L::bond_state& b) {
-      { law.bond_energy(g, b) } -> std::convertible_to<typename L::space_type::scalar>;
-    };
+concept law_reports_bond_energy = law_has_types<L> && requires {
+  typename L::bond_state;
+} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+              const typename L::bond_state& b) {
+  { law.bond_energy(g, b) } -> std::convertible_to<typename L::space_type::scalar>;
+};
 
 /// A bonded law: a contact law that also carries bonds (bond_state, install, bonded,
 /// bond_stiffness, bond_energy).
 template <class L>
 concept bonded_law = contact_law<L> && law_bond_state_storable<L> && law_installs_bond<L> &&
-                     law_computes_bonded<L> && law_reports_bond_stiffness<L> &&
-                     law_reports_bond_energy<L>;
+    law_computes_bonded<L> && law_reports_bond_stiffness<L> && law_reports_bond_energy<L>;
 
 /// A contact-law policy for a space.
 template <class P, class Space>
-concept contact_law_policy = law_policy_binds<P, Space> && contact_law<typename P::template bind<Space>>;
+concept contact_law_policy =
+    law_policy_binds<P, Space> && contact_law<typename P::template bind<Space>>;
 
 /// Checks the bond part of a law that is meant to be bonded (true for any other law), one
 /// static_assert line per unmet requirement.
@@ -1461,9 +1479,10 @@ consteval bool diagnose_bonded_law() {
   if constexpr (!meant_to_be_bonded<L>) {
     return true;
   } else if constexpr (!requires { typename L::bond_state; }) {
-    static_assert(requires { typename L::bond_state; },
-                  "bonded law: needs 'using bond_state = ...;' (per-bond state), or no member "
-                  "named 'bonded' or 'bond_params' for a law without bonds");
+    static_assert(
+        requires { typename L::bond_state; },
+        "bonded law: needs 'using bond_state = ...;' (per-bond state), or no member "
+        "named 'bonded' or 'bond_params' for a law without bonds");
     return false;
   } else {
     static_assert(law_bond_state_storable<L>,
@@ -1506,13 +1525,15 @@ consteval bool diagnose_contact_law() {
   } else {
     using L = typename P::template bind<Space>;
     if constexpr (!law_has_types<L>) {
-      static_assert(requires { typename L::space_type; },
-                    "contact law: needs 'using space_type = Space;'");
-      static_assert(requires { typename L::params_type; },
-                    "contact law: needs 'using params_type = ...;' (the parameter aggregate)");
-      static_assert(requires { typename L::contact_state; },
-                    "contact law: needs 'using contact_state = ...;' (per-contact state; an "
-                    "empty struct for a history-free law)");
+      static_assert(
+          requires { typename L::space_type; }, "contact law: needs 'using space_type = Space;'");
+      static_assert(
+          requires { typename L::params_type; },
+          "contact law: needs 'using params_type = ...;' (the parameter aggregate)");
+      static_assert(
+          requires { typename L::contact_state; },
+          "contact law: needs 'using contact_state = ...;' (per-contact state; an "
+          "empty struct for a history-free law)");
       return false;
     } else {
       static_assert(std::is_same_v<typename L::space_type, Space>,
@@ -1524,8 +1545,7 @@ consteval bool diagnose_contact_law() {
       static_assert(law_constructible<L>,
                     "contact law: needs a constructor 'explicit your_law(const params_type&)' "
                     "that validates the parameters");
-      static_assert(law_has_params<L>,
-                    "contact law: needs 'const params_type& params() const'");
+      static_assert(law_has_params<L>, "contact law: needs 'const params_type& params() const'");
       if constexpr (law_contact_not_const<L>) {
         static_assert(law_computes_contact<L>,
                       "contact law: 'contact()' must be a const member function: add 'const' "
@@ -1564,8 +1584,9 @@ consteval bool diagnose_contact_law() {
 /// using a novel bond contact model" (section 3.1, Figs. 4-6, Table 3).
 ///
 ///     using scene = simulation<dim2, detect::cell_grid,
-///                              contact::jiang_bond<envelope::logarithmic, interaction::elliptical>,
-///                              integrate::velocity_verlet, damping::local>;
+///                              contact::jiang_bond<envelope::logarithmic,
+///                              interaction::elliptical>, integrate::velocity_verlet,
+///                              damping::local>;
 ///
 /// Equations (conventions of contact/pair.hpp; 2D per unit thickness; the reconstruction
 /// status of each item is given in docs/contact-laws.md, the reasoning behind each
@@ -1639,8 +1660,7 @@ class bonded_law_base {
 
   /// Unbonded contact (after breakage, or a pair that was never bonded): the contact law's.
   contact_result<space_type, contact_state> contact(const pair_geometry<space_type>& g,
-                                                    const pair_kinematics<space_type>& k,
-                                                    scalar dt,
+                                                    const pair_kinematics<space_type>& k, scalar dt,
                                                     const contact_state& prev) const noexcept {
     return m_contact.contact(g, k, dt, prev);
   }
@@ -1649,8 +1669,7 @@ class bonded_law_base {
     return m_contact.stiffness(g);
   }
   /// Elastic energy of the contact part (J).
-  scalar elastic_energy(const pair_geometry<space_type>& g,
-                        const contact_state& s) const noexcept {
+  scalar elastic_energy(const pair_geometry<space_type>& g, const contact_state& s) const noexcept {
     return m_contact.elastic_energy(g, s);
   }
 
@@ -1788,20 +1807,20 @@ struct pair_batch {
   /// Scalars per pair record (pair_record<Space>::stride).
   static constexpr std::size_t record_stride = pair_record<Space>::stride;
 
-  const vec* x = nullptr;              ///< positions (m)
-  const vec* v = nullptr;              ///< velocities (m/s)
-  const angvel* w = nullptr;           ///< angular velocities (rad/s)
-  const scalar* r = nullptr;           ///< radii (m)
-  const scalar* inv_mass = nullptr;    ///< inverse inertial masses (1/kg; 0: fixed)
-  const slot_index* si = nullptr;      ///< slot of each pair's lower id
-  const slot_index* sj = nullptr;      ///< slot of each pair's higher id
-  ContactState* states = nullptr;      ///< previous states in, next states out
-  vec* F = nullptr;                    ///< force accumulators (N)
-  angvel* T = nullptr;                 ///< torque accumulators (N m)
+  const vec* x = nullptr;            ///< positions (m)
+  const vec* v = nullptr;            ///< velocities (m/s)
+  const angvel* w = nullptr;         ///< angular velocities (rad/s)
+  const scalar* r = nullptr;         ///< radii (m)
+  const scalar* inv_mass = nullptr;  ///< inverse inertial masses (1/kg; 0: fixed)
+  const slot_index* si = nullptr;    ///< slot of each pair's lower id
+  const slot_index* sj = nullptr;    ///< slot of each pair's higher id
+  ContactState* states = nullptr;    ///< previous states in, next states out
+  vec* F = nullptr;                  ///< force accumulators (N)
+  angvel* T = nullptr;               ///< torque accumulators (N m)
   /// Mixed variant only: per slot, 1 where the engine gathers the forces from the records.
   const std::uint8_t* shared = nullptr;
-  scalar* rec = nullptr;               ///< mixed variant only: record_stride scalars per pair
-  scalar dt = 0;                       ///< time step (s)
+  scalar* rec = nullptr;  ///< mixed variant only: record_stride scalars per pair
+  scalar dt = 0;          ///< time step (s)
   /// Overlap guard: a pair with overlap / min(r_i, r_j) above it goes to the scalar path,
   /// which reports it.
   scalar guard = 0;
@@ -1850,10 +1869,14 @@ struct scalar_path {
 
 /// The law declares a pair kernel (kernel::none included).
 template <class Law>
-concept declares_pair_kernel = requires { typename Law::pair_kernel; };
+concept declares_pair_kernel = requires {
+  typename Law::pair_kernel;
+};
 /// The law declares a bond kernel (kernel::none included).
 template <class Law>
-concept declares_bond_kernel = requires { typename Law::bond_kernel; };
+concept declares_bond_kernel = requires {
+  typename Law::bond_kernel;
+};
 
 /// K says whether it serves the law as configured.
 template <class K, class Law>
@@ -1864,8 +1887,7 @@ concept kernel_applies = requires(const Law& law) {
 /// K evaluates a range of pairs of Law, in both variants.
 template <class K, class Law>
 concept pair_kernel_evaluates = requires(
-    const Law& law,
-    const pair_batch<typename Law::space_type, typename Law::contact_state>& batch,
+    const Law& law, const pair_batch<typename Law::space_type, typename Law::contact_state>& batch,
     std::size_t n, scalar_path one) {
   { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
   { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
@@ -1873,11 +1895,11 @@ concept pair_kernel_evaluates = requires(
 
 /// K evaluates a range of bonds of Law, in both variants.
 template <class K, class Law>
-concept bond_kernel_evaluates = requires(
-    const Law& law,
-    const bond_batch<typename Law::space_type, typename Law::contact_state,
-                     typename Law::bond_state>& batch,
-    std::size_t n, scalar_path one) {
+concept bond_kernel_evaluates =
+    requires(const Law& law,
+             const bond_batch<typename Law::space_type, typename Law::contact_state,
+                              typename Law::bond_state>& batch,
+             std::size_t n, scalar_path one) {
   { K::template evaluate<false>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
   { K::template evaluate<true>(law, batch, n, n, one) } -> std::same_as<std::size_t>;
 };
@@ -1891,13 +1913,13 @@ concept bond_kernel_for = kernel_applies<K, Law> && bond_kernel_evaluates<K, Law
 
 /// The law has a pair kernel the engine can use (declared, not none, complete).
 template <class Law>
-concept has_pair_kernel = declares_pair_kernel<Law> &&
-    !std::is_same_v<typename Law::pair_kernel, none> &&
+concept has_pair_kernel =
+    declares_pair_kernel<Law> && !std::is_same_v<typename Law::pair_kernel, none> &&
     pair_kernel_for<typename Law::pair_kernel, Law>;
 /// The law has a bond kernel the engine can use (declared, not none, complete).
 template <class Law>
-concept has_bond_kernel = declares_bond_kernel<Law> &&
-    !std::is_same_v<typename Law::bond_kernel, none> &&
+concept has_bond_kernel =
+    declares_bond_kernel<Law> && !std::is_same_v<typename Law::bond_kernel, none> &&
     bond_kernel_for<typename Law::bond_kernel, Law>;
 
 /// Checks the kernels a law declares and prints one static_assert line per unmet requirement.
@@ -2015,8 +2037,9 @@ namespace detail {
 // pair k of the group: (i0, j0) and (i1, j1).
 
 /// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
-LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0, std::uint32_t i1,
-                                             std::uint32_t j0, std::uint32_t j1, __m128d& X, __m128d& Y) {
+LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0,
+                                             std::uint32_t i1, std::uint32_t j0, std::uint32_t j1,
+                                             __m128d& X, __m128d& Y) {
   const __m128d d0 = _mm_sub_pd(_mm_loadu_pd(a[j0].data()), _mm_loadu_pd(a[i0].data()));
   const __m128d d1 = _mm_sub_pd(_mm_loadu_pd(a[j1].data()), _mm_loadu_pd(a[i1].data()));
   X = _mm_unpacklo_pd(d0, d1);
@@ -2031,8 +2054,9 @@ LITHODEM_ALWAYS_INLINE __m128d lanes(const double* s, std::uint32_t k0, std::uin
 /// Tangential relative velocity of the contact points, v_rel . t with t = (-n_y, n_x), where
 /// v_rel = (v_j - v_i) + (w_i l_i + w_j l_j) (n_y, -n_x), as the engine's pair kinematics form
 /// it; v_x (-n_y) + v_y n_x is written as a difference (the same IEEE result).
-LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0, std::uint32_t i1,
-                                                   std::uint32_t j0, std::uint32_t j1, __m128d WI, __m128d WJ,
+LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std::uint32_t i0,
+                                                   std::uint32_t i1, std::uint32_t j0,
+                                                   std::uint32_t j1, __m128d WI, __m128d WJ,
                                                    __m128d LI, __m128d LJ, __m128d NX, __m128d NY) {
   __m128d DVX, DVY;
   lane_differences(v, i0, i1, j0, j1, DVX, DVY);
@@ -2043,14 +2067,15 @@ LITHODEM_ALWAYS_INLINE __m128d tangential_velocity(const Eigen::Vector2d* v, std
 }
 
 /// F_j += f, F_i -= f (f packed as (f_x, f_y)).
-LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j, __m128d f) {
+LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, std::uint32_t j,
+                                           __m128d f) {
   _mm_storeu_pd(F[j].data(), _mm_add_pd(_mm_loadu_pd(F[j].data()), f));
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
 /// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
-LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY, __m128d TI,
-                                               __m128d TJ) {
+LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY,
+                                               __m128d TI, __m128d TJ) {
   double* const q = rec + 4 * k;
   _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
   _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
@@ -2254,36 +2279,36 @@ inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
 /// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
 template <class ContactState, class BondState>
 struct jiang_bonds_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each bond's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each bond's higher id
+  const Eigen::Vector2d* x = nullptr;      ///< positions (m)
+  const Eigen::Vector2d* v = nullptr;      ///< velocities (m/s)
+  const double* w = nullptr;               ///< angular velocities (rad/s)
+  const double* r = nullptr;               ///< radii (m)
+  const std::uint32_t* si = nullptr;       ///< slot of each bond's lower id
+  const std::uint32_t* sj = nullptr;       ///< slot of each bond's higher id
   const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
-  ContactState* contacts = nullptr;    ///< contact states (in and out)
-  BondState* bonds = nullptr;          ///< bond states (in and out)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
+  ContactState* contacts = nullptr;        ///< contact states (in and out)
+  BondState* bonds = nullptr;              ///< bond states (in and out)
+  Eigen::Vector2d* F = nullptr;            ///< force accumulators (N)
   /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
   const std::uint8_t* shared = nullptr;
   double* rec = nullptr;
-  double* T = nullptr;                 ///< torque accumulators (N m)
+  double* T = nullptr;  ///< torque accumulators (N m)
 };
 
 /// The laws' parameters for one step.
 struct jiang_bonds_2d_params {
-  double kn = 0;              ///< particle normal stiffness k_n (N/m)
-  double ks_dt = 0;           ///< particle tangential stiffness x dt, k_s dt
-  double mu = 0;              ///< particle friction coefficient
-  double beta = 0;            ///< particle rolling coefficient (contact width B = beta r_c)
-  double kr_per_r2 = 0;       ///< particle rolling stiffness / r_c^2
-  double limit_factor = 0;    ///< M* / (F_n B) of the particle rolling limit
-  double kn_b = 0;            ///< bond normal stiffness (N/m)
-  double ks_b = 0;            ///< bond shear stiffness (N/m)
-  double kr_b_per_r2 = 0;     ///< bond rolling stiffness / r_c^2
-  double dt = 0;              ///< time step (s)
-  double guard = 0;           ///< overlap guard ratio
-  bool total = false;         ///< the envelope sees the total action (bond + contact part)
+  double kn = 0;            ///< particle normal stiffness k_n (N/m)
+  double ks_dt = 0;         ///< particle tangential stiffness x dt, k_s dt
+  double mu = 0;            ///< particle friction coefficient
+  double beta = 0;          ///< particle rolling coefficient (contact width B = beta r_c)
+  double kr_per_r2 = 0;     ///< particle rolling stiffness / r_c^2
+  double limit_factor = 0;  ///< M* / (F_n B) of the particle rolling limit
+  double kn_b = 0;          ///< bond normal stiffness (N/m)
+  double ks_b = 0;          ///< bond shear stiffness (N/m)
+  double kr_b_per_r2 = 0;   ///< bond rolling stiffness / r_c^2
+  double dt = 0;            ///< time step (s)
+  double guard = 0;         ///< overlap guard ratio
+  bool total = false;       ///< the envelope sees the total action (bond + contact part)
   std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
 };
 
@@ -2295,16 +2320,18 @@ struct jiang_bonds_2d_params {
 /// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
 /// view::shared (\p scalar_bond must do the same).
 template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
-inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a, const jiang_bonds_2d_params& p,
-                                  const Envelope& envelope, std::size_t begin, std::size_t end,
-                                  ScalarBond&& scalar_bond) {
+inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a,
+                                  const jiang_bonds_2d_params& p, const Envelope& envelope,
+                                  std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d two = _mm_set1_pd(2.0);
   const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
   const __m128d kn = _mm_set1_pd(p.kn), ks_dt = _mm_set1_pd(p.ks_dt), mu = _mm_set1_pd(p.mu);
-  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2), lf = _mm_set1_pd(p.limit_factor);
-  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b), krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
+  const __m128d beta = _mm_set1_pd(p.beta), kr_r2 = _mm_set1_pd(p.kr_per_r2),
+                lf = _mm_set1_pd(p.limit_factor);
+  const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b),
+                krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
   const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
@@ -2328,7 +2355,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d RS = _mm_add_pd(RI, RJ);
     const __m128d OV = _mm_sub_pd(RS, D);  // overlap (r_i + r_j) - d, negative when apart
     // Left to the scalar path: d not > 0 (normal undefined), overlap above the guard.
-    const __m128d odd = _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
+    const __m128d odd =
+        _mm_or_pd(_mm_cmpngt_pd(D, zero), _mm_cmpgt_pd(OV, _mm_mul_pd(guard, _mm_min_pd(RI, RJ))));
     if (LITHODEM_UNLIKELY(_mm_movemask_pd(odd) != 0)) {
       touching += static_cast<std::size_t>(scalar_bond(b));
       touching += static_cast<std::size_t>(scalar_bond(b + 1));
@@ -2336,7 +2364,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     }
     const __m128d NX = _mm_div_pd(DX, D);
     const __m128d NY = _mm_div_pd(DY, D);
-    const __m128d RC = _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
+    const __m128d RC =
+        _mm_div_pd(_mm_mul_pd(_mm_mul_pd(two, RI), RJ), RS);  // 2 r_i r_j / (r_i + r_j)
     const __m128d H = _mm_mul_pd(half, OV);
     const __m128d LI = _mm_sub_pd(RI, H);
     const __m128d LJ = _mm_sub_pd(RJ, H);
@@ -2350,7 +2379,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const std::uint32_t c0 = a.contact[b], c1 = a.contact[b + 1];
     const __m128d touch = _mm_cmpgt_pd(OV, zero);
     const __m128d PS = _mm_set_pd(c1 != none ? cs[c1].shear : 0.0, c0 != none ? cs[c0].shear : 0.0);
-    const __m128d PR = _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
+    const __m128d PR =
+        _mm_set_pd(c1 != none ? cs[c1].rolling : 0.0, c0 != none ? cs[c0].rolling : 0.0);
     const __m128d FN = _mm_mul_pd(kn, OV);  // > 0 on touching lanes: max(F_n, 0) is F_n
     __m128d S = _mm_sub_pd(PS, _mm_mul_pd(ks_dt, VS));
     const __m128d LIM = _mm_mul_pd(mu, FN);
@@ -2364,7 +2394,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
     const __m128d MMAG = _mm_and_pd(MR, abs_mask);
     const __m128d rslip = _mm_and_pd(_mm_cmpgt_pd(MMAG, MLIM), touch);
     if (_mm_movemask_pd(rslip) != 0)
-      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))), _mm_andnot_pd(rslip, MR));
+      MR = _mm_or_pd(_mm_and_pd(rslip, _mm_mul_pd(MR, _mm_div_pd(MLIM, MMAG))),
+                     _mm_andnot_pd(rslip, MR));
     S = _mm_and_pd(touch, S);
     MR = _mm_and_pd(touch, MR);
     const __m128d CFX = _mm_and_pd(touch, _mm_sub_pd(_mm_mul_pd(FN, NX), _mm_mul_pd(S, NY)));
@@ -2428,7 +2459,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
       if (LITHODEM_UNLIKELY((a.shared[i0] | a.shared[j0] | a.shared[i1] | a.shared[j1]) != 0)) {
         // T_i -= l_i c + M is recorded as +(-(l_i c + M)) (the same bits).
         const __m128d TI = _mm_load_pd(ti);
-        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI), _mm_load_pd(tj));
+        detail::store_pair_records(a.rec, b, FX, FY, _mm_xor_pd(_mm_set1_pd(-0.0), TI),
+                                   _mm_load_pd(tj));
         alignas(16) double fx[2], fy[2];
         _mm_store_pd(fx, FX);
         _mm_store_pd(fy, FY);
@@ -2574,22 +2606,23 @@ enum class rolling_angle : std::uint8_t {
 
 /// Parameters of the linear contact (SI; in 2D per unit thickness).
 struct linear_params {
-  double kn = 1.0e8;               ///< normal stiffness k_n (N/m), > 0
-  double ks = 5.0e7;               ///< tangential stiffness k_s (N/m), >= 0
-  double friction = 0.5;           ///< Coulomb friction coefficient mu (-), >= 0
-  double normal_damping = 0.0;     ///< critical damping ratio zeta_n of the normal dashpot, [0, 1)
-  double tangential_damping = 0.0; ///< critical damping ratio zeta_s of the tangential dashpot, [0, 1)
-  bool dashpot_tension = false;    ///< let the dashpot pull while the discs separate
+  double kn = 1.0e8;            ///< normal stiffness k_n (N/m), > 0
+  double ks = 5.0e7;            ///< tangential stiffness k_s (N/m), >= 0
+  double friction = 0.5;        ///< Coulomb friction coefficient mu (-), >= 0
+  double normal_damping = 0.0;  ///< critical damping ratio zeta_n of the normal dashpot, [0, 1)
+  double tangential_damping =
+      0.0;  ///< critical damping ratio zeta_s of the tangential dashpot, [0, 1)
+  bool dashpot_tension = false;  ///< let the dashpot pull while the discs separate
 };
 
 /// Parameters of the linear contact with Jiang rolling resistance.
 struct linear_rolling_params {
-  double kn = 1.0e8;               ///< normal stiffness k_n (N/m), > 0
-  double ks = 5.0e7;               ///< tangential stiffness k_s (N/m), >= 0
-  double friction = 0.5;           ///< Coulomb friction coefficient mu (-), >= 0
-  double normal_damping = 0.0;     ///< critical damping ratio zeta_n, [0, 1)
-  double tangential_damping = 0.0; ///< critical damping ratio zeta_s, [0, 1)
-  bool dashpot_tension = false;    ///< let the dashpot pull while the discs separate
+  double kn = 1.0e8;                 ///< normal stiffness k_n (N/m), > 0
+  double ks = 5.0e7;                 ///< tangential stiffness k_s (N/m), >= 0
+  double friction = 0.5;             ///< Coulomb friction coefficient mu (-), >= 0
+  double normal_damping = 0.0;       ///< critical damping ratio zeta_n, [0, 1)
+  double tangential_damping = 0.0;   ///< critical damping ratio zeta_s, [0, 1)
+  bool dashpot_tension = false;      ///< let the dashpot pull while the discs separate
   double rolling_coefficient = 0.5;  ///< beta: contact width B = beta r_common (-), >= 0
   rolling_angle convention = rolling_angle::jiang;  ///< definition of the rolling angle
 };
@@ -2659,7 +2692,7 @@ LITHODEM_ALWAYS_INLINE V limited_dashpot(const V& s, const V& d, S limit) {
 /// Projects a 3D history vector onto the plane normal to n, keeping its magnitude.
 template <class S>
 LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_rescale(const Eigen::Matrix<S, 3, 1>& h,
-                                                            const Eigen::Matrix<S, 3, 1>& n) {
+                                                             const Eigen::Matrix<S, 3, 1>& n) {
   const S m2 = h.squaredNorm();
   if (m2 == S(0)) return h;
   Eigen::Matrix<S, 3, 1> p = h - h.dot(n) * n;
@@ -2719,16 +2752,12 @@ class basic_linear_law {
   bool damped() const noexcept { return m_damped; }
 
   /// Contact width B = beta r_common (m) (rolling law only).
-  scalar contact_width(const pair_geometry<Space>& g) const noexcept
-    requires Rolling
-  {
+  scalar contact_width(const pair_geometry<Space>& g) const noexcept requires Rolling {
     return m_beta * g.radius_common;
   }
 
   /// Rolling stiffness per radian of relative rotation omega_j - omega_i (N m/rad).
-  scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept
-    requires Rolling
-  {
+  scalar rolling_stiffness(const pair_geometry<Space>& g) const noexcept requires Rolling {
     // k_n B^2 I/A (x the angle factor) with B = beta r_common; the factor of r_common^2 is
     // kept from the constructor.
     return m_kr_per_r2 * g.radius_common * g.radius_common;
@@ -2736,18 +2765,12 @@ class basic_linear_law {
 
   /// Rolling stiffness / r_common^2 (N m/rad/m^2) (rolling law only): rolling_stiffness(g) is
   /// this x r_common x r_common (the two-pair kernels form it the same way).
-  scalar rolling_stiffness_per_r2() const noexcept
-    requires Rolling
-  {
-    return m_kr_per_r2;
-  }
+  scalar rolling_stiffness_per_r2() const noexcept requires Rolling { return m_kr_per_r2; }
   /// M* / (F_n B) of the rolling limit: 1/6 in 2D, 1/8 in 3D.
   static constexpr scalar rolling_limit_factor() noexcept { return limit_factor(); }
 
   /// Rolling moment limit M* for a normal force fn (N m).
-  scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept
-    requires Rolling
-  {
+  scalar rolling_limit(const pair_geometry<Space>& g, scalar fn) const noexcept requires Rolling {
     return fn * contact_width(g) * limit_factor();
   }
 
@@ -2794,8 +2817,9 @@ class basic_linear_law {
       spring_prev = detail::rotate_rescale(prev.shear, n);
     }
     shear_t spring = spring_prev - m_ks * dt * vs;
-    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0 ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
-                                                              : scalar(0);
+    const scalar cs = LITHODEM_UNLIKELY(m_damped) && m_zs > 0
+                          ? scalar(2) * m_zs * std::sqrt(g.mass_eff * m_ks)
+                          : scalar(0);
     // A tensile normal force (dashpot_tension) gives no friction capacity: the limit is
     // mu max(F_n, 0), never negative (a negative limit would reverse the friction force).
     const scalar fn_pos = std::max(fn, scalar(0));
@@ -2824,9 +2848,9 @@ class basic_linear_law {
     // elastic range) minus the change of stored energy = sliding dissipation.
     if (m_ks > 0) {
       const scalar absorbed = -scalar(0.5) * detail::dotp(shear_t(spring_prev + spring), vs) * dt;
-      const scalar stored = scalar(0.5) *
-                            (detail::dotp(spring, spring) - detail::dotp(spring_prev, spring_prev)) /
-                            m_ks;
+      const scalar stored =
+          scalar(0.5) * (detail::dotp(spring, spring) - detail::dotp(spring_prev, spring_prev)) /
+          m_ks;
       r.friction_work = std::max(scalar(0), absorbed - stored);
     }
     r.next.shear = spring;
@@ -2851,7 +2875,8 @@ class basic_linear_law {
       }
       angvel m_roll = m_prev - kr * dt * w_roll;
       // Rolling dashpot of the distributed normal dashpots: c_r = c_n B^2/12 (2D).
-      const scalar cr = LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
+      const scalar cr =
+          LITHODEM_UNLIKELY(m_damped) ? cn * b * b * inertia_factor() * m_angle_factor : scalar(0);
       const scalar mlim = fn_pos * b * limit_factor();
       angvel m_tot;
       const scalar m_mag = detail::mag(m_roll);
@@ -2915,7 +2940,9 @@ class basic_linear_law {
   }
 
   // I/A of the contact width: B^2/12 (strip, 2D) or B^2/16 (disc, 3D).
-  static constexpr scalar inertia_factor() { return Space::dim == 2 ? scalar(1) / 12 : scalar(1) / 16; }
+  static constexpr scalar inertia_factor() {
+    return Space::dim == 2 ? scalar(1) / 12 : scalar(1) / 16;
+  }
   // M*/(F_n B): 1/6 (2D) or 1/8 (3D).
   static constexpr scalar limit_factor() { return Space::dim == 2 ? scalar(1) / 6 : scalar(1) / 8; }
 
@@ -2968,8 +2995,8 @@ struct jiang_bond_params {
   double ks = 5.0e7;                 ///< particle tangential stiffness k_s (N/m), >= 0
   double friction = 1.0;             ///< inter-particle friction mu_p (-), >= 0
   double rolling_coefficient = 1.5;  ///< inter-particle rolling coefficient beta_p (-), >= 0
-  double normal_damping = 0.0;       ///< critical damping ratio of the particle normal dashpot, [0, 1)
-  double tangential_damping = 0.0;   ///< critical damping ratio of the tangential dashpot, [0, 1)
+  double normal_damping = 0.0;  ///< critical damping ratio of the particle normal dashpot, [0, 1)
+  double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
   rolling_angle convention = rolling_angle::jiang;  ///< rolling angle of contact and bond
   // Bond.
   double bond_normal_stiffness_ratio = 1.0;  ///< k_n^b / k_n (-), > 0
@@ -3002,7 +3029,8 @@ struct bond_action_2d {
 /// The Jiang bond law for a 2D space.
 /// \tparam Shape       envelope::logarithmic (default) or envelope::parabolic
 /// \tparam Interaction interaction::elliptical (default) or interaction::separate
-template <class Space, class Shape = envelope::logarithmic, class Interaction = interaction::elliptical>
+template <class Space, class Shape = envelope::logarithmic,
+          class Interaction = interaction::elliptical>
 class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jiang_bond_params> {
   static_assert(Space::dim == 2,
                 "contact::jiang_bond is a 2D model (discs, per unit thickness); use "
@@ -3050,7 +3078,9 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   /// True when the envelope is checked against the total action (envelope_force::total).
   bool envelope_on_total() const noexcept { return m_total; }
   /// Bond width B_b = bond_width_ratio r_common (m).
-  scalar bond_width(const pair_geometry<Space>& g) const noexcept { return m_lambda * g.radius_common; }
+  scalar bond_width(const pair_geometry<Space>& g) const noexcept {
+    return m_lambda * g.radius_common;
+  }
   /// Bond rolling stiffness per rad of relative rotation omega_j - omega_i (N m/rad).
   scalar bond_rolling_stiffness(const pair_geometry<Space>& g) const noexcept {
     // k_n^b B_b^2 / 12 (x 1/2 for Jiang's rolling angle) with B_b = lambda r_common; the
@@ -3071,14 +3101,15 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   }
 
   /// The bond's action on j for state b at geometry g (without advancing it).
-  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+  bond_action_2d<scalar> bond_forces(const pair_geometry<Space>& g,
+                                     const bond_state& b) const noexcept {
     return {m_kn_b * (b.reference_distance - g.distance), b.shear, b.moment};
   }
 
   /// One step of a bonded pair: particle part and bond part in parallel, envelope check.
   bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
+                                                         const pair_kinematics<Space>& k, scalar dt,
+                                                         const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
     const auto cr = this->contact_part(r, g, k, dt, c);
@@ -3107,7 +3138,8 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
   }
 
   /// Bond stiffness for the critical time step (added to the particle part by the engine).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g,
+                                        const bond_state&) const noexcept {
     pair_stiffness<scalar> s;
     s.normal = m_kn_b;
     s.tangential = m_ks_b;
@@ -3154,7 +3186,8 @@ class jiang_bond_law : public bonded_law_base<basic_linear_law<Space, true>, jia
     return c;
   }
   static bond_strength strength_params(const params_type& p) {
-    return {p.tensile_strength, p.compressive_strength, p.bond_friction, p.bond_rolling_coefficient};
+    return {p.tensile_strength, p.compressive_strength, p.bond_friction,
+            p.bond_rolling_coefficient};
   }
   scalar strain_energy(scalar fn, scalar fs, scalar m, scalar kr) const noexcept {
     scalar e = scalar(0.5) * fn * fn / m_kn_b;
@@ -3240,13 +3273,13 @@ struct parallel_bond_params {
   double normal_damping = 0.0;      ///< critical damping ratio of the normal dashpot, [0, 1)
   double tangential_damping = 0.0;  ///< critical damping ratio of the tangential dashpot, [0, 1)
   // Parallel bond.
-  double radius_multiplier = 1.0;      ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
+  double radius_multiplier = 1.0;         ///< lambda_bar: R_bar = lambda_bar min(R_i, R_j) (-), > 0
   double bond_normal_stiffness = 5.0e10;  ///< k_n_bar, normal stiffness per area (Pa/m), > 0
   double bond_shear_stiffness = 2.0e10;   ///< k_s_bar, shear stiffness per area (Pa/m), > 0
-  double tensile_strength = 1.0e7;     ///< sigma_c_bar (Pa), > 0
-  double shear_strength = 1.0e7;       ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
-  double friction_angle = 0.0;         ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
-  double moment_factor = 1.0;          ///< beta_bar, moment contribution to the stresses, [0, 1]
+  double tensile_strength = 1.0e7;        ///< sigma_c_bar (Pa), > 0
+  double shear_strength = 1.0e7;          ///< cohesion c_bar: tau_c at zero normal stress (Pa), > 0
+  double friction_angle = 0.0;            ///< phi_bar (rad), [0, pi/2): tau_c = c - sigma tan(phi)
+  double moment_factor = 1.0;             ///< beta_bar, moment contribution to the stresses, [0, 1]
 };
 
 namespace detail {
@@ -3263,20 +3296,21 @@ struct parallel_bond_state<space<2, S>> {
 
 template <class S>
 struct parallel_bond_state<space<3, S>> {
-  S reference_distance = 0;            ///< centre distance d_0 at installation (m)
-  Eigen::Matrix<S, 3, 1> normal;       ///< contact normal of the last committed step
-  Eigen::Matrix<S, 3, 1> shear;        ///< bond shear force on j, tangent to the contact plane (N)
-  Eigen::Matrix<S, 3, 1> bending;      ///< bond bending moment on j, in the contact plane (N m)
-  S twist = 0;                         ///< bond twisting moment on j along n (N m)
-  parallel_bond_state() : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
-                          bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
+  S reference_distance = 0;        ///< centre distance d_0 at installation (m)
+  Eigen::Matrix<S, 3, 1> normal;   ///< contact normal of the last committed step
+  Eigen::Matrix<S, 3, 1> shear;    ///< bond shear force on j, tangent to the contact plane (N)
+  Eigen::Matrix<S, 3, 1> bending;  ///< bond bending moment on j, in the contact plane (N m)
+  S twist = 0;                     ///< bond twisting moment on j along n (N m)
+  parallel_bond_state()
+      : normal(Eigen::Matrix<S, 3, 1>::UnitX()), shear(Eigen::Matrix<S, 3, 1>::Zero()),
+        bending(Eigen::Matrix<S, 3, 1>::Zero()) {}
 };
 
 /// Rotates v by the minimal rotation taking unit a to unit b (Rodrigues, axis a x b).
 template <class S>
 LITHODEM_ALWAYS_INLINE Eigen::Matrix<S, 3, 1> rotate_between(const Eigen::Matrix<S, 3, 1>& v,
-                                                            const Eigen::Matrix<S, 3, 1>& a,
-                                                            const Eigen::Matrix<S, 3, 1>& b) {
+                                                             const Eigen::Matrix<S, 3, 1>& a,
+                                                             const Eigen::Matrix<S, 3, 1>& b) {
   const Eigen::Matrix<S, 3, 1> w = a.cross(b);
   const S c = a.dot(b);
   if (c <= S(-1) + std::numeric_limits<S>::epsilon()) return v - v.dot(b) * b;  // reversal
@@ -3337,8 +3371,7 @@ class parallel_bond_law
 
   /// Validates and stores the parameters.
   /// \throws invalid_parameter naming the first parameter out of range.
-  explicit parallel_bond_law(const params_type& p = {})
-      : base{validated(p), contact_params(p)} {
+  explicit parallel_bond_law(const params_type& p = {}) : base{validated(p), contact_params(p)} {
     m_knb = static_cast<scalar>(p.bond_normal_stiffness);
     m_ksb = static_cast<scalar>(p.bond_shear_stiffness);
     m_lambda = static_cast<scalar>(p.radius_multiplier);
@@ -3393,14 +3426,15 @@ class parallel_bond_law
   }
 
   /// Maximum periphery stresses for state b at geometry g.
-  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g, const bond_state& b) const noexcept {
+  parallel_bond_stress<scalar> bond_stresses(const pair_geometry<Space>& g,
+                                             const bond_state& b) const noexcept {
     return stresses(bond_section(g), bond_forces(g, b));
   }
 
   /// One step of a bonded pair: linear contact and parallel bond, strength check.
   bonded_result<Space, contact_state, bond_state> bonded(const pair_geometry<Space>& g,
-                                                         const pair_kinematics<Space>& k,
-                                                         scalar dt, const contact_state& c,
+                                                         const pair_kinematics<Space>& k, scalar dt,
+                                                         const contact_state& c,
                                                          const bond_state& b) const noexcept {
     bonded_result<Space, contact_state, bond_state> r;
     const auto cr = this->contact_part(r, g, k, dt, c);
@@ -3455,7 +3489,8 @@ class parallel_bond_law
 
   /// Bond stiffness for the critical time step: k_n_bar A, k_s_bar A and the bending stiffness
   /// k_n_bar I (the larger of bending and twisting in 3D).
-  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g, const bond_state&) const noexcept {
+  pair_stiffness<scalar> bond_stiffness(const pair_geometry<Space>& g,
+                                        const bond_state&) const noexcept {
     const section s = bond_section(g);
     pair_stiffness<scalar> p;
     p.normal = m_knb * s.area;
@@ -3561,19 +3596,22 @@ struct slot_pair {
 
 /// The policy names a detector for a space through `bind<Space>`.
 template <class P, class Space>
-concept detector_policy_binds = requires { typename P::template bind<Space>; };
+concept detector_policy_binds = requires {
+  typename P::template bind<Space>;
+};
 
 /// A bound detector.
 template <class D, class Space>
 concept detector = std::default_initializable<D> &&
     requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
              typename Space::scalar skin, std::vector<slot_pair>& out) {
-      d.find_pairs(p, domain, skin, out);
-    };
+  d.find_pairs(p, domain, skin, out);
+};
 
 /// A detection policy for a space.
 template <class P, class Space>
-concept detector_policy = detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
+concept detector_policy =
+    detector_policy_binds<P, Space> && detector<typename P::template bind<Space>, Space>;
 
 /// Checks a detection policy, one static_assert line per unmet requirement.
 template <class P, class Space>
@@ -3585,15 +3623,14 @@ consteval bool diagnose_detector() {
     return false;
   } else {
     using D = typename P::template bind<Space>;
-    static_assert(std::default_initializable<D>,
-                  "detector: must be default-constructible");
-    static_assert(requires(D& d, const particle_store<Space>& p, const box<Space>& domain,
-                           typename Space::scalar skin, std::vector<slot_pair>& out) {
-                    d.find_pairs(p, domain, skin, out);
-                  },
-                  "detector: needs 'void find_pairs(const particle_store<Space>&, const "
-                  "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
-                  "appends every pair closer than r_a + r_b + skin");
+    static_assert(std::default_initializable<D>, "detector: must be default-constructible");
+    static_assert(
+        requires(D & d, const particle_store<Space>& p, const box<Space>& domain,
+                 typename Space::scalar skin,
+                 std::vector<slot_pair>& out) { d.find_pairs(p, domain, skin, out); },
+        "detector: needs 'void find_pairs(const particle_store<Space>&, const "
+        "box<Space>& domain, scalar skin, std::vector<detect::slot_pair>& out)' that "
+        "appends every pair closer than r_a + r_b + skin");
     return detector<D, Space>;
   }
 }
@@ -3727,7 +3764,8 @@ class cell_grid_detector {
     for (std::int64_t c = 0; c < ncell; ++c) m_start[c + 1] += m_start[c];
     m_sorted.resize(n);
     m_fill.assign(m_start.begin(), m_start.end() - 1);
-    for (std::size_t s = 0; s < n; ++s) m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
+    for (std::size_t s = 0; s < n; ++s)
+      m_sorted[m_fill[m_cell_of[s]]++] = static_cast<slot_index>(s);
 
     // Half stencil: offsets whose first non-zero component is positive (plus the cell itself).
     std::vector<std::array<int, 3>>& stencil = m_stencil;
@@ -3793,7 +3831,8 @@ class cell_grid_detector {
         const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
         auto first_cell = [&](std::size_t k) -> std::int64_t {
           if (k >= team) return ncell;
-          return std::lower_bound(m_start.begin(), m_start.begin() + ncell, static_cast<std::uint32_t>(n * k / team)) -
+          return std::lower_bound(m_start.begin(), m_start.begin() + ncell,
+                                  static_cast<std::uint32_t>(n * k / team)) -
                  m_start.begin();
         };
         scan(first_cell(t), first_cell(t + 1), m_part[t].pairs);
@@ -3819,7 +3858,7 @@ class cell_grid_detector {
   int m_threads = 1;
 };
 
-}  // inline namespace LITHODEM_ABI_NAMESPACE
+}  // namespace LITHODEM_ABI_NAMESPACE
 
 /// Policy: linked-cell grid with a Verlet skin.
 struct cell_grid {
@@ -3876,7 +3915,8 @@ class rtree_detector {
     const std::size_t n = p.size();
     m_values.clear();
     m_values.reserve(n);
-    for (std::size_t s = 0; s < n; ++s) m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
+    for (std::size_t s = 0; s < n; ++s)
+      m_values.emplace_back(box_of(x[s], r[s]), static_cast<slot_index>(s));
     bgi::rtree<value, bgi::quadratic<16>> tree(m_values.begin(), m_values.end());
     for (std::size_t s = 0; s < n; ++s) {
       m_hits.clear();
@@ -3962,7 +4002,7 @@ struct bound_integrator {
   using type = I;
 };
 template <class I, class Space>
-  requires requires { typename I::template bind<Space>; }
+requires requires { typename I::template bind<Space>; }
 struct bound_integrator<I, Space> {
   using type = typename I::template bind<Space>;
 };
@@ -3980,42 +4020,46 @@ concept integrator_has_order = requires {
 
 /// An integrator policy (the step() member template is checked when the scene steps).
 template <class I, class Space>
-concept integrator_policy = std::default_initializable<bound_integrator_t<I, Space>> &&
-                            integrator_has_order<I, Space>;
+concept integrator_policy =
+    std::default_initializable<bound_integrator_t<I, Space>> && integrator_has_order<I, Space>;
 
 /// Checks an integrator policy, one static_assert line per unmet requirement.
 template <class I, class Space>
 consteval bool diagnose_integrator() {
   static_assert(std::default_initializable<bound_integrator_t<I, Space>>,
                 "integrator: must be default-constructible");
-  static_assert(integrator_has_order<I, Space>,
-                "integrator: needs 'static constexpr int order = ...;' (nominal order of accuracy)");
+  static_assert(integrator_has_order<I, Space>, "integrator: needs 'static constexpr int order = "
+                                                "...;' (nominal order of accuracy)");
   return integrator_policy<I, Space>;
 }
 
 /// Checks that an integrator can step a system (used inside simulation::step()).
 template <class I, class System>
-concept integrator_steps = requires(I& i, System& s) { i.step(s); };
+concept integrator_steps = requires(I& i, System& s) {
+  i.step(s);
+};
 
 /// A damping policy for a space.
 template <class P, class Space>
 concept damping_policy = std::default_initializable<P> &&
     requires(const P& d, particle_store<Space>& p) {
-      { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-      d.validate();
-    };
+  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+  d.validate();
+};
 
 /// Checks a damping policy, one static_assert line per unmet requirement.
 template <class P, class Space>
 consteval bool diagnose_damping() {
   static_assert(std::default_initializable<P>, "damping: must be default-constructible");
-  static_assert(requires(const P& d, particle_store<Space>& p) {
-                  { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
-                },
-                "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
-                "const' returning the power of the damping forces (W)");
-  static_assert(requires(const P& d) { d.validate(); },
-                "damping: needs 'void validate() const' that throws on bad parameters");
+  static_assert(
+      requires(const P& d, particle_store<Space>& p) {
+        { d.apply(p) } -> std::convertible_to<typename Space::scalar>;
+      },
+      "damping: needs 'template <class Space> scalar apply(particle_store<Space>&) "
+      "const' returning the power of the damping forces (W)");
+  static_assert(
+      requires(const P& d) { d.validate(); },
+      "damping: needs 'void validate() const' that throws on bad parameters");
   return damping_policy<P, Space>;
 }
 
@@ -4080,7 +4124,8 @@ struct local_damping {
   /// The same on the particle slots [begin, end) (the engine splits the particles over its
   /// threads; each slot is damped independently of the others).
   template <class Space>
-  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin, std::size_t end) const noexcept {
+  typename Space::scalar apply(particle_store<Space>& p, std::size_t begin,
+                               std::size_t end) const noexcept {
     using S = typename Space::scalar;
     const S a = static_cast<S>(alpha);
     if (a == S(0)) return S(0);
@@ -4161,7 +4206,8 @@ struct local_damping {
  private:
   // Damps only the free components of a particle with some fixity bits set.
   template <class V, class W, class S>
-  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a, S& power) noexcept {
+  static void apply_partial(V& f, W& t, const V& v, const W& w, std::uint8_t fx, S a,
+                            S& power) noexcept {
     for (int d = 0; d < static_cast<int>(V::RowsAtCompileTime); ++d) {
       if (fx & (1u << d)) continue;
       const S fd = -a * std::abs(f[d]) * sign(v[d]);
@@ -4291,12 +4337,12 @@ using odeint_euler_of =
 template <class State>
 using odeint_rk4_of =
     odeint::runge_kutta4<State, typename State::value_type, State, typename State::value_type,
-                         odeint::range_algebra, odeint::default_operations,
-                         odeint::always_resizer>;
+                         odeint::range_algebra, odeint::default_operations, odeint::always_resizer>;
 template <class State>
-using odeint_cash_karp54_of = odeint::runge_kutta_cash_karp54<
-    State, typename State::value_type, State, typename State::value_type, odeint::range_algebra,
-    odeint::default_operations, odeint::always_resizer>;
+using odeint_cash_karp54_of =
+    odeint::runge_kutta_cash_karp54<State, typename State::value_type, State,
+                                    typename State::value_type, odeint::range_algebra,
+                                    odeint::default_operations, odeint::always_resizer>;
 }  // namespace detail
 
 /// Odeint explicit Euler (order 1).
@@ -4312,7 +4358,8 @@ using odeint_cash_karp54 = odeint_stepper<detail::odeint_cash_karp54_of, 5>;
 // ---- end include/lithodem/integrate/odeint.hpp
 // ---- begin include/lithodem/integrate/symplectic_euler.hpp
 /// \file symplectic_euler.hpp
-/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt v(t+dt).
+/// \brief Symplectic (semi-implicit) Euler: v(t+dt) = v(t) + dt F(t)/m, x(t+dt) = x(t) + dt
+/// v(t+dt).
 ///
 /// First order, symplectic for conservative forces; one force evaluation per step like
 /// velocity Verlet, with the velocity and position at the same time level.
@@ -4431,22 +4478,22 @@ struct wall {
   using scalar = typename Space::scalar;
   using vec = typename Space::vec;
 
-  vec point = vec::Zero();       ///< a point of the wall (m)
-  vec normal = vec::UnitY();     ///< unit normal pointing towards the particles
-  vec velocity = vec::Zero();    ///< velocity (m/s); the servo sets its normal component
+  vec point = vec::Zero();     ///< a point of the wall (m)
+  vec normal = vec::UnitY();   ///< unit normal pointing towards the particles
+  vec velocity = vec::Zero();  ///< velocity (m/s); the servo sets its normal component
   wall_control control = wall_control::velocity;  ///< velocity or servo control
-  scalar target_stress = 0;      ///< servo target (Pa), compression positive
-  scalar relaxation = scalar(0.5);  ///< servo relaxation factor, (0, 1]
+  scalar target_stress = 0;                       ///< servo target (Pa), compression positive
+  scalar relaxation = scalar(0.5);                ///< servo relaxation factor, (0, 1]
   /// Servo speed limit (m/s): finite and > 0 for a servo wall (its approach speed while it
   /// touches nothing); unused by velocity-controlled walls.
   scalar max_speed = std::numeric_limits<scalar>::infinity();
-  scalar area = 1;               ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
+  scalar area = 1;  ///< length x unit thickness (2D) or area (3D) for the stress (m^2)
 
   // Measured at every force evaluation (read them, do not set them).
-  vec force = vec::Zero();       ///< force exerted by the particles on the wall (N)
-  scalar stiffness = 0;          ///< summed normal stiffness of the touching contacts (N/m)
-  std::uint32_t contacts = 0;    ///< number of touching particles
-  vec displacement = vec::Zero(); ///< displacement since the wall was added (m)
+  vec force = vec::Zero();         ///< force exerted by the particles on the wall (N)
+  scalar stiffness = 0;            ///< summed normal stiffness of the touching contacts (N/m)
+  std::uint32_t contacts = 0;      ///< number of touching particles
+  vec displacement = vec::Zero();  ///< displacement since the wall was added (m)
 
   /// A velocity-controlled wall through \p p with normal \p n (normalised here).
   static wall plane(const vec& p, const vec& n, const vec& v = vec::Zero()) {
@@ -4513,13 +4560,13 @@ namespace lithodem {
 /// One bond breakage.
 template <class Space>
 struct break_event {
-  std::uint64_t step = 0;                    ///< step at which the bond broke
-  double time = 0;                           ///< simulated time (s)
-  particle_id id_i = 0;                      ///< smaller particle id
-  particle_id id_j = 0;                      ///< larger particle id
-  typename Space::vec position;              ///< contact point (m)
+  std::uint64_t step = 0;                                    ///< step at which the bond broke
+  double time = 0;                                           ///< simulated time (s)
+  particle_id id_i = 0;                                      ///< smaller particle id
+  particle_id id_j = 0;                                      ///< larger particle id
+  typename Space::vec position;                              ///< contact point (m)
   contact::failure_mode mode = contact::failure_mode::none;  ///< how it broke
-  double released_energy = 0;                ///< bond strain energy released (J)
+  double released_energy = 0;                                ///< bond strain energy released (J)
 };
 
 /// Breakage events in the order they happened; within a step, in bond-key order.
@@ -4608,8 +4655,8 @@ class event_log {
 
 #include <algorithm>
 #include <cstdint>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace lithodem {
@@ -4617,9 +4664,9 @@ namespace lithodem {
 /// One candidate pair of a detection rebuild: key by stable ids and the current slots of
 /// key.lo (slot_i) and key.hi (slot_j).
 struct pair_candidate {
-  pair_key key;        ///< canonical key (i has the smaller id)
-  slot_index slot_i;   ///< slot of key.lo (for wall contacts: the particle's slot)
-  slot_index slot_j;   ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
+  pair_key key;       ///< canonical key (i has the smaller id)
+  slot_index slot_i;  ///< slot of key.lo (for wall contacts: the particle's slot)
+  slot_index slot_j;  ///< slot of key.hi (for wall contacts: unused, equal to slot_i)
 };
 
 /// Sorts candidate pairs by key (lower id, then higher id), as a merge needs them. Keys are
@@ -4636,7 +4683,8 @@ class candidate_sorter {
     particle_id top = 0;
     for (const pair_candidate& x : c) top = std::max(top, x.key.lo);
     if (m < 64 || static_cast<std::size_t>(top) > 4 * m + 1024) {
-      std::sort(c.begin(), c.end(), [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
+      std::sort(c.begin(), c.end(),
+                [](const pair_candidate& a, const pair_candidate& b) { return a.key < b.key; });
       return;
     }
     // m_start[lo]: first position of the pairs whose lower id is lo.
@@ -4798,7 +4846,8 @@ class bond_store {
 
   /// Inserts bonds (any order). Existing keys are kept unchanged (a pair is bonded at most
   /// once). Returns the number of bonds actually added.
-  std::size_t insert(const std::vector<pair_candidate>& pairs, const std::vector<BondState>& states) {
+  std::size_t insert(const std::vector<pair_candidate>& pairs,
+                     const std::vector<BondState>& states) {
     std::size_t added = 0;
     std::vector<std::size_t> order(pairs.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
@@ -5047,16 +5096,17 @@ class critical_step_estimate {
 /// | call                              | does                                                   |
 /// |-----------------------------------|--------------------------------------------------------|
 /// | `begin_step()`                    | makes the forces of the current state available         |
-/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom |
-/// | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard          |
-/// | `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
+/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom
+/// | | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard | |
+/// `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
 /// | `evaluate_forces()`               | forces at the current state, contact states committed   |
 /// | `evaluate_forces_and_kick(h)`     | evaluate_forces() then kick(h), one pass                 |
 /// | `end_step()`                      | time and step counter advance, servo walls update        |
-/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed state (x, rotation, v, omega) for multi-stage integrators |
-/// | `evaluate_trial_forces(offset)`   | forces at a trial state, nothing committed               |
-/// | `finish_external_step(y0, h)`     | book-keeping after the integrator moved the particles    |
-/// | `time_step()`, `time()`, `scene()` | the step (s), the simulated time (s), the scene (read only) |
+/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed
+/// state (x, rotation, v, omega) for multi-stage integrators | | `evaluate_trial_forces(offset)` |
+/// forces at a trial state, nothing committed               | | `finish_external_step(y0, h)`     |
+/// book-keeping after the integrator moved the particles    | | `time_step()`, `time()`, `scene()`
+/// | the step (s), the simulated time (s), the scene (read only) |
 #ifndef LITHODEM_SCENE_STEP_VIEW_HPP
 #define LITHODEM_SCENE_STEP_VIEW_HPP
 
@@ -5261,8 +5311,8 @@ class thread_team {
       }
       const pair_span& sp = m_span[s];
       if (sp.c_hi == 0 && sp.b_hi == 0) continue;  // no pairs
-      const std::size_t t = sp.c_hi > 0 ? thread_of(sp.c_lo, &range::c0)
-                                        : thread_of(sp.b_lo, &range::b0);
+      const std::size_t t =
+          sp.c_hi > 0 ? thread_of(sp.c_lo, &range::c0) : thread_of(sp.b_lo, &range::b0);
       const range& rg = m_ranges[t];
       const bool inside = (sp.c_hi == 0 || (sp.c_lo >= rg.c0 && sp.c_hi <= rg.c1)) &&
                           (sp.b_hi == 0 || (sp.b_lo >= rg.b0 && sp.b_hi <= rg.b1));
@@ -5414,7 +5464,7 @@ namespace lithodem {
 
 /// Whether set_time_step() accepts a step above the critical-step estimate.
 enum class time_step_check : std::uint8_t {
-  checked,               ///< throw if dt exceeds the critical-step estimate
+  checked,  ///< throw if dt exceeds the critical-step estimate
   /// Accept it. The instability guard still watches the run, but it catches only blow-ups
   /// that move a particle far in one step or overlap a pair deeply: an unstable mode capped by
   /// slip, or a pair flying apart with energy made from nothing, shows only in the energy
@@ -5517,7 +5567,9 @@ class simulation {
   static constexpr bool s_detect_ok = detect::diagnose_detector<DetectPolicy, Space>();
   static constexpr bool s_integrator_ok = integrate::diagnose_integrator<Integrator, Space>();
   static constexpr bool s_damping_ok = integrate::diagnose_damping<Damping, Space>();
-  static constexpr bool s_walls_ok = requires { { WallPolicy::enabled } -> std::convertible_to<bool>; };
+  static constexpr bool s_walls_ok = requires {
+    { WallPolicy::enabled } -> std::convertible_to<bool>;
+  };
   static_assert(s_walls_ok,
                 "wall policy: needs 'static constexpr bool enabled' (use boundary::rigid_walls "
                 "or boundary::no_walls)");
@@ -5578,8 +5630,8 @@ class simulation {
     for (int d = 0; d < dim; ++d) {
       if (!(b.hi[d] > b.lo[d]))
         throw invalid_parameter("domain.hi[" + std::to_string(d) + "]", b.hi[d],
-                                "> domain.lo[" + std::to_string(d) + "] (= " +
-                                    std::to_string(b.lo[d]) + ")");
+                                "> domain.lo[" + std::to_string(d) +
+                                    "] (= " + std::to_string(b.lo[d]) + ")");
     }
     m_domain = b;
     m_domain_fixed = true;
@@ -5590,8 +5642,7 @@ class simulation {
 
   /// Adds a particle of radius r (m) and density rho (kg/m^3); returns its stable id.
   /// \throws invalid_parameter for non-positive radius or density, or non-finite state.
-  particle_id add_particle(const vec& x, scalar radius, scalar density,
-                           const vec& v = vec::Zero(),
+  particle_id add_particle(const vec& x, scalar radius, scalar density, const vec& v = vec::Zero(),
                            const angvel& w = geom::zero_angvel<Space>()) {
     check::positive("particle.radius", radius);
     check::positive("particle.density", density);
@@ -5611,7 +5662,8 @@ class simulation {
   std::size_t remove_particles(Pred&& pred) {
     const std::size_t n = m_particles.remove_if(std::forward<Pred>(pred));
     if (n > 0) {
-      if constexpr (has_bonds) m_bonds.refresh_slots([&](particle_id id) { return m_particles.slot_of(id); });
+      if constexpr (has_bonds)
+        m_bonds.refresh_slots([&](particle_id id) { return m_particles.slot_of(id); });
       invalidate();
     }
     return n;
@@ -5627,18 +5679,14 @@ class simulation {
   }
 
   /// Adds a wall; returns its index.
-  std::size_t add_wall(const wall_type& w)
-    requires has_walls
-  {
+  std::size_t add_wall(const wall_type& w) requires has_walls {
     w.validate();
     m_walls.push_back(w);
     invalidate();
     return m_walls.size() - 1;
   }
   /// Removes wall k (later walls shift down by one); the other walls keep their contacts.
-  void remove_wall(std::size_t k)
-    requires has_walls
-  {
+  void remove_wall(std::size_t k) requires has_walls {
     if (k >= m_walls.size())
       throw invalid_parameter("wall index", static_cast<double>(k),
                               "[0, " + std::to_string(m_walls.size()) + ")");
@@ -5659,27 +5707,11 @@ class simulation {
     invalidate();
   }
   /// Wall k.
-  wall_type& wall(std::size_t k)
-    requires has_walls
-  {
-    return m_walls.at(k);
-  }
-  const wall_type& wall(std::size_t k) const
-    requires has_walls
-  {
-    return m_walls.at(k);
-  }
+  wall_type& wall(std::size_t k) requires has_walls { return m_walls.at(k); }
+  const wall_type& wall(std::size_t k) const requires has_walls { return m_walls.at(k); }
   /// All walls.
-  std::vector<wall_type>& walls()
-    requires has_walls
-  {
-    return m_walls;
-  }
-  const std::vector<wall_type>& walls() const
-    requires has_walls
-  {
-    return m_walls;
-  }
+  std::vector<wall_type>& walls() requires has_walls { return m_walls; }
+  const std::vector<wall_type>& walls() const requires has_walls { return m_walls; }
 
   /// Body force per unit mass (m/s^2), acting on the physical mass.
   void set_gravity(const vec& g) {
@@ -5745,9 +5777,7 @@ class simulation {
   /// Installs a bond, with stress-free reference geometry, at every pair whose gap is at
   /// most gap_tolerance (m) (0: touching pairs only). Already bonded pairs are kept. Returns
   /// the number of new bonds.
-  std::size_t install_bonds(scalar gap_tolerance = 0)
-    requires has_bonds
-  {
+  std::size_t install_bonds(scalar gap_tolerance = 0) requires has_bonds {
     check::non_negative("install_bonds.gap_tolerance", gap_tolerance);
     m_pairs.clear();
     prepare_domain();
@@ -5777,11 +5807,10 @@ class simulation {
     return added;
   }
   /// Installs one bond between two particles, whatever their distance.
-  bool install_bond(particle_id a, particle_id b)
-    requires has_bonds
-  {
+  bool install_bond(particle_id a, particle_id b) requires has_bonds {
     const slot_index sa = m_particles.slot_of(a), sb = m_particles.slot_of(b);
-    if (sa == npos32) throw invalid_parameter("install_bond.a", a, "the id of an existing particle");
+    if (sa == npos32)
+      throw invalid_parameter("install_bond.a", a, "the id of an existing particle");
     if (sb == npos32 || a == b)
       throw invalid_parameter("install_bond.b", b, "the id of another existing particle");
     const pair_candidate c = candidate_of(sa, sb, m_particles.ids());
@@ -5792,11 +5821,7 @@ class simulation {
     return added;
   }
   /// The intact bonds.
-  const bond_store<bond_state>& bonds() const
-    requires has_bonds
-  {
-    return m_bonds;
-  }
+  const bond_store<bond_state>& bonds() const requires has_bonds { return m_bonds; }
   /// Number of intact bonds (0 for a law without bonds).
   std::size_t bond_count() const noexcept {
     if constexpr (has_bonds) return m_bonds.size();
@@ -5882,7 +5907,7 @@ class simulation {
 #endif
     m_threads = n;
     // A detector that can search on several threads (detect::cell_grid) gets the same count.
-    if constexpr (requires(detector_type& d) { d.set_threads(1); }) m_detector.set_threads(n);
+    if constexpr (requires(detector_type & d) { d.set_threads(1); }) m_detector.set_threads(n);
   }
   /// Number of threads of the force loop and of the per-particle passes.
   int threads() const noexcept { return m_threads; }
@@ -5946,7 +5971,8 @@ class simulation {
         if (m_contact_bond[c] != npos32) continue;
       }
       const auto g = geometry(cs.slots_i()[c], cs.slots_j()[c]);
-      if (g.overlap > 0) e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
+      if (g.overlap > 0)
+        e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
     }
     if constexpr (has_bonds) {
       for (std::size_t b = 0; b < m_bonds.size(); ++b) {
@@ -5962,7 +5988,8 @@ class simulation {
         const auto& key = m_wall_contacts.keys()[c];
         const auto g = wall_geometry(m_walls[key.lo], m_wall_contacts.slots_i()[c], 0);
         if (g.overlap > 0)
-          e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, m_wall_contacts.state(c)));
+          e.elastic_contact +=
+              static_cast<double>(m_law.elastic_energy(g, m_wall_contacts.state(c)));
       }
     }
     return e;
@@ -5996,9 +6023,7 @@ class simulation {
   /// The contact store (candidate pairs of the last rebuild and their states).
   const contact_store<contact_state>& contacts() const noexcept { return m_contacts; }
   /// The wall-contact store (keys: lo = wall index, hi = particle id).
-  const contact_store<contact_state>& wall_contacts() const
-    requires has_walls
-  {
+  const contact_store<contact_state>& wall_contacts() const requires has_walls {
     return m_wall_contacts;
   }
   /// Number of touching particle pairs (bonded ones included) at the last force evaluation.
@@ -6010,9 +6035,7 @@ class simulation {
   /// or the energy ledger is on (even shares), the shares follow the threads' measured
   /// speeds. The forces do not depend on them: a team adds each particle's pair forces in
   /// the one-thread order, so results are the same bits for any shares and thread count.
-  std::vector<double> thread_shares() const {
-    return m_team.shares();
-  }
+  std::vector<double> thread_shares() const { return m_team.shares(); }
   /// Particles whose pair forces the last multi-thread force pass gathered from the pair
   /// records because their pairs lie in more than one thread's share (0 after a one-thread
   /// pass). A diagnostic of particle order: with ids that follow space (as sample
@@ -6025,7 +6048,8 @@ class simulation {
   void set_thread_shares(std::vector<double> shares) {
     for (std::size_t t = 0; t < shares.size(); ++t) {
       if (!(shares[t] > 0) || !std::isfinite(shares[t]))
-        throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t], "finite and > 0");
+        throw invalid_parameter("thread_shares[" + std::to_string(t) + "]", shares[t],
+                                "finite and > 0");
     }
     m_team.fix_shares(std::move(shares));  // replan at the next pass
   }
@@ -6042,7 +6066,9 @@ class simulation {
       const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
       const auto g = geometry(i, j);
       if (!(g.overlap > 0)) continue;
-      sum += static_cast<double>(m_law.contact(g, make_kinematics(i, j, g), scalar(0), m_contacts.state(c)).f.force.norm());
+      sum += static_cast<double>(
+          m_law.contact(g, make_kinematics(i, j, g), scalar(0), m_contacts.state(c))
+              .f.force.norm());
       ++count;
     }
     if constexpr (has_bonds) {
@@ -6051,7 +6077,9 @@ class simulation {
         const auto g = geometry(i, j);
         const std::uint32_t c = m_bond_contact[b];
         const contact_state cs = c != npos32 ? m_contacts.state(c) : contact_state{};
-        sum += static_cast<double>(m_law.bonded(g, make_kinematics(i, j, g), scalar(0), cs, m_bonds.states()[b]).f.force.norm());
+        sum += static_cast<double>(
+            m_law.bonded(g, make_kinematics(i, j, g), scalar(0), cs, m_bonds.states()[b])
+                .f.force.norm());
         ++count;
       }
     }
@@ -6073,7 +6101,8 @@ class simulation {
     const auto& f = m_particles.forces();
     double sum = 0;
     for (std::size_t s = 0; s < m_particles.size(); ++s) sum += static_cast<double>(f[s].norm());
-    const double mean_f = m_particles.size() > 0 ? sum / static_cast<double>(m_particles.size()) : 0.0;
+    const double mean_f =
+        m_particles.size() > 0 ? sum / static_cast<double>(m_particles.size()) : 0.0;
     const double mean_c = mean_contact_force();
     if (mean_c > 0) return mean_f / mean_c;
     // No contact force to compare with: at rest only if nothing is pushed either (a pair
@@ -6124,7 +6153,9 @@ class simulation {
     const scalar* const im = m_particles.inverse_inertial_masses().data();
     const scalar* const ii = m_particles.inverse_inertial_inertias().data();
     const std::uint8_t* const fx = m_particles.fixities().data();
-    for_particles([=](int, std::size_t begin, std::size_t end) { kick_block(v, w, f, t, im, ii, fx, h, begin, end); });
+    for_particles([=](int, std::size_t begin, std::size_t end) {
+      kick_block(v, w, f, t, im, ii, fx, h, begin, end);
+    });
   }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
   /// schedules a detection rebuild when needed.
@@ -6139,7 +6170,9 @@ class simulation {
     // One partial per thread, combined in thread order (max is exact; the sum only feeds
     // the finiteness test).
     motion_partial* const part = motion_partials();
-    for_particles([=](int k, std::size_t begin, std::size_t end) { part[k] = drift_block(x, q, v, w, r, h, begin, end); });
+    for_particles([=](int k, std::size_t begin, std::size_t end) {
+      part[k] = drift_block(x, q, v, w, r, h, begin, end);
+    });
     finish_drift(h);
   }
   /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
@@ -6332,7 +6365,8 @@ class simulation {
       spin2 = std::max(spin2, w2 * rad[s] * rad[s]);
       sum += v2 + w2 + (x[s] - x0).squaredNorm();
       if (m_track)
-        m_acc.body_force_work += static_cast<double>(m_particles.masses()[s] * m_gravity.dot(x[s] - x0));
+        m_acc.body_force_work +=
+            static_cast<double>(m_particles.masses()[s] * m_gravity.dot(x[s] - x0));
     }
     if (m_track) {
       for (const auto& l : m_loads) {
@@ -6348,7 +6382,6 @@ class simulation {
     m_last_vmax = std::sqrt(vmax2);
     note_displacement(std::sqrt(dmax2));
   }
-
 
  public:
   // ------------------------------------------------------------------ checkpoint
@@ -6426,13 +6459,15 @@ class simulation {
     slot_index slot;
   };
 
-  static pair_candidate candidate_of(slot_index a, slot_index b, const std::vector<particle_id>& ids) {
+  static pair_candidate candidate_of(slot_index a, slot_index b,
+                                     const std::vector<particle_id>& ids) {
     return ids[a] < ids[b] ? pair_candidate{pair_key{ids[a], ids[b]}, a, b}
                            : pair_candidate{pair_key{ids[b], ids[a]}, b, a};
   }
 
   LITHODEM_ALWAYS_INLINE contact::pair_geometry<Space> make_geometry(slot_index i, slot_index j,
-                                                                    const vec& dx, scalar d) const {
+                                                                     const vec& dx,
+                                                                     scalar d) const {
     const auto& r = m_particles.radii();
     const auto& im = m_particles.inverse_inertial_masses();
     return pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
@@ -6483,7 +6518,8 @@ class simulation {
     return k;
   }
 
-  contact::pair_geometry<Space> wall_geometry(const wall_type& wl, slot_index i, scalar offset) const {
+  contact::pair_geometry<Space> wall_geometry(const wall_type& wl, slot_index i,
+                                              scalar offset) const {
     const auto& x = m_particles.positions();
     const auto& r = m_particles.radii();
     const auto& im = m_particles.inverse_inertial_masses();
@@ -6514,8 +6550,10 @@ class simulation {
     apply_torque_i(T, i, g, f, c);
     apply_torque_j(T, j, g, f, c);
   }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i, const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f, const angvel& c) {
+  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
     if constexpr (contact::moment_free<law_type>) {
       // The law never applies a pure moment: skip the additions of zero (which IEEE
       // arithmetic does not let the compiler drop).
@@ -6524,8 +6562,10 @@ class simulation {
       T[i] -= g.lever_i * c + f.moment;
     }
   }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j, const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f, const angvel& c) {
+  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
     if constexpr (contact::moment_free<law_type>) {
       T[j] -= g.lever_j * c;
     } else {
@@ -6568,7 +6608,8 @@ class simulation {
   struct scatter_sink {
     vec* F;
     angvel* T;
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
                                      const contact::pair_force<Space>& f) const {
       apply_pair(F, T, i, j, g, f);
     }
@@ -6577,9 +6618,10 @@ class simulation {
   struct team_sink {
     vec* F;
     angvel* T;
-    scalar* rec;                  // record_stride scalars per pair, indexed by the loop's pair index
-    const std::uint8_t* shared;   // per slot: 1 where the forces are gathered from the records
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j, const contact::pair_geometry<Space>& g,
+    scalar* rec;                 // record_stride scalars per pair, indexed by the loop's pair index
+    const std::uint8_t* shared;  // per slot: 1 where the forces are gathered from the records
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
                                      const contact::pair_force<Space>& f) const {
       if (!LITHODEM_UNLIKELY(shared[i] | shared[j])) {
         apply_pair(F, T, i, j, g, f);
@@ -6606,13 +6648,15 @@ class simulation {
   static constexpr bool mixed = std::is_same_v<Sink, team_sink>;
 
   template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
+  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                                      scalar dt) {
     // Everything the loop reads is held in locals: Eigen stores F and T through SSE vector
     // types, which may alias anything, so members would be reloaded for every pair (every
     // array pointer, every law parameter). A small trivially copyable law is copied for the
     // same reason.
-    using law_ref = std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                                       const law_type, const law_type&>;
+    using law_ref =
+        std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                           const law_type, const law_type&>;
     law_ref law = m_law;
     const vec* const x = m_particles.positions().data();
     const vec* const v = m_particles.velocities().data();
@@ -6648,7 +6692,8 @@ class simulation {
           if constexpr (Track) {
             const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, std::sqrt(d2));
             acc.friction += static_cast<double>(
-                law.contact(g, pair_kinematics_of(v[i], v[j], w[i], w[j], g), dt, state_of(c)).friction_work);
+                law.contact(g, pair_kinematics_of(v[i], v[j], w[i], w[j], g), dt, state_of(c))
+                    .friction_work);
           }
           states[c] = contact_state{};
         }
@@ -6710,10 +6755,12 @@ class simulation {
   }
 
   template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
+  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                                  scalar dt) {
     if constexpr (has_bonds) {
-      using law_ref = std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                                         const law_type, const law_type&>;
+      using law_ref =
+          std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                             const law_type, const law_type&>;
       law_ref law = m_law;
       const vec* const x = m_particles.positions().data();
       const vec* const v = m_particles.velocities().data();
@@ -6839,8 +6886,8 @@ class simulation {
   // the particles, and the walls' force, stiffness, contact count and power added to the
   // walls and wall_power, or written to rec[contact] when rec is not null.
   template <bool Commit>
-  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset,
-                  double& wall_power, wall_record* rec) {
+  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt,
+                  scalar offset, double& wall_power, wall_record* rec) {
     if constexpr (has_walls) {
       const auto& v = m_particles.velocities();
       const auto& w = m_particles.omegas();
@@ -6856,9 +6903,11 @@ class simulation {
             // Open wall contact: book the energy of the reset history (see contact_range).
             if (m_track) {
               contact::pair_kinematics<Space> k0;
-              k0.v_rel = wl.velocity - (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+              k0.v_rel = wl.velocity -
+                         (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
               k0.omega_rel = -w[i];
-              acc.friction += static_cast<double>(m_law.contact(g, k0, dt, m_wall_contacts.state(c)).friction_work);
+              acc.friction += static_cast<double>(
+                  m_law.contact(g, k0, dt, m_wall_contacts.state(c)).friction_work);
             }
             m_wall_contacts.states()[c] = contact_state{};
           }
@@ -6866,7 +6915,8 @@ class simulation {
           continue;
         }
         contact::pair_kinematics<Space> k;
-        k.v_rel = wl.velocity - (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+        k.v_rel = wl.velocity -
+                  (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
         k.omega_rel = -w[i];
         if (LITHODEM_UNLIKELY(g.overlap > m_guard_overlap * g.radius_min))
           note_overlap(acc, static_cast<std::uint32_t>(c) | 0x40000000u, g);
@@ -6885,13 +6935,15 @@ class simulation {
         acc.dashpot += static_cast<double>(res.dashpot_work);
       }
     } else {
-      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power, (void)rec;
+      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power,
+          (void)rec;
     }
   }
 
   // One touching wall contact's share of its wall's sums and of the walls' power.
   template <class Wall>
-  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness, double& wall_power) {
+  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness,
+                                                 double& wall_power) {
     wl.force += f;
     wl.stiffness += stiffness;
     ++wl.contacts;
@@ -6912,7 +6964,8 @@ class simulation {
     }
   }
 
-  void note_overlap(pass_acc& acc, std::uint32_t index, const contact::pair_geometry<Space>& g) const {
+  void note_overlap(pass_acc& acc, std::uint32_t index,
+                    const contact::pair_geometry<Space>& g) const {
     const scalar ratio = g.overlap / g.radius_min;
     if (ratio > acc.bad_ratio) {
       acc.bad_ratio = ratio;
@@ -6928,8 +6981,9 @@ class simulation {
   // The per-particle steps and the blocks that loop over them take every array as an
   // argument: locals, which Eigen's stores cannot alias (pointers captured by the lambdas of
   // for_particles would be reloaded after every store).
-  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
-                                              const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t s) {
+  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t,
+                                              const scalar* im, const scalar* ii,
+                                              const std::uint8_t* fx, scalar h, std::size_t s) {
     if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
       for (int d = 0; d < dim; ++d)
         if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
@@ -6939,35 +6993,41 @@ class simulation {
     v[s] += (h * im[s]) * f[s];
     w[s] += (h * ii[s]) * t[s];
   }
-  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v, const angvel* w, const scalar* r,
-                                               scalar h, std::size_t s, motion_partial& m) {
+  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v,
+                                               const angvel* w, const scalar* r, scalar h,
+                                               std::size_t s, motion_partial& m) {
     x[s] += h * v[s];
     if constexpr (dim == 2) {
       q[s] += h * w[s];
     } else {
       const scalar a = w[s].norm() * h;
-      if (a > 0) q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s]).normalized();
+      if (a > 0)
+        q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s])
+                   .normalized();
     }
     const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
     m.vmax2 = std::max(m.vmax2, v2);
     m.spin2 = std::max(m.spin2, w2 * r[s] * r[s]);
     m.sum += v2 + w2;
   }
-  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
-                                                const scalar* ii, const std::uint8_t* fx, scalar h, std::size_t begin,
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t,
+                                                const scalar* im, const scalar* ii,
+                                                const std::uint8_t* fx, scalar h, std::size_t begin,
                                                 std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) kick_one(v, w, f, t, im, ii, fx, h, s);
   }
-  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v, const angvel* w,
-                                                           const scalar* r, scalar h, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v,
+                                                           const angvel* w, const scalar* r,
+                                                           scalar h, std::size_t begin,
+                                                           std::size_t end) {
     motion_partial m;
     for (std::size_t s = begin; s < end; ++s) drift_one(x, q, v, w, r, h, s, m);
     return m;
   }
-  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(vec* x, orientation* q, vec* v, angvel* w, const vec* f,
-                                                                const angvel* t, const scalar* im, const scalar* ii,
-                                                                const std::uint8_t* fx, const scalar* r, scalar hk,
-                                                                scalar hd, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(
+      vec* x, orientation* q, vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
+      const scalar* ii, const std::uint8_t* fx, const scalar* r, scalar hk, scalar hd,
+      std::size_t begin, std::size_t end) {
     motion_partial m;
     for (std::size_t s = begin; s < end; ++s) {
       kick_one(v, w, f, t, im, ii, fx, hk, s);
@@ -6975,7 +7035,8 @@ class simulation {
     }
     return m;
   }
-  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g, std::size_t begin, std::size_t end) {
+  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g,
+                                                      std::size_t begin, std::size_t end) {
     for (std::size_t s = begin; s < end; ++s) {
       f[s] = m[s] * g;
       t[s] = geom::zero_angvel<Space>();
@@ -7014,7 +7075,8 @@ class simulation {
           // The blocks of the last force pass (the particles this thread gathered).
           body(t, m_team.share_bound(ut, n), m_team.share_bound(ut + 1, n));
         } else {
-          const std::size_t chunk = (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
+          const std::size_t chunk =
+              (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
           body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
         }
       }
@@ -7035,8 +7097,10 @@ class simulation {
                   }) {
       if (!m_damping.active()) return scalar(0);
     }
-    if constexpr (requires(particle_store<Space>& p) {
-                    { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+    if constexpr (requires(particle_store<Space> & p) {
+                    {
+                      m_damping.apply(p, std::size_t(0), std::size_t(0))
+                      } -> std::convertible_to<scalar>;
                   }) {
       if (parallel_pass()) {
         motion_partial* const part = motion_partials();
@@ -7116,7 +7180,7 @@ class simulation {
     bool walls_done = false;  // the team's pass took the wall contacts
     // The fused kick needs the damping on the threads' blocks first: a policy that damps a
     // range of slots, or none this time.
-    constexpr bool ranged_damping = requires(particle_store<Space>& p) {
+    constexpr bool ranged_damping = requires(particle_store<Space> & p) {
       { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
     };
     bool damping_on = true;
@@ -7170,15 +7234,19 @@ class simulation {
         m_team.gather(ut, F.data(), T.data());
         if constexpr (has_walls) {
           double unused = 0;  // the walls' power is summed from the records
-          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused, m_wall_rec.data());
+          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused,
+                             m_wall_rec.data());
         }
         if (fuse_kick) {
           if constexpr (ranged_damping) {
-            if (damping_on) m_motion_part[ut].sum = static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
+            if (damping_on)
+              m_motion_part[ut].sum =
+                  static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
           }
-          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(), T.data(),
-                     m_particles.inverse_inertial_masses().data(), m_particles.inverse_inertial_inertias().data(),
-                     m_particles.fixities().data(), kick_h, rg.p0, rg.p1);
+          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(),
+                     T.data(), m_particles.inverse_inertial_masses().data(),
+                     m_particles.inverse_inertial_inertias().data(), m_particles.fixities().data(),
+                     kick_h, rg.p0, rg.p1);
         }
         m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
       }
@@ -7187,7 +7255,8 @@ class simulation {
       if (fuse_kick) {
         kicked = true;
         if (damping_on) {
-          for (int t = 0; t < team; ++t) damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
+          for (int t = 0; t < team; ++t)
+            damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
         }
       }
       sum_wall_records(wall_power);
@@ -7344,7 +7413,8 @@ class simulation {
   // radius in one step, or a non-finite velocity anywhere, stops the run.
   void guard_motion(scalar vmax2, scalar spin2, scalar finite_sum, scalar h) {
     const scalar lim = m_guard_disp * m_r_min;
-    const bool ok = vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
+    const bool ok =
+        vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
     if (LITHODEM_UNLIKELY(!ok)) report_motion(h);
   }
 
@@ -7373,7 +7443,8 @@ class simulation {
     if (nonfinite) {
       os << "non-finite position, velocity or angular velocity";
     } else {
-      os << "particle centre or surface moved " << static_cast<double>(std::sqrt(worst_v) * h / m_r_min)
+      os << "particle centre or surface moved "
+         << static_cast<double>(std::sqrt(worst_v) * h / m_r_min)
          << " x the smallest radius in one step (guard limit " << static_cast<double>(m_guard_disp)
          << ")";
     }
@@ -7441,9 +7512,11 @@ class simulation {
           os << "lithodem: particle " << m_particles.ids()[s] << " at (";
           for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[s][d]);
           os << ") is outside the detection domain [";
-          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(m_domain.lo[d]);
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(m_domain.lo[d]);
           os << "] - [";
-          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(m_domain.hi[d]);
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(m_domain.hi[d]);
           os << "]: enlarge the domain with set_domain() or remove the particle";
           throw domain_error(os.str());
         }
@@ -7484,13 +7557,15 @@ class simulation {
       }
     }
     const scalar r_min = m_particles.min_radius();
-    const double resolution = static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
+    const double resolution =
+        static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
     if (!(resolution > static_cast<double>(m_precision_limit) * static_cast<double>(r_min))) return;
     std::ostringstream os;
     os.precision(4);
     os << "lithodem: particle " << m_particles.ids()[worst] << " at (";
     for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[worst][d]);
-    os << ") is too far from the origin for " << (std::is_same_v<scalar, float> ? "float" : "double")
+    os << ") is too far from the origin for "
+       << (std::is_same_v<scalar, float> ? "float" : "double")
        << " positions: they are resolved to " << resolution << " m there, "
        << resolution / static_cast<double>(r_min) << " x the smallest radius (precision limit "
        << static_cast<double>(m_precision_limit) << "), so a contact overlap of 1 % of a radius "
@@ -7506,7 +7581,8 @@ class simulation {
     m_pairs.clear();
     m_detector.find_pairs(m_particles, m_domain, m_skin, m_pairs);
     m_candidates.resize(m_pairs.size());
-    for (std::size_t k = 0; k < m_pairs.size(); ++k) m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
+    for (std::size_t k = 0; k < m_pairs.size(); ++k)
+      m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
     m_sort(m_candidates);
     m_contacts.merge(m_candidates);
     if constexpr (has_walls) {
@@ -7650,7 +7726,7 @@ class simulation {
   std::uint64_t m_topology = 0;  // changes of the pair stores' slots (thread_team::plan)
 };
 
-}  // inline namespace LITHODEM_ABI_NAMESPACE
+}  // namespace LITHODEM_ABI_NAMESPACE
 
 }  // namespace lithodem
 
@@ -7744,10 +7820,10 @@ namespace lithodem::sample {
 template <class Space>
 struct packing {
   using vec = typename Space::vec;
-  std::vector<vec> positions;   ///< centres (m)
-  std::vector<double> radii;    ///< radii (m)
-  box<Space> region;            ///< the sample's rectangle (2D) or box (3D) (m)
-  double density = 2700;        ///< particle density (kg/m^3)
+  std::vector<vec> positions;  ///< centres (m)
+  std::vector<double> radii;   ///< radii (m)
+  box<Space> region;           ///< the sample's rectangle (2D) or box (3D) (m)
+  double density = 2700;       ///< particle density (kg/m^3)
 
   /// Number of particles.
   std::size_t size() const noexcept { return radii.size(); }
@@ -7778,7 +7854,8 @@ template <class Sim, class Space = typename Sim::space_type>
 void add_to(Sim& sim, const packing<Space>& p) {
   using scalar = typename Space::scalar;
   for (std::size_t k = 0; k < p.size(); ++k)
-    sim.add_particle(p.positions[k], static_cast<scalar>(p.radii[k]), static_cast<scalar>(p.density));
+    sim.add_particle(p.positions[k], static_cast<scalar>(p.radii[k]),
+                     static_cast<scalar>(p.density));
 }
 
 /// The packing of a simulation's current particles within a region.
@@ -7871,7 +7948,8 @@ class psd {
     if (m_d.empty()) throw invalid_parameter("psd.diameters.size", 0, ">= 1");
     if (m_d.size() != m_f.size())
       throw invalid_parameter("psd.mass_fractions.size", static_cast<double>(m_f.size()),
-                              "equal to the number of diameters (" + std::to_string(m_d.size()) + ")");
+                              "equal to the number of diameters (" + std::to_string(m_d.size()) +
+                                  ")");
     double sum = 0;
     for (std::size_t k = 0; k < m_d.size(); ++k) {
       check::positive("psd.diameters[" + std::to_string(k) + "]", m_d[k]);
@@ -7955,14 +8033,18 @@ class psd {
       // Tighten the bounds to the edge of validity.
       for (double* b : {&lo, &hi}) {
         double in = 0, out = *b * 2;
-        if (valid(out, c)) { *b = out; continue; }
+        if (valid(out, c)) {
+          *b = out;
+          continue;
+        }
         for (int it = 0; it < 60; ++it) {
           const double m = 0.5 * (in + out);
           (valid(m, c) ? in : out) = m;
         }
         *b = in;
       }
-      if (psd(d, fractions(lo, c)).mass_median() > d50 || psd(d, fractions(hi, c)).mass_median() < d50)
+      if (psd(d, fractions(lo, c)).mass_median() > d50 ||
+          psd(d, fractions(hi, c)).mass_median() < d50)
         return false;
       for (int it = 0; it < 200; ++it) {
         const double m = 0.5 * (lo + hi);
@@ -7992,7 +8074,8 @@ class psd {
     }
     if (std::isnan(best_lo)) {
       throw invalid_parameter("psd.mean_measure", mean_measure,
-                              "a mean particle measure reachable with d50 = " + std::to_string(d50) +
+                              "a mean particle measure reachable with d50 = " +
+                                  std::to_string(d50) +
                                   " m by a non-negative quadratic mass profile");
     }
     const double m_lo = measure_for(best_lo, s);
@@ -8149,23 +8232,25 @@ namespace lithodem::sample {
 /// Parameters of the multilayer under-compaction method. Defaults: the paper's sample
 /// (section 3.2): 10,000 discs of the paper's PSD in 6.9 cm (width) x 13.8 cm (height).
 struct undercompaction_params {
-  double width = 6.9 * units::cm;         ///< sample width W (m)
-  double height = 13.8 * units::cm;       ///< sample height H (m)
-  std::size_t particles = 10000;          ///< number of discs
+  double width = 6.9 * units::cm;             ///< sample width W (m)
+  double height = 13.8 * units::cm;           ///< sample height H (m)
+  std::size_t particles = 10000;              ///< number of discs
   psd size_distribution = psd::paper_rock();  ///< particle size distribution
-  std::size_t layers = 5;                 ///< number of layers N
-  double undercompaction_bottom = 0.08;   ///< U_1, under-compaction of the bottom layer (-)
-  double undercompaction_top = 0.0;       ///< U_N, under-compaction of the top layer (-)
-  double criterion_exponent = 2.0;        ///< p of the nonlinear criterion (1 = linear)
-  double density = 2700;                  ///< particle density (kg/m^3)
-  double stiffness = 1.0e8;               ///< generation contact stiffness k_n (N/m); k_s = k_n/2
-  double friction = 0.1;                  ///< generation friction coefficient (-)
-  double damping = 0.7;                   ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;             ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;                  ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;     ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;                 ///< random seed (placement and size order)
-  rest_criterion rest{1e-2, 200, 400000}; ///< when a compacted layer is at rest (the layers above disturb it anyway)
+  std::size_t layers = 5;                     ///< number of layers N
+  double undercompaction_bottom = 0.08;       ///< U_1, under-compaction of the bottom layer (-)
+  double undercompaction_top = 0.0;           ///< U_N, under-compaction of the top layer (-)
+  double criterion_exponent = 2.0;            ///< p of the nonlinear criterion (1 = linear)
+  double density = 2700;                      ///< particle density (kg/m^3)
+  double stiffness = 1.0e8;            ///< generation contact stiffness k_n (N/m); k_s = k_n/2
+  double friction = 0.1;               ///< generation friction coefficient (-)
+  double damping = 0.7;                ///< local damping coefficient during generation (-)
+  double platen_step = 0.005;          ///< platen advance per step / smallest radius (-)
+  double gravity = 9.81;               ///< gravity during deposition (m/s^2, downwards)
+  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  rest_criterion rest{
+      1e-2, 200,
+      400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
 
   /// Throws invalid_parameter naming the first bad parameter.
   void validate() const {
@@ -8190,7 +8275,8 @@ struct undercompaction_params {
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
                                   std::to_string(2.0 * size_distribution.d_max()) + " m)");
-    const double solid = static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
+    const double solid =
+        static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
     if (!(solid < 0.9 * width * height))
       throw invalid_parameter("undercompaction.particles", static_cast<double>(particles),
                               "a count whose solid area (" + std::to_string(solid) +
@@ -8202,7 +8288,8 @@ struct undercompaction_params {
   double undercompaction(std::size_t n) const noexcept {
     if (layers == 1) return undercompaction_top;
     const double x = static_cast<double>(n - 1) / static_cast<double>(layers - 1);
-    return undercompaction_top + (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
+    return undercompaction_top +
+           (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
   }
 };
 
@@ -8218,11 +8305,12 @@ namespace detail {
 // Random sequential addition of discs (largest first) in [x0, x1] x [y0, y0 + h] without
 // overlap; the strip grows by 10 % when a disc finds no place after many attempts.
 template <class Rng>
-std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1,
-                                         double y0, double& h, Rng& rng) {
+std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1, double y0,
+                                         double& h, Rng& rng) {
   std::vector<std::size_t> order(radii.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
   const double rmax = *std::max_element(radii.begin(), radii.end());
   const double cell = 2.0 * rmax;
   const int nx = std::max(1, static_cast<int>((x1 - x0) / cell));
@@ -8279,7 +8367,8 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
 // id order, so ids that follow space keep the particles a pair reads close in memory
 // (docs/performance.md, "Particle order"); the random order of place_loose would scatter
 // them over the whole layer.
-inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0, double row) {
+inline std::vector<std::size_t> spatial_order(const std::vector<Eigen::Vector2d>& pos, double y0,
+                                              double row) {
   std::vector<std::size_t> order(pos.size());
   std::vector<long long> band(pos.size());
   for (std::size_t k = 0; k < pos.size(); ++k) {
@@ -8309,9 +8398,9 @@ inline undercompaction_result multilayer_undercompaction(
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{p.damping});
   const double W = p.width, H = p.height;
-  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));  // floor
-  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));  // left
-  sim.add_wall(scene::wall_type::plane(vec(W, 0), vec(-1, 0))); // right
+  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));   // floor
+  sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));   // left
+  sim.add_wall(scene::wall_type::plane(vec(W, 0), vec(-1, 0)));  // right
   const std::size_t platen = sim.add_wall(scene::wall_type::plane(vec(0, H), vec(0, -1)));
   for (std::size_t k = 0; k < 3; ++k) sim.wall(k).area = k == 0 ? W : H;
   sim.set_gravity(vec(0, -p.gravity));
@@ -8339,12 +8428,14 @@ inline undercompaction_result multilayer_undercompaction(
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
     const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
-    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max)) sim.add_particle(pos[k], radii[k], p.density);
+    for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max))
+      sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
     auto& pl = sim.wall(platen);
     pl.point = vec(0, std::max(top + h, target) + 0.5 * r_min);
     pl.velocity = vec::Zero();
-    sim.set_domain(box<dim2>{vec(-r_max, -r_max), vec(W + r_max, std::max(H, top + h) * 1.5 + 4 * r_max)});
+    sim.set_domain(
+        box<dim2>{vec(-r_max, -r_max), vec(W + r_max, std::max(H, top + h) * 1.5 + 4 * r_max)});
     sim.set_time_step_from_critical(0.5);
     const double speed = p.platen_step * r_min / sim.time_step();
     sim.wall(platen).velocity = vec(0, -speed);
@@ -8361,8 +8452,9 @@ inline undercompaction_result multilayer_undercompaction(
     top = target;
     if (report) {
       report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layers) +
-             " held at y = " + std::to_string(target) + " m (U = " + std::to_string(p.undercompaction(n)) +
-             "), " + std::to_string(rest.steps) + " steps to rest");
+             " held at y = " + std::to_string(target) +
+             " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
+             std::to_string(rest.steps) + " steps to rest");
     }
   }
   out.sample = packing_of(sim, box<dim2>{vec(0, 0), vec(W, H)}, p.density);
@@ -8379,8 +8471,7 @@ inline undercompaction_result multilayer_undercompaction(
 inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
                                         const undercompaction_params& gen = {},
                                         double mechanical_ratio = 1e-3,
-                                        std::uint64_t max_steps = 2000000,
-                                        double tolerance = 0.01,
+                                        std::uint64_t max_steps = 2000000, double tolerance = 0.01,
                                         const std::function<void(const std::string&)>& report = {},
                                         std::uint64_t report_every = 100000) {
   check::positive("compress_isotropic.stress", stress);
@@ -8403,7 +8494,8 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
   const double rmax = *std::max_element(p.radii.begin(), p.radii.end());
   const double rmin = *std::min_element(p.radii.begin(), p.radii.end());
   const vec ext = hi - lo;
-  sim.set_domain(box<dim2>{lo - 0.5 * ext - vec::Constant(2 * rmax), hi + 0.5 * ext + vec::Constant(2 * rmax)});
+  sim.set_domain(box<dim2>{lo - 0.5 * ext - vec::Constant(2 * rmax),
+                           hi + 0.5 * ext + vec::Constant(2 * rmax)});
   sim.set_time_step_from_critical(0.5);
   for (std::size_t k : walls) {
     auto& w = sim.wall(k);
@@ -8421,13 +8513,15 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
     sim.wall(walls[0]).area = sim.wall(walls[1]).area = w;
     sim.wall(walls[2]).area = sim.wall(walls[3]).area = h;
     double worst = 0;
-    for (std::size_t k : walls) worst = std::max(worst, std::abs(sim.wall(k).stress() - stress) / stress);
+    for (std::size_t k : walls)
+      worst = std::max(worst, std::abs(sim.wall(k).stress() - stress) / stress);
     const bool ok = worst <= tolerance;
     if (ok && sim.mechanical_ratio() < mechanical_ratio) break;
     if (report && report_every > 0 && steps / report_every != (steps - 200) / report_every) {
       report("pressure matching: " + std::to_string(steps) + " steps, walls within " +
              std::to_string(100 * worst) + " % of " + std::to_string(stress) + " Pa (goal " +
-             std::to_string(100 * tolerance) + " %), mechanical ratio " + std::to_string(sim.mechanical_ratio()));
+             std::to_string(100 * tolerance) + " %), mechanical ratio " +
+             std::to_string(sim.mechanical_ratio()));
     }
     if (steps >= max_steps) {
       throw error("lithodem: compress_isotropic did not reach " + std::to_string(stress) +
@@ -8455,22 +8549,23 @@ namespace lithodem::sample {
 
 /// Parameters of the vertical consolidation.
 struct consolidation_params {
-  double vertical_stress = 529.0 * units::kPa;  ///< target vertical stress (Pa), the paper's 529 kPa
-  double tolerance = 0.005;                     ///< relative stress tolerance of top and bottom walls
-  double relaxation = 0.2;                      ///< servo relaxation factor (0, 1]
-  double max_wall_step = 1e-5;                  ///< servo speed limit: wall advance per step / smallest radius
-  double isotropic_fraction = 0.1;              ///< stage 1 isotropic stress / vertical_stress, (0, 1]
-  bool match_pressure = true;                   ///< first bring the packing to stress/k_n in its generation scene
+  double vertical_stress =
+      529.0 * units::kPa;           ///< target vertical stress (Pa), the paper's 529 kPa
+  double tolerance = 0.005;         ///< relative stress tolerance of top and bottom walls
+  double relaxation = 0.2;          ///< servo relaxation factor (0, 1]
+  double max_wall_step = 1e-5;      ///< servo speed limit: wall advance per step / smallest radius
+  double isotropic_fraction = 0.1;  ///< stage 1 isotropic stress / vertical_stress, (0, 1]
+  bool match_pressure = true;  ///< first bring the packing to stress/k_n in its generation scene
   /// Relative stress tolerance of that pressure matching, (0, 1). The consolidation stages
   /// set the final stress to `tolerance` anyway; a looser match (0.1) is many times faster
   /// near jamming (stress/k_n ~ 1e-6), where the walls creep to their target.
   double match_tolerance = 0.01;
-  undercompaction_params generation;            ///< the generation scene (stiffness, friction, damping)
-  double time_step_safety = 0.5;                ///< time step / critical-step estimate
-  double bond_gap_tolerance = 0.0;              ///< bonds at pairs with gap <= this (m)
-  std::uint64_t check_every = 200;              ///< steps between convergence checks
-  std::uint64_t max_steps = 3000000;            ///< give up (throw) after this many steps
-  double mechanical_ratio = 1e-3;               ///< at rest: mean resultant / mean contact force below this
+  undercompaction_params generation;  ///< the generation scene (stiffness, friction, damping)
+  double time_step_safety = 0.5;      ///< time step / critical-step estimate
+  double bond_gap_tolerance = 0.0;    ///< bonds at pairs with gap <= this (m)
+  std::uint64_t check_every = 200;    ///< steps between convergence checks
+  std::uint64_t max_steps = 3000000;  ///< give up (throw) after this many steps
+  double mechanical_ratio = 1e-3;     ///< at rest: mean resultant / mean contact force below this
 
   /// Throws invalid_parameter naming the first bad parameter.
   void validate() const {
@@ -8497,15 +8592,15 @@ struct box_walls {
 
 /// Result of consolidate().
 struct consolidation_result {
-  box_walls walls;               ///< wall indices
-  double top_stress = 0;         ///< final stress on the top wall (Pa)
-  double bottom_stress = 0;      ///< final stress on the bottom wall (Pa)
-  double lateral_stress = 0;     ///< mean final stress on the lateral walls (Pa)
-  double width = 0;              ///< sample width between the lateral walls (m)
-  double height = 0;             ///< sample height between the walls (m)
-  std::size_t bonds = 0;         ///< bonds installed
-  std::uint64_t steps = 0;       ///< time steps taken
-  double mechanical_ratio = 0;   ///< mechanical ratio at the end
+  box_walls walls;              ///< wall indices
+  double top_stress = 0;        ///< final stress on the top wall (Pa)
+  double bottom_stress = 0;     ///< final stress on the bottom wall (Pa)
+  double lateral_stress = 0;    ///< mean final stress on the lateral walls (Pa)
+  double width = 0;             ///< sample width between the lateral walls (m)
+  double height = 0;            ///< sample height between the walls (m)
+  std::size_t bonds = 0;        ///< bonds installed
+  std::uint64_t steps = 0;      ///< time steps taken
+  double mechanical_ratio = 0;  ///< mechanical ratio at the end
 };
 
 /// Consolidates \p p in the (empty) scene \p sim, then installs bonds if the law has them.
@@ -8539,7 +8634,9 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     kn_real = static_cast<double>(sim.law().stiffness(g).normal);
   }
   const packing<typename Sim::space_type> q =
-      c.match_pressure ? compress_isotropic(p, c.isotropic_fraction * c.vertical_stress * c.generation.stiffness / kn_real,
+      c.match_pressure ? compress_isotropic(p,
+                                            c.isotropic_fraction * c.vertical_stress *
+                                                c.generation.stiffness / kn_real,
                                             c.generation, 1e-3, 2000000, c.match_tolerance, report)
                        : p;
   add_to(sim, q);
@@ -8605,7 +8702,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
       if (report && stage_steps / 100000 != (stage_steps - c.check_every) / 100000) {
         report("consolidation stage " + std::to_string(stage) + ": " + std::to_string(stage_steps) +
                " steps, top " + std::to_string(sim.wall(out.walls.top).stress()) + " Pa, bottom " +
-               std::to_string(sim.wall(out.walls.bottom).stress()) + " Pa, target " + std::to_string(target) + " Pa");
+               std::to_string(sim.wall(out.walls.bottom).stress()) + " Pa, target " +
+               std::to_string(target) + " Pa");
       }
       bool stress_ok = near(out.walls.top) && near(out.walls.bottom);
       if (stage == 1) stress_ok = stress_ok && near(out.walls.left) && near(out.walls.right);
@@ -8616,10 +8714,9 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     out.steps += stage_steps;
     if (!converged) {
       throw error("lithodem: consolidation stage " + std::to_string(stage) + " did not reach " +
-                  std::to_string(target) + " Pa at rest within " +
-                  std::to_string(c.max_steps) + " steps (top " +
-                  std::to_string(sim.wall(out.walls.top).stress()) + " Pa, bottom " +
-                  std::to_string(sim.wall(out.walls.bottom).stress()) +
+                  std::to_string(target) + " Pa at rest within " + std::to_string(c.max_steps) +
+                  " steps (top " + std::to_string(sim.wall(out.walls.top).stress()) +
+                  " Pa, bottom " + std::to_string(sim.wall(out.walls.bottom).stress()) +
                   " Pa): raise consolidation.max_steps or the servo relaxation");
     }
     if (report) {
@@ -8630,7 +8727,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   }
   out.top_stress = sim.wall(out.walls.top).stress();
   out.bottom_stress = sim.wall(out.walls.bottom).stress();
-  out.lateral_stress = 0.5 * (sim.wall(out.walls.left).stress() + sim.wall(out.walls.right).stress());
+  out.lateral_stress =
+      0.5 * (sim.wall(out.walls.left).stress() + sim.wall(out.walls.right).stress());
   out.width = sim.wall(out.walls.right).point[0] - sim.wall(out.walls.left).point[0];
   out.height = sim.wall(out.walls.top).point[1] - sim.wall(out.walls.bottom).point[1];
   // Hold the walls where they are while the bonds form.
@@ -8642,8 +8740,8 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   if (report) {
     report("consolidation: " + std::to_string(out.steps) + " steps, top " +
            std::to_string(out.top_stress) + " Pa, bottom " + std::to_string(out.bottom_stress) +
-           " Pa, lateral " + std::to_string(out.lateral_stress) + " Pa, " + std::to_string(out.bonds) +
-           " bonds");
+           " Pa, lateral " + std::to_string(out.lateral_stress) + " Pa, " +
+           std::to_string(out.bonds) + " bonds");
   }
   return out;
 }
@@ -8662,9 +8760,9 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <utility>
-#include <cstddef>
 #include <vector>
 
 namespace lithodem::sample {
@@ -8672,8 +8770,8 @@ namespace lithodem::sample {
 /// Exact area (m^2) of the intersection of the disc (cx, cy, r) with the rectangle
 /// [x0, x1] x [y0, y1]: the vertical chord length min(y1, s) - max(y0, -s), s = sqrt(r^2 - x^2),
 /// is integrated piecewise with the antiderivative of s, G(x) = (x s + r^2 asin(x/r)) / 2.
-inline double disc_rectangle_area(double cx, double cy, double r, double x0, double x1,
-                                  double y0, double y1) {
+inline double disc_rectangle_area(double cx, double cy, double r, double x0, double x1, double y0,
+                                  double y1) {
   const double a = y0 - cy, b = y1 - cy;
   const double xl = std::max(x0 - cx, -r), xr = std::min(x1 - cx, r);
   if (!(xr > xl) || !(b > a) || b <= -r || a >= r) return 0.0;
@@ -8698,7 +8796,7 @@ inline double disc_rectangle_area(double cx, double cy, double r, double x0, dou
     const double u = cuts[k], v = cuts[k + 1];
     if (!(v > u)) continue;
     const double m = 0.5 * (u + v), sm = s(m);
-    const bool top_is_b = b < sm, bottom_is_a = a > -sm;
+    const bool top_is_b = b<sm, bottom_is_a = a> - sm;
     const double top = top_is_b ? b : sm, bottom = bottom_is_a ? a : -sm;
     if (!(top > bottom)) continue;
     const double int_top = top_is_b ? b * (v - u) : G(v) - G(u);
@@ -8710,10 +8808,10 @@ inline double disc_rectangle_area(double cx, double cy, double r, double x0, dou
 
 /// Statistics of a set of local void ratios.
 struct spread {
-  double mean = 0;      ///< mean void ratio
-  double std_dev = 0;   ///< standard deviation
-  double min = 0;       ///< smallest value
-  double max = 0;       ///< largest value
+  double mean = 0;     ///< mean void ratio
+  double std_dev = 0;  ///< standard deviation
+  double min = 0;      ///< smallest value
+  double max = 0;      ///< largest value
   /// Coefficient of variation std/mean.
   double cov() const noexcept { return mean != 0 ? std_dev / mean : 0.0; }
 };
@@ -8809,7 +8907,8 @@ homogeneity_report measure_homogeneity(const packing<Space>& p, std::size_t n_la
 ///    cut and by the removal of the walls and balances through the bonds. Then every grip
 ///    particle gets fix_all with the prescribed velocity of its grip: (0, -v) at the bottom,
 ///    (0, +v) at the top, no rotation, v = eps_dot L0 / 2 with L0 the free length between the
-///    grips, reached by a linear ramp over the first ramp_strain. Gauges are chosen in the neck and the first record is taken.
+///    grips, reached by a linear ramp over the first ramp_strain. Gauges are chosen in the neck and
+///    the first record is taken.
 /// 2. Loading (advance()): records every record_strain of axial strain, stop rule after each.
 /// 3. Evaluation (summary()).
 ///
@@ -8890,7 +8989,7 @@ namespace lithodem::io {
 /// Appends \p v to \p out in its shortest round-trip form (floating point) or exactly
 /// (integers, bool as 0/1).
 template <class T>
-  requires std::is_arithmetic_v<T>
+requires std::is_arithmetic_v<T>
 void append_number(std::string& out, T v) {
   if constexpr (std::is_same_v<T, bool>) {
     out.push_back(v ? '1' : '0');
@@ -8909,8 +9008,7 @@ void append_number(std::string& out, T v) {
 
 /// \p v as a string (see append_number()).
 template <class T>
-  requires std::is_arithmetic_v<T>
-std::string format_number(T v) {
+requires std::is_arithmetic_v<T> std::string format_number(T v) {
   std::string s;
   append_number(s, v);
   return s;
@@ -8920,8 +9018,8 @@ std::string format_number(T v) {
 /// "nan", "inf", "infinity" (any case) for floating-point types. Returns nullopt if \p text is
 /// empty, has trailing characters, or does not fit T.
 template <class T>
-  requires std::is_arithmetic_v<T> && (!std::is_same_v<T, bool>)
-std::optional<T> parse_number(std::string_view text) noexcept {
+requires std::is_arithmetic_v<T> &&
+    (!std::is_same_v<T, bool>)std::optional<T> parse_number(std::string_view text) noexcept {
   if (!text.empty() && text.front() == '+') text.remove_prefix(1);
   if (text.empty()) return std::nullopt;
   T v{};
@@ -8961,21 +9059,21 @@ inline constexpr std::uint32_t checkpoint_format_version = 1;
 
 /// What the header of a checkpoint file says.
 struct checkpoint_info {
-  std::uint32_t format_version = 0;        ///< format version of the file
-  std::uint32_t dimension = 0;             ///< 2 or 3
-  std::uint32_t scalar_size = 0;           ///< sizeof(scalar): 4 (float) or 8 (double)
-  std::uint32_t vec_size = 0;              ///< sizeof(vec)
-  std::uint32_t angvel_size = 0;           ///< sizeof(angvel)
-  std::uint32_t orientation_size = 0;      ///< sizeof(orientation)
-  std::uint32_t contact_state_size = 0;    ///< sizeof(contact_state)
-  std::uint32_t bond_state_size = 0;       ///< sizeof(bond_state), 0 without bonds
-  std::uint32_t wall_size = 0;             ///< sizeof(wall), 0 without walls
-  bool has_bonds = false;                  ///< written by a bonded law
-  bool has_walls = false;                  ///< written by a scene with walls
-  std::uint64_t step = 0;                  ///< step count when saved
-  double time = 0;                         ///< simulated time when saved (s)
-  std::uint64_t particles = 0;             ///< number of particles
-  std::uint64_t entries = 0;               ///< number of state entries
+  std::uint32_t format_version = 0;      ///< format version of the file
+  std::uint32_t dimension = 0;           ///< 2 or 3
+  std::uint32_t scalar_size = 0;         ///< sizeof(scalar): 4 (float) or 8 (double)
+  std::uint32_t vec_size = 0;            ///< sizeof(vec)
+  std::uint32_t angvel_size = 0;         ///< sizeof(angvel)
+  std::uint32_t orientation_size = 0;    ///< sizeof(orientation)
+  std::uint32_t contact_state_size = 0;  ///< sizeof(contact_state)
+  std::uint32_t bond_state_size = 0;     ///< sizeof(bond_state), 0 without bonds
+  std::uint32_t wall_size = 0;           ///< sizeof(wall), 0 without walls
+  bool has_bonds = false;                ///< written by a bonded law
+  bool has_walls = false;                ///< written by a scene with walls
+  std::uint64_t step = 0;                ///< step count when saved
+  double time = 0;                       ///< simulated time when saved (s)
+  std::uint64_t particles = 0;           ///< number of particles
+  std::uint64_t entries = 0;             ///< number of state entries
 };
 
 namespace detail {
@@ -9034,12 +9132,14 @@ inline std::string checkpoint_errno() { return std::strerror(errno); }
 // Sequential writer that hashes what it writes.
 class checkpoint_sink {
  public:
-  checkpoint_sink(std::ofstream& out, const std::filesystem::path& path) : m_out(out), m_path(path) {}
+  checkpoint_sink(std::ofstream& out, const std::filesystem::path& path)
+      : m_out(out), m_path(path) {}
   void bytes(const void* p, std::size_t n) {
     m_hash.update(p, n);
     m_out.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
     if (!m_out)
-      throw io_error("lithodem: writing checkpoint '" + m_path.string() + "' failed: " + checkpoint_errno());
+      throw io_error("lithodem: writing checkpoint '" + m_path.string() +
+                     "' failed: " + checkpoint_errno());
   }
   template <class T>
   void pod(const T& v) {
@@ -9081,7 +9181,8 @@ struct checkpoint_writer {
                   "checkpoint: every state value must be a trivially copyable type");
     entry(name, 0, sizeof(T), 1, &v);
   }
-  void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count, const void* data) {
+  void entry(const char* name, std::uint8_t kind, std::uint64_t elem, std::uint64_t count,
+             const void* data) {
     const auto len = static_cast<std::uint32_t>(std::strlen(name));
     sink.pod(len);
     sink.bytes(name, len);
@@ -9108,9 +9209,9 @@ class checkpoint_source {
       : m_in(in), m_path(path), m_size(size) {}
   void bytes(void* p, std::size_t n, const char* what) {
     if (m_pos + n > m_size)
-      throw io_error("lithodem: checkpoint '" + m_path.string() + "' is truncated: " +
-                     std::to_string(m_size) + " bytes, but reading " + what + " needs bytes up to " +
-                     std::to_string(m_pos + n));
+      throw io_error("lithodem: checkpoint '" + m_path.string() +
+                     "' is truncated: " + std::to_string(m_size) + " bytes, but reading " + what +
+                     " needs bytes up to " + std::to_string(m_pos + n));
     m_in.read(static_cast<char*>(p), static_cast<std::streamsize>(n));
     if (!m_in)
       throw io_error("lithodem: reading checkpoint '" + m_path.string() + "' failed at byte " +
@@ -9159,7 +9260,8 @@ checkpoint_info checkpoint_info_of(const Sim& sim) {
   h.angvel_size = sizeof(typename Sim::angvel);
   h.orientation_size = sizeof(typename Sim::orientation);
   h.contact_state_size = sizeof(typename Sim::contact_state);
-  h.bond_state_size = Sim::has_bonds ? static_cast<std::uint32_t>(sizeof(typename Sim::bond_state)) : 0u;
+  h.bond_state_size =
+      Sim::has_bonds ? static_cast<std::uint32_t>(sizeof(typename Sim::bond_state)) : 0u;
   h.wall_size = Sim::has_walls ? static_cast<std::uint32_t>(sizeof(typename Sim::wall_type)) : 0u;
   h.has_bonds = Sim::has_bonds;
   h.has_walls = Sim::has_walls;
@@ -9169,17 +9271,20 @@ checkpoint_info checkpoint_info_of(const Sim& sim) {
   return h;
 }
 
-inline checkpoint_info read_checkpoint_header(checkpoint_source& src, const std::filesystem::path& path) {
+inline checkpoint_info read_checkpoint_header(checkpoint_source& src,
+                                              const std::filesystem::path& path) {
   char magic[8];
   src.bytes(magic, 8, "the header");
   if (std::memcmp(magic, checkpoint_magic, 8) != 0)
-    throw io_error("lithodem: '" + path.string() + "' is not a lithodem checkpoint (bad magic number)");
+    throw io_error("lithodem: '" + path.string() +
+                   "' is not a lithodem checkpoint (bad magic number)");
   checkpoint_info h;
   h.format_version = src.pod<std::uint32_t>("the header");
   const auto bom = src.pod<std::uint32_t>("the header");
   if (bom != checkpoint_byte_order_mark)
-    throw io_error("lithodem: checkpoint '" + path.string() +
-                   "' was written on a machine of the other byte order; lithodem cannot read it here");
+    throw io_error(
+        "lithodem: checkpoint '" + path.string() +
+        "' was written on a machine of the other byte order; lithodem cannot read it here");
   if (h.format_version != checkpoint_format_version)
     throw io_error("lithodem: checkpoint '" + path.string() + "' has format version " +
                    std::to_string(h.format_version) + ", this lithodem reads version " +
@@ -9217,20 +9322,25 @@ inline void check_compatible(const checkpoint_info& file, const checkpoint_info&
   };
   field("the dimension", file.dimension, scene.dimension, "a 2D and a 3D scene do not mix");
   if (file.scalar_size != scene.scalar_size)
-    throw io_error(pre + "the file holds " + scalar_name(file.scalar_size) + " scalars, this scene uses " +
-                   scalar_name(scene.scalar_size) + " (dim2/dim3 are double, dim2f/dim3f float)");
+    throw io_error(pre + "the file holds " + scalar_name(file.scalar_size) +
+                   " scalars, this scene uses " + scalar_name(scene.scalar_size) +
+                   " (dim2/dim3 are double, dim2f/dim3f float)");
   if (file.has_bonds != scene.has_bonds)
-    throw io_error(pre + (file.has_bonds ? "the file has bonds, this scene's contact law has none"
-                                         : "this scene's contact law has bonds, the file has none"));
+    throw io_error(pre + (file.has_bonds
+                              ? "the file has bonds, this scene's contact law has none"
+                              : "this scene's contact law has bonds, the file has none"));
   if (file.has_walls != scene.has_walls)
-    throw io_error(pre + (file.has_walls ? "the file has walls, this scene has boundary::no_walls"
-                                         : "this scene has walls, the file was written without walls"));
+    throw io_error(pre + (file.has_walls
+                              ? "the file has walls, this scene has boundary::no_walls"
+                              : "this scene has walls, the file was written without walls"));
   field("sizeof(vec)", file.vec_size, scene.vec_size, "different vector type");
   field("sizeof(angvel)", file.angvel_size, scene.angvel_size, "different angular-velocity type");
-  field("sizeof(orientation)", file.orientation_size, scene.orientation_size, "different orientation type");
+  field("sizeof(orientation)", file.orientation_size, scene.orientation_size,
+        "different orientation type");
   field("sizeof(contact_state)", file.contact_state_size, scene.contact_state_size,
         "the contact law differs");
-  field("sizeof(bond_state)", file.bond_state_size, scene.bond_state_size, "the bonded law differs");
+  field("sizeof(bond_state)", file.bond_state_size, scene.bond_state_size,
+        "the bonded law differs");
   field("sizeof(wall)", file.wall_size, scene.wall_size, "the wall type differs");
 }
 
@@ -9249,20 +9359,22 @@ struct checkpoint_checker {
     check(name, 0, sizeof(T));
   }
   void check(const char* name, std::uint8_t kind, std::uint64_t elem) {
-    const std::string pre = "lithodem: checkpoint '" + path.string() + "' does not fit this scene: ";
+    const std::string pre =
+        "lithodem: checkpoint '" + path.string() + "' does not fit this scene: ";
     if (next >= entries.size())
       throw io_error(pre + "the file ends after " + std::to_string(entries.size()) +
                      " entries, this scene also has '" + name + "'");
     const auto& e = entries[next++];
     if (e.name != name)
-      throw io_error(pre + "entry " + std::to_string(next - 1) + " is '" + e.name + "' in the file, '" +
-                     name + "' in this scene");
+      throw io_error(pre + "entry " + std::to_string(next - 1) + " is '" + e.name +
+                     "' in the file, '" + name + "' in this scene");
     if (e.kind != kind)
       throw io_error(pre + "'" + e.name + "' is " + (e.kind ? "an array" : "a value") +
                      " in the file and " + (kind ? "an array" : "a value") + " in this scene");
     if (e.element_size != elem)
-      throw io_error(pre + "the elements of '" + e.name + "' have " + std::to_string(e.element_size) +
-                     " bytes in the file and " + std::to_string(elem) + " in this scene");
+      throw io_error(pre + "the elements of '" + e.name + "' have " +
+                     std::to_string(e.element_size) + " bytes in the file and " +
+                     std::to_string(elem) + " in this scene");
     if (kind == 0 && e.count != 1)
       throw io_error(pre + "value '" + e.name + "' has " + std::to_string(e.count) + " elements");
   }
@@ -9471,8 +9583,7 @@ void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std:
       // relinks them, is pending.
       if (v.size() != size && !needs_rebuild)
         throw io_error(pre + "'" + name + "' holds " + std::to_string(v.size()) +
-                       " elements, expected " + std::to_string(size) +
-                       " (or a pending rebuild)");
+                       " elements, expected " + std::to_string(size) + " (or a pending rebuild)");
       if (v.size() != size) return;
       for (std::size_t k = 0; k < v.size(); ++k)
         if (v[k] != npos32 && v[k] >= bound)
@@ -9492,10 +9603,12 @@ void check_checkpoint_content(const std::vector<checkpoint_entry>& entries, std:
 inline std::ifstream open_checkpoint(const std::filesystem::path& path, std::uint64_t& size) {
   std::error_code ec;
   size = std::filesystem::file_size(path, ec);
-  if (ec) throw io_error("lithodem: cannot open checkpoint '" + path.string() + "': " + ec.message());
+  if (ec)
+    throw io_error("lithodem: cannot open checkpoint '" + path.string() + "': " + ec.message());
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open checkpoint '" + path.string() + "' for reading: " + checkpoint_errno());
+    throw io_error("lithodem: cannot open checkpoint '" + path.string() +
+                   "' for reading: " + checkpoint_errno());
   return in;
 }
 
@@ -9528,8 +9641,8 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
-      throw io_error("lithodem: cannot open checkpoint '" + tmp.string() + "' for writing: " +
-                     detail::checkpoint_errno());
+      throw io_error("lithodem: cannot open checkpoint '" + tmp.string() +
+                     "' for writing: " + detail::checkpoint_errno());
     try {
       detail::checkpoint_sink sink(out, tmp);
       sink.bytes(detail::checkpoint_magic, 8);
@@ -9557,7 +9670,8 @@ void save_checkpoint(Sim& sim, const std::filesystem::path& path) {
       out.write(reinterpret_cast<const char*>(&hash), sizeof(hash));
       out.flush();
       if (!out)
-        throw io_error("lithodem: writing checkpoint '" + tmp.string() + "' failed: " + detail::checkpoint_errno());
+        throw io_error("lithodem: writing checkpoint '" + tmp.string() +
+                       "' failed: " + detail::checkpoint_errno());
     } catch (...) {
       out.close();
       std::error_code ignore;
@@ -9594,8 +9708,9 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   // Pass 1: locate every entry and hash the whole file.
   std::vector<detail::checkpoint_entry> entries;
   if (h.entries > src.remaining() / 21)  // each entry takes at least 21 bytes
-    throw io_error("lithodem: checkpoint '" + path.string() + "' is truncated or corrupted: it announces " +
-                   std::to_string(h.entries) + " entries in " + std::to_string(src.remaining()) + " bytes");
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' is truncated or corrupted: it announces " + std::to_string(h.entries) +
+                   " entries in " + std::to_string(src.remaining()) + " bytes");
   entries.reserve(static_cast<std::size_t>(h.entries));
   for (std::uint64_t k = 0; k < h.entries; ++k) {
     detail::checkpoint_entry e;
@@ -9623,20 +9738,22 @@ void load_checkpoint(Sim& sim, const std::filesystem::path& path) {
   src.bytes(end, 8, "the trailer");
   const auto stored = src.pod<std::uint64_t>("the trailer");
   if (std::memcmp(end, detail::checkpoint_end, 8) != 0)
-    throw io_error("lithodem: checkpoint '" + path.string() + "' is corrupted: no end marker after the last entry");
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' is corrupted: no end marker after the last entry");
   if (stored != hash)
     throw io_error("lithodem: checkpoint '" + path.string() +
                    "' is corrupted: its content does not match the hash in its trailer");
   if (src.remaining() != 0)
-    throw io_error("lithodem: checkpoint '" + path.string() + "' has " + std::to_string(src.remaining()) +
-                   " unexpected bytes after its trailer");
+    throw io_error("lithodem: checkpoint '" + path.string() + "' has " +
+                   std::to_string(src.remaining()) + " unexpected bytes after its trailer");
 
   // Pass 2: the scene must visit exactly these entries (names, kinds, element sizes).
   detail::checkpoint_checker checker{entries, path};
   sim.visit_state(checker);
   if (checker.next != entries.size())
-    throw io_error("lithodem: checkpoint '" + path.string() + "' does not fit this scene: the file has " +
-                   std::to_string(entries.size()) + " entries, this scene " + std::to_string(checker.next) +
+    throw io_error("lithodem: checkpoint '" + path.string() +
+                   "' does not fit this scene: the file has " + std::to_string(entries.size()) +
+                   " entries, this scene " + std::to_string(checker.next) +
                    " (first extra entry: '" + entries[checker.next].name + "')");
 
   // Pass 3: the content must be a state the engine can run.
@@ -9719,7 +9836,8 @@ class side_gauge {
     for (std::size_t s = 0; s < x.size(); ++s) {
       const double y = static_cast<double>(x[s][1]);
       if (y < y_lo || y > y_hi) continue;
-      const auto k = std::min(slices - 1, static_cast<std::size_t>((y - y_lo) / (y_hi - y_lo) * static_cast<double>(slices)));
+      const auto k = std::min(slices - 1, static_cast<std::size_t>((y - y_lo) / (y_hi - y_lo) *
+                                                                   static_cast<double>(slices)));
       const double a = static_cast<double>(x[s][0] - r[s]), b = static_cast<double>(x[s][0] + r[s]);
       if (a < lo[k]) {
         lo[k] = a;
@@ -9803,8 +9921,10 @@ class axial_gauge {
       if (std::abs(y - y_a) <= half_band) g.m_lower.push_back(ids[s]);
       if (std::abs(y - y_b) <= half_band) g.m_upper.push_back(ids[s]);
     }
-    if (g.m_lower.empty()) throw invalid_parameter("axial_gauge: particles in the lower band", 0, ">= 1");
-    if (g.m_upper.empty()) throw invalid_parameter("axial_gauge: particles in the upper band", 0, ">= 1");
+    if (g.m_lower.empty())
+      throw invalid_parameter("axial_gauge: particles in the lower band", 0, ">= 1");
+    if (g.m_upper.empty())
+      throw invalid_parameter("axial_gauge: particles in the upper band", 0, ">= 1");
     g.m_length0 = g.length(sim);
     return g;
   }
@@ -9814,8 +9934,10 @@ class axial_gauge {
   double length(const Sim& sim) const {
     const auto& x = sim.particles().positions();
     double a = 0, b = 0;
-    for (particle_id id : m_lower) a += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
-    for (particle_id id : m_upper) b += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
+    for (particle_id id : m_lower)
+      a += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
+    for (particle_id id : m_upper)
+      b += static_cast<double>(x[detail::gauge_slot(sim, id, "axial_gauge")][1]);
     return b / static_cast<double>(m_upper.size()) - a / static_cast<double>(m_lower.size());
   }
   /// Gauge length when the bands were chosen (m).
@@ -9955,16 +10077,17 @@ class csv_cell {
  public:
   /// A floating-point cell (written in its shortest exact form).
   template <class T>
-    requires std::is_floating_point_v<T>
-  csv_cell(T v) noexcept : m_kind(kind::floating), m_double(static_cast<double>(v)) {}  // NOLINT: implicit by design
+  requires std::is_floating_point_v<T> csv_cell(T v)
+  noexcept
+      : m_kind(kind::floating), m_double(static_cast<double>(v)) {}  // NOLINT: implicit by design
   /// An integer cell (written exactly).
   template <class T>
-    requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_signed_v<T>)
-  csv_cell(T v) noexcept : m_kind(kind::signed_int), m_int(static_cast<std::int64_t>(v)) {}  // NOLINT
+  requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_signed_v<T>) csv_cell(T v)
+  noexcept : m_kind(kind::signed_int), m_int(static_cast<std::int64_t>(v)) {}  // NOLINT
   /// An unsigned integer cell (written exactly).
   template <class T>
-    requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_unsigned_v<T>)
-  csv_cell(T v) noexcept : m_kind(kind::unsigned_int), m_uint(static_cast<std::uint64_t>(v)) {}  // NOLINT
+  requires(std::is_integral_v<T> && !std::is_same_v<T, bool> && std::is_unsigned_v<T>) csv_cell(T v)
+  noexcept : m_kind(kind::unsigned_int), m_uint(static_cast<std::uint64_t>(v)) {}  // NOLINT
   /// A boolean cell, written as 0 or 1.
   csv_cell(bool v) noexcept : m_kind(kind::unsigned_int), m_uint(v ? 1u : 0u) {}  // NOLINT
   /// A text cell (quoted when needed).
@@ -9987,8 +10110,9 @@ class csv_cell {
   /// Appends \p s, quoted if it contains the delimiter, a quote, a line break or leading or
   /// trailing blanks (which some readers would strip).
   static void append_text(std::string& out, std::string_view s, char delimiter) {
-    const bool quote = s.find_first_of(std::string{delimiter, '"', '\n', '\r'}) != std::string_view::npos ||
-                       (!s.empty() && (s.front() == ' ' || s.back() == ' '));
+    const bool quote =
+        s.find_first_of(std::string{delimiter, '"', '\n', '\r'}) != std::string_view::npos ||
+        (!s.empty() && (s.front() == ' ' || s.back() == ' '));
     if (!quote) {
       out.append(s);
       return;
@@ -10088,8 +10212,8 @@ inline bool csv_split_record(std::string_view text, std::size_t& pos, char delim
 inline std::string csv_read_all(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open CSV file '" + path.string() + "' for reading: " +
-                   csv_errno_text());
+    throw io_error("lithodem: cannot open CSV file '" + path.string() +
+                   "' for reading: " + csv_errno_text());
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
@@ -10114,16 +10238,17 @@ class csv_writer {
       const std::string pname = "csv.columns[" + std::to_string(c) + "]";
       if (name.empty())
         throw invalid_parameter(pname + ".size", 0, ">= 1 (a column needs a name, e.g. time_s)");
-      if (name.find_first_of(std::string{m_options.delimiter, '"', '\n', '\r'}) != std::string::npos)
+      if (name.find_first_of(std::string{m_options.delimiter, '"', '\n', '\r'}) !=
+          std::string::npos)
         throw invalid_parameter(pname + " ('" + name + "') position of a forbidden character",
-                                static_cast<double>(name.find_first_of(std::string{
-                                    m_options.delimiter, '"', '\n', '\r'})),
+                                static_cast<double>(name.find_first_of(
+                                    std::string{m_options.delimiter, '"', '\n', '\r'})),
                                 "none: a column name may not contain the delimiter, a quote or "
                                 "a line break");
       for (std::size_t k = 0; k < c; ++k) {
         if (m_columns[k] == name)
-          throw invalid_parameter(pname + " ('" + name + "') duplicates column", static_cast<double>(k),
-                                  "unique column names");
+          throw invalid_parameter(pname + " ('" + name + "') duplicates column",
+                                  static_cast<double>(k), "unique column names");
       }
     }
     std::string header;
@@ -10156,8 +10281,8 @@ class csv_writer {
     m_out.open(path, m_options.append ? std::ios::binary | std::ios::app
                                       : std::ios::binary | std::ios::trunc);
     if (!m_out)
-      throw io_error("lithodem: cannot open CSV file '" + path.string() + "' for writing: " +
-                     detail::csv_errno_text());
+      throw io_error("lithodem: cannot open CSV file '" + path.string() +
+                     "' for writing: " + detail::csv_errno_text());
     if (write_header) {
       header.push_back('\n');
       m_out << header;
@@ -10217,8 +10342,10 @@ class csv_writer {
   }
   void check_size(std::size_t n) const {
     if (n != m_columns.size())
-      throw invalid_parameter("csv row size (file '" + m_path.string() + "')", static_cast<double>(n),
-                              "== the number of columns (" + std::to_string(m_columns.size()) + ")");
+      throw invalid_parameter("csv row size (file '" + m_path.string() + "')",
+                              static_cast<double>(n),
+                              "== the number of columns (" + std::to_string(m_columns.size()) +
+                                  ")");
   }
   void emit() {
     m_line.push_back('\n');
@@ -10229,8 +10356,8 @@ class csv_writer {
   }
   void check_stream() const {
     if (!m_out)
-      throw io_error("lithodem: writing CSV file '" + m_path.string() + "' failed: " +
-                     detail::csv_errno_text());
+      throw io_error("lithodem: writing CSV file '" + m_path.string() +
+                     "' failed: " + detail::csv_errno_text());
   }
 
   std::filesystem::path m_path;
@@ -10254,7 +10381,9 @@ class csv_table {
   /// Number of data rows.
   std::size_t rows() const noexcept { return m_cells.size(); }
   /// Text of cell (row, column).
-  const std::string& text(std::size_t row, std::size_t column) const { return m_cells.at(row).at(column); }
+  const std::string& text(std::size_t row, std::size_t column) const {
+    return m_cells.at(row).at(column);
+  }
   /// True if the table has a column of this name.
   bool has_column(std::string_view name) const noexcept {
     for (const auto& c : m_columns)
@@ -10276,9 +10405,9 @@ class csv_table {
     const std::string& t = text(row, column);
     const auto v = parse_number<double>(t);
     if (!v)
-      throw io_error("lithodem: " + m_source + ": data row " + std::to_string(row + 1) +
-                     " (line " + std::to_string(row + 2) + "), column '" + m_columns[column] +
-                     "': '" + t + "' is not a number");
+      throw io_error("lithodem: " + m_source + ": data row " + std::to_string(row + 1) + " (line " +
+                     std::to_string(row + 2) + "), column '" + m_columns[column] + "': '" + t +
+                     "' is not a number");
     return *v;
   }
   /// A whole column as numbers.
@@ -10311,8 +10440,8 @@ inline csv_table parse_csv(std::string_view text, char delimiter = ',',
     if (!detail::csv_split_record(text, pos, delimiter, cells, line, source)) break;
     if (cells.size() == 1 && cells[0].empty()) continue;  // blank line
     if (cells.size() != header.size())
-      throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(record_line) +
-                     ": " + std::to_string(cells.size()) + " cells, the header has " +
+      throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(record_line) + ": " +
+                     std::to_string(cells.size()) + " cells, the header has " +
                      std::to_string(header.size()));
     rows.push_back(cells);
   }
@@ -10326,8 +10455,8 @@ inline csv_table read_csv(const std::filesystem::path& path, char delimiter = ',
 
 /// Removes every data row from the first one whose numeric cell in \p column is greater
 /// than \p value (the rows a run wrote after the checkpoint it is resumed from), and a
-/// partial last line. Returns the number of complete rows removed. \throws io_error if the file cannot be read or written or has no
-/// such column.
+/// partial last line. Returns the number of complete rows removed. \throws io_error if the file
+/// cannot be read or written or has no such column.
 inline std::size_t truncate_csv_after(const std::filesystem::path& path, std::string_view column,
                                       double value, char delimiter = ',') {
   const std::string text = detail::csv_read_all(path);
@@ -10394,14 +10523,14 @@ namespace lithodem::lab {
 /// One recorded state of a loading test (SI; positive in the loading sense, see the file
 /// comment).
 struct test_record {
-  std::uint64_t step = 0;         ///< step count of the scene
-  double time = 0;                ///< simulated time (s)
-  double axial_strain = 0;        ///< from the platen (grip) displacement (-)
-  double gauge_strain = 0;        ///< from the two gauge bands inside the sample (-)
-  double lateral_strain = 0;      ///< from the sample's sides (-)
-  double axial_stress = 0;        ///< mean of the two end stresses (Pa)
-  double stress_bottom = 0;       ///< stress from the bottom platen or grip (Pa)
-  double stress_top = 0;          ///< stress from the top platen or grip (Pa)
+  std::uint64_t step = 0;                ///< step count of the scene
+  double time = 0;                       ///< simulated time (s)
+  double axial_strain = 0;               ///< from the platen (grip) displacement (-)
+  double gauge_strain = 0;               ///< from the two gauge bands inside the sample (-)
+  double lateral_strain = 0;             ///< from the sample's sides (-)
+  double axial_stress = 0;               ///< mean of the two end stresses (Pa)
+  double stress_bottom = 0;              ///< stress from the bottom platen or grip (Pa)
+  double stress_top = 0;                 ///< stress from the top platen or grip (Pa)
   std::uint64_t broken_tension = 0;      ///< bonds broken in tension since loading began
   std::uint64_t broken_compression = 0;  ///< bonds broken in compression since loading began
   std::uint64_t broken_shear = 0;        ///< bonds broken in shear since loading began
@@ -10439,7 +10568,8 @@ struct stop_rule {
   /// \throws invalid_parameter naming the bad field.
   void validate() const {
     check::in_open("stop_rule.post_peak_fraction", post_peak_fraction, 0.0, 1.0);
-    if (min_records_before_peak < 1) throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
+    if (min_records_before_peak < 1)
+      throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
     check::positive("stop_rule.max_strain", max_strain);
   }
 };
@@ -10509,7 +10639,8 @@ inline line_fit fit_line(const std::vector<double>& x, const std::vector<double>
   if (x.size() != y.size())
     throw invalid_parameter("fit_line.y.size", static_cast<double>(y.size()),
                             "equal to x.size() (" + std::to_string(x.size()) + ")");
-  if (x.size() < 2) throw invalid_parameter("fit_line.points", static_cast<double>(x.size()), ">= 2");
+  if (x.size() < 2)
+    throw invalid_parameter("fit_line.points", static_cast<double>(x.size()), ">= 2");
   const double n = static_cast<double>(x.size());
   double mx = 0, my = 0;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -10535,17 +10666,17 @@ inline line_fit fit_line(const std::vector<double>& x, const std::vector<double>
 
 /// Elastic constants from the initial linear part of the curve.
 struct elastic_fit {
-  double E = 0;              ///< Young's modulus from the axial (platen/grip) strain (Pa)
-  double nu = 0;             ///< Poisson's ratio -d eps_lat / d eps_ax (-)
-  double E_gauge = 0;        ///< Young's modulus from the gauge strain (Pa)
-  double nu_gauge = 0;       ///< Poisson's ratio -d eps_lat / d eps_gauge (-)
-  double r_squared = 0;      ///< of the stress-axial strain line
+  double E = 0;                ///< Young's modulus from the axial (platen/grip) strain (Pa)
+  double nu = 0;               ///< Poisson's ratio -d eps_lat / d eps_ax (-)
+  double E_gauge = 0;          ///< Young's modulus from the gauge strain (Pa)
+  double nu_gauge = 0;         ///< Poisson's ratio -d eps_lat / d eps_gauge (-)
+  double r_squared = 0;        ///< of the stress-axial strain line
   double r_squared_gauge = 0;  ///< of the stress-gauge strain line
-  std::size_t first = 0;     ///< first record of the fit
-  std::size_t last = 0;      ///< last record of the fit
-  double stress_low = 0;     ///< stress at the first record (Pa)
-  double stress_high = 0;    ///< stress at the last record (Pa)
-  std::size_t points = 0;    ///< records used
+  std::size_t first = 0;       ///< first record of the fit
+  std::size_t last = 0;        ///< last record of the fit
+  double stress_low = 0;       ///< stress at the first record (Pa)
+  double stress_high = 0;      ///< stress at the last record (Pa)
+  std::size_t points = 0;      ///< records used
 };
 
 /// E and nu over the records of the pre-peak branch with stress in [low, high] x peak: from
@@ -10616,7 +10747,8 @@ inline double max_force_imbalance(const std::vector<test_record>& r, double low_
 /// Inertial number I = strain_rate d sqrt(rho / p) (GDR MiDi 2004) of a test at mean stress
 /// p (Pa), mean particle diameter d (m) and inertial density rho (kg/m^3); infinity for
 /// p <= 0.
-inline double inertial_number(double strain_rate, double diameter, double density, double mean_stress) {
+inline double inertial_number(double strain_rate, double diameter, double density,
+                              double mean_stress) {
   if (!(mean_stress > 0)) return std::numeric_limits<double>::infinity();
   return std::abs(strain_rate) * diameter * std::sqrt(density / mean_stress);
 }
@@ -10629,18 +10761,18 @@ struct quasi_static_limits {
 
 /// The evaluation of a loading test.
 struct test_summary {
-  elastic_fit elastic;             ///< E and nu (valid if elastic_ok)
-  bool elastic_ok = false;         ///< the fit window held enough records
-  peak_point peak;                 ///< peak stress and strain
-  double force_imbalance = 0;      ///< max end-force imbalance before the peak (-)
-  double force_imbalance_at_peak = 0;  ///< the imbalance at the peak record (-)
-  double inertial_number = 0;      ///< at the peak (-)
-  bool quasi_static = false;       ///< both checks within quasi_static_limits
-  std::uint64_t bonds_at_start = 0;  ///< intact bonds when loading began
-  std::uint64_t broken_tension = 0;      ///< bonds broken in tension during loading
-  std::uint64_t broken_compression = 0;  ///< bonds broken in compression during loading
-  std::uint64_t broken_shear = 0;        ///< bonds broken in shear during loading
-  std::uint64_t broken_rolling = 0;      ///< bonds broken in rolling during loading
+  elastic_fit elastic;                         ///< E and nu (valid if elastic_ok)
+  bool elastic_ok = false;                     ///< the fit window held enough records
+  peak_point peak;                             ///< peak stress and strain
+  double force_imbalance = 0;                  ///< max end-force imbalance before the peak (-)
+  double force_imbalance_at_peak = 0;          ///< the imbalance at the peak record (-)
+  double inertial_number = 0;                  ///< at the peak (-)
+  bool quasi_static = false;                   ///< both checks within quasi_static_limits
+  std::uint64_t bonds_at_start = 0;            ///< intact bonds when loading began
+  std::uint64_t broken_tension = 0;            ///< bonds broken in tension during loading
+  std::uint64_t broken_compression = 0;        ///< bonds broken in compression during loading
+  std::uint64_t broken_shear = 0;              ///< bonds broken in shear during loading
+  std::uint64_t broken_rolling = 0;            ///< bonds broken in rolling during loading
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
 };
 
@@ -10661,9 +10793,11 @@ inline test_summary summarize(const std::vector<test_record>& r, const fit_range
   s.force_imbalance = max_force_imbalance(r, range.low);
   const test_record& pk = r[s.peak.index];
   const double m = 0.5 * (pk.stress_bottom + pk.stress_top);
-  s.force_imbalance_at_peak = std::abs(m) > 0 ? std::abs(pk.stress_bottom - pk.stress_top) / std::abs(m) : 0.0;
+  s.force_imbalance_at_peak =
+      std::abs(m) > 0 ? std::abs(pk.stress_bottom - pk.stress_top) / std::abs(m) : 0.0;
   s.inertial_number = inertial_number(strain_rate, diameter, density, 0.5 * s.peak.stress);
-  s.quasi_static = s.force_imbalance <= limits.force_imbalance && s.inertial_number <= limits.inertial_number;
+  s.quasi_static =
+      s.force_imbalance <= limits.force_imbalance && s.inertial_number <= limits.inertial_number;
   s.bonds_at_start = bonds_at_start;
   s.broken_tension = r.back().broken_tension;
   s.broken_compression = r.back().broken_compression;
@@ -10675,16 +10809,16 @@ inline test_summary summarize(const std::vector<test_record>& r, const fit_range
 
 /// How a loading test was set up and run (reported with its summary).
 struct test_setup {
-  double width = 0;             ///< width the stress is taken over (m): sample or neck width
-  double length = 0;            ///< initial distance between the platens or grips (m)
-  double strain_rate = 0;       ///< prescribed axial strain rate (1/s)
-  double end_velocity = 0;      ///< speed of each platen or grip (m/s)
-  double time_step = 0;         ///< time step when loading began (s)
-  double mass_scale = 1;        ///< density-scaling factor of the scene (-)
-  double mean_diameter = 0;     ///< mean particle diameter (m)
-  double inertial_density = 0;  ///< mean particle density times the mass scale (kg/m^3)
-  bool at_rest = false;         ///< the sample came to rest before loading
-  std::uint64_t rest_steps = 0; ///< steps taken to bring it to rest
+  double width = 0;                  ///< width the stress is taken over (m): sample or neck width
+  double length = 0;                 ///< initial distance between the platens or grips (m)
+  double strain_rate = 0;            ///< prescribed axial strain rate (1/s)
+  double end_velocity = 0;           ///< speed of each platen or grip (m/s)
+  double time_step = 0;              ///< time step when loading began (s)
+  double mass_scale = 1;             ///< density-scaling factor of the scene (-)
+  double mean_diameter = 0;          ///< mean particle diameter (m)
+  double inertial_density = 0;       ///< mean particle density times the mass scale (kg/m^3)
+  bool at_rest = false;              ///< the sample came to rest before loading
+  std::uint64_t rest_steps = 0;      ///< steps taken to bring it to rest
   double rest_mechanical_ratio = 0;  ///< mechanical ratio when loading began
   std::uint64_t loading_steps = 0;   ///< steps of the loading so far
 };
@@ -10702,13 +10836,14 @@ struct test_setup {
 template <class Scalar>
 void check_motion_resolution(double end_step, double coordinate, const char* test) {
   static_assert(std::is_floating_point_v<Scalar>);
-  const double resolution = static_cast<double>(std::numeric_limits<Scalar>::epsilon()) * std::abs(coordinate);
+  const double resolution =
+      static_cast<double>(std::numeric_limits<Scalar>::epsilon()) * std::abs(coordinate);
   if (end_step >= 1000.0 * resolution) return;
   std::ostringstream os;
   os.precision(3);
   os << "lithodem: " << test << ": the loaded ends move " << end_step << " m per step, but "
-     << (std::is_same_v<Scalar, float> ? "float" : "this scalar's") << " positions near " << coordinate
-     << " m are resolved only to " << resolution
+     << (std::is_same_v<Scalar, float> ? "float" : "this scalar's") << " positions near "
+     << coordinate << " m are resolved only to " << resolution
      << " m (required: a step >= 1000 x the resolution); use a double space (dim2), or move the "
         "sample to the origin";
   throw domain_error(os.str());
@@ -10718,7 +10853,8 @@ void check_motion_resolution(double end_step, double coordinate, const char* tes
 template <class Sim>
 double farthest_coordinate(const Sim& sim) {
   const auto& d = sim.domain();
-  return std::max(static_cast<double>(d.lo.cwiseAbs().maxCoeff()), static_cast<double>(d.hi.cwiseAbs().maxCoeff()));
+  return std::max(static_cast<double>(d.lo.cwiseAbs().maxCoeff()),
+                  static_cast<double>(d.hi.cwiseAbs().maxCoeff()));
 }
 
 /// Mean diameter (m), largest radius (m) and mean inertial density (kg/m^3, density
@@ -10739,7 +10875,8 @@ struct particle_scales {
       const double r = static_cast<double>(p.radii()[k]);
       s.mean_diameter += 2 * r;
       s.max_radius = std::max(s.max_radius, r);
-      s.inertial_density += static_cast<double>(p.masses()[k]) / (std::numbers::pi * r * r * units::unit_thickness);
+      s.inertial_density +=
+          static_cast<double>(p.masses()[k]) / (std::numbers::pi * r * r * units::unit_thickness);
     }
     s.mean_diameter /= static_cast<double>(p.size());
     s.inertial_density *= static_cast<double>(p.mass_scale()) / static_cast<double>(p.size());
@@ -10756,7 +10893,8 @@ struct failure_counter {
   template <class Sim>
   static failure_counter start(const Sim& sim) {
     failure_counter c;
-    for (int m = 0; m < 5; ++m) c.base[m] = sim.events().count(static_cast<contact::failure_mode>(m));
+    for (int m = 0; m < 5; ++m)
+      c.base[m] = sim.events().count(static_cast<contact::failure_mode>(m));
     c.events = sim.events().size();
     return c;
   }
@@ -10774,15 +10912,27 @@ struct failure_counter {
 
 /// Column names of write_records_csv().
 inline std::vector<std::string> record_csv_columns() {
-  return {"step", "time_s", "axial_strain", "gauge_strain", "lateral_strain", "axial_stress_Pa",
-          "stress_bottom_Pa", "stress_top_Pa", "broken_tension", "broken_compression",
-          "broken_shear", "broken_rolling", "tension_failure_rate", "shear_rolling_failure_rate"};
+  return {"step",
+          "time_s",
+          "axial_strain",
+          "gauge_strain",
+          "lateral_strain",
+          "axial_stress_Pa",
+          "stress_bottom_Pa",
+          "stress_top_Pa",
+          "broken_tension",
+          "broken_compression",
+          "broken_shear",
+          "broken_rolling",
+          "tension_failure_rate",
+          "shear_rolling_failure_rate"};
 }
 
 /// Writes one record as a row of \p w (columns of record_csv_columns(); the failure rates are
 /// broken bonds over \p bonds_at_start). Rows streamed one by one and write_records_csv()
 /// give the same bytes.
-inline void write_record_row(io::csv_writer& w, const test_record& x, std::uint64_t bonds_at_start) {
+inline void write_record_row(io::csv_writer& w, const test_record& x,
+                             std::uint64_t bonds_at_start) {
   const double b0 = bonds_at_start > 0 ? static_cast<double>(bonds_at_start) : 1.0;
   w.row({x.step, x.time, x.axial_strain, x.gauge_strain, x.lateral_strain, x.axial_stress,
          x.stress_bottom, x.stress_top, x.broken_tension, x.broken_compression, x.broken_shear,
@@ -10906,7 +11056,9 @@ struct archive_reader {
   }
   std::string text() {
     const auto n = pod<std::uint32_t>();
-    if (n > 4096) throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " + std::to_string(n) + ")");
+    if (n > 4096)
+      throw io_error("lithodem: lab state '" + source + "' is corrupted (name length " +
+                     std::to_string(n) + ")");
     need(n);
     std::string s(reinterpret_cast<const char*>(bytes.data() + pos), n);
     pos += n;
@@ -10923,7 +11075,8 @@ struct archive_reader {
                      std::to_string(size) + " bytes, this program's have " + std::to_string(elem));
     count = pod<std::uint64_t>();
     if (!is_array && count != 1)
-      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " + std::to_string(count) + " elements");
+      throw io_error("lithodem: lab state '" + source + "': value '" + name + "' has " +
+                     std::to_string(count) + " elements");
     if (elem > 0 && count > (end - pos) / elem)
       throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
   }
@@ -10939,7 +11092,8 @@ struct archive_reader {
     std::uint64_t count = 0;
     header(name, sizeof(T), true, count);
     v.resize(static_cast<std::size_t>(count));
-    if (count > 0) std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
+    if (count > 0)
+      std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
     pos += static_cast<std::size_t>(count) * sizeof(T);
   }
 };
@@ -10963,13 +11117,16 @@ void save_state(State& state, const std::string& kind, const std::filesystem::pa
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw io_error("lithodem: cannot write lab state '" + tmp.string() + "'");
-    out.write(reinterpret_cast<const char*>(w.bytes.data()), static_cast<std::streamsize>(w.bytes.size()));
+    out.write(reinterpret_cast<const char*>(w.bytes.data()),
+              static_cast<std::streamsize>(w.bytes.size()));
     out.flush();
     if (!out) throw io_error("lithodem: writing lab state '" + tmp.string() + "' failed");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+  if (ec)
+    throw io_error("lithodem: cannot rename '" + tmp.string() + "' to '" + path.string() +
+                   "': " + ec.message());
 }
 
 /// Reads a state written by save_state() into \p state (through its visit()). The whole
@@ -10980,7 +11137,8 @@ void load_state(State& state, const std::string& kind, const std::filesystem::pa
   const std::string src = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw io_error("lithodem: cannot open lab state '" + src + "'");
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
   if (bytes.size() < 8 + 4 + 4 + 4 + 16 || std::memcmp(bytes.data(), detail::archive_magic, 8) != 0)
     throw io_error("lithodem: '" + src + "' is not a lithodem lab state");
   const std::size_t body = bytes.size() - 16;
@@ -10993,12 +11151,15 @@ void load_state(State& state, const std::string& kind, const std::filesystem::pa
   detail::archive_reader r{bytes, 8, body, src};
   const auto version = r.pod<std::uint32_t>();
   if (version != detail::archive_version)
-    throw io_error("lithodem: lab state '" + src + "' has format version " + std::to_string(version) +
-                   ", this program reads " + std::to_string(detail::archive_version));
+    throw io_error("lithodem: lab state '" + src + "' has format version " +
+                   std::to_string(version) + ", this program reads " +
+                   std::to_string(detail::archive_version));
   if (r.pod<std::uint32_t>() != detail::archive_bom)
     throw io_error("lithodem: lab state '" + src + "' was written with another byte order");
   const std::string k = r.text();
-  if (k != kind) throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind + "'");
+  if (k != kind)
+    throw io_error("lithodem: lab state '" + src + "' is of a '" + k + "' test, not '" + kind +
+                   "'");
   State copy = state;
   copy.visit(r);
   if (r.pos != body) throw io_error("lithodem: lab state '" + src + "' has trailing entries");
@@ -11061,8 +11222,8 @@ inline std::uint64_t checkpoint_trailer_hash(const std::filesystem::path& path) 
 
 // A run id: the clock and the address space mixed (not a secret, only distinct per test).
 inline std::uint64_t new_run_id() {
-  std::uint64_t h = static_cast<std::uint64_t>(
-      std::chrono::system_clock::now().time_since_epoch().count());
+  std::uint64_t h =
+      static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
   h ^= std::random_device{}() + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
   return h;
 }
@@ -11117,8 +11278,8 @@ class loading_test {
     std::error_code ec;
     std::filesystem::rename(fresh, path, ec);
     if (ec)
-      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" + path.string() +
-                     "': " + ec.message());
+      throw io_error("lithodem: cannot move checkpoint '" + fresh.string() + "' to '" +
+                     path.string() + "': " + ec.message());
   }
 
   /// The note given to the save() this test was resumed from (empty for a new test).
@@ -11325,7 +11486,8 @@ using polygon2 = boost::geometry::model::polygon<point2>;
 /// A polygon through the given corners (in any order of traversal; corrected here).
 /// \throws invalid_parameter for fewer than three corners or a polygon of zero area.
 inline polygon2 make_polygon(const std::vector<point2>& corners) {
-  if (corners.size() < 3) throw invalid_parameter("polygon corners", static_cast<double>(corners.size()), ">= 3");
+  if (corners.size() < 3)
+    throw invalid_parameter("polygon corners", static_cast<double>(corners.size()), ">= 3");
   polygon2 p;
   for (const auto& c : corners) {
     check::finite("polygon corner x", c.x());
@@ -11341,10 +11503,11 @@ inline polygon2 make_polygon(const std::vector<point2>& corners) {
 /// Geometry of the default direct-tension specimen, as fractions of the sample's width W and
 /// height H.
 struct dog_bone_params {
-  double neck_width = 0.5;    ///< width of the narrow middle / W, (0, 1]; 1: no notch (a rectangular specimen)
-  double neck_length = 0.2;   ///< length of the straight narrow part / H, >= 0
-  double taper_length = 0.15; ///< length of each taper between neck and full width / H, >= 0
-  double grip_length = 0.15;  ///< height of each gripped end band / H, (0, 0.5)
+  double neck_width =
+      0.5;  ///< width of the narrow middle / W, (0, 1]; 1: no notch (a rectangular specimen)
+  double neck_length = 0.2;    ///< length of the straight narrow part / H, >= 0
+  double taper_length = 0.15;  ///< length of each taper between neck and full width / H, >= 0
+  double grip_length = 0.15;   ///< height of each gripped end band / H, (0, 0.5)
 
   /// \throws invalid_parameter naming the bad fraction; the notch must leave the grips whole.
   void validate() const {
@@ -11355,7 +11518,8 @@ struct dog_bone_params {
     if (neck_width < 1.0) {
       const double cut = neck_length + 2 * taper_length;
       if (!(cut > 0))
-        throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut, "> 0 when neck_width < 1");
+        throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut,
+                                "> 0 when neck_width < 1");
       if (cut > 1.0 - 2 * grip_length)
         throw invalid_parameter("dog_bone.neck_length + 2 taper_length", cut,
                                 "<= 1 - 2 grip_length (= " + std::to_string(1.0 - 2 * grip_length) +
@@ -11429,12 +11593,12 @@ struct tension_specimen {
   std::vector<polygon2> notches;         ///< the notch polygons (m)
   std::vector<particle_id> bottom_grip;  ///< ids of the bottom grip band
   std::vector<particle_id> top_grip;     ///< ids of the top grip band
-  double neck_width = 0;                 ///< narrowest width (m): the stress is the grip force over it
-  double neck_lo = 0;                    ///< bottom of the straight neck (m)
-  double neck_hi = 0;                    ///< top of the straight neck (m)
-  double free_length = 0;                ///< distance between the grip bands' inner edges (m)
-  std::size_t removed_by_cut = 0;        ///< particles inside the notches
-  std::size_t removed_unbonded = 0;      ///< particles left without a bond by the cut
+  double neck_width = 0;             ///< narrowest width (m): the stress is the grip force over it
+  double neck_lo = 0;                ///< bottom of the straight neck (m)
+  double neck_hi = 0;                ///< top of the straight neck (m)
+  double free_length = 0;            ///< distance between the grip bands' inner edges (m)
+  std::size_t removed_by_cut = 0;    ///< particles inside the notches
+  std::size_t removed_unbonded = 0;  ///< particles left without a bond by the cut
 
   /// Height of the middle of the specimen (m).
   double mid_height() const noexcept { return 0.5 * (region.lo[1] + region.hi[1]); }
@@ -11445,7 +11609,8 @@ struct tension_specimen {
 /// the grip bands (without fixing them: the test does that when loading starts).
 /// \throws invalid_parameter for a bad shape, or a grip band without particles.
 template <class Sim>
-tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region, const dog_bone_params& shape = {}) {
+tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region,
+                                       const dog_bone_params& shape = {}) {
   static_assert(Sim::dim == 2, "make_tension_specimen: 2D samples");
   shape.validate();
   tension_specimen sp;
@@ -11477,8 +11642,10 @@ tension_specimen make_tension_specimen(Sim& sim, const box<dim2>& region, const 
     if (y < region.lo[1] + g) sp.bottom_grip.push_back(ids[s]);
     if (y > region.hi[1] - g) sp.top_grip.push_back(ids[s]);
   }
-  if (sp.bottom_grip.empty()) throw invalid_parameter("tension specimen: particles in the bottom grip", 0, ">= 1");
-  if (sp.top_grip.empty()) throw invalid_parameter("tension specimen: particles in the top grip", 0, ">= 1");
+  if (sp.bottom_grip.empty())
+    throw invalid_parameter("tension specimen: particles in the bottom grip", 0, ">= 1");
+  if (sp.top_grip.empty())
+    throw invalid_parameter("tension specimen: particles in the top grip", 0, ">= 1");
   sim.invalidate();
   return sp;
 }
@@ -11500,19 +11667,21 @@ namespace lithodem::lab {
 
 /// Settings of the direct tension test.
 struct tension_params {
-  double strain_rate = 5.0;        ///< axial strain rate eps_dot (1/s), > 0
-  double record_strain = 5.0e-6;   ///< axial strain between records (-), > 0
+  double strain_rate = 5.0;       ///< axial strain rate eps_dot (1/s), > 0
+  double record_strain = 5.0e-6;  ///< axial strain between records (-), > 0
   /// The grip speed rises linearly from 0 to its full value while the axial strain grows by
   /// this much (-), >= 0 (0: full speed at once; see compression_params::ramp_strain).
   double ramp_strain = 1.0e-5;
-  stop_rule stop{0.3, 10, 0.01};   ///< stop once the stress fell to 30 % of the peak (a crack across the neck)
-  fit_range fit{0.1, 0.5};         ///< stress window of E and nu (fractions of the peak)
-  quasi_static_limits limits;      ///< quasi-static acceptance
-  double time_step_safety = 0.5;   ///< time step / critical-step estimate, (0, 1]
-  std::uint64_t time_step_every = 50;  ///< re-estimate the time step every this many records (0: never)
+  stop_rule stop{
+      0.3, 10, 0.01};  ///< stop once the stress fell to 30 % of the peak (a crack across the neck)
+  fit_range fit{0.1, 0.5};        ///< stress window of E and nu (fractions of the peak)
+  quasi_static_limits limits;     ///< quasi-static acceptance
+  double time_step_safety = 0.5;  ///< time step / critical-step estimate, (0, 1]
+  std::uint64_t time_step_every =
+      50;  ///< re-estimate the time step every this many records (0: never)
   sample::rest_criterion rest{1e-3, 200, 400000};  ///< when the released specimen is at rest
-  double gauge_fraction = 0.8;     ///< gauge bands at mid-height -/+ f/2 x neck length, (0, 1]
-  double lateral_fraction = 1.0;   ///< side markers over the middle f of the neck, (0, 1]
+  double gauge_fraction = 0.8;    ///< gauge bands at mid-height -/+ f/2 x neck length, (0, 1]
+  double lateral_fraction = 1.0;  ///< side markers over the middle f of the neck, (0, 1]
 
   /// \throws invalid_parameter naming the first bad field.
   void validate() const {
@@ -11534,21 +11703,21 @@ struct tension_params {
 
 /// The state of a direct tension test (what save() writes besides the scene).
 struct tension_state {
-  tension_params params;           ///< the settings it runs with
-  test_setup setup;                ///< geometry and loading
+  tension_params params;                           ///< the settings it runs with
+  test_setup setup;                                ///< geometry and loading
   std::vector<particle_id> bottom_grip, top_grip;  ///< grip particles
-  double grip_distance0 = 0;       ///< distance of the grips' mean heights when loading began (m)
-  double neck_width = 0;           ///< narrowest width (m)
-  failure_counter failures;        ///< failure counts at the start of loading
-  std::uint64_t bonds0 = 0;        ///< intact bonds when loading began
-  double time0 = 0;                ///< simulated time when loading began (s)
-  double ramp_time = 0;            ///< duration of the speed ramp (s)
-  double next_record = 0;          ///< axial strain of the next record
-  std::uint64_t records_since_dt = 0;  ///< records since the last time-step estimate
+  double grip_distance0 = 0;  ///< distance of the grips' mean heights when loading began (m)
+  double neck_width = 0;      ///< narrowest width (m)
+  failure_counter failures;   ///< failure counts at the start of loading
+  std::uint64_t bonds0 = 0;   ///< intact bonds when loading began
+  double time0 = 0;           ///< simulated time when loading began (s)
+  double ramp_time = 0;       ///< duration of the speed ramp (s)
+  double next_record = 0;     ///< axial strain of the next record
+  std::uint64_t records_since_dt = 0;          ///< records since the last time-step estimate
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
-  side_gauge lateral;              ///< markers on the sides of the neck
-  axial_gauge gauge;               ///< gauge bands in the neck
-  std::vector<test_record> records;  ///< the record so far
+  side_gauge lateral;                          ///< markers on the sides of the neck
+  axial_gauge gauge;                           ///< gauge bands in the neck
+  std::vector<test_record> records;            ///< the record so far
 
   /// Visits every field (lab/state_archive.hpp).
   template <class V>
@@ -11606,16 +11775,20 @@ class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_sta
     this->start_ramp();
     st.grip_distance0 = grip_distance();
     // Gauges in the neck, centred at mid-height.
-    const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi), L = specimen.neck_hi - specimen.neck_lo;
-    const double ya = ym - 0.5 * params.gauge_fraction * L, yb = ym + 0.5 * params.gauge_fraction * L;
+    const double ym = 0.5 * (specimen.neck_lo + specimen.neck_hi),
+                 L = specimen.neck_hi - specimen.neck_lo;
+    const double ya = ym - 0.5 * params.gauge_fraction * L,
+                 yb = ym + 0.5 * params.gauge_fraction * L;
     if (!(yb - ya > 2 * sc.max_radius))
-      throw invalid_parameter("direct_tension: gauge length (gauge_fraction x neck length, m)", yb - ya,
+      throw invalid_parameter("direct_tension: gauge length (gauge_fraction x neck length, m)",
+                              yb - ya,
                               "> 2 x the largest radius (" + std::to_string(2 * sc.max_radius) +
                                   " m): lengthen the neck or raise gauge_fraction");
     st.gauge = axial_gauge::select(sim, ya, yb, sc.max_radius);
     const double lat = params.lateral_fraction * L;
     st.lateral = side_gauge::select(sim, ym - 0.5 * lat, ym + 0.5 * lat,
-                                    std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
+                                    std::max<std::size_t>(1, static_cast<std::size_t>(
+                                                                 lat / (2 * sc.max_radius))));
     sim.invalidate();  // velocities of the grips changed by hand
     this->start_loading();
   }
@@ -11819,23 +11992,30 @@ inline std::string damage_colour(double f) {
 class svg_document {
  public:
   void begin(double w, double h) {
-    m_text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
+    m_text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg "
+             "xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
              px(w) + "\" height=\"" + px(h) + "\" viewBox=\"0 0 " + px(w) + " " + px(h) + "\">\n" +
-             "<rect x=\"0\" y=\"0\" width=\"" + px(w) + "\" height=\"" + px(h) + "\" fill=\"#ffffff\"/>\n";
+             "<rect x=\"0\" y=\"0\" width=\"" + px(w) + "\" height=\"" + px(h) +
+             "\" fill=\"#ffffff\"/>\n";
   }
   void raw(const std::string& s) { m_text += s; }
-  void circle(double cx, double cy, double r, const std::string& fill, const std::string& stroke, double sw) {
-    m_text += "<circle cx=\"" + px(cx) + "\" cy=\"" + px(cy) + "\" r=\"" + width(r) + "\" fill=\"" + fill + "\"";
+  void circle(double cx, double cy, double r, const std::string& fill, const std::string& stroke,
+              double sw) {
+    m_text += "<circle cx=\"" + px(cx) + "\" cy=\"" + px(cy) + "\" r=\"" + width(r) + "\" fill=\"" +
+              fill + "\"";
     if (!stroke.empty()) m_text += " stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) + "\"";
     m_text += "/>\n";
   }
   void line(double x0, double y0, double x1, double y1, const std::string& stroke, double sw) {
-    m_text += "<line x1=\"" + px(x0) + "\" y1=\"" + px(y0) + "\" x2=\"" + px(x1) + "\" y2=\"" + px(y1) +
-              "\" stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) + "\" stroke-linecap=\"round\"/>\n";
+    m_text += "<line x1=\"" + px(x0) + "\" y1=\"" + px(y0) + "\" x2=\"" + px(x1) + "\" y2=\"" +
+              px(y1) + "\" stroke=\"" + stroke + "\" stroke-width=\"" + width(sw) +
+              "\" stroke-linecap=\"round\"/>\n";
   }
-  void text(double x, double y, const std::string& s, double size, const std::string& fill = "#000000") {
-    m_text += "<text x=\"" + px(x) + "\" y=\"" + px(y) + "\" font-family=\"sans-serif\" font-size=\"" + px(size) +
-              "\" fill=\"" + fill + "\">" + s + "</text>\n";
+  void text(double x, double y, const std::string& s, double size,
+            const std::string& fill = "#000000") {
+    m_text += "<text x=\"" + px(x) + "\" y=\"" + px(y) +
+              "\" font-family=\"sans-serif\" font-size=\"" + px(size) + "\" fill=\"" + fill +
+              "\">" + s + "</text>\n";
   }
   void write(const std::filesystem::path& path) {
     m_text += "</svg>\n";
@@ -11877,7 +12057,8 @@ std::vector<double> damage_of(const Sim& sim, std::size_t first_event) {
       }
     }
   }
-  for (std::size_t s = 0; s < n; ++s) d[s] = broken[s] + intact[s] > 0 ? broken[s] / (broken[s] + intact[s]) : 0.0;
+  for (std::size_t s = 0; s < n; ++s)
+    d[s] = broken[s] + intact[s] > 0 ? broken[s] / (broken[s] + intact[s]) : 0.0;
   return d;
 }
 
@@ -11887,8 +12068,8 @@ void draw_sample(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
   const auto& r = sim.particles().radii();
   const std::vector<double> dmg = damage_of(sim, first_event);
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               damage_colour(dmg[s]), "#555555", 0.15);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, damage_colour(dmg[s]), "#555555", 0.15);
 }
 
 template <class Sim>
@@ -11899,8 +12080,8 @@ void draw_bonds(svg_document& doc, const Sim& sim, const panel_frame& f) {
     for (const auto& key : sim.bonds().keys()) {
       const slot_index a = sim.particles().slot_of(key.lo), b = sim.particles().slot_of(key.hi);
       if (a == npos32 || b == npos32) continue;
-      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])), f.x(static_cast<double>(x[b][0])),
-               f.y(static_cast<double>(x[b][1])), "#202020", sw);
+      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])),
+               f.x(static_cast<double>(x[b][0])), f.y(static_cast<double>(x[b][1])), "#202020", sw);
     }
   } else {
     (void)doc, (void)sim, (void)f;
@@ -11912,8 +12093,8 @@ void draw_failed(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
   const auto& x = sim.particles().positions();
   const auto& r = sim.particles().radii();
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               "none", "#c8c8c8", 0.3);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, "none", "#c8c8c8", 0.3);
   const auto& ev = sim.events().events();
   const double rm = mean_radius(sim) * f.scale;
   const double sw = std::max(0.6, 0.45 * rm);
@@ -11923,21 +12104,25 @@ void draw_failed(svg_document& doc, const Sim& sim, const panel_frame& f, std::s
     ++counts[static_cast<int>(e.mode)];
     const slot_index a = sim.particles().slot_of(e.id_i), b = sim.particles().slot_of(e.id_j);
     if (a != npos32 && b != npos32) {
-      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])), f.x(static_cast<double>(x[b][0])),
-               f.y(static_cast<double>(x[b][1])), mode_colour(e.mode), sw);
+      doc.line(f.x(static_cast<double>(x[a][0])), f.y(static_cast<double>(x[a][1])),
+               f.x(static_cast<double>(x[b][0])), f.y(static_cast<double>(x[b][1])),
+               mode_colour(e.mode), sw);
     } else {
-      doc.circle(f.x(static_cast<double>(e.position[0])), f.y(static_cast<double>(e.position[1])), 0.5 * rm,
-                 mode_colour(e.mode), "", 0);
+      doc.circle(f.x(static_cast<double>(e.position[0])), f.y(static_cast<double>(e.position[1])),
+                 0.5 * rm, mode_colour(e.mode), "", 0);
     }
   }
   // Legend with counts, below the panel.
   double ly = f.top + f.height + 14;
-  const contact::failure_mode modes[4] = {contact::failure_mode::tension, contact::failure_mode::shear,
-                                          contact::failure_mode::rolling, contact::failure_mode::compression};
+  const contact::failure_mode modes[4] = {contact::failure_mode::tension,
+                                          contact::failure_mode::shear,
+                                          contact::failure_mode::rolling,
+                                          contact::failure_mode::compression};
   double lx = f.left;
   for (auto m : modes) {
     doc.line(lx, ly - 4, lx + 14, ly - 4, mode_colour(m), 3);
-    const std::string label = std::string(contact::to_string(m)) + " " + std::to_string(counts[static_cast<int>(m)]);
+    const std::string label =
+        std::string(contact::to_string(m)) + " " + std::to_string(counts[static_cast<int>(m)]);
     doc.text(lx + 18, ly, label, 10);
     lx += 18 + 7.0 * static_cast<double>(label.size()) + 8;
     if (lx > f.left + f.width - 40) {
@@ -11967,20 +12152,22 @@ void write_sample_svg(const Sim& sim, const std::filesystem::path& path, std::si
 
 /// The network of intact bonds.
 template <class Sim>
-void write_bond_network_svg(const Sim& sim, const std::filesystem::path& path, const picture_options& o = {}) {
+void write_bond_network_svg(const Sim& sim, const std::filesystem::path& path,
+                            const picture_options& o = {}) {
   o.validate();
   const detail::panel_frame f = detail::frame_of(sim, o, 0);
   detail::svg_document doc;
   doc.begin(f.width + 2 * o.margin, f.top + f.height + o.margin);
-  doc.text(f.left, o.margin + 12, "bond network (" + std::to_string(sim.bond_count()) + " intact bonds)", 12);
+  doc.text(f.left, o.margin + 12,
+           "bond network (" + std::to_string(sim.bond_count()) + " intact bonds)", 12);
   detail::draw_bonds(doc, sim, f);
   doc.write(path);
 }
 
 /// The bonds broken during loading, coloured by mode, with a legend.
 template <class Sim>
-void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path, std::size_t first_event,
-                            const picture_options& o = {}) {
+void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path,
+                            std::size_t first_event, const picture_options& o = {}) {
   o.validate();
   const detail::panel_frame f = detail::frame_of(sim, o, 0);
   detail::svg_document doc;
@@ -11993,8 +12180,8 @@ void write_failed_bonds_svg(const Sim& sim, const std::filesystem::path& path, s
 /// The three panels side by side, like Fig. 16 of the weathering paper: post-failure
 /// sample, bond network, failed bonds by mode.
 template <class Sim>
-void write_failure_figure_svg(const Sim& sim, const std::filesystem::path& path, std::size_t first_event,
-                              const picture_options& o = {}) {
+void write_failure_figure_svg(const Sim& sim, const std::filesystem::path& path,
+                              std::size_t first_event, const picture_options& o = {}) {
   o.validate();
   const double step = o.panel_width + 2 * o.margin;
   const detail::panel_frame f0 = detail::frame_of(sim, o, 0), f1 = detail::frame_of(sim, o, step),
@@ -12029,8 +12216,9 @@ void write_specimen_svg(const Sim& sim, const std::filesystem::path& path,
   const auto& x = sim.particles().positions();
   const auto& r = sim.particles().radii();
   for (std::size_t s = 0; s < x.size(); ++s)
-    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])), static_cast<double>(r[s]) * f.scale,
-               mark[s] ? "#6f8fbf" : "#d4d4d4", "#555555", 0.15);
+    doc.circle(f.x(static_cast<double>(x[s][0])), f.y(static_cast<double>(x[s][1])),
+               static_cast<double>(r[s]) * f.scale, mark[s] ? "#6f8fbf" : "#d4d4d4", "#555555",
+               0.15);
   doc.write(path);
 }
 
@@ -12173,9 +12361,7 @@ class out_of_range_error : public lithodem::error {
   /// \param supported the range of time the law (or the whole chain) supports.
   /// \param detail    what goes wrong there, e.g. "ks/kn = 0.28 leaves [0.3, 0.9]" (may be empty).
   out_of_range_error(std::string law, double time, time_range supported, std::string detail = {})
-      : error(format(law, time, supported, detail)),
-        m_law(std::move(law)),
-        m_time(time),
+      : error(format(law, time, supported, detail)), m_law(std::move(law)), m_time(time),
         m_supported(supported) {}
   /// The law that fails.
   const std::string& law() const noexcept { return m_law; }
@@ -12665,8 +12851,8 @@ struct macro_micro_coefficients {
     // has E/kn of order 1/m (Eq. (5): E/kn = (c_E/d50) (r - q_E)/(r - p_E)) and sigma_t d50/Rt
     // of order 1/m (Eq. (7): sigma_t d50/Rt = 1/(c_t d50)); six decades either side of 1/m
     // catch a factor given in the wrong units (GPa for Pa, m for mm) without judging a fit.
-    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50,
-                     scale_min, scale_max);
+    check::in_closed(n + "modulus_c/d50 (E/kn scale of Eq. (5), 1/m)", modulus_c / d50, scale_min,
+                     scale_max);
     check::in_closed(n + "1/(tensile_c d50) (sigma_t d50/Rt of Eq. (7), 1/m)",
                      1.0 / (tensile_c * d50), scale_min, scale_max);
     check::positive(n + "ratio_min", ratio_min);
@@ -13073,10 +13259,9 @@ class basic_weathering_chain {
       return {"Eq. (11) (Rt from Eqs. (2) and (7) must be finite and > 0)", false};
     const double rc = rt / std::exp(m_rel.log_strength_ratio(compressive_at(t), rt));
     if (!(std::isfinite(rc) && rc > 0))
-      return {
-          "Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
-          "Rc finite and > 0)",
-          false};
+      return {"Eq. (14) (Rt/Rc = exp(...) from Eqs. (1), (10), (11) must be representable: "
+              "Rc finite and > 0)",
+              false};
     // The Jiang bond law refuses Rt >= Rc (its envelope has no compressive branch then).
     if (!(rt < rc))
       return {"Eq. (14) (Rt/Rc from Eqs. (1), (10), (11) must be < 1, as the bond law "
@@ -13108,10 +13293,8 @@ class basic_weathering_chain {
     for (int k = 0; k < 4096; ++k) {
       const double m = pass + 0.5 * (fail - pass);
       if (m == pass || m == fail) break;
-      if (holds(m))
-        pass = m;
-      else
-        fail = m;
+      if (holds(m)) pass = m;
+      else fail = m;
     }
     return {pass, fail};
   }
@@ -13247,8 +13430,8 @@ namespace lithodem::lab {
 
 /// The Jiang bond parameters for the micro-parameters \p m (see the file comment).
 /// \throws invalid_parameter if a value is out of the law's range (e.g. R_c <= R_t).
-inline contact::jiang_bond_params jiang_bond_params_from(const weathering::jiang_micro_parameters& m,
-                                                        double bond_stiffness_ratio = 1.0) {
+inline contact::jiang_bond_params jiang_bond_params_from(
+    const weathering::jiang_micro_parameters& m, double bond_stiffness_ratio = 1.0) {
   check::positive("jiang_parameters.bond_stiffness_ratio", bond_stiffness_ratio);
   contact::jiang_bond_params p;
   p.kn = m.kn;
@@ -13347,10 +13530,12 @@ struct rock_sample_params {
 /// scene \p sim (the consolidation's generation field is replaced by p.generation, which made
 /// the packing, and its bond gap by p.bond_gap_ratio x the mean radius of the packing).
 template <class Sim>
-sample::consolidation_result prepare_rock_sample(Sim& sim, const rock_sample_params& p,
-                                                 const std::function<void(const std::string&)>& report = {}) {
+sample::consolidation_result prepare_rock_sample(
+    Sim& sim, const rock_sample_params& p,
+    const std::function<void(const std::string&)>& report = {}) {
   p.validate();
-  const sample::undercompaction_result ucm = sample::multilayer_undercompaction(p.generation, report);
+  const sample::undercompaction_result ucm =
+      sample::multilayer_undercompaction(p.generation, report);
   sample::consolidation_params c = p.consolidation;
   c.generation = p.generation;
   double r_mean = 0;
@@ -13367,14 +13552,18 @@ sample::box_walls sample_walls(const Sim& sim) {
   static_assert(Sim::has_walls, "sample_walls: a scene with walls");
   const sample::box_walls w;
   if (sim.walls().size() != 4)
-    throw invalid_parameter("sample_walls: number of walls", static_cast<double>(sim.walls().size()),
+    throw invalid_parameter("sample_walls: number of walls",
+                            static_cast<double>(sim.walls().size()),
                             "4 (bottom, top, left, right of a consolidated sample)");
   auto expect = [&](std::size_t k, double nx, double ny, const char* name) {
     const auto& n = sim.wall(k).normal;
-    if (std::abs(static_cast<double>(n[0]) - nx) > 1e-12 || std::abs(static_cast<double>(n[1]) - ny) > 1e-12)
+    if (std::abs(static_cast<double>(n[0]) - nx) > 1e-12 ||
+        std::abs(static_cast<double>(n[1]) - ny) > 1e-12)
       throw invalid_parameter(std::string("sample_walls: wall ") + std::to_string(k) + " (" + name +
                                   ") normal x",
-                              static_cast<double>(n[0]), "the normal of a consolidated sample's " + std::string(name) + " wall");
+                              static_cast<double>(n[0]),
+                              "the normal of a consolidated sample's " + std::string(name) +
+                                  " wall");
   };
   expect(w.bottom, 0, 1, "bottom");
   expect(w.top, 0, -1, "top");
@@ -13413,9 +13602,10 @@ box<dim2> sample_region(const Sim& sim, const sample::box_walls& w) {
 ///    contact. Gauges are chosen (lab/gauges.hpp), the failure counter is zeroed and the
 ///    first record is taken.
 /// 2. Loading (advance()). Both platens move under velocity control at
-///    v = eps_dot H0 / 2 each, reached by a linear ramp over the first ramp_strain. A record is taken every record_strain of axial strain, the
-///    stop rule is checked after each record (lab/measurements.hpp), and the time step is
-///    re-estimated every time_step_every records (new contacts stiffen the packing).
+///    v = eps_dot H0 / 2 each, reached by a linear ramp over the first ramp_strain. A record is
+///    taken every record_strain of axial strain, the stop rule is checked after each record
+///    (lab/measurements.hpp), and the time step is re-estimated every time_step_every records (new
+///    contacts stiffen the packing).
 /// 3. Evaluation (summary()): E, nu, peak, bond failures by mode, quasi-static checks.
 ///
 /// The axial strain is (H0 - H)/H0 from the platen positions, the stress the mean of the two
@@ -13439,22 +13629,24 @@ namespace lithodem::lab {
 
 /// Settings of the uniaxial compression test.
 struct compression_params {
-  double strain_rate = 5.0;        ///< axial strain rate eps_dot (1/s), > 0
-  double seating_stress = 5.0e3;   ///< platen stress while the sample comes to rest (Pa), >= 0
-  double record_strain = 1.0e-5;   ///< axial strain between records (-), > 0
+  double strain_rate = 5.0;       ///< axial strain rate eps_dot (1/s), > 0
+  double seating_stress = 5.0e3;  ///< platen stress while the sample comes to rest (Pa), >= 0
+  double record_strain = 1.0e-5;  ///< axial strain between records (-), > 0
   /// The platen speed rises linearly from 0 to its full value while the axial strain grows
   /// by this much (-), >= 0 (0: full speed at once). A sudden start sends a stress wave
   /// through the sample that unbalances the two platens for the first few 1e-5 of strain.
   double ramp_strain = 2.0e-5;
-  stop_rule stop{0.7, 10, 0.02};   ///< stop after the post-peak drop to 70 % of the peak
-  fit_range fit{0.1, 0.5};         ///< stress window of E and nu (fractions of the peak)
-  quasi_static_limits limits;      ///< quasi-static acceptance
-  double time_step_safety = 0.5;   ///< time step / critical-step estimate, (0, 1]
-  std::uint64_t time_step_every = 50;  ///< re-estimate the time step every this many records (0: never)
-  double max_platen_step = 1.0e-5; ///< seating servo speed limit: platen advance per step / smallest radius, > 0
+  stop_rule stop{0.7, 10, 0.02};  ///< stop after the post-peak drop to 70 % of the peak
+  fit_range fit{0.1, 0.5};        ///< stress window of E and nu (fractions of the peak)
+  quasi_static_limits limits;     ///< quasi-static acceptance
+  double time_step_safety = 0.5;  ///< time step / critical-step estimate, (0, 1]
+  std::uint64_t time_step_every =
+      50;  ///< re-estimate the time step every this many records (0: never)
+  double max_platen_step =
+      1.0e-5;  ///< seating servo speed limit: platen advance per step / smallest radius, > 0
   sample::rest_criterion rest{1e-3, 200, 400000};  ///< when the seated sample is at rest
-  double gauge_fraction = 0.5;     ///< gauge bands at heights (1 -/+ f)/2 of the sample, (0, 1)
-  double lateral_fraction = 0.8;   ///< side markers over the middle f of the height, (0, 1]
+  double gauge_fraction = 0.5;    ///< gauge bands at heights (1 -/+ f)/2 of the sample, (0, 1)
+  double lateral_fraction = 0.8;  ///< side markers over the middle f of the height, (0, 1]
 
   /// \throws invalid_parameter naming the first bad field.
   void validate() const {
@@ -13478,21 +13670,21 @@ struct compression_params {
 
 /// The state of a uniaxial compression test (what save() writes besides the scene).
 struct compression_state {
-  compression_params params;       ///< the settings it runs with
-  std::uint64_t bottom = 0;        ///< wall index of the bottom platen
-  std::uint64_t top = 1;           ///< wall index of the top platen
-  test_setup setup;                ///< geometry and loading
-  double bottom0 = 0, top0 = 0;    ///< platen heights when loading began (m)
-  double time0 = 0;                ///< simulated time when loading began (s)
-  double ramp_time = 0;            ///< duration of the speed ramp (s)
-  failure_counter failures;        ///< failure counts at the start of loading
-  std::uint64_t bonds0 = 0;        ///< intact bonds when loading began
-  double next_record = 0;          ///< axial strain of the next record
-  std::uint64_t records_since_dt = 0;  ///< records since the last time-step estimate
+  compression_params params;                   ///< the settings it runs with
+  std::uint64_t bottom = 0;                    ///< wall index of the bottom platen
+  std::uint64_t top = 1;                       ///< wall index of the top platen
+  test_setup setup;                            ///< geometry and loading
+  double bottom0 = 0, top0 = 0;                ///< platen heights when loading began (m)
+  double time0 = 0;                            ///< simulated time when loading began (s)
+  double ramp_time = 0;                        ///< duration of the speed ramp (s)
+  failure_counter failures;                    ///< failure counts at the start of loading
+  std::uint64_t bonds0 = 0;                    ///< intact bonds when loading began
+  double next_record = 0;                      ///< axial strain of the next record
+  std::uint64_t records_since_dt = 0;          ///< records since the last time-step estimate
   stop_reason stopped = stop_reason::running;  ///< why the test stopped
-  side_gauge lateral;              ///< markers on the sides
-  axial_gauge gauge;               ///< gauge bands
-  std::vector<test_record> records;  ///< the record so far
+  side_gauge lateral;                          ///< markers on the sides
+  axial_gauge gauge;                           ///< gauge bands
+  std::vector<test_record> records;            ///< the record so far
 
   /// Visits every field (lab/state_archive.hpp).
   template <class V>
@@ -13533,13 +13725,15 @@ class uniaxial_compression
   /// Sets the test up on \p sim, whose walls are those of sample::consolidate() (\p walls):
   /// removes the lateral walls, seats the sample and takes the first record.
   /// \throws invalid_parameter for bad settings or wall indices.
-  uniaxial_compression(Sim& sim, const sample::box_walls& walls, const compression_params& params = {})
+  uniaxial_compression(Sim& sim, const sample::box_walls& walls,
+                       const compression_params& params = {})
       : base(sim) {
     params.validate();
     const std::size_t nw = sim.walls().size();
     for (std::size_t k : {walls.bottom, walls.top, walls.left, walls.right})
-      if (k >= nw) throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
-                                           "< number of walls (" + std::to_string(nw) + ")");
+      if (k >= nw)
+        throw invalid_parameter("uniaxial_compression: wall index", static_cast<double>(k),
+                                "< number of walls (" + std::to_string(nw) + ")");
     auto& st = this->m_state;
     st.params = params;
     st.setup.width = sim.wall(walls.right).point[0] - sim.wall(walls.left).point[0];
@@ -13558,7 +13752,8 @@ class uniaxial_compression
       const scalar h = y1 - y0;
       check::positive("uniaxial_compression: sample height", static_cast<double>(h));
       box<typename Sim::space_type> d{vec(sim.wall(walls.left).point[0] - w, y0 - scalar(0.5) * h),
-                                      vec(sim.wall(walls.right).point[0] + w, y1 + scalar(0.5) * h)};
+                                      vec(sim.wall(walls.right).point[0] + w,
+                                          y1 + scalar(0.5) * h)};
       const auto& old = sim.domain();
       if (old.valid()) {
         d.lo = d.lo.cwiseMin(old.lo);
@@ -13567,7 +13762,8 @@ class uniaxial_compression
       sim.set_domain(d);
     }
     // Remove the lateral walls, the later index first so that the earlier keeps its index.
-    const std::size_t hi = std::max(walls.left, walls.right), lo = std::min(walls.left, walls.right);
+    const std::size_t hi = std::max(walls.left, walls.right),
+                      lo = std::min(walls.left, walls.right);
     sim.remove_wall(hi);
     sim.remove_wall(lo);
     auto shifted = [&](std::size_t k) { return k - (k > hi ? 1 : 0) - (k > lo ? 1 : 0); };
@@ -13600,7 +13796,8 @@ class uniaxial_compression
                                    y0 + 0.5 * (1 + params.gauge_fraction) * H, sc.max_radius);
     const double lat = params.lateral_fraction * H;
     st.lateral = side_gauge::select(sim, y0 + 0.5 * (H - lat), y0 + 0.5 * (H + lat),
-                                    std::max<std::size_t>(1, static_cast<std::size_t>(lat / (2 * sc.max_radius))));
+                                    std::max<std::size_t>(1, static_cast<std::size_t>(
+                                                                 lat / (2 * sc.max_radius))));
     this->start_loading();
   }
 
@@ -13669,9 +13866,9 @@ class uniaxial_compression
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <limits>
-#include <istream>
 #include <fstream>
+#include <istream>
+#include <limits>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -13753,10 +13950,10 @@ std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
                      std::to_string(f.size()) + " fields, expected " + std::to_string(want));
     // Cells are named after their header column in messages.
     auto column = [&](std::size_t k) {
-      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j", "x", "y", "mode",
-                                               "released_energy"};
-      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j", "x", "y", "z",
-                                               "mode", "released_energy"};
+      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j",
+                                               "x",    "y",    "mode", "released_energy"};
+      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j",           "x",
+                                               "y",    "z",    "mode", "released_energy"};
       return std::string(Space::dim == 2 ? names2[k] : names3[k]);
     };
     auto bad = [&](std::size_t k, const std::string& what) {
@@ -13879,7 +14076,8 @@ namespace detail {
 
 inline std::string packing_errno() { return std::strerror(errno); }
 
-[[noreturn]] inline void packing_fail(std::string_view source, std::size_t line, const std::string& what) {
+[[noreturn]] inline void packing_fail(std::string_view source, std::size_t line,
+                                      const std::string& what) {
   throw io_error("lithodem: " + std::string(source) + ":" + std::to_string(line) + ": " + what);
 }
 
@@ -13919,7 +14117,7 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
       }
       ++nf;
     }
-    if (nf == 0) continue;                 // blank line
+    if (nf == 0) continue;                   // blank line
     if (fields[0].front() == '#') continue;  // comment
     if ((nf != 4 && nf != 7) || too_many)
       detail::packing_fail(source, line_no,
@@ -13929,7 +14127,8 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
     const auto id = parse_number<std::uint64_t>(fields[0]);
     if (!id)
       detail::packing_fail(source, line_no,
-                           "field 1 (id) '" + std::string(fields[0]) + "' is not a non-negative integer");
+                           "field 1 (id) '" + std::string(fields[0]) +
+                               "' is not a non-negative integer");
     rec.id = *id;
     double v[7] = {};
     for (std::size_t f = 1; f < nf; ++f) {
@@ -13948,8 +14147,9 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
     rec.y = v[2];
     rec.radius = v[3];
     if (!(rec.radius > 0))
-      detail::packing_fail(source, line_no, "field 4 (r) is " + std::string(fields[3]) +
-                                                ": the radius must be > 0 (m)");
+      detail::packing_fail(source, line_no,
+                           "field 4 (r) is " + std::string(fields[3]) +
+                               ": the radius must be > 0 (m)");
     if (nf == 7) {
       rec.has_velocity = true;
       rec.vx = v[4];
@@ -13971,15 +14171,16 @@ inline std::vector<packing_record> parse_packing(std::string_view text,
 inline std::vector<packing_record> read_packing(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw io_error("lithodem: cannot open packing file '" + path.string() + "' for reading: " +
-                   detail::packing_errno());
+    throw io_error("lithodem: cannot open packing file '" + path.string() +
+                   "' for reading: " + detail::packing_errno());
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return parse_packing(text, "packing file '" + path.string() + "'");
 }
 
 /// Writes records to a packing file (a header comment, then one line per record).
 /// \throws io_error if the file cannot be written.
-inline void write_packing(const std::filesystem::path& path, const std::vector<packing_record>& records,
+inline void write_packing(const std::filesystem::path& path,
+                          const std::vector<packing_record>& records,
                           const packing_write_options& options = {}) {
   std::string s = options.velocities ? "# lithodem packing: id x y r vx vy omega (m, m/s, rad/s)\n"
                                      : "# lithodem packing: id x y r (m)\n";
@@ -14011,12 +14212,13 @@ inline void write_packing(const std::filesystem::path& path, const std::vector<p
   }
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out)
-    throw io_error("lithodem: cannot open packing file '" + path.string() + "' for writing: " +
-                   detail::packing_errno());
+    throw io_error("lithodem: cannot open packing file '" + path.string() +
+                   "' for writing: " + detail::packing_errno());
   out.write(s.data(), static_cast<std::streamsize>(s.size()));
   out.flush();
   if (!out)
-    throw io_error("lithodem: writing packing file '" + path.string() + "' failed: " + detail::packing_errno());
+    throw io_error("lithodem: writing packing file '" + path.string() +
+                   "' failed: " + detail::packing_errno());
 }
 
 /// The particles of a 2D scene as records (id = the scene's stable id, in slot order).
@@ -14051,8 +14253,8 @@ void write_packing(const Sim& sim, const std::filesystem::path& path,
 /// in record order.
 /// \throws invalid_parameter if density is not > 0 (before anything is added).
 template <class Sim>
-std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>& records, double density,
-                                     packing_mass mass = packing_mass::disc) {
+std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>& records,
+                                     double density, packing_mass mass = packing_mass::disc) {
   static_assert(Sim::dim == 2, "packing files hold 2D packings (id x y r [vx vy omega])");
   using scalar = typename Sim::scalar;
   using vec = typename Sim::vec;
@@ -14069,7 +14271,8 @@ std::vector<particle_id> add_packing(Sim& sim, const std::vector<packing_record>
     } else {
       const double m = 4.0 / 3.0 * std::numbers::pi * r.radius * r.radius * r.radius * density;
       const double inertia = 0.4 * m * r.radius * r.radius;
-      ids.push_back(sim.add_particle_with_mass(x, rad, static_cast<scalar>(m), static_cast<scalar>(inertia), v, w));
+      ids.push_back(sim.add_particle_with_mass(x, rad, static_cast<scalar>(m),
+                                               static_cast<scalar>(inertia), v, w));
     }
   }
   return ids;
@@ -14121,16 +14324,17 @@ namespace lithodem::io {
 
 /// How progress lines are separated.
 enum class progress_style : std::uint8_t {
-  automatic,        ///< carriage return when the stream is std::cout/std::cerr on a terminal, else new lines
+  automatic,  ///< carriage return when the stream is std::cout/std::cerr on a terminal, else new
+              ///< lines
   carriage_return,  ///< always overwrite the line ('\r')
   new_lines,        ///< always one line per update
 };
 
 /// Options of progress_meter.
 struct progress_options {
-  double interval_s = 1.0;                       ///< at most one line per this many wall-clock seconds (> 0)
+  double interval_s = 1.0;  ///< at most one line per this many wall-clock seconds (> 0)
   progress_style style = progress_style::automatic;  ///< line separation
-  std::string label{};                           ///< printed before the line (e.g. "settle")
+  std::string label{};                               ///< printed before the line (e.g. "settle")
 };
 
 /// A monotonic wall clock in seconds: the default clock of progress_meter.
@@ -14219,14 +14423,16 @@ class progress_meter {
   const std::string& last_line() const noexcept { return m_last_line; }
 
  private:
-  std::string compose(std::uint64_t step, double sim_time, double rate, bool final, double now) const {
+  std::string compose(std::uint64_t step, double sim_time, double rate, bool final,
+                      double now) const {
     std::string s;
     char buf[96];
     if (!m_options.label.empty()) s += m_options.label + ": ";
     if (m_total > 0) {
       const double pct = 100.0 * static_cast<double>(step) / static_cast<double>(m_total);
-      std::snprintf(buf, sizeof(buf), "step %llu/%llu (%.1f%%)", static_cast<unsigned long long>(step),
-                    static_cast<unsigned long long>(m_total), pct);
+      std::snprintf(buf, sizeof(buf), "step %llu/%llu (%.1f%%)",
+                    static_cast<unsigned long long>(step), static_cast<unsigned long long>(m_total),
+                    pct);
     } else {
       std::snprintf(buf, sizeof(buf), "step %llu", static_cast<unsigned long long>(step));
     }
@@ -14237,7 +14443,8 @@ class progress_meter {
       s += "  elapsed " + format_duration(now - m_start_time);
     } else if (m_total > 0 && step <= m_total) {
       s += "  remaining ";
-      s += rate > 0 ? format_duration(static_cast<double>(m_total - step) / rate) : std::string("?");
+      s +=
+          rate > 0 ? format_duration(static_cast<double>(m_total - step) / rate) : std::string("?");
     }
     return s;
   }
@@ -14532,7 +14739,8 @@ class vtp_builder {
     }
     x += "    <Piece NumberOfPoints=\"";
     append_number(x, m_npoints);
-    for (auto [k, name] : {std::pair{vtk_cells::verts, "NumberOfVerts"}, std::pair{vtk_cells::lines, "NumberOfLines"}}) {
+    for (auto [k, name] : {std::pair{vtk_cells::verts, "NumberOfVerts"},
+                           std::pair{vtk_cells::lines, "NumberOfLines"}}) {
       x += "\" ";
       x += name;
       x += "=\"";
@@ -14541,8 +14749,8 @@ class vtp_builder {
     x += "\" NumberOfStrips=\"0\" NumberOfPolys=\"";
     append_number(x, m_kind == vtk_cells::polys ? m_ncells : std::size_t{0});
     x += "\">\n";
-    auto data_section = [&](const char* tag, const std::vector<vtk_array>& arrays, const std::string& scalars,
-                            const std::string& vectors) {
+    auto data_section = [&](const char* tag, const std::vector<vtk_array>& arrays,
+                            const std::string& scalars, const std::string& vectors) {
       x += "      <";
       x += tag;
       if (!scalars.empty()) x += " Scalars=\"" + xml_escape(scalars) + "\"";
@@ -14558,7 +14766,9 @@ class vtp_builder {
     x += "      <Points>\n";
     array_xml(m_points, "        ", false);
     x += "      </Points>\n";
-    const char* cell_tag = m_kind == vtk_cells::verts ? "Verts" : m_kind == vtk_cells::lines ? "Lines" : "Polys";
+    const char* cell_tag = m_kind == vtk_cells::verts   ? "Verts"
+                           : m_kind == vtk_cells::lines ? "Lines"
+                                                        : "Polys";
     x += "      <";
     x += cell_tag;
     x += ">\n";
@@ -14574,13 +14784,15 @@ class vtp_builder {
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
       if (!out)
-        throw io_error("lithodem: cannot open VTK file '" + tmp.string() + "' for writing: " + vtk_errno());
+        throw io_error("lithodem: cannot open VTK file '" + tmp.string() +
+                       "' for writing: " + vtk_errno());
       out.write(x.data(), static_cast<std::streamsize>(x.size()));
       if (!ascii) {
         for (const vtk_array* a : appended) {
           const std::uint64_t n = a->bytes.size();
           out.write(reinterpret_cast<const char*>(&n), sizeof(n));
-          out.write(reinterpret_cast<const char*>(a->bytes.data()), static_cast<std::streamsize>(n));
+          out.write(reinterpret_cast<const char*>(a->bytes.data()),
+                    static_cast<std::streamsize>(n));
         }
         out << "\n  </AppendedData>\n";
       }
@@ -14595,7 +14807,9 @@ class vtp_builder {
     }
     std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
-    if (ec) throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + path.string() +
+                     "': " + ec.message());
   }
 
  private:
@@ -14634,7 +14848,8 @@ void push_angular(std::vector<S>& out, const W& w) {
 /// Relative kinematics of pair (i, j) as the engine computes them (contact/pair.hpp).
 template <class Sim>
 contact::pair_kinematics<typename Sim::space_type> pair_kinematics_of(
-    const Sim& sim, slot_index i, slot_index j, const contact::pair_geometry<typename Sim::space_type>& g) {
+    const Sim& sim, slot_index i, slot_index j,
+    const contact::pair_geometry<typename Sim::space_type>& g) {
   using Space = typename Sim::space_type;
   using vec = typename Sim::vec;
   const auto& v = sim.particles().velocities();
@@ -14649,11 +14864,13 @@ contact::pair_kinematics<typename Sim::space_type> pair_kinematics_of(
 /// The box walls are clipped to: the given one, else the domain, else the particles'
 /// bounding box grown by the largest radius.
 template <class Sim>
-box<typename Sim::space_type> wall_clip_box(const Sim& sim, const std::optional<box<typename Sim::space_type>>& clip) {
+box<typename Sim::space_type> wall_clip_box(
+    const Sim& sim, const std::optional<box<typename Sim::space_type>>& clip) {
   using Space = typename Sim::space_type;
   if (clip) {
     if (!clip->valid())
-      throw invalid_parameter("write_walls_vtp.clip.extent_min", static_cast<double>(clip->extent().minCoeff()),
+      throw invalid_parameter("write_walls_vtp.clip.extent_min",
+                              static_cast<double>(clip->extent().minCoeff()),
                               "> 0 (hi must exceed lo along every axis)");
     return *clip;
   }
@@ -14671,7 +14888,8 @@ box<typename Sim::space_type> wall_clip_box(const Sim& sim, const std::optional<
   }
   if (!b.valid())
     throw invalid_parameter("write_walls_vtp.clip", 0,
-                            "a box of positive extent: set a domain, add a particle, or pass a clip box");
+                            "a box of positive extent: set a domain, add a particle, or pass a "
+                            "clip box");
   return b;
 }
 
@@ -14734,7 +14952,8 @@ std::vector<typename Space::vec> wall_outline(const Wall& w, const box<Space>& b
       for (const auto& y : pts) m += y;
       m /= static_cast<S>(pts.size());
       std::sort(pts.begin(), pts.end(), [&](const vec& p1, const vec& p2) {
-        return std::atan2((p1 - m).dot(v), (p1 - m).dot(u)) < std::atan2((p2 - m).dot(v), (p2 - m).dot(u));
+        return std::atan2((p1 - m).dot(v), (p1 - m).dot(u)) <
+               std::atan2((p2 - m).dot(v), (p2 - m).dot(u));
       });
     } else {
       pts.clear();
@@ -14752,7 +14971,8 @@ std::vector<typename Space::vec> wall_outline(const Wall& w, const box<Space>& b
 /// Writes the particles of \p sim to a .vtp file (see the file comment for the arrays).
 /// \throws io_error if the file cannot be written.
 template <class Sim>
-void write_particles_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {}) {
+void write_particles_vtp(const Sim& sim, const std::filesystem::path& path,
+                         const vtk_options& options = {}) {
   using S = typename Sim::scalar;
   const auto& p = sim.particles();
   const std::size_t n = p.size();
@@ -14807,7 +15027,8 @@ void write_particles_vtp(const Sim& sim, const std::filesystem::path& path, cons
 /// include every touching pair.
 /// \throws io_error if the file cannot be written.
 template <class Sim>
-void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {}) {
+void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path,
+                        const vtk_options& options = {}) {
   using S = typename Sim::scalar;
   using vec = typename Sim::vec;
   using Space = typename Sim::space_type;
@@ -14857,7 +15078,8 @@ void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const
       const auto g = sim.geometry(i, j);
       const auto k = detail::pair_kinematics_of(sim, i, j, g);
       const std::uint32_t c = cs.find(bs.keys()[q]);
-      const typename Sim::contact_state st = c != npos32 ? cs.state(c) : typename Sim::contact_state{};
+      const typename Sim::contact_state st =
+          c != npos32 ? cs.state(c) : typename Sim::contact_state{};
       record(i, j, g, sim.law().bonded(g, k, S(0), st, bs.states()[q]).f, true);
     }
   }
@@ -14880,9 +15102,9 @@ void write_contacts_vtp(const Sim& sim, const std::filesystem::path& path, const
 /// \throws invalid_parameter if no clip box of positive extent exists; io_error if the file
 /// cannot be written.
 template <class Sim>
-  requires(Sim::has_walls)
-void write_walls_vtp(const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {},
-                     const std::optional<box<typename Sim::space_type>>& clip = std::nullopt) {
+requires(Sim::has_walls) void write_walls_vtp(
+    const Sim& sim, const std::filesystem::path& path, const vtk_options& options = {},
+    const std::optional<box<typename Sim::space_type>>& clip = std::nullopt) {
   using S = typename Sim::scalar;
   using Space = typename Sim::space_type;
   const auto& walls = sim.walls();
@@ -14937,7 +15159,9 @@ struct pvd_entry {
 /// or its part is not an integer.
 inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw io_error("lithodem: cannot open '" + path.string() + "' for reading: " + detail::vtk_errno());
+  if (!in)
+    throw io_error("lithodem: cannot open '" + path.string() +
+                   "' for reading: " + detail::vtk_errno());
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (text.find("type=\"Collection\"") == std::string::npos)
     throw io_error("lithodem: '" + path.string() + "' is not a VTK collection (.pvd) file");
@@ -14945,7 +15169,8 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
   std::size_t pos = 0;
   while ((pos = text.find("<DataSet", pos)) != std::string::npos) {
     const std::size_t end = text.find("/>", pos);
-    if (end == std::string::npos) throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
+    if (end == std::string::npos)
+      throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
     const std::string_view el(text.data() + pos, end - pos);
     auto attr = [&](std::string_view name) -> std::optional<std::string> {
       // Appended piecewise: GCC 12 warns about "..." + std::string (a false
@@ -14962,7 +15187,8 @@ inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
     const auto t = attr("timestep");
     const auto f = attr("file");
     if (!t || !f || !parse_number<double>(*t))
-      throw io_error("lithodem: '" + path.string() + "': a DataSet element lacks a numeric timestep or a file");
+      throw io_error("lithodem: '" + path.string() +
+                     "': a DataSet element lacks a numeric timestep or a file");
     e.time = *parse_number<double>(*t);
     if (!std::isfinite(e.time))
       throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
@@ -15012,7 +15238,8 @@ class pvd_writer {
   }
   /// Writes the collection now (to <path>.tmp, then renamed).
   void write() const {
-    std::string x = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
+    std::string x =
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
     x += std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
     x += "\">\n  <Collection>\n";
     for (const auto& e : m_entries) {
@@ -15029,14 +15256,19 @@ class pvd_writer {
     tmp += ".tmp";
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw io_error("lithodem: cannot open '" + tmp.string() + "' for writing: " + detail::vtk_errno());
+      if (!out)
+        throw io_error("lithodem: cannot open '" + tmp.string() +
+                       "' for writing: " + detail::vtk_errno());
       out.write(x.data(), static_cast<std::streamsize>(x.size()));
       out.flush();
-      if (!out) throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
+      if (!out)
+        throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
     }
     std::error_code ec;
     std::filesystem::rename(tmp, m_path, ec);
-    if (ec) throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() +
+                     "': " + ec.message());
   }
   /// The data sets listed so far.
   const std::vector<pvd_entry>& entries() const noexcept { return m_entries; }
@@ -15071,7 +15303,9 @@ class vtk_series {
         m_walls(m_dir / (m_options.prefix + "walls.pvd"), m_options.resume) {
     std::error_code ec;
     std::filesystem::create_directories(m_dir, ec);
-    if (ec) throw io_error("lithodem: cannot create output folder '" + m_dir.string() + "': " + ec.message());
+    if (ec)
+      throw io_error("lithodem: cannot create output folder '" + m_dir.string() +
+                     "': " + ec.message());
   }
 
   /// Writes one snapshot of \p sim and updates the collections.
@@ -15079,7 +15313,9 @@ class vtk_series {
   void write(const Sim& sim) {
     std::string step = std::to_string(sim.step_count());
     if (step.size() < 10) step.insert(0, 10 - step.size(), '0');
-    const auto name = [&](const char* kind) { return m_dir / (m_options.prefix + kind + "_" + step + ".vtp"); };
+    const auto name = [&](const char* kind) {
+      return m_dir / (m_options.prefix + kind + "_" + step + ".vtp");
+    };
     if (m_options.particles) {
       const auto f = name("particles");
       write_particles_vtp(sim, f, m_options.vtk);
@@ -15370,10 +15606,8 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
                             ">= " + std::to_string(min_n));
   for (std::size_t i = 0; i < t.size(); ++i) {
     check::non_negative("fit: t[" + std::to_string(i) + "] (s)", t[i]);
-    if (positive_y)
-      check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
-    else
-      check::finite("fit: y[" + std::to_string(i) + "]", y[i]);
+    if (positive_y) check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
+    else check::finite("fit: y[" + std::to_string(i) + "]", y[i]);
   }
 }
 
@@ -15408,8 +15642,9 @@ double minimise_rate(const S& s, const G& g) {
   const double gb = g(b);
   if (ga < 0 && gb > 0) {
     std::uintmax_t iters = 200;
-    const auto r = boost::math::tools::toms748_solve(
-        g, a, b, ga, gb, boost::math::tools::eps_tolerance<double>(52), iters);
+    const auto r =
+        boost::math::tools::toms748_solve(g, a, b, ga, gb,
+                                          boost::math::tools::eps_tolerance<double>(52), iters);
     return 0.5 * (r.first + r.second);
   }
   return boost::math::tools::brent_find_minima(s, a, b, std::numeric_limits<double>::digits).first;
