@@ -209,6 +209,24 @@ TEST_CASE("time step: zero, negative, NaN, above the critical estimate, not set 
     expect_invalid([&] { s.set_time_step_from_critical(f); }, "time_step_safety", "1]");
 }
 
+TEST_CASE("a step from the critical estimate of a scene with no free particle is refused") {
+  // An empty scene and a scene whose particles are all fixed have no critical step: the
+  // estimate is infinite, and a step of infinity would only fail later, inside run().
+  scene2 empty;
+  expect_invalid([&] { empty.set_time_step_from_critical(0.5); }, "critical time step estimate (s)",
+                 "none of the scene's 0 particles is free");
+  CHECK(empty.time_step() == 0.0);
+  expect_invalid([&] { empty.step(); }, "time_step", "finite and > 0");
+  scene2 fixed = one_particle_scene();
+  for (auto& f : fixed.particles().fixities()) f = fix_all;
+  expect_invalid([&] { fixed.set_time_step_from_critical(0.5); }, "critical time step estimate (s)",
+                 "set_time_step(dt)");
+  // The escape the message names works: a step set by hand runs the fixed scene.
+  fixed.set_time_step(1e-6);
+  fixed.run(3);
+  CHECK(fixed.step_count() == 3);
+}
+
 TEST_CASE("settings: skin, guard, density scaling, threads, domain") {
   scene2 s = one_particle_scene();
   for (const double v : {0.0, -1e-4, qnan}) {

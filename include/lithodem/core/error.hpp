@@ -75,10 +75,13 @@ class instability_error : public error {
                             double dt) {
     std::ostringstream os;
     os.precision(6);
-    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what
-       << ". Reduce the time step to at most " << dt
-       << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
-          "loading rate";
+    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what;
+    // Without a finite, positive estimate there is no step to advise.
+    if (std::isfinite(dt) && dt > 0)
+      os << ". Reduce the time step to at most " << dt
+         << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
+            "loading rate";
+    else os << ". Reduce the time step, the stiffness or the loading rate";
     return os.str();
   }
   std::uint64_t m_step;
