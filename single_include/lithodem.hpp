@@ -388,10 +388,13 @@ class instability_error : public error {
                             double dt) {
     std::ostringstream os;
     os.precision(6);
-    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what
-       << ". Reduce the time step to at most " << dt
-       << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
-          "loading rate";
+    os << "lithodem: numerical instability at step " << step << ", particle " << id << ": " << what;
+    // Without a finite, positive estimate there is no step to advise.
+    if (std::isfinite(dt) && dt > 0)
+      os << ". Reduce the time step to at most " << dt
+         << " s (critical-step estimate times the safety factor), or reduce the stiffness or the "
+            "loading rate";
+    else os << ". Reduce the time step, the stiffness or the loading rate";
     return os.str();
   }
   std::uint64_t m_step;
@@ -5864,10 +5867,22 @@ class simulation {
     m_dt = dt;
   }
   /// Sets the time step to safety x the critical-step estimate; returns it.
+  /// \throws invalid_parameter when the estimate is not finite: a scene with no free particle
+  ///         (empty, or every particle fixed) has no critical step; set one with
+  ///         set_time_step().
   scalar set_time_step_from_critical(scalar safety = scalar(0.5)) {
     check::in_closed("time_step_safety", safety, 1e-9, 1.0);
+    const scalar crit = critical_time_step();
+    if (!(std::isfinite(crit) && crit > 0)) {
+      std::ostringstream os;
+      os << "finite and > 0, but none of the scene's " << m_particles.size()
+         << " particles is free to move (an empty scene, or every particle fixed): add free "
+            "particles first, or set the step with set_time_step(dt)";
+      throw invalid_parameter("critical time step estimate (s)", static_cast<double>(crit),
+                              os.str());
+    }
     m_safety = safety;
-    m_dt = safety * critical_time_step();
+    m_dt = safety * crit;
     return m_dt;
   }
   /// Current time step (s), 0 until set.
@@ -6133,9 +6148,10 @@ class simulation {
   /// Makes the forces of the current state available (evaluates them, without advancing the
   /// contact history, if the scene changed since the last evaluation).
   void begin_step() {
-    if (!(m_dt > 0))
+    if (!(m_dt > 0 && std::isfinite(m_dt)))
       throw invalid_parameter("time_step", m_dt,
-                              "> 0: call set_time_step() or set_time_step_from_critical() first");
+                              "finite and > 0: call set_time_step() or "
+                              "set_time_step_from_critical() first");
     if constexpr (has_walls) {
       // Walls may be reconfigured through wall(k) between steps (servo set-up): check them.
       for (const auto& w : m_walls) w.validate();
