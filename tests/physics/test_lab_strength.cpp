@@ -216,3 +216,31 @@ TEST_CASE("compression of a sample copied into a fresh scene, whose detection do
   CHECK(std::isfinite(s.peak.stress));
   CHECK(s.peak.stress > 1e6);  // a bonded basalt sample: tens of MPa
 }
+
+TEST_CASE("the platens reach the requested rate after the ramp, also when the ramp is shorter "
+          "than a step") {
+  // The speed ramps over ramp_strain and is then the full v = eps_dot H0 / 2 at each platen,
+  // exactly: the last step inside the ramp must not leave the platens at a fraction of it.
+  for (const double rate : {5.0, 1e5}) {
+    CAPTURE(rate);
+    bonded_scene sim = strong_sample();
+    lab::compression_params p = ucs_params();
+    p.strain_rate = rate;
+    lab::uniaxial_compression<bonded_scene> t(sim, lab::sample_walls(sim), p);
+    const double dt = t.setup().time_step;
+    const double ramp_time = 2 * p.ramp_strain / rate;
+    const double y0 = sim.wall(t.top_platen()).point.y();
+    // Past the ramp (at 1e5 /s it is 4e-10 s, shorter than one step).
+    const auto steps = static_cast<std::uint64_t>(ramp_time / dt) + 10;
+    t.advance(steps);
+    const double v = t.setup().end_velocity;
+    CHECK(v == doctest::Approx(0.5 * rate * t.setup().length).epsilon(1e-15));
+    // At 1e5 /s the test reaches its maximum strain within these steps and stops the platens.
+    if (!t.finished()) {
+      CHECK(sim.wall(t.top_platen()).velocity.y() == -v);
+      CHECK(sim.wall(t.bottom_platen()).velocity.y() == v);
+    }
+    CHECK(sim.wall(t.top_platen()).point.y() < y0);  // the platen moved
+    CHECK(t.records().back().axial_strain > 0);
+  }
+}

@@ -152,7 +152,11 @@ class loading_test {
     auto& st = m_state;
     Sim& sim = *m_sim;
     for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
-      if (sim.time() - st.time0 < st.ramp_time) derived().set_loading_speed();
+      // The speed follows the ramp and is set at full speed at the first steps past its end:
+      // the last step inside the ramp leaves the ends at a fraction below 1 (the applied rate
+      // fell short of the requested one), and a ramp shorter than one step leaves them at rest.
+      if (sim.time() - st.time0 < st.ramp_time + 2 * static_cast<double>(sim.time_step()))
+        derived().set_loading_speed();
       sim.step();
       ++st.setup.loading_steps;
       if (derived().loading_strain() >= st.next_record) {
