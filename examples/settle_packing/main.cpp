@@ -24,6 +24,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -244,8 +245,19 @@ int main(int argc, char** argv) {
 
     // Time for the top row to reach the floor under gravity reduced by local damping.
     const double fall_time = std::sqrt(2 * height / (g * (1 - cfg.alpha)));
+    // The automatic plan is refused when it cannot finish in reasonable time: a stiffness far
+    // above the discs' scale (--kn 1e30) makes dt tiny and the plan astronomical.
+    constexpr double max_planned_steps = 1e9;
+    const double planned = std::ceil(6 * fall_time / dt);
+    if (cfg.steps == 0 && !(planned <= max_planned_steps)) {
+      std::ostringstream os;
+      os << "the automatic step limit would be " << planned << " steps (6 fall times of "
+         << fall_time << " s at the critical-step estimate's dt = " << dt << " s), more than "
+         << max_planned_steps << ": lower --kn or raise --density, or give --steps";
+      throw program::usage_error(os.str());
+    }
     const std::uint64_t step_limit =
-        cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(std::ceil(6 * fall_time / dt));
+        cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(planned);
     const std::uint64_t vtk_every =
         cfg.vtk_every > 0 ? cfg.vtk_every : std::max<std::uint64_t>(1, step_limit / 30);
     const double weight = mass * g;
