@@ -7152,7 +7152,7 @@ class simulation {
   }
   void plan_team(int team) {
     m_team.plan(team, m_track, m_particles.size(), m_contacts.size(), bond_count(), m_topology,
-                [this](auto&& f) { each_team_pair(f); });
+                [this](auto&& f) { this->each_team_pair(f); });
   }
 
   void ensure_thread_buffers(int nt) {
