@@ -48,10 +48,11 @@ concept law_has_params = law_has_types<L> && requires(const L& law) {
   { law.params() } -> std::same_as<const typename L::params_type&>;
 };
 
-/// The law computes an unbonded contact.
-template <class L>
-concept law_computes_contact = law_has_types<L> &&
-    requires(const L& law, const pair_geometry<typename L::space_type>& g,
+/// contact() with the law's signature can be called on a law reached as \p Self (`const L&`
+/// for the requirement, `L&` to tell a missing `const` from a missing function).
+template <class L, class Self>
+concept law_contact_callable_as = law_has_types<L> &&
+    requires(Self law, const pair_geometry<typename L::space_type>& g,
              const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
              const typename L::contact_state& prev) {
   {
@@ -59,17 +60,13 @@ concept law_computes_contact = law_has_types<L> &&
     } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
 };
 
+/// The law computes an unbonded contact.
+template <class L>
+concept law_computes_contact = law_contact_callable_as<L, const L&>;
+
 /// contact() exists but is not a const member function (the one diagnosis: "add const").
 template <class L>
-concept law_contact_not_const =
-    law_has_types<L> && !law_computes_contact<L> &&
-    requires(L & law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
-             const typename L::contact_state& prev) {
-  {
-    law.contact(g, k, dt, prev)
-    } -> std::same_as<contact_result<typename L::space_type, typename L::contact_state>>;
-};
+concept law_contact_not_const = !law_computes_contact<L> && law_contact_callable_as<L, L&>;
 
 /// Optional promise of a law: its results never carry a pure moment (`pair_force::moment` is
 /// always zero), declared as `static constexpr bool moment_free = true;`. The engine then
@@ -146,11 +143,12 @@ concept law_installs_bond = law_has_types<L> && requires {
   { law.install(g) } -> std::same_as<typename L::bond_state>;
 };
 
-/// The law computes one step of a bonded pair.
-template <class L>
-concept law_computes_bonded = law_has_types<L> && requires {
+/// bonded() with the law's signature can be called on a law reached as \p Self (as
+/// law_contact_callable_as).
+template <class L, class Self>
+concept law_bonded_callable_as = law_has_types<L> && requires {
   typename L::bond_state;
-} && requires(const L& law, const pair_geometry<typename L::space_type>& g,
+} && requires(Self law, const pair_geometry<typename L::space_type>& g,
               const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
               const typename L::contact_state& c, const typename L::bond_state& b) {
   {
@@ -159,19 +157,13 @@ concept law_computes_bonded = law_has_types<L> && requires {
         bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
 };
 
+/// The law computes one step of a bonded pair.
+template <class L>
+concept law_computes_bonded = law_bonded_callable_as<L, const L&>;
+
 /// bonded() exists with the right parameters but is not a const member function.
 template <class L>
-concept law_bonded_not_const = law_has_types<L> && requires {
-  typename L::bond_state;
-} && !law_computes_bonded<L> &&
-    requires(L & law, const pair_geometry<typename L::space_type>& g,
-             const pair_kinematics<typename L::space_type>& k, typename L::space_type::scalar dt,
-             const typename L::contact_state& c, const typename L::bond_state& b) {
-  {
-    law.bonded(g, k, dt, c, b)
-    } -> std::same_as<
-        bonded_result<typename L::space_type, typename L::contact_state, typename L::bond_state>>;
-};
+concept law_bonded_not_const = !law_computes_bonded<L> && law_bonded_callable_as<L, L&>;
 
 /// The law reports the stiffness and the strain energy of a bond.
 template <class L>
