@@ -654,16 +654,26 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o,
   return j;
 }
 
+/// Writes curve.csv, bond_breaks.csv and summary.json (\p j) into \p out, finished or not.
+/// \throws io_error when summary.json cannot be written (the CSV writers throw their own).
+template <class Sim, class Test>
+void write_results(const Sim& sim, const Test& test, const lab::test_summary& s,
+                   const fs::path& out, const nlohmann::json& j) {
+  lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
+  io::write_bond_events_csv((out / "bond_breaks.csv").string(), sim.events());
+  std::ofstream f(out / "summary.json");
+  f << j.dump(2) << '\n';
+  f.flush();
+  if (!f) throw io_error("lithodem: writing '" + (out / "summary.json").string() + "' failed");
+}
+
 /// Writes the outputs of a finished test into o.out and prints the results.
 template <class Sim, class Test>
 void write_outputs(const Sim& sim, const Test& test, const options& o,
                    const std::string& stress_name, double prep_s, double setup_s, double test_s) {
   const fs::path out(o.out);
   const lab::test_summary s = test.summary();
-  lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
-  io::write_bond_events_csv((out / "bond_breaks.csv").string(), sim.events());
-  const nlohmann::json j = summary_json(sim, test, o, s, prep_s, setup_s, test_s);
-  std::ofstream(out / "summary.json") << j.dump(2) << '\n';
+  write_results(sim, test, s, out, summary_json(sim, test, o, s, prep_s, setup_s, test_s));
   lab::write_failure_figure_svg(sim, out / "failure.svg", test.first_loading_event());
   lab::write_sample_svg(sim, out / "sample.svg", test.first_loading_event());
   lab::write_bond_network_svg(sim, out / "bond_network.svg");
@@ -720,17 +730,11 @@ void write_outputs(const Sim& sim, const Test& test, const options& o,
 template <class Sim, class Test>
 void write_partial_outputs(const Sim& sim, const Test& test, const options& o,
                            const std::string& why, double prep_s, double setup_s, double test_s) {
-  const fs::path out(o.out);
   const lab::test_summary s = test.summary();
-  lab::write_records_csv(out / "curve.csv", test.records(), s.bonds_at_start);
-  io::write_bond_events_csv((out / "bond_breaks.csv").string(), sim.events());
   nlohmann::json j = summary_json(sim, test, o, s, prep_s, setup_s, test_s);
   j["incomplete_reason"] = why;
   j["checkpoint"] = checkpoint_path(o).string();
-  std::ofstream f(out / "summary.json");
-  f << j.dump(2) << '\n';
-  f.flush();
-  if (!f) throw io_error("lithodem: writing '" + (out / "summary.json").string() + "' failed");
+  write_results(sim, test, s, fs::path(o.out), j);
 }
 
 /// Runs the set-up \p test to its end (run_test()) and writes its outputs (write_outputs()):
