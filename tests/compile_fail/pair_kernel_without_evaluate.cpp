@@ -2,7 +2,8 @@
 // forgets evaluate(), the function the scene hands its contact ranges.
 // expect: pair kernel: needs 'template <bool Mixed, class ScalarPair> static std::size_t evaluate(const law&, const kernel::pair_batch<space_type, contact_state>&, std::size_t begin, std::size_t end, ScalarPair&&)'
 #include <lithodem/contact/kernel.hpp>
-#include <lithodem/core/simulation.hpp>
+
+#include "spring_law.hpp"
 
 #include <cstddef>
 
@@ -26,51 +27,17 @@ struct spring_kernel {
 #endif
 };
 
-// Linear normal spring without friction or history.
+// The shared spring law, opted into the fast path.
 template <class Space>
-class spring_law {
+class kernel_spring_law : public spring_case::spring_law<Space> {
  public:
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  struct params_type {
-    double kn = 1.0e6;  // N/m
-  };
-  struct contact_state {};
+  using spring_case::spring_law<Space>::spring_law;
   using pair_kernel = spring_kernel;
-  explicit spring_law(const params_type& p) : m_params(p) { ld::check::positive("kn", p.kn); }
-  const params_type& params() const { return m_params; }
-  ld::contact::contact_result<Space, contact_state> contact(
-      const ld::contact::pair_geometry<Space>& g, const ld::contact::pair_kinematics<Space>&,
-      scalar, const contact_state&) const {
-    ld::contact::contact_result<Space, contact_state> r;
-    r.f.force = (g.overlap > 0 ? scalar(m_params.kn) * g.overlap : scalar(0)) * g.normal;
-    r.f.moment = ld::geom::zero_angvel<Space>();
-    return r;
-  }
-  ld::contact::pair_stiffness<scalar> stiffness(const ld::contact::pair_geometry<Space>&) const {
-    ld::contact::pair_stiffness<scalar> s;
-    s.normal = scalar(m_params.kn);
-    return s;
-  }
-  scalar elastic_energy(const ld::contact::pair_geometry<Space>& g, const contact_state&) const {
-    return g.overlap > 0 ? scalar(0.5 * m_params.kn) * g.overlap * g.overlap : scalar(0);
-  }
-
- private:
-  params_type m_params;
-};
-
-struct spring {
-  template <class Space>
-  using bind = spring_law<Space>;
 };
 
 int main() {
-  using scene = ld::simulation<ld::dim2, ld::detect::brute_force, spring>;
+  using scene =
+      ld::simulation<ld::dim2, ld::detect::brute_force, spring_case::policy<kernel_spring_law>>;
   static_assert(scene::has_pair_kernel);
-  scene sim;
-  sim.add_particle({0.0, 0.0}, 1e-3, 2700);
-  sim.add_particle({2.1e-3, 0.0}, 1e-3, 2700, {-1.0, 0.0});
-  sim.set_time_step_from_critical(0.2);
-  sim.run(10);
+  spring_case::two_discs_collide<scene>();
 }
