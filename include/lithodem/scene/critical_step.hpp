@@ -137,6 +137,57 @@ class critical_step_estimate {
   double m_zeta = 0;
 };
 
+/// The estimate over the current pairs, bonds and wall contacts of Scene (a
+/// lithodem::simulation, whose friend this is); an estimate with a finite step is kept as the
+/// scene's last sane one (for the instability guard's suggestions).
+template <class Scene>
+struct critical_step_of {
+  using Space = typename Scene::space_type;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  static typename critical_step_estimate<Space>::result estimate(Scene& self) {
+    if (self.m_particles.size() == 0)
+      return {std::numeric_limits<typename Scene::scalar>::infinity(), 0};
+    critical_step_estimate<Space> est(self.m_particles);
+    for (std::size_t c = 0; c < self.m_contacts.size(); ++c) {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) continue;
+      }
+      const slot_index i = self.m_contacts.slots_i()[c], j = self.m_contacts.slots_j()[c];
+      const auto g = self.geometry(i, j);
+      if (g.overlap > 0) est.add(i, j, false, g, self.m_law.stiffness(g));
+    }
+    if constexpr (has_bonds) {
+      for (std::size_t b = 0; b < self.m_bonds.size(); ++b) {
+        const slot_index i = self.m_bonds.slots_i()[b], j = self.m_bonds.slots_j()[b];
+        const auto g = self.geometry(i, j);
+        est.add(i, j, false, g, self.m_law.bond_stiffness(g, self.m_bonds.states()[b]));
+        // The contact part too, touching or not: a bonded pair sits at (or near) touching,
+        // and its contact spring engages at the first compression. Counting it only while
+        // overlap > 0 left a pair installed exactly touching with the bond alone, and a
+        // contact much stiffer than the bond (3D parallel bond: k_n = 1e8 N/m against
+        // k_n_bar A = 1.6e5 N/m) then ran 25 x above its critical step.
+        est.add(i, j, false, g, self.m_law.stiffness(g));
+      }
+    }
+    if constexpr (has_walls) {
+      for (std::size_t c = 0; c < self.m_wall_contacts.size(); ++c) {
+        const slot_index i = self.m_wall_contacts.slots_i()[c];
+        const auto g = self.wall_geometry(self.m_walls[self.m_wall_contacts.keys()[c].lo], i, 0);
+        if (g.overlap > 0) est.add(i, i, true, g, self.m_law.stiffness(g));
+      }
+    }
+    // A particle without contacts may get one: estimate it with an identical partner.
+    est.add_untouched(
+        [&self](const contact::pair_geometry<Space>& g) { return self.m_law.stiffness(g); });
+    const auto r = est.finish();
+    if (!est.finite()) return {r.dt, 0};
+    self.m_last_critical = r.dt;
+    return {r.dt, r.slot};
+  }
+};
+
 }  // namespace lithodem
 
 #endif
