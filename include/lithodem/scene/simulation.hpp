@@ -15,7 +15,9 @@
 /// (detection rebuild when some particle may have moved by more than skin/2; contact loop over
 /// the persistent contact store; bond loop over the persistent bond store; wall loop; damping;
 /// commit of contact states and breakage events in bond-key order), kick, end of step (time,
-/// servo walls).
+/// servo walls). This class holds the scene's state and API; the stages run in the parts of
+/// scene/ (particle_pass, detection_refresh, force_pass, commit, wall_motion; the table in
+/// docs/architecture.md).
 #ifndef LITHODEM_SCENE_SIMULATION_HPP
 #define LITHODEM_SCENE_SIMULATION_HPP
 
