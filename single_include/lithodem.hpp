@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 71 headers.
+// 82 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -4620,7 +4620,9 @@ class event_log {
 /// (detection rebuild when some particle may have moved by more than skin/2; contact loop over
 /// the persistent contact store; bond loop over the persistent bond store; wall loop; damping;
 /// commit of contact states and breakage events in bond-key order), kick, end of step (time,
-/// servo walls).
+/// servo walls). This class holds the scene's state and API; the stages run in the parts of
+/// scene/ (particle_pass, detection_refresh, force_pass, commit, wall_motion; the table in
+/// docs/architecture.md).
 #ifndef LITHODEM_SCENE_SIMULATION_HPP
 #define LITHODEM_SCENE_SIMULATION_HPP
 
@@ -4940,6 +4942,418 @@ class bond_store {
 
 #endif
 // ---- end include/lithodem/core/bond_store.hpp
+// ---- begin include/lithodem/scene/commit.hpp
+/// \file commit.hpp
+/// \brief lithodem::commit_pass: what a force pass leaves behind once its loops are done.
+/// The threads' accumulators (lithodem::force_acc) are combined in thread order, which is
+/// pair order; a committing pass then books the energy ledger's terms, records the touching
+/// count, and applies the breakage events in bond-key order, so that the events, the bond
+/// store and every later step are the same bits for any thread count.
+#ifndef LITHODEM_SCENE_COMMIT_HPP
+#define LITHODEM_SCENE_COMMIT_HPP
+
+// ---- begin include/lithodem/scene/detection_refresh.hpp
+/// \file detection_refresh.hpp
+/// \brief lithodem::detection_refresh: when and how the scene brings its pair stores up to
+/// date with the positions. The detection domain (fixed, or the particles' bounding box
+/// padded by the largest radius and the skin), the precision check, the detector's candidate
+/// pairs merged into the contact and wall-contact stores in key order (states kept), the bonds'
+/// slots and their links to the contacts, and the rebuild schedule (skin/2 of accumulated
+/// displacement).
+#ifndef LITHODEM_SCENE_DETECTION_REFRESH_HPP
+#define LITHODEM_SCENE_DETECTION_REFRESH_HPP
+
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <type_traits>
+
+namespace lithodem {
+
+/// The detection refresh of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct detection_refresh {
+  using scalar = typename Scene::scalar;
+  using vec = typename Scene::vec;
+  static constexpr int dim = Scene::dim;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  // Accumulated displacement d (m) of the fastest particle; a rebuild is due when it, or it
+  // and the walls' together, may have closed half the skin.
+  static void note_displacement(Scene& self, scalar d) {
+    self.m_disp_accum += d;
+    if (scalar(2) * self.m_disp_accum >= self.m_skin ||
+        self.m_disp_accum + self.m_wall_disp_accum >= self.m_skin)
+      self.m_needs_rebuild = true;
+  }
+
+  static void prepare_domain(Scene& self) {
+    const auto& x = self.m_particles.positions();
+    const std::size_t n = self.m_particles.size();
+    if (self.m_skin_auto) self.m_skin = scalar(0.3) * self.m_particles.min_radius();
+    if (!(self.m_skin > 0)) self.m_skin = scalar(1e-6);
+    if (self.m_domain_fixed) {
+      for (std::size_t s = 0; s < n; ++s) {
+        if (!self.m_domain.contains(x[s])) {
+          std::ostringstream os;
+          os.precision(6);
+          os << "lithodem: particle " << self.m_particles.ids()[s] << " at (";
+          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[s][d]);
+          os << ") is outside the detection domain [";
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(self.m_domain.lo[d]);
+          os << "] - [";
+          for (int d = 0; d < dim; ++d)
+            os << (d ? ", " : "") << static_cast<double>(self.m_domain.hi[d]);
+          os << "]: enlarge the domain with set_domain() or remove the particle";
+          throw domain_error(os.str());
+        }
+      }
+    } else if (n > 0) {
+      vec lo = x[0], hi = x[0];
+      for (std::size_t s = 1; s < n; ++s) {
+        lo = lo.cwiseMin(x[s]);
+        hi = hi.cwiseMax(x[s]);
+      }
+      for (std::size_t s = 0; s < n; ++s) {
+        if (!geom::all_finite(x[s]))
+          throw domain_error("lithodem: particle " + std::to_string(self.m_particles.ids()[s]) +
+                             " has a non-finite position");
+      }
+      const scalar pad = self.m_particles.max_radius() + self.m_skin;
+      self.m_domain.lo = lo - vec::Constant(pad);
+      self.m_domain.hi = hi + vec::Constant(pad);
+    }
+    check_precision(self);
+  }
+
+  // Positions are resolved no better than epsilon x |x|: far from the origin the contact
+  // overlaps (1e-3 to 1e-2 of a radius) drown in round-off and the forces become noise without
+  // any other symptom (float at 1 km with millimetre discs: overlaps wrong by 100 %, particles
+  // at "rest" jittering at cm/s). Checked at every rebuild, off the force loop.
+  static void check_precision(const Scene& self) {
+    const std::size_t n = self.m_particles.size();
+    if (n == 0 || !(self.m_precision_limit < std::numeric_limits<scalar>::infinity())) return;
+    const auto& x = self.m_particles.positions();
+    scalar far = 0;
+    std::size_t worst = 0;
+    for (std::size_t s = 0; s < n; ++s) {
+      const scalar a = x[s].cwiseAbs().maxCoeff();
+      if (a > far) {
+        far = a;
+        worst = s;
+      }
+    }
+    const scalar r_min = self.m_particles.min_radius();
+    const double resolution =
+        static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
+    if (!(resolution > static_cast<double>(self.m_precision_limit) * static_cast<double>(r_min)))
+      return;
+    std::ostringstream os;
+    os.precision(4);
+    os << "lithodem: particle " << self.m_particles.ids()[worst] << " at (";
+    for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[worst][d]);
+    os << ") is too far from the origin for "
+       << (std::is_same_v<scalar, float> ? "float" : "double")
+       << " positions: they are resolved to " << resolution << " m there, "
+       << resolution / static_cast<double>(r_min) << " x the smallest radius (precision limit "
+       << static_cast<double>(self.m_precision_limit)
+       << "), so a contact overlap of 1 % of a radius "
+       << "carries a round-off of " << 100.0 * resolution / (0.01 * static_cast<double>(r_min))
+       << " %. Move the scene towards the origin, use a double space (dim2, dim3), or relax the "
+          "limit with set_precision_limit()";
+    throw domain_error(os.str());
+  }
+
+  static void rebuild(Scene& self) {
+    prepare_domain(self);
+    const auto& ids = self.m_particles.ids();
+    self.m_pairs.clear();
+    self.m_detector.find_pairs(self.m_particles, self.m_domain, self.m_skin, self.m_pairs);
+    self.m_candidates.resize(self.m_pairs.size());
+    for (std::size_t k = 0; k < self.m_pairs.size(); ++k)
+      self.m_candidates[k] = self.candidate_of(self.m_pairs[k].a, self.m_pairs[k].b, ids);
+    self.m_sort(self.m_candidates);
+    self.m_contacts.merge(self.m_candidates);
+    if constexpr (has_walls) {
+      self.m_candidates.clear();
+      const auto& x = self.m_particles.positions();
+      const auto& r = self.m_particles.radii();
+      for (std::size_t wk = 0; wk < self.m_walls.size(); ++wk) {
+        const auto& wl = self.m_walls[wk];
+        // Slots are in id order (ids grow with slots; removal keeps order).
+        for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+          if (wl.distance(x[s]) < r[s] + self.m_skin) {
+            self.m_candidates.push_back({pair_key{static_cast<particle_id>(wk), ids[s]},
+                                         static_cast<slot_index>(s), static_cast<slot_index>(s)});
+          }
+        }
+      }
+      self.m_wall_contacts.merge(self.m_candidates);
+    }
+    if constexpr (has_bonds) {
+      self.m_bonds.refresh_slots([&](particle_id id) { return self.m_particles.slot_of(id); });
+      relink_bonds(self);
+    }
+    self.m_r_min = self.m_particles.min_radius();
+    self.m_disp_accum = 0;
+    self.m_wall_disp_accum = 0;
+    self.m_needs_rebuild = false;
+    ++self.m_rebuilds;
+    ++self.m_topology;
+  }
+
+  static void relink_bonds(Scene& self) {
+    ++self.m_topology;
+    if constexpr (has_bonds) {
+      self.m_bond_contact.assign(self.m_bonds.size(), npos32);
+      self.m_contact_bond.assign(self.m_contacts.size(), npos32);
+      const auto& bk = self.m_bonds.keys();
+      const auto& ck = self.m_contacts.keys();
+      std::size_t c = 0;
+      for (std::size_t b = 0; b < bk.size(); ++b) {
+        while (c < ck.size() && ck[c] < bk[b]) ++c;
+        if (c < ck.size() && ck[c] == bk[b]) {
+          self.m_bond_contact[b] = static_cast<std::uint32_t>(c);
+          self.m_contact_bond[c] = static_cast<std::uint32_t>(b);
+        }
+      }
+    }
+  }
+
+  // The critical-step estimate over the current pairs, bonds and wall contacts
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/detection_refresh.hpp
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace lithodem {
+
+/// A bond that broke in a force pass, kept until the pass commits.
+template <class Space>
+struct pending_break {
+  std::uint32_t bond;            ///< index in the bond store
+  contact::failure_mode mode;    ///< how it broke
+  double energy;                 ///< elastic energy released (J)
+  typename Space::vec position;  ///< the contact point (m)
+};
+
+/// One thread's sums over its share of a force pass.
+template <class Space>
+struct force_acc {
+  double friction = 0, dashpot = 0, breakage = 0;  ///< work of the pass (J)
+  std::size_t touching = 0;                        ///< touching pairs and intact bonds
+  /// The deepest overlap: a contact index, or a bond's | 0x80000000, or a wall contact's
+  /// | 0x40000000 (npos32: none above the guard), and its overlap over the smaller radius.
+  std::uint32_t bad_overlap = npos32;
+  typename Space::scalar bad_ratio = 0;
+  std::vector<pending_break<Space>> breaks;  ///< in bond order
+  void reset() {
+    friction = dashpot = breakage = 0;
+    touching = 0;
+    bad_overlap = npos32;
+    bad_ratio = 0;
+    breaks.clear();
+  }
+};
+
+/// The commit of Scene's force pass (Scene: a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct commit_pass {
+  using Space = typename Scene::space_type;
+  using pass_acc = force_acc<Space>;
+  static constexpr int dim = Scene::dim;
+  static constexpr bool has_bonds = Scene::has_bonds;
+
+  // The threads' accumulators 1 .. nt-1 added to thread 0's, in thread order (each thread's
+  // pairs and bonds follow those of the thread before it: the breaks stay in bond order).
+  static pass_acc& merge_threads(Scene& self, int nt) {
+    pass_acc& acc = self.m_acc_t[0];
+    for (int t = 1; t < nt; ++t) {
+      acc.friction += self.m_acc_t[t].friction;
+      acc.dashpot += self.m_acc_t[t].dashpot;
+      acc.breakage += self.m_acc_t[t].breakage;
+      acc.touching += self.m_acc_t[t].touching;
+      if (self.m_acc_t[t].bad_ratio > acc.bad_ratio) {
+        acc.bad_ratio = self.m_acc_t[t].bad_ratio;
+        acc.bad_overlap = self.m_acc_t[t].bad_overlap;
+      }
+      acc.breaks.insert(acc.breaks.end(), self.m_acc_t[t].breaks.begin(),
+                        self.m_acc_t[t].breaks.end());
+    }
+    return acc;
+  }
+
+  // A committing pass over dt (s): the touching count, the ledger's terms (damping and wall
+  // powers in W, booked over dt), the breakage events.
+  static void commit(Scene& self, const pass_acc& acc, typename Scene::scalar dt,
+                     typename Scene::scalar damping_power, double wall_power) {
+    self.m_touching = acc.touching;
+    if (self.m_track) {
+      self.m_acc.friction_dissipation += acc.friction;
+      self.m_acc.dashpot_dissipation += acc.dashpot;
+      self.m_acc.breakage_release += acc.breakage;
+      self.m_acc.damping_dissipation -= static_cast<double>(damping_power * dt);
+      self.m_acc.wall_work += wall_power * static_cast<double>(dt);
+      self.m_acc.fixity_work += fixity_power(self) * static_cast<double>(dt);
+    }
+    if (!acc.breaks.empty()) apply_breaks(self, acc.breaks);
+  }
+
+  // Power of the prescribed-velocity constraints: they cancel the applied force on fixed
+  // degrees of freedom.
+  static double fixity_power(const Scene& self) {
+    double p = 0;
+    const auto& fx = self.m_particles.fixities();
+    const auto& f = self.m_particles.forces();
+    const auto& t = self.m_particles.torques();
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      if (fx[s] == fix_none) continue;
+      for (int d = 0; d < dim; ++d)
+        if (fx[s] & (1u << d)) p -= static_cast<double>(f[s][d] * v[s][d]);
+      if (fx[s] & fix_rotation) {
+        if constexpr (dim == 2) {
+          p -= static_cast<double>(t[s] * w[s]);
+        } else {
+          p -= static_cast<double>(t[s].dot(w[s]));
+        }
+      }
+    }
+    return p;
+  }
+
+  static void apply_breaks(Scene& self, const std::vector<pending_break<Space>>& breaks) {
+    if constexpr (has_bonds) {
+      std::vector<char> flag(self.m_bonds.size(), 0);
+      for (const auto& b : breaks) {
+        flag[b.bond] = 1;
+        break_event<Space> e;
+        e.step = self.m_step + 1;
+        e.time = self.m_time + static_cast<double>(self.m_dt);
+        e.id_i = self.m_bonds.keys()[b.bond].lo;
+        e.id_j = self.m_bonds.keys()[b.bond].hi;
+        e.position = b.position;
+        e.mode = b.mode;
+        e.released_energy = b.energy;
+        self.m_events.push(e);
+      }
+      self.m_bonds.erase_flagged(flag);
+      detection_refresh<Scene>::relink_bonds(self);
+    } else {
+      (void)breaks;
+    }
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/commit.hpp
+// ---- begin include/lithodem/scene/composition.hpp
+/// \file composition.hpp
+/// \brief How lithodem::simulation binds its policy arguments to types: the law, detector and
+/// integrator bound to the space, the bond state of a bonded law, the wall switch, and the
+/// empty slots of the stores a scene does not have. A policy the scene diagnosed as incomplete
+/// (contact/concepts.hpp, detect/concepts.hpp, integrate/concepts.hpp) binds to a stand-in,
+/// so that the diagnostic stays the first error.
+#ifndef LITHODEM_SCENE_COMPOSITION_HPP
+#define LITHODEM_SCENE_COMPOSITION_HPP
+
+
+#include <type_traits>
+
+namespace lithodem {
+
+namespace detail {
+
+struct empty_slot {};
+
+// Stands in for a law the scene diagnosed as incomplete, so that the diagnostic stays the
+// first error: a contact law that exerts nothing.
+template <class Space>
+struct placeholder_law {
+  using space_type = Space;
+  using scalar = typename Space::scalar;
+  struct params_type {};
+  struct contact_state {};
+  explicit placeholder_law(const params_type& = {}) {}
+  const params_type& params() const noexcept { return m_params; }
+  contact::contact_result<Space, contact_state> contact(const contact::pair_geometry<Space>&,
+                                                        const contact::pair_kinematics<Space>&,
+                                                        scalar, const contact_state&) const {
+    return {};
+  }
+  contact::pair_stiffness<scalar> stiffness(const contact::pair_geometry<Space>&) const {
+    return {};
+  }
+  scalar elastic_energy(const contact::pair_geometry<Space>&, const contact_state&) const {
+    return 0;
+  }
+  params_type m_params;
+};
+
+template <class P, class Space, bool Ok>
+struct select_law {
+  using type = placeholder_law<Space>;  // after a diagnosed error
+};
+template <class P, class Space>
+struct select_law<P, Space, true> {
+  using type = typename P::template bind<Space>;
+};
+
+template <class P, class Space, bool Ok>
+struct select_detector {
+  using type = detect::brute_force_detector<Space>;
+};
+template <class P, class Space>
+struct select_detector<P, Space, true> {
+  using type = typename P::template bind<Space>;
+};
+
+template <class I, class Space, bool Ok>
+struct select_integrator {
+  using type = integrate::velocity_verlet;
+};
+template <class I, class Space>
+struct select_integrator<I, Space, true> {
+  using type = integrate::bound_integrator_t<I, Space>;
+};
+
+template <class L, bool Bonded>
+struct bond_state_of {
+  using type = empty_slot;
+};
+template <class L>
+struct bond_state_of<L, true> {
+  using type = typename L::bond_state;
+};
+
+template <class T, bool Enabled>
+using maybe = std::conditional_t<Enabled, T, empty_slot>;
+
+template <class W, bool Ok>
+struct walls_enabled : std::false_type {};  // placeholder after a diagnosed error
+template <class W>
+struct walls_enabled<W, true> : std::bool_constant<static_cast<bool>(W::enabled)> {};
+
+}  // namespace detail
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/composition.hpp
 // ---- begin include/lithodem/scene/critical_step.hpp
 /// \file critical_step.hpp
 /// \brief The critical time-step estimate of a scene: a Gershgorin bound on the largest
@@ -5077,107 +5491,745 @@ class critical_step_estimate {
   double m_zeta = 0;
 };
 
-}  // namespace lithodem
-
-#endif
-// ---- end include/lithodem/scene/critical_step.hpp
-// ---- begin include/lithodem/scene/step_view.hpp
-/// \file step_view.hpp
-/// \brief lithodem::step_view: what an integrator sees of a scene. The scene hands one to its
-/// integrator's `step(System& sys)` each step; the calls it forwards (the integrator
-/// protocol of integrate/concepts.hpp) are private to the scene, so users of the scene do not
-/// see them.
-///
-/// | call                              | does                                                   |
-/// |-----------------------------------|--------------------------------------------------------|
-/// | `begin_step()`                    | makes the forces of the current state available         |
-/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom
-/// | | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard | |
-/// `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
-/// | `evaluate_forces()`               | forces at the current state, contact states committed   |
-/// | `evaluate_forces_and_kick(h)`     | evaluate_forces() then kick(h), one pass                 |
-/// | `end_step()`                      | time and step counter advance, servo walls update        |
-/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed
-/// state (x, rotation, v, omega) for multi-stage integrators | | `evaluate_trial_forces(offset)` |
-/// forces at a trial state, nothing committed               | | `finish_external_step(y0, h)`     |
-/// book-keeping after the integrator moved the particles    | | `time_step()`, `time()`, `scene()`
-/// | the step (s), the simulated time (s), the scene (read only) |
-#ifndef LITHODEM_SCENE_STEP_VIEW_HPP
-#define LITHODEM_SCENE_STEP_VIEW_HPP
-
-#include <cstddef>
-
-namespace lithodem {
-
-/// The integrator's view of a scene (see the file comment). Cheap to copy: one reference.
+/// The estimate over the current pairs, bonds and wall contacts of Scene (a
+/// lithodem::simulation, whose friend this is); an estimate with a finite step is kept as the
+/// scene's last sane one (for the instability guard's suggestions).
 template <class Scene>
-class step_view {
- public:
-  using scene_type = Scene;
-  using scalar = typename Scene::scalar;
+struct critical_step_of {
+  using Space = typename Scene::space_type;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
 
-  explicit step_view(Scene& scene) noexcept : m_scene(scene) {}
-
-  /// The time step (s).
-  scalar time_step() const noexcept { return m_scene.time_step(); }
-  /// Simulated time (s).
-  double time() const noexcept { return m_scene.time(); }
-  /// The scene, read only (particles, contacts, walls, settings).
-  const Scene& scene() const noexcept { return m_scene; }
-
-  /// Makes the forces of the current state available (evaluates them, without advancing the
-  /// contact history, if the scene changed since the last evaluation).
-  void begin_step() { m_scene.begin_step(); }
-  /// v += h F / m and omega += h T / I on the free degrees of freedom.
-  void kick(scalar h) { m_scene.kick(h); }
-  /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
-  /// schedules a detection rebuild when needed.
-  void drift(scalar h) { m_scene.drift(h); }
-  /// kick(hk) then drift(hd) in one pass (the same bits).
-  void kick_drift(scalar hk, scalar hd) { m_scene.kick_drift(hk, hd); }
-  /// Forces at the current state; contact states are committed (the step's evaluation).
-  void evaluate_forces() { m_scene.evaluate_forces(); }
-  /// evaluate_forces() then kick(h) in one pass (the same bits).
-  void evaluate_forces_and_kick(scalar h) { m_scene.evaluate_forces_and_kick(h); }
-  /// Advances time and the step counter, updates servo walls.
-  void end_step() { m_scene.end_step(); }
-
-  /// Number of scalars in the packed state (x, rotation, v, omega).
-  std::size_t state_size() const noexcept { return m_scene.state_size(); }
-  /// Packs positions, orientations, velocities and angular velocities into y.
-  template <class Vector>
-  void pack_state(Vector& y) const {
-    m_scene.pack_state(y);
+  static typename critical_step_estimate<Space>::result estimate(Scene& self) {
+    if (self.m_particles.size() == 0)
+      return {std::numeric_limits<typename Scene::scalar>::infinity(), 0};
+    critical_step_estimate<Space> est(self.m_particles);
+    for (std::size_t c = 0; c < self.m_contacts.size(); ++c) {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) continue;
+      }
+      const slot_index i = self.m_contacts.slots_i()[c], j = self.m_contacts.slots_j()[c];
+      const auto g = self.geometry(i, j);
+      if (g.overlap > 0) est.add(i, j, false, g, self.m_law.stiffness(g));
+    }
+    if constexpr (has_bonds) {
+      for (std::size_t b = 0; b < self.m_bonds.size(); ++b) {
+        const slot_index i = self.m_bonds.slots_i()[b], j = self.m_bonds.slots_j()[b];
+        const auto g = self.geometry(i, j);
+        est.add(i, j, false, g, self.m_law.bond_stiffness(g, self.m_bonds.states()[b]));
+        // The contact part too, touching or not: a bonded pair sits at (or near) touching,
+        // and its contact spring engages at the first compression. Counting it only while
+        // overlap > 0 left a pair installed exactly touching with the bond alone, and a
+        // contact much stiffer than the bond (3D parallel bond: k_n = 1e8 N/m against
+        // k_n_bar A = 1.6e5 N/m) then ran 25 x above its critical step.
+        est.add(i, j, false, g, self.m_law.stiffness(g));
+      }
+    }
+    if constexpr (has_walls) {
+      for (std::size_t c = 0; c < self.m_wall_contacts.size(); ++c) {
+        const slot_index i = self.m_wall_contacts.slots_i()[c];
+        const auto g = self.wall_geometry(self.m_walls[self.m_wall_contacts.keys()[c].lo], i, 0);
+        if (g.overlap > 0) est.add(i, i, true, g, self.m_law.stiffness(g));
+      }
+    }
+    // A particle without contacts may get one: estimate it with an identical partner.
+    est.add_untouched(
+        [&self](const contact::pair_geometry<Space>& g) { return self.m_law.stiffness(g); });
+    const auto r = est.finish();
+    if (!est.finite()) return {r.dt, 0};
+    self.m_last_critical = r.dt;
+    return {r.dt, r.slot};
   }
-  /// Writes a packed state back into the particle store (quaternions normalised).
-  template <class Vector>
-  void unpack_state(const Vector& y) {
-    m_scene.unpack_state(y);
-  }
-  /// Forces at a trial state without committing contact states: incremental springs see
-  /// the motion of the last `offset` seconds, walls sit at their committed position plus
-  /// velocity x offset.
-  void evaluate_trial_forces(scalar offset) { m_scene.evaluate_trial_forces(offset); }
-  /// Time derivative of the packed state from the forces in the store.
-  template <class Vector>
-  void state_derivative(Vector& dydt) const {
-    m_scene.state_derivative(dydt);
-  }
-  /// Book-keeping after the integrator moved the particles itself from y0 over one step of
-  /// h: walls move, displacement is accounted for detection, the instability guard runs.
-  template <class Vector>
-  void finish_external_step(const Vector& y0, scalar h) {
-    m_scene.finish_external_step(y0, h);
-  }
-
- private:
-  Scene& m_scene;
 };
 
 }  // namespace lithodem
 
 #endif
-// ---- end include/lithodem/scene/step_view.hpp
+// ---- end include/lithodem/scene/critical_step.hpp
+// ---- begin include/lithodem/scene/force_pass.hpp
+/// \file force_pass.hpp
+/// \brief lithodem::force_pass: one evaluation of the scene's forces. Gravity and the external
+/// loads, the contact loop over the contact store, the bond loop over the bond store, the wall
+/// loop, damping; on one thread straight into the force and torque accumulators, in a thread
+/// team by the plan of scene/thread_team.hpp. The loops hand a batch to the law's pair or bond
+/// kernel where it has one (contact/kernel.hpp: the engine asks the concept, never the law)
+/// and evaluate the law's contact() and bonded() on the scalar path otherwise. What the pass
+/// leaves behind is committed by scene/commit.hpp.
+#ifndef LITHODEM_SCENE_FORCE_PASS_HPP
+#define LITHODEM_SCENE_FORCE_PASS_HPP
+
+// ---- begin include/lithodem/scene/instability_guard.hpp
+/// \file instability_guard.hpp
+/// \brief lithodem::instability_guard: the scene's instability guard. A particle moving too
+/// far in one step, a non-finite state or a pair overlapping too deeply stops the run with an
+/// instability_error that names the particle or pair and suggests a time step
+/// (docs/stability.md).
+#ifndef LITHODEM_SCENE_INSTABILITY_GUARD_HPP
+#define LITHODEM_SCENE_INSTABILITY_GUARD_HPP
+
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <sstream>
+#include <string>
+
+namespace lithodem {
+
+/// The instability guard of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct instability_guard {
+  using scalar = typename Scene::scalar;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  // The deepest overlap of a force pass stops the run: idx is the contact index, or a bond's
+  // | 0x80000000, or a wall contact's | 0x40000000; ratio the overlap over the smaller radius.
+  [[noreturn]] static void report_overlap(Scene& self, std::uint32_t idx, scalar ratio,
+                                          bool during_run) {
+    particle_id a = 0, b = 0;
+    std::string what;
+    bool wall = false;
+    if (idx & 0x80000000u) {
+      if constexpr (has_bonds) {
+        const auto& key = self.m_bonds.keys()[idx & 0x7fffffffu];
+        a = key.lo;
+        b = key.hi;
+      }
+      what = "bonded pair";
+    } else if (idx & 0x40000000u) {
+      if constexpr (has_walls) {
+        const auto& key = self.m_wall_contacts.keys()[idx & 0x3fffffffu];
+        a = key.hi;
+        b = key.lo;
+      }
+      what = "particle and wall";
+      wall = true;
+    } else {
+      a = self.m_contacts.keys()[idx].lo;
+      b = self.m_contacts.keys()[idx].hi;
+      what = "particles";
+    }
+    std::ostringstream os;
+    os.precision(4);
+    os << "overlap of " << static_cast<double>(ratio) << " x the smaller radius between " << what;
+    // A wall contact names both roles: "particle and wall 3 and 0" read as two particles.
+    if (wall) {
+      os << ": particle " << a << ", wall " << b;
+    } else {
+      os << " " << a << " and " << b;
+    }
+    os << " (guard limit " << static_cast<double>(self.m_guard_overlap)
+       << "): the configuration overlaps far beyond normal, or the time step or loading rate "
+          "is too large";
+    // The initial configuration (no step taken yet) is as given and its estimate applies; an
+    // overlap reached by stepping is a blow-up, whose configuration (contacts opened, levers
+    // crushed) says little about a safe step.
+    const scalar sug =
+        during_run ? after_blow_up(self, suggested_time_step(self)) : suggested_time_step(self);
+    throw instability_error(os.str(), self.m_step, a, static_cast<double>(sug));
+  }
+
+  // safety x the estimate of the configuration now; the estimate kept for later suggestions
+  // (m_last_critical) stays the one of the last sane configuration.
+  static scalar suggested_time_step(Scene& self) {
+    const scalar kept = self.m_last_critical;
+    scalar s = 0;
+    try {
+      s = self.m_safety * self.estimate_critical_step().dt;
+    } catch (...) {
+      s = 0;
+    }
+    if (kept > 0) self.m_last_critical = kept;
+    return s;
+  }
+
+  // A suggestion after the run blew up: never more than safety x the last estimate of a sane
+  // configuration, nor more than half the step that just failed (when the run blew up at or
+  // below the suggestion, the estimate did not hold for this configuration, and repeating it
+  // would be no advice at all).
+  static scalar after_blow_up(const Scene& self, scalar s) {
+    if (self.m_last_critical > 0) s = std::min(s, self.m_safety * self.m_last_critical);
+    if (self.m_dt > 0) s = std::min(s, scalar(0.5) * self.m_dt);
+    return s;
+  }
+
+  // A particle whose centre or surface (rotation) moves more than guard_disp x the smallest
+  // radius in one step, or a non-finite velocity anywhere, stops the run.
+  static void guard_motion(const Scene& self, scalar vmax2, scalar spin2, scalar finite_sum,
+                           scalar h) {
+    const scalar lim = self.m_guard_disp * self.m_r_min;
+    const bool ok =
+        vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
+    if (LITHODEM_UNLIKELY(!ok)) report_motion(self, h);
+  }
+
+  [[noreturn]] static void report_motion(const Scene& self, scalar h) {
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    const auto& x = self.m_particles.positions();
+    std::size_t worst = 0;
+    scalar worst_v = -1;
+    bool nonfinite = false;
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      if (!geom::all_finite(v[s]) || !geom::all_finite(w[s]) || !geom::all_finite(x[s])) {
+        worst = s;
+        nonfinite = true;
+        break;
+      }
+      const scalar r = self.m_particles.radii()[s];
+      const scalar speed2 = std::max(v[s].squaredNorm(), geom::angvel_norm2(w[s]) * r * r);
+      if (speed2 > worst_v) {
+        worst_v = speed2;
+        worst = s;
+      }
+    }
+    std::ostringstream os;
+    os.precision(4);
+    if (nonfinite) {
+      os << "non-finite position, velocity or angular velocity";
+    } else {
+      os << "particle centre or surface moved "
+         << static_cast<double>(std::sqrt(worst_v) * h / self.m_r_min)
+         << " x the smallest radius in one step (guard limit "
+         << static_cast<double>(self.m_guard_disp) << ")";
+    }
+    const particle_id id = self.m_particles.ids()[worst];
+    // Estimate on a sane state is impossible after a blow-up: report the last good estimate
+    // (capped, see after_blow_up()).
+    const scalar sug =
+        after_blow_up(self, self.m_safety *
+                                (self.m_last_critical > 0 ? self.m_last_critical : self.m_dt));
+    throw instability_error(os.str(), self.m_step, id, static_cast<double>(sug));
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/instability_guard.hpp
+// ---- begin include/lithodem/scene/pair_action.hpp
+/// \file pair_action.hpp
+/// \brief lithodem::pair_action: how the scene's pair loops turn two particles into a pair's
+/// geometry and kinematics, and where a pair's force and moment go (straight into the force
+/// and torque accumulators, or into a thread team's pair records). Static and always inlined:
+/// the loops of scene/force_pass.hpp call these with values they hold in registers.
+#ifndef LITHODEM_SCENE_PAIR_ACTION_HPP
+#define LITHODEM_SCENE_PAIR_ACTION_HPP
+
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
+namespace lithodem {
+
+/// The pair arithmetic of a scene of space Space whose contact law is Law (Law decides only
+/// whether the law ever applies a pure moment, contact::moment_free).
+template <class Space, class Law>
+struct pair_action {
+  using scalar = typename Space::scalar;
+  using vec = typename Space::vec;
+  using angvel = typename Space::angvel;
+  using law_type = Law;
+  static constexpr int dim = Space::dim;
+
+  LITHODEM_ALWAYS_INLINE static contact::pair_geometry<Space> pair_geometry_of(
+      scalar ri, scalar rj, scalar im_i, scalar im_j, const vec& dx, scalar d) {
+    contact::pair_geometry<Space> g;
+    g.distance = d;
+    g.normal = d > 0 ? vec(dx / d) : vec(vec::UnitX());
+    g.overlap = ri + rj - d;
+    g.radius_i = ri;
+    g.radius_j = rj;
+    g.radius_common = scalar(2) * ri * rj / (ri + rj);
+    g.radius_min = std::min(ri, rj);
+    g.lever_i = ri - scalar(0.5) * g.overlap;
+    g.lever_j = rj - scalar(0.5) * g.overlap;
+    g.mass_eff = scalar(1) / (im_i + im_j);
+    g.wall = false;
+    return g;
+  }
+
+  LITHODEM_ALWAYS_INLINE static contact::pair_kinematics<Space> pair_kinematics_of(
+      const vec& vi, const vec& vj, const angvel& wi, const angvel& wj,
+      const contact::pair_geometry<Space>& g) {
+    contact::pair_kinematics<Space> k;
+    // Contact point of i at +lever_i n, of j at -lever_j n.
+    if constexpr (dim == 2) {
+      // w x (l n) = w l t with t = z x n = (-n_y, n_x): both rotations move the contact
+      // points along t only, so v_rel = (v_j - v_i) - (w_i l_i + w_j l_j) t (the same sum,
+      // in fewer operations).
+      const scalar spin = wi * g.lever_i + wj * g.lever_j;
+      k.v_rel = vec(vj[0] - vi[0] + spin * g.normal[1], vj[1] - vi[1] - spin * g.normal[0]);
+    } else {
+      k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
+                (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
+    }
+    k.omega_rel = wj - wi;
+    return k;
+  }
+
+  // The geometry of particle i against wall wl displaced by offset x its velocity (the
+  // wall takes the role of j: infinite radius, no lever).
+  static contact::pair_geometry<Space> wall_geometry(const particle_store<Space>& particles,
+                                                     const boundary::wall<Space>& wl, slot_index i,
+                                                     scalar offset) {
+    const auto& x = particles.positions();
+    const auto& r = particles.radii();
+    const auto& im = particles.inverse_inertial_masses();
+    const vec p = wl.point + offset * wl.velocity;
+    const scalar d = (x[i] - p).dot(wl.normal);
+    contact::pair_geometry<Space> g;
+    g.distance = d;
+    g.normal = -wl.normal;
+    g.overlap = r[i] - d;
+    g.radius_i = r[i];
+    g.radius_j = std::numeric_limits<scalar>::infinity();
+    g.radius_common = scalar(2) * r[i];
+    g.radius_min = r[i];
+    g.lever_i = std::max(d, scalar(0));
+    g.lever_j = 0;
+    g.mass_eff = scalar(1) / im[i];
+    g.wall = true;
+    return g;
+  }
+
+  // Adds the pair force and moment to the accumulators of i and j.
+  LITHODEM_ALWAYS_INLINE static void apply_pair(vec* F, angvel* T, slot_index i, slot_index j,
+                                                const contact::pair_geometry<Space>& g,
+                                                const contact::pair_force<Space>& f) {
+    F[j] += f.force;
+    F[i] -= f.force;
+    const angvel c = geom::cross<Space>(g.normal, f.force);
+    apply_torque_i(T, i, g, f, c);
+    apply_torque_j(T, j, g, f, c);
+  }
+  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
+    if constexpr (contact::moment_free<law_type>) {
+      // The law never applies a pure moment: skip the additions of zero (which IEEE
+      // arithmetic does not let the compiler drop).
+      T[i] -= g.lever_i * c;
+    } else {
+      T[i] -= g.lever_i * c + f.moment;
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j,
+                                                    const contact::pair_geometry<Space>& g,
+                                                    const contact::pair_force<Space>& f,
+                                                    const angvel& c) {
+    if constexpr (contact::moment_free<law_type>) {
+      T[j] -= g.lever_j * c;
+    } else {
+      T[j] += f.moment - g.lever_j * c;
+    }
+  }
+
+  // A team's pair records: per pair the force on j, then the torque terms that apply_pair
+  // adds to i and to j, written by whichever thread evaluates the pair and gathered per
+  // particle afterwards (thread_team::gather). T_i -= a is recorded as +(-a): IEEE gives
+  // x - a and x + (-a) the same bits, so the gather only adds.
+  static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
+  static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
+  static_assert(contact::kernel::pair_record<Space>::torque_i == dim &&
+                    contact::kernel::pair_record<Space>::torque_j == dim + ang_dim,
+                "record_pair writes force, torque_i, torque_j in that order");
+  LITHODEM_ALWAYS_INLINE static void put_angvel(scalar* q, const angvel& a) {
+    if constexpr (dim == 2) {
+      *q = a;
+    } else {
+      q[0] = a[0], q[1] = a[1], q[2] = a[2];
+    }
+  }
+  LITHODEM_ALWAYS_INLINE static void record_pair(scalar* q, const contact::pair_geometry<Space>& g,
+                                                 const contact::pair_force<Space>& f) {
+    for (int d = 0; d < dim; ++d) q[d] = f.force[d];
+    const angvel c = geom::cross<Space>(g.normal, f.force);
+    if constexpr (contact::moment_free<law_type>) {
+      put_angvel(q + dim, angvel(-(g.lever_i * c)));
+      put_angvel(q + dim + ang_dim, angvel(-(g.lever_j * c)));
+    } else {
+      put_angvel(q + dim, angvel(-(g.lever_i * c + f.moment)));
+      put_angvel(q + dim + ang_dim, angvel(f.moment - g.lever_j * c));
+    }
+  }
+  // Where the pair loops put a pair's action: straight into the accumulators (one thread), or,
+  // in a team, straight for the particles whose every pair this thread evaluates and into the
+  // pair's record for the shared ones (gathered after the pass). none(k, i, j): pair k acts
+  // on nothing this time.
+  struct scatter_sink {
+    vec* F;
+    angvel* T;
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
+                                     const contact::pair_force<Space>& f) const {
+      apply_pair(F, T, i, j, g, f);
+    }
+    LITHODEM_ALWAYS_INLINE void none(std::size_t, slot_index, slot_index) const {}
+  };
+  struct team_sink {
+    vec* F;
+    angvel* T;
+    scalar* rec;                 // record_stride scalars per pair, indexed by the loop's pair index
+    const std::uint8_t* shared;  // per slot: 1 where the forces are gathered from the records
+    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j,
+                                     const contact::pair_geometry<Space>& g,
+                                     const contact::pair_force<Space>& f) const {
+      if (!LITHODEM_UNLIKELY(shared[i] | shared[j])) {
+        apply_pair(F, T, i, j, g, f);
+        return;
+      }
+      record_pair(rec + record_stride * k, g, f);
+      const angvel c = geom::cross<Space>(g.normal, f.force);
+      if (!shared[j]) {
+        F[j] += f.force;
+        apply_torque_j(T, j, g, f, c);
+      }
+      if (!shared[i]) {
+        F[i] -= f.force;
+        apply_torque_i(T, i, g, f, c);
+      }
+    }
+    LITHODEM_ALWAYS_INLINE void none(std::size_t k, slot_index i, slot_index j) const {
+      if (LITHODEM_UNLIKELY(shared[i] | shared[j])) {
+        for (std::size_t d = 0; d < record_stride; ++d) rec[record_stride * k + d] = scalar(0);
+      }
+    }
+  };
+  template <class Sink>
+  static constexpr bool mixed = std::is_same_v<Sink, team_sink>;
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/pair_action.hpp
+// ---- begin include/lithodem/scene/particle_pass.hpp
+/// \file particle_pass.hpp
+/// \brief lithodem::particle_pass: the scene's per-particle passes (kick, drift, kick-drift,
+/// damping, the force initialisation) and how they split over the threads. The integrator
+/// protocol's kick and drift (scene/step_view.hpp) run here; the force pass
+/// (scene/force_pass.hpp) reuses the blocks for a team's fused kick.
+#ifndef LITHODEM_SCENE_PARTICLE_PASS_HPP
+#define LITHODEM_SCENE_PARTICLE_PASS_HPP
+
+// ---- begin include/lithodem/scene/wall_motion.hpp
+/// \file wall_motion.hpp
+/// \brief lithodem::wall_motion: how the scene's walls move. Every wall moves with the drift
+/// by h x its velocity (its largest displacement counts towards the rebuild schedule); at the
+/// end of a step a servo wall sets its normal speed from the stress error, err = target -
+/// stress (> 0: push harder), as v_n = relaxation x area x err / (stiffness x dt), within
+/// +-max_speed (full speed towards the target while it touches nothing). boundary/wall.hpp
+/// holds the wall itself and its parameters.
+#ifndef LITHODEM_SCENE_WALL_MOTION_HPP
+#define LITHODEM_SCENE_WALL_MOTION_HPP
+
+
+#include <algorithm>
+#include <cmath>
+
+namespace lithodem {
+
+/// The walls' motion of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct wall_motion {
+  using scalar = typename Scene::scalar;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  /// Every wall moves by h (s) x its velocity.
+  static void move_walls(Scene& self, scalar h) {
+    if constexpr (has_walls) {
+      scalar wmax = 0;
+      for (auto& wl : self.m_walls) {
+        wl.point += h * wl.velocity;
+        wl.displacement += h * wl.velocity;
+        wmax = std::max(wmax, wl.velocity.norm());
+      }
+      self.m_wall_disp_accum += wmax * h;
+    } else {
+      (void)h;
+    }
+  }
+
+  /// Servo walls set their normal velocity from the stress error (see the file comment).
+  static void update_servos(Scene& self) {
+    if constexpr (has_walls) {
+      for (auto& wl : self.m_walls) {
+        if (wl.control != boundary::wall_control::servo) continue;
+        const scalar err = wl.target_stress - wl.stress();  // > 0: push harder
+        scalar vn;
+        if (wl.stiffness > 0) {
+          vn = wl.relaxation * wl.area * err / (wl.stiffness * self.m_dt);
+        } else {
+          vn = err > 0 ? wl.max_speed : (err < 0 ? -wl.max_speed : scalar(0));
+        }
+        if (!std::isfinite(vn)) vn = err > 0 ? wl.max_speed : -wl.max_speed;
+        vn = std::clamp(vn, -wl.max_speed, wl.max_speed);
+        if (!std::isfinite(vn)) vn = 0;
+        wl.velocity += (vn - wl.velocity.dot(wl.normal)) * wl.normal;
+      }
+    }
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/wall_motion.hpp
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+
+namespace lithodem {
+
+/// One thread's partial results of a drift: fastest translation squared, fastest surface
+/// speed of a rotation squared, and a sum that a NaN or infinity anywhere poisons.
+template <class Scalar>
+struct motion_partial {
+  Scalar vmax2 = 0, spin2 = 0, sum = 0;
+};
+
+// The bodies differ with OpenMP: the scene's inline namespace (core/config.hpp).
+inline namespace LITHODEM_ABI_NAMESPACE {
+
+/// The per-particle passes of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct particle_pass {
+  using Space = typename Scene::space_type;
+  using scalar = typename Scene::scalar;
+  using vec = typename Scene::vec;
+  using angvel = typename Scene::angvel;
+  using orientation = typename Scene::orientation;
+  using damping_type = typename Scene::damping_type;
+  using motion_partial = lithodem::motion_partial<scalar>;
+  static constexpr int dim = Scene::dim;
+  /// True when the damping policy can damp a range of slots (apply(particles, begin, end)),
+  /// so that the threads damp their own blocks.
+  static constexpr bool ranged_damping = requires(damping_type & d, particle_store<Space>& p) {
+    { d.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
+  };
+
+  /// v += h F / m and omega += h T / I on the free degrees of freedom.
+  static void kick(Scene& self, scalar h) {
+    // Raw pointers: Eigen's vector stores may alias anything, so the std::vector data
+    // pointers would otherwise be reloaded at every particle.
+    vec* const v = self.m_particles.velocities().data();
+    angvel* const w = self.m_particles.omegas().data();
+    const vec* const f = self.m_particles.forces().data();
+    const angvel* const t = self.m_particles.torques().data();
+    const scalar* const im = self.m_particles.inverse_inertial_masses().data();
+    const scalar* const ii = self.m_particles.inverse_inertial_inertias().data();
+    const std::uint8_t* const fx = self.m_particles.fixities().data();
+    for_particles(self, [=](int, std::size_t begin, std::size_t end) {
+      kick_block(v, w, f, t, im, ii, fx, h, begin, end);
+    });
+  }
+  /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
+  /// schedules a detection rebuild when needed.
+  static void drift(Scene& self, scalar h) {
+    vec* const x = self.m_particles.positions().data();
+    orientation* const q = self.m_particles.rotations().data();
+    const vec* const v = self.m_particles.velocities().data();
+    const angvel* const w = self.m_particles.omegas().data();
+    const scalar* const r = self.m_particles.radii().data();
+    // vmax2: fastest translation; spin2: fastest surface speed of a rotation (omega r)^2;
+    // sum: a NaN or infinity anywhere poisons it (std::max would silently drop a NaN).
+    // One partial per thread, combined in thread order (max is exact; the sum only feeds
+    // the finiteness test).
+    motion_partial* const part = motion_partials(self);
+    for_particles(self, [=](int k, std::size_t begin, std::size_t end) {
+      part[k] = drift_block(x, q, v, w, r, h, begin, end);
+    });
+    finish_drift(self, h);
+  }
+  /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
+  /// each particle in the same order, so the same bits; velocity Verlet's first half-step).
+  static void kick_drift(Scene& self, scalar hk, scalar hd) {
+    vec* const x = self.m_particles.positions().data();
+    orientation* const q = self.m_particles.rotations().data();
+    vec* const v = self.m_particles.velocities().data();
+    angvel* const w = self.m_particles.omegas().data();
+    const vec* const f = self.m_particles.forces().data();
+    const angvel* const t = self.m_particles.torques().data();
+    const scalar* const im = self.m_particles.inverse_inertial_masses().data();
+    const scalar* const ii = self.m_particles.inverse_inertial_inertias().data();
+    const std::uint8_t* const fx = self.m_particles.fixities().data();
+    const scalar* const r = self.m_particles.radii().data();
+    motion_partial* const part = motion_partials(self);
+    for_particles(self, [=](int k, std::size_t begin, std::size_t end) {
+      part[k] = kick_drift_block(x, q, v, w, f, t, im, ii, fx, r, hk, hd, begin, end);
+    });
+    finish_drift(self, hd);
+  }
+
+  // The bookkeeping of a drift over h after the particle pass: reduction of the thread
+  // partials, body-force work, instability guard, walls, rebuild schedule.
+  static void finish_drift(Scene& self, scalar h) {
+    const motion_partial* const part = self.m_motion_part.data();
+    const vec* const v = self.m_particles.velocities().data();
+    const angvel* const w = self.m_particles.omegas().data();
+    const std::size_t n = self.m_particles.size();
+    scalar vmax2 = 0, spin2 = 0, sum = 0;
+    for (int t = 0; t < self.m_particle_team; ++t) {
+      vmax2 = std::max(vmax2, part[t].vmax2);
+      spin2 = std::max(spin2, part[t].spin2);
+      sum += part[t].sum;
+    }
+    if (self.m_track) {
+      const auto& m = self.m_particles.masses();
+      double work = 0;
+      for (std::size_t s = 0; s < n; ++s)
+        work += static_cast<double>(m[s] * self.m_gravity.dot(v[s]));
+      for (const auto& l : self.m_loads) {
+        const slot_index s = self.m_particles.slot_of(l.id);
+        if (s == npos32) continue;
+        work += static_cast<double>(l.force.dot(v[s]));
+        if constexpr (dim == 2) {
+          work += static_cast<double>(l.torque * w[s]);
+        } else {
+          work += static_cast<double>(l.torque.dot(w[s]));
+        }
+      }
+      self.m_acc.body_force_work += work * static_cast<double>(h);
+    }
+    const scalar vmax = std::sqrt(vmax2);
+    instability_guard<Scene>::guard_motion(self, vmax2, spin2, sum, h);
+    wall_motion<Scene>::move_walls(self, h);
+    self.m_last_vmax = vmax;
+    detection_refresh<Scene>::note_displacement(self, vmax * h);
+  }
+
+  // The per-particle steps and the blocks that loop over them take every array as an
+  // argument: locals, which Eigen's stores cannot alias (pointers captured by the lambdas of
+  // for_particles would be reloaded after every store).
+  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t,
+                                              const scalar* im, const scalar* ii,
+                                              const std::uint8_t* fx, scalar h, std::size_t s) {
+    if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
+      for (int d = 0; d < dim; ++d)
+        if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
+      if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
+      return;
+    }
+    v[s] += (h * im[s]) * f[s];
+    w[s] += (h * ii[s]) * t[s];
+  }
+  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v,
+                                               const angvel* w, const scalar* r, scalar h,
+                                               std::size_t s, motion_partial& m) {
+    x[s] += h * v[s];
+    if constexpr (dim == 2) {
+      q[s] += h * w[s];
+    } else {
+      const scalar a = w[s].norm() * h;
+      if (a > 0)
+        q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s])
+                   .normalized();
+    }
+    const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+    m.vmax2 = std::max(m.vmax2, v2);
+    m.spin2 = std::max(m.spin2, w2 * r[s] * r[s]);
+    m.sum += v2 + w2;
+  }
+  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t,
+                                                const scalar* im, const scalar* ii,
+                                                const std::uint8_t* fx, scalar h, std::size_t begin,
+                                                std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) kick_one(v, w, f, t, im, ii, fx, h, s);
+  }
+  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v,
+                                                           const angvel* w, const scalar* r,
+                                                           scalar h, std::size_t begin,
+                                                           std::size_t end) {
+    motion_partial m;
+    for (std::size_t s = begin; s < end; ++s) drift_one(x, q, v, w, r, h, s, m);
+    return m;
+  }
+  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(
+      vec* x, orientation* q, vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
+      const scalar* ii, const std::uint8_t* fx, const scalar* r, scalar hk, scalar hd,
+      std::size_t begin, std::size_t end) {
+    motion_partial m;
+    for (std::size_t s = begin; s < end; ++s) {
+      kick_one(v, w, f, t, im, ii, fx, hk, s);
+      drift_one(x, q, v, w, r, hd, s, m);
+    }
+    return m;
+  }
+  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g,
+                                                      std::size_t begin, std::size_t end) {
+    for (std::size_t s = begin; s < end; ++s) {
+      f[s] = m[s] * g;
+      t[s] = geom::zero_angvel<Space>();
+    }
+  }
+  static motion_partial* motion_partials(Scene& self) {
+    const std::size_t nt = static_cast<std::size_t>(self.m_threads);
+    if (self.m_motion_part.size() < nt) self.m_motion_part.resize(nt);
+    return self.m_motion_part.data();
+  }
+
+  // Below this many particles a per-particle pass runs on one thread: the fork and join of
+  // a parallel region (a few microseconds) would cost more than the split saves.
+  static constexpr std::size_t parallel_pass_min = 4096;
+
+  // Runs body(thread, begin, end) over the particle slots, split in contiguous blocks over
+  // the threads in slot order (static: the same split for the same team, so results are
+  // reproducible), or as one block on the calling thread. m_particle_team: the number of
+  // blocks of the last pass.
+  static bool parallel_pass(const Scene& self) noexcept {
+    return LITHODEM_HAS_OPENMP && self.m_threads > 1 &&
+           self.m_particles.size() >= parallel_pass_min;
+  }
+  template <class Body>
+  static void for_particles(Scene& self, Body&& body) {
+    const std::size_t n = self.m_particles.size();
+    body(0, std::size_t(0), n);
+    self.m_particle_team = 1;
+  }
+
+  // The damping policy on every particle: split over the threads when the policy can damp a
+  // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
+  static scalar apply_damping(Scene& self) {
+    // A policy may say it does nothing this time (local damping with alpha = 0).
+    if constexpr (requires(const damping_type& d) {
+                    { d.active() } -> std::convertible_to<bool>;
+                  }) {
+      if (!self.m_damping.active()) return scalar(0);
+    }
+    if constexpr (ranged_damping) {
+      if (parallel_pass(self)) {
+        motion_partial* const part = motion_partials(self);
+        for_particles(self, [&](int t, std::size_t begin, std::size_t end) {
+          part[t].sum = static_cast<scalar>(self.m_damping.apply(self.m_particles, begin, end));
+        });
+        scalar power = 0;
+        for (int t = 0; t < self.m_particle_team; ++t) power += part[t].sum;
+        return power;
+      }
+    }
+    return static_cast<scalar>(self.m_damping.apply(self.m_particles));
+  }
+
+  // The walls move with the particles: by h x their velocity; their largest displacement
+  // counts towards the rebuild schedule.
+};
+
+}  // namespace LITHODEM_ABI_NAMESPACE
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/particle_pass.hpp
 // ---- begin include/lithodem/scene/thread_team.hpp
 /// \file thread_team.hpp
 /// \brief How a thread team shares a scene's force pass: the split of the pair stores and of
@@ -5446,6 +6498,985 @@ class thread_team {
 #endif
 // ---- end include/lithodem/scene/thread_team.hpp
 
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+namespace lithodem {
+
+/// What one wall contact adds to its wall, kept per contact by a team's pass and summed in
+/// store order after it (force_pass::sum_wall_records), as one thread sums them.
+template <class Space>
+struct wall_record {
+  typename Space::vec force = Space::vec::Zero();  ///< force on the wall (N)
+  typename Space::scalar stiffness = 0;            ///< normal stiffness (N/m)
+  bool on = false;                                 ///< touching
+};
+
+// The bodies differ with OpenMP: the scene's inline namespace (core/config.hpp).
+inline namespace LITHODEM_ABI_NAMESPACE {
+
+/// The force pass of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct force_pass {
+  using Space = typename Scene::space_type;
+  using scalar = typename Scene::scalar;
+  using vec = typename Scene::vec;
+  using angvel = typename Scene::angvel;
+  using law_type = typename Scene::law_type;
+  using contact_state = typename Scene::contact_state;
+  using bond_state = typename Scene::bond_state;
+  using damping_type = typename Scene::damping_type;
+  using pass_acc = force_acc<Space>;
+  using wall_record = lithodem::wall_record<Space>;
+  using action = pair_action<Space, law_type>;
+  using scatter_sink = typename action::scatter_sink;
+  using team_sink = typename action::team_sink;
+  template <class Sink>
+  static constexpr bool mixed = action::template mixed<Sink>;
+  static constexpr std::size_t record_stride = action::record_stride;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+  static constexpr bool has_pair_kernel = Scene::has_pair_kernel;
+  static constexpr bool has_bond_kernel = Scene::has_bond_kernel;
+
+  template <bool Commit, bool Track, class Sink>
+  LITHODEM_FLATTEN static void contact_range(Scene& self, std::size_t begin, std::size_t end,
+                                             Sink sink, pass_acc& acc, scalar dt) {
+    // Everything the loop reads is held in locals: Eigen stores F and T through SSE vector
+    // types, which may alias anything, so members would be reloaded for every pair (every
+    // array pointer, every law parameter). A small trivially copyable law is copied for the
+    // same reason.
+    using law_ref =
+        std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                           const law_type, const law_type&>;
+    law_ref law = self.m_law;
+    const vec* const x = self.m_particles.positions().data();
+    const vec* const v = self.m_particles.velocities().data();
+    const angvel* const w = self.m_particles.omegas().data();
+    const scalar* const r = self.m_particles.radii().data();
+    const scalar* const im = self.m_particles.inverse_inertial_masses().data();
+    const slot_index* const si = self.m_contacts.slots_i().data();
+    const slot_index* const sj = self.m_contacts.slots_j().data();
+    constexpr bool stateful = contact_store<contact_state>::stores_state;
+    contact_state* const states = self.m_contacts.states().data();  // null for a stateless law
+    auto state_of = [states](std::size_t c) {
+      if constexpr (stateful) {
+        return states[c];
+      } else {
+        (void)states, (void)c;
+        return contact_state{};
+      }
+    };
+    const scalar guard = self.m_guard_overlap;
+    // One pair on the scalar path; 1 when it touches.
+    auto one = [&](std::size_t c) -> int {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) return 0;  // evaluated with its bond
+      }
+      const slot_index i = si[c], j = sj[c];
+      const vec dx = x[j] - x[i];
+      const scalar d2 = dx.squaredNorm();
+      const scalar rs = r[i] + r[j];
+      if (d2 >= rs * rs) {
+        if constexpr (Commit && stateful) {
+          // Open (or opening) pair: the law resets the history and reports, as friction work,
+          // the energy its springs held; the ledger books it (only computed while tracking).
+          if constexpr (Track) {
+            const auto g = pair_action<Space, law_type>::pair_geometry_of(r[i], r[j], im[i], im[j],
+                                                                          dx, std::sqrt(d2));
+            acc.friction += static_cast<double>(
+                law.contact(g,
+                            pair_action<Space, law_type>::pair_kinematics_of(v[i], v[j], w[i], w[j],
+                                                                             g),
+                            dt, state_of(c))
+                    .friction_work);
+          }
+          states[c] = contact_state{};
+        }
+        sink.none(c, i, j);
+        return 0;
+      }
+      const scalar d = std::sqrt(d2);
+      const auto g =
+          pair_action<Space, law_type>::pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
+      const auto k = pair_action<Space, law_type>::pair_kinematics_of(v[i], v[j], w[i], w[j], g);
+      if (LITHODEM_UNLIKELY(g.overlap > guard * g.radius_min)) note_overlap(acc, c, g);
+      const auto res = law.contact(g, k, dt, state_of(c));
+      if constexpr (Commit && stateful) states[c] = res.next;
+      sink.pair(c, i, j, g, res.f);
+      if constexpr (Track) {
+        acc.friction += static_cast<double>(res.friction_work);
+        acc.dashpot += static_cast<double>(res.dashpot_work);
+      }
+      return 1;
+    };
+    std::size_t touching = 0;
+    if constexpr (Commit && !Track && has_pair_kernel) {
+      // The law's pair kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+      using kernel_type = typename law_type::pair_kernel;
+      if (self.m_vectorised && kernel_type::applies(law)) {
+        contact::kernel::pair_batch<Space, contact_state> b;
+        b.x = x;
+        b.v = v;
+        b.w = w;
+        b.r = r;
+        b.inv_mass = im;
+        b.si = si;
+        b.sj = sj;
+        b.states = states;
+        b.F = sink.F;
+        b.T = sink.T;
+        if constexpr (mixed<Sink>) {
+          b.rec = sink.rec;
+          b.shared = sink.shared;
+        }
+        b.dt = dt;
+        b.guard = guard;
+        acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
+        return;
+      }
+    }
+    for (std::size_t c = begin; c < end; ++c) touching += static_cast<std::size_t>(one(c));
+    acc.touching += touching;
+  }
+
+  // The contact loop without the energy bookkeeping unless the ledger is on: the law's
+  // friction and dashpot work are then dead code, which the inlined law drops.
+  template <bool Commit, class Sink>
+  static void contacts_of(Scene& self, std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                          scalar dt) {
+    if (self.m_track) {
+      contact_range<Commit, true>(self, begin, end, sink, acc, dt);
+    } else {
+      contact_range<Commit, false>(self, begin, end, sink, acc, dt);
+    }
+  }
+
+  template <bool Commit, bool Track, class Sink>
+  LITHODEM_FLATTEN static void bond_loop(Scene& self, std::size_t begin, std::size_t end, Sink sink,
+                                         pass_acc& acc, scalar dt) {
+    if constexpr (has_bonds) {
+      using law_ref =
+          std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
+                             const law_type, const law_type&>;
+      law_ref law = self.m_law;
+      const vec* const x = self.m_particles.positions().data();
+      const vec* const v = self.m_particles.velocities().data();
+      const angvel* const w = self.m_particles.omegas().data();
+      const scalar* const r = self.m_particles.radii().data();
+      const scalar* const im = self.m_particles.inverse_inertial_masses().data();
+      const slot_index* const si = self.m_bonds.slots_i().data();
+      const slot_index* const sj = self.m_bonds.slots_j().data();
+      const std::uint32_t* const bc = self.m_bond_contact.data();
+      bond_state* const bstates = self.m_bonds.states().data();
+      contact_state* const cstates = self.m_contacts.states().data();
+      const scalar guard = self.m_guard_overlap;
+      // One bond on the scalar path; 1 when it counts as touching.
+      auto one = [&](std::size_t b) -> int {
+        const slot_index i = si[b], j = sj[b];
+        const vec dx = x[j] - x[i];
+        const scalar d = dx.norm();
+        const auto g =
+            pair_action<Space, law_type>::pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
+        const auto k = pair_action<Space, law_type>::pair_kinematics_of(v[i], v[j], w[i], w[j], g);
+        const std::uint32_t c = bc[b];
+        constexpr bool stateful = contact_store<contact_state>::stores_state;
+        contact_state prev_c{};
+        if constexpr (stateful) {
+          if (c != npos32) prev_c = cstates[c];
+        }
+        if (LITHODEM_UNLIKELY(g.overlap > guard * g.radius_min))
+          note_overlap(acc, static_cast<std::uint32_t>(b) | 0x80000000u, g);
+        const auto res = law.bonded(g, k, dt, prev_c, bstates[b]);
+        if constexpr (Commit) {
+          if constexpr (stateful) {
+            if (c != npos32) cstates[c] = res.next_contact;
+          }
+          if (res.broken == contact::failure_mode::none) {
+            bstates[b] = res.next_bond;
+          } else {
+            acc.breaks.push_back({static_cast<std::uint32_t>(b), res.broken,
+                                  static_cast<double>(res.released_energy),
+                                  vec(x[i] + g.lever_i * g.normal)});
+            acc.breakage += static_cast<double>(res.released_energy);
+          }
+        }
+        sink.pair(b, i, j, g, res.f);
+        if constexpr (Track) {
+          acc.friction += static_cast<double>(res.friction_work);
+          acc.dashpot += static_cast<double>(res.dashpot_work);
+        }
+        return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
+      };
+      if constexpr (Commit && !Track && has_bond_kernel) {
+        // The law's bond kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
+        using kernel_type = typename law_type::bond_kernel;
+        if (self.m_vectorised && kernel_type::applies(law)) {
+          contact::kernel::bond_batch<Space, contact_state, bond_state> b;
+          b.x = x;
+          b.v = v;
+          b.w = w;
+          b.r = r;
+          b.inv_mass = im;
+          b.si = si;
+          b.sj = sj;
+          b.contact = bc;
+          b.contacts = cstates;
+          b.bonds = bstates;
+          b.F = sink.F;
+          b.T = sink.T;
+          if constexpr (mixed<Sink>) {
+            b.rec = sink.rec;
+            b.shared = sink.shared;
+          }
+          b.dt = dt;
+          b.guard = guard;
+          b.no_contact = npos32;
+          acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
+          return;
+        }
+      }
+      std::size_t touching = 0;
+      for (std::size_t b = begin; b < end; ++b) touching += static_cast<std::size_t>(one(b));
+      acc.touching += touching;
+    } else {
+      (void)begin, (void)end, (void)sink, (void)acc, (void)dt;
+    }
+  }
+
+  template <bool Commit, class Sink>
+  static void bond_range(Scene& self, std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
+                         scalar dt) {
+    if (self.m_track) {
+      bond_loop<Commit, true>(self, begin, end, sink, acc, dt);
+    } else {
+      bond_loop<Commit, false>(self, begin, end, sink, acc, dt);
+    }
+  }
+
+  template <bool Commit>
+  static void wall_pass(Scene& self, vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset,
+                        double& wall_power) {
+    if constexpr (has_walls) {
+      reset_wall_sums(self);
+      wall_range<Commit>(self, 0, self.m_particles.size(), F, T, acc, dt, offset, wall_power,
+                         nullptr);
+    } else {
+      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
+    }
+  }
+
+  static void reset_wall_sums(Scene& self) {
+    if constexpr (has_walls) {
+      for (auto& wl : self.m_walls) {
+        wl.force = vec::Zero();
+        wl.stiffness = 0;
+        wl.contacts = 0;
+      }
+    }
+  }
+
+  // The wall contacts whose particle slot lies in [lo, hi), in store order: their forces on
+  // the particles, and the walls' force, stiffness, contact count and power added to the
+  // walls and wall_power, or written to rec[contact] when rec is not null.
+  template <bool Commit>
+  static void wall_range(Scene& self, std::size_t lo, std::size_t hi, vec* F, angvel* T,
+                         pass_acc& acc, scalar dt, scalar offset, double& wall_power,
+                         wall_record* rec) {
+    if constexpr (has_walls) {
+      const auto& v = self.m_particles.velocities();
+      const auto& w = self.m_particles.omegas();
+      const auto& keys = self.m_wall_contacts.keys();
+      const slot_index* si = self.m_wall_contacts.slots_i().data();
+      for (std::size_t c = 0; c < keys.size(); ++c) {
+        const slot_index i = si[c];
+        if (i < lo || i >= hi) continue;
+        const auto& wl = self.m_walls[keys[c].lo];
+        const auto g = action::wall_geometry(self.m_particles, wl, i, offset);
+        if (!(g.overlap > 0)) {
+          if constexpr (Commit && contact_store<contact_state>::stores_state) {
+            // Open wall contact: book the energy of the reset history (see contact_range).
+            if (self.m_track) {
+              contact::pair_kinematics<Space> k0;
+              k0.v_rel = wl.velocity -
+                         (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+              k0.omega_rel = -w[i];
+              acc.friction += static_cast<double>(
+                  self.m_law.contact(g, k0, dt, self.m_wall_contacts.state(c)).friction_work);
+            }
+            self.m_wall_contacts.states()[c] = contact_state{};
+          }
+          if (rec) rec[c].on = false;
+          continue;
+        }
+        contact::pair_kinematics<Space> k;
+        k.v_rel = wl.velocity -
+                  (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
+        k.omega_rel = -w[i];
+        if (LITHODEM_UNLIKELY(g.overlap > self.m_guard_overlap * g.radius_min))
+          note_overlap(acc, static_cast<std::uint32_t>(c) | 0x40000000u, g);
+        const auto res = self.m_law.contact(g, k, dt, self.m_wall_contacts.state(c));
+        if constexpr (Commit) self.m_wall_contacts.set_state(c, res.next);
+        F[i] -= res.f.force;
+        T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
+        if (rec) {
+          rec[c].force = res.f.force;
+          rec[c].stiffness = self.m_law.stiffness(g).normal;
+          rec[c].on = true;
+        } else {
+          add_to_wall(self.m_walls[keys[c].lo], res.f.force, self.m_law.stiffness(g).normal,
+                      wall_power);
+        }
+        acc.friction += static_cast<double>(res.friction_work);
+        acc.dashpot += static_cast<double>(res.dashpot_work);
+      }
+    } else {
+      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power,
+          (void)rec;
+    }
+  }
+
+  // One touching wall contact's share of its wall's sums and of the walls' power.
+  template <class Wall>
+  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness,
+                                                 double& wall_power) {
+    wl.force += f;
+    wl.stiffness += stiffness;
+    ++wl.contacts;
+    wall_power -= static_cast<double>(f.dot(wl.velocity));
+  }
+
+  // The walls' sums from a team's wall records, in store order (the one-thread order).
+  static void sum_wall_records(Scene& self, double& wall_power) {
+    if constexpr (has_walls) {
+      reset_wall_sums(self);
+      const auto& keys = self.m_wall_contacts.keys();
+      const wall_record* const rec = self.m_wall_rec.data();
+      for (std::size_t c = 0; c < keys.size(); ++c) {
+        if (rec[c].on)
+          add_to_wall(self.m_walls[keys[c].lo], rec[c].force, rec[c].stiffness, wall_power);
+      }
+    } else {
+      (void)wall_power;
+    }
+  }
+
+  static void note_overlap(pass_acc& acc, std::uint32_t index,
+                           const contact::pair_geometry<Space>& g) {
+    const scalar ratio = g.overlap / g.radius_min;
+    if (ratio > acc.bad_ratio) {
+      acc.bad_ratio = ratio;
+      acc.bad_overlap = index;
+    }
+  }
+
+  template <class F>
+  static void each_team_pair(const Scene& self, F&& f) {
+    const std::size_t nc = self.m_contacts.size();
+    const slot_index* const csi = self.m_contacts.slots_i().data();
+    const slot_index* const csj = self.m_contacts.slots_j().data();
+    for (std::size_t c = 0; c < nc; ++c) {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) continue;
+      }
+      f(c, csi[c], csj[c]);
+    }
+    if constexpr (has_bonds) {
+      const slot_index* const bsi = self.m_bonds.slots_i().data();
+      const slot_index* const bsj = self.m_bonds.slots_j().data();
+      for (std::size_t b = 0; b < self.m_bonds.size(); ++b) f(nc + b, bsi[b], bsj[b]);
+    }
+  }
+  static void plan_team(Scene& self, int team) {
+    self.m_team.plan(team, self.m_track, self.m_particles.size(), self.m_contacts.size(),
+                     self.bond_count(), self.m_topology,
+                     [&self](auto&& f) { each_team_pair(self, f); });
+  }
+
+  static void ensure_thread_buffers(Scene& self, int nt) {
+    if (static_cast<int>(self.m_acc_t.size()) < nt)
+      self.m_acc_t.resize(static_cast<std::size_t>(nt));
+    self.m_team.reserve_threads(nt);
+  }
+
+  /// Forces and torques of the current state. dt: time over which incremental springs
+  // advance (0 for a re-evaluation without motion); offset: wall position offset (trial).
+  // kick_h > 0: a team also kicks its blocks by kick_h after their damping where it can
+  // (returns true then; the caller kicks otherwise).
+  template <bool Commit>
+  static bool run(Scene& self, scalar dt, scalar offset, scalar kick_h = scalar(0)) {
+    if (self.m_needs_rebuild) detection_refresh<Scene>::rebuild(self);
+    auto& F = self.m_particles.forces();
+    auto& T = self.m_particles.torques();
+    vec* const f0 = F.data();
+    angvel* const t0 = T.data();
+    const scalar* const m0 = self.m_particles.masses().data();
+    const vec g0 = self.m_gravity;
+    auto apply_loads = [&] {
+      for (const auto& l : self.m_loads) {
+        const slot_index s = self.m_particles.slot_of(l.id);
+        if (s == npos32) continue;  // particle removed
+        F[s] += l.force;
+        T[s] += l.torque;
+      }
+    };
+    const int nt = self.m_threads;
+    // A team sets gravity on its own particle blocks inside the force region (one parallel
+    // region fewer per evaluation); one thread does it here.
+    if (!(LITHODEM_HAS_OPENMP && nt > 1)) {
+      particle_pass<Scene>::init_force_block(f0, t0, m0, g0, 0, self.m_particles.size());
+      apply_loads();
+    }
+    ensure_thread_buffers(self, nt);
+    for (int t = 0; t < nt; ++t) self.m_acc_t[t].reset();
+    const std::size_t nc = self.m_contacts.size();
+    const std::size_t nb = self.bond_count();
+    double wall_power = 0;
+    bool walls_done = false;  // the team's pass took the wall contacts
+    // The fused kick needs the damping on the threads' blocks first: a policy that damps a
+    // range of slots, or none this time.
+    constexpr bool ranged_damping = particle_pass<Scene>::ranged_damping;
+    bool damping_on = true;
+    if constexpr (requires(const damping_type& d) {
+                    { d.active() } -> std::convertible_to<bool>;
+                  }) {
+      damping_on = self.m_damping.active();
+    }
+    const bool fuse_kick = Commit && kick_h > 0 && nt > 1 && (ranged_damping || !damping_on);
+    if (fuse_kick)
+      particle_pass<Scene>::motion_partials(self);  // one partial per thread (the damping powers)
+    bool kicked = false;
+    scalar damping_power = 0;
+    self.m_team_pass = nt > 1;
+    if (nt == 1) {
+      const scatter_sink direct{F.data(), T.data()};
+      contacts_of<Commit>(self, 0, nc, direct, self.m_acc_t[0], dt);
+      bond_range<Commit>(self, 0, nb, direct, self.m_acc_t[0], dt);
+    } else {
+#if LITHODEM_HAS_OPENMP
+      if constexpr (has_walls) self.m_wall_rec.resize(self.m_wall_contacts.size());
+      // The team may be smaller than requested (nested inside a user's parallel region,
+      // OMP_THREAD_LIMIT, OMP_DYNAMIC): split the work by the team actually running.
+      int team = nt;
+#pragma omp parallel num_threads(nt)
+      {
+        // The single's closing barrier publishes the plan to the team.
+#pragma omp single
+        {
+          team = omp_get_num_threads();
+          plan_team(self, team);
+        }
+        const int t = omp_get_thread_num();
+        const std::size_t ut = static_cast<std::size_t>(t);
+        const typename thread_team<Space>::range rg = self.m_team.range_of(ut);
+        const double w0 = omp_get_wtime();
+        // Gravity on this thread's block, then (after every block is set) the loads.
+        particle_pass<Scene>::init_force_block(f0, t0, m0, g0, rg.p0, rg.p1);
+#pragma omp barrier
+        if (!self.m_loads.empty()) {
+#pragma omp single
+          apply_loads();
+        }
+        const team_sink cs{F.data(), T.data(), self.m_team.records(), self.m_team.shared()};
+        contacts_of<Commit>(self, rg.c0, rg.c1, cs, self.m_acc_t[t], dt);
+        const team_sink bs{F.data(), T.data(), self.m_team.records() + record_stride * nc,
+                           self.m_team.shared()};
+        bond_range<Commit>(self, rg.b0, rg.b1, bs, self.m_acc_t[t], dt);
+        const double w1 = omp_get_wtime();
+#pragma omp barrier
+        const double w2 = omp_get_wtime();
+        self.m_team.gather(ut, F.data(), T.data());
+        if constexpr (has_walls) {
+          double unused = 0;  // the walls' power is summed from the records
+          wall_range<Commit>(self, rg.p0, rg.p1, F.data(), T.data(), self.m_acc_t[t], dt, offset,
+                             unused, self.m_wall_rec.data());
+        }
+        if (fuse_kick) {
+          if constexpr (ranged_damping) {
+            if (damping_on)
+              self.m_motion_part[ut].sum =
+                  static_cast<scalar>(self.m_damping.apply(self.m_particles, rg.p0, rg.p1));
+          }
+          particle_pass<Scene>::kick_block(self.m_particles.velocities().data(),
+                                           self.m_particles.omegas().data(), F.data(), T.data(),
+                                           self.m_particles.inverse_inertial_masses().data(),
+                                           self.m_particles.inverse_inertial_inertias().data(),
+                                           self.m_particles.fixities().data(), kick_h, rg.p0,
+                                           rg.p1);
+        }
+        self.m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
+      }
+      for (int t = team; t < nt; ++t) self.m_acc_t[t].reset();
+      walls_done = true;
+      if (fuse_kick) {
+        kicked = true;
+        if (damping_on) {
+          for (int t = 0; t < team; ++t)
+            damping_power += self.m_motion_part[static_cast<std::size_t>(t)].sum;
+        }
+      }
+      sum_wall_records(self, wall_power);
+      self.m_team.update_shares(team, self.m_track);
+#endif
+    }
+    pass_acc& acc = commit_pass<Scene>::merge_threads(self, nt);
+    if (!walls_done) wall_pass<Commit>(self, F.data(), T.data(), acc, dt, offset, wall_power);
+    if (!kicked) damping_power = particle_pass<Scene>::apply_damping(self);
+    if (acc.bad_overlap != npos32)
+      instability_guard<Scene>::report_overlap(self, acc.bad_overlap, acc.bad_ratio, dt > 0);
+    if constexpr (Commit) commit_pass<Scene>::commit(self, acc, dt, damping_power, wall_power);
+    return kicked;
+  }
+};
+
+}  // namespace LITHODEM_ABI_NAMESPACE
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/force_pass.hpp
+// ---- begin include/lithodem/scene/packed_state.hpp
+/// \file packed_state.hpp
+/// \brief lithodem::packed_state: the scene's dynamic state as one flat vector, for
+/// integrators that step a state vector themselves (multi-stage Runge-Kutta, Boost.Odeint;
+/// integrate/odeint.hpp). Per particle: position (dim), orientation (2D: angle; 3D: unit
+/// quaternion w, x, y, z), velocity (dim), angular velocity (2D: 1; 3D: 3), in slot order.
+/// The integrator protocol's pack_state, unpack_state, state_derivative and
+/// finish_external_step (scene/step_view.hpp) run here.
+#ifndef LITHODEM_SCENE_PACKED_STATE_HPP
+#define LITHODEM_SCENE_PACKED_STATE_HPP
+
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+namespace lithodem {
+
+/// The packed state of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct packed_state {
+  using scalar = typename Scene::scalar;
+  using vec = typename Scene::vec;
+  static constexpr int dim = Scene::dim;
+
+  /// Number of scalars in the packed state (x, rotation, v, omega).
+  static std::size_t state_size(const Scene& self) noexcept {
+    constexpr std::size_t rot = dim == 2 ? 1 : 4;
+    return self.m_particles.size() * (2 * dim + rot + (dim == 2 ? 1 : 3));
+  }
+  /// Packs positions, orientations, velocities and angular velocities into y.
+  template <class Vector>
+  static void pack_state(const Scene& self, Vector& y) {
+    y.resize(state_size(self));
+    std::size_t k = 0;
+    const auto& x = self.m_particles.positions();
+    const auto& q = self.m_particles.rotations();
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      for (int d = 0; d < dim; ++d) y[k++] = x[s][d];
+      if constexpr (dim == 2) {
+        y[k++] = q[s];
+      } else {
+        y[k++] = q[s].w();
+        y[k++] = q[s].x();
+        y[k++] = q[s].y();
+        y[k++] = q[s].z();
+      }
+      for (int d = 0; d < dim; ++d) y[k++] = v[s][d];
+      if constexpr (dim == 2) {
+        y[k++] = w[s];
+      } else {
+        for (int d = 0; d < 3; ++d) y[k++] = w[s][d];
+      }
+    }
+  }
+  /// Writes a packed state back into the particle store (quaternions normalised).
+  template <class Vector>
+  static void unpack_state(Scene& self, const Vector& y) {
+    std::size_t k = 0;
+    auto& x = self.m_particles.positions();
+    auto& q = self.m_particles.rotations();
+    auto& v = self.m_particles.velocities();
+    auto& w = self.m_particles.omegas();
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      for (int d = 0; d < dim; ++d) x[s][d] = y[k++];
+      if constexpr (dim == 2) {
+        q[s] = y[k++];
+      } else {
+        q[s] = Eigen::Quaternion<scalar>(y[k], y[k + 1], y[k + 2], y[k + 3]).normalized();
+        k += 4;
+      }
+      for (int d = 0; d < dim; ++d) v[s][d] = y[k++];
+      if constexpr (dim == 2) {
+        w[s] = y[k++];
+      } else {
+        for (int d = 0; d < 3; ++d) w[s][d] = y[k++];
+      }
+    }
+  }
+  /// Time derivative of the packed state from the forces in the store.
+  template <class Vector>
+  static void state_derivative(const Scene& self, Vector& dydt) {
+    dydt.resize(state_size(self));
+    std::size_t k = 0;
+    const auto& q = self.m_particles.rotations();
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    const auto& f = self.m_particles.forces();
+    const auto& t = self.m_particles.torques();
+    const auto& im = self.m_particles.inverse_inertial_masses();
+    const auto& ii = self.m_particles.inverse_inertial_inertias();
+    const auto& fx = self.m_particles.fixities();
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      for (int d = 0; d < dim; ++d) dydt[k++] = v[s][d];
+      if constexpr (dim == 2) {
+        dydt[k++] = w[s];
+      } else {
+        const Eigen::Quaternion<scalar> wq(0, w[s][0], w[s][1], w[s][2]);
+        const Eigen::Quaternion<scalar> qd = wq * q[s];
+        dydt[k++] = scalar(0.5) * qd.w();
+        dydt[k++] = scalar(0.5) * qd.x();
+        dydt[k++] = scalar(0.5) * qd.y();
+        dydt[k++] = scalar(0.5) * qd.z();
+      }
+      for (int d = 0; d < dim; ++d) dydt[k++] = (fx[s] & (1u << d)) ? scalar(0) : f[s][d] * im[s];
+      const bool rot_fixed = fx[s] & fix_rotation;
+      if constexpr (dim == 2) {
+        dydt[k++] = rot_fixed ? scalar(0) : t[s] * ii[s];
+      } else {
+        for (int d = 0; d < 3; ++d) dydt[k++] = rot_fixed ? scalar(0) : t[s][d] * ii[s];
+      }
+    }
+  }
+  /// Book-keeping after an integrator moved the particles itself from y0 over one step of h:
+  /// walls move, displacement is accounted for detection, the instability guard runs.
+  template <class Vector>
+  static void finish_external_step(Scene& self, const Vector& y0, scalar h) {
+    scalar dmax2 = 0, vmax2 = 0, spin2 = 0, sum = 0;
+    const auto& x = self.m_particles.positions();
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    const auto& rad = self.m_particles.radii();
+    const std::size_t stride = state_size(self) / std::max<std::size_t>(1, self.m_particles.size());
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      vec x0;
+      for (int d = 0; d < dim; ++d) x0[d] = y0[s * stride + d];
+      dmax2 = std::max(dmax2, (x[s] - x0).squaredNorm());
+      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
+      vmax2 = std::max(vmax2, v2);
+      spin2 = std::max(spin2, w2 * rad[s] * rad[s]);
+      sum += v2 + w2 + (x[s] - x0).squaredNorm();
+      if (self.m_track)
+        self.m_acc.body_force_work +=
+            static_cast<double>(self.m_particles.masses()[s] * self.m_gravity.dot(x[s] - x0));
+    }
+    if (self.m_track) {
+      for (const auto& l : self.m_loads) {
+        const slot_index s = self.m_particles.slot_of(l.id);
+        if (s == npos32) continue;
+        vec x0;
+        for (int d = 0; d < dim; ++d) x0[d] = y0[s * stride + d];
+        self.m_acc.body_force_work += static_cast<double>(l.force.dot(x[s] - x0));
+      }
+    }
+    instability_guard<Scene>::guard_motion(self, std::max(vmax2, dmax2 / (h * h)), spin2, sum, h);
+    wall_motion<Scene>::move_walls(self, h);
+    self.m_last_vmax = std::sqrt(vmax2);
+    detection_refresh<Scene>::note_displacement(self, std::sqrt(dmax2));
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/packed_state.hpp
+// ---- begin include/lithodem/scene/state_measures.hpp
+/// \file state_measures.hpp
+/// \brief lithodem::state_measures: what the scene reports about its state on demand, off
+/// the step: the energy ledger with its kinetic and elastic terms computed now, and the mean
+/// contact force (of lithodem::simulation::mechanical_ratio()). The laws are evaluated
+/// without advancing their history.
+#ifndef LITHODEM_SCENE_STATE_MEASURES_HPP
+#define LITHODEM_SCENE_STATE_MEASURES_HPP
+
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lithodem {
+
+/// The on-demand measures of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct state_measures {
+  using scalar = typename Scene::scalar;
+  using contact_state = typename Scene::contact_state;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  /// The energy ledger now: the accumulated terms and the kinetic and elastic energy (J).
+  static energy_ledger energy(Scene& self) {
+    if (self.m_needs_rebuild) self.rebuild();
+    energy_ledger e = self.m_acc;
+    const auto& v = self.m_particles.velocities();
+    const auto& w = self.m_particles.omegas();
+    const auto& im = self.m_particles.inverse_inertial_masses();
+    const auto& ii = self.m_particles.inverse_inertial_inertias();
+    for (std::size_t s = 0; s < self.m_particles.size(); ++s) {
+      e.kinetic_translation += 0.5 * static_cast<double>(v[s].squaredNorm() / im[s]);
+      e.kinetic_rotation += 0.5 * static_cast<double>(geom::angvel_norm2(w[s]) / ii[s]);
+    }
+    const auto& cs = self.m_contacts;
+    for (std::size_t c = 0; c < cs.size(); ++c) {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) continue;
+      }
+      const auto g = self.geometry(cs.slots_i()[c], cs.slots_j()[c]);
+      if (g.overlap > 0)
+        e.elastic_contact += static_cast<double>(self.m_law.elastic_energy(g, cs.state(c)));
+    }
+    if constexpr (has_bonds) {
+      for (std::size_t b = 0; b < self.m_bonds.size(); ++b) {
+        const auto g = self.geometry(self.m_bonds.slots_i()[b], self.m_bonds.slots_j()[b]);
+        e.elastic_bond += static_cast<double>(self.m_law.bond_energy(g, self.m_bonds.states()[b]));
+        const std::uint32_t c = self.m_bond_contact[b];
+        if (c != npos32 && g.overlap > 0)
+          e.elastic_contact += static_cast<double>(self.m_law.elastic_energy(g, cs.state(c)));
+      }
+    }
+    if constexpr (has_walls) {
+      for (std::size_t c = 0; c < self.m_wall_contacts.size(); ++c) {
+        const auto& key = self.m_wall_contacts.keys()[c];
+        const auto g =
+            self.wall_geometry(self.m_walls[key.lo], self.m_wall_contacts.slots_i()[c], 0);
+        if (g.overlap > 0)
+          e.elastic_contact +=
+              static_cast<double>(self.m_law.elastic_energy(g, self.m_wall_contacts.state(c)));
+      }
+    }
+    return e;
+  }
+
+  /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts.
+  static double mean_contact_force(Scene& self) {
+    if (self.m_needs_rebuild) self.rebuild();
+    double sum = 0;
+    std::size_t count = 0;
+    for (std::size_t c = 0; c < self.m_contacts.size(); ++c) {
+      if constexpr (has_bonds) {
+        if (self.m_contact_bond[c] != npos32) continue;
+      }
+      const slot_index i = self.m_contacts.slots_i()[c], j = self.m_contacts.slots_j()[c];
+      const auto g = self.geometry(i, j);
+      if (!(g.overlap > 0)) continue;
+      sum += static_cast<double>(
+          self.m_law.contact(g, self.make_kinematics(i, j, g), scalar(0), self.m_contacts.state(c))
+              .f.force.norm());
+      ++count;
+    }
+    if constexpr (has_bonds) {
+      for (std::size_t b = 0; b < self.m_bonds.size(); ++b) {
+        const slot_index i = self.m_bonds.slots_i()[b], j = self.m_bonds.slots_j()[b];
+        const auto g = self.geometry(i, j);
+        const std::uint32_t c = self.m_bond_contact[b];
+        const contact_state cs = c != npos32 ? self.m_contacts.state(c) : contact_state{};
+        sum += static_cast<double>(
+            self.m_law
+                .bonded(g, self.make_kinematics(i, j, g), scalar(0), cs, self.m_bonds.states()[b])
+                .f.force.norm());
+        ++count;
+      }
+    }
+    if constexpr (has_walls) {
+      for (const auto& w : self.m_walls) {
+        sum += static_cast<double>(w.force.norm());
+        count += w.contacts > 0 ? w.contacts : 0;
+      }
+    }
+    return count > 0 ? sum / static_cast<double>(count) : 0.0;
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/state_measures.hpp
+// ---- begin include/lithodem/scene/state_visit.hpp
+/// \file state_visit.hpp
+/// \brief lithodem::state_visit: the scene's checkpoint hooks. One visitor walks every part of
+/// the dynamic state by name (the stores' arrays, then the scalars and flags), so that a
+/// writer (io/checkpoint.hpp, lab/state_archive.hpp) and a reader see the same list in the
+/// same order; after a read the particle store rebuilds its id map and the thread team its
+/// plan. A new member of the scene that a resumed run needs belongs here.
+#ifndef LITHODEM_SCENE_STATE_VISIT_HPP
+#define LITHODEM_SCENE_STATE_VISIT_HPP
+
+
+namespace lithodem {
+
+/// The checkpoint hooks of Scene (a lithodem::simulation, whose friend this is).
+template <class Scene>
+struct state_visit {
+  using scalar = typename Scene::scalar;
+  static constexpr bool has_bonds = Scene::has_bonds;
+  static constexpr bool has_walls = Scene::has_walls;
+
+  /// Visits the complete dynamic state of self (checkpointing; io/checkpoint.hpp). The visitor has
+  /// `array(name, std::vector<T>&)` and `value(name, T&)`.
+  template <class Visitor>
+  static void visit(Scene& self, Visitor& v) {
+    auto arr = [&](const char* name, auto& vecref) { v.array(name, vecref); };
+    self.m_particles.visit_arrays(arr);
+    self.m_contacts.visit_arrays("contacts", arr);
+    if constexpr (has_bonds) {
+      self.m_bonds.visit_arrays("bonds", arr);
+      v.array("bond_contact", self.m_bond_contact);
+      v.array("contact_bond", self.m_contact_bond);
+    }
+    if constexpr (has_walls) {
+      v.array("walls", self.m_walls);
+      self.m_wall_contacts.visit_arrays("wall_contacts", arr);
+    }
+    self.m_events.visit_arrays(arr);
+    particle_id next_id = self.m_particles.id_bound();
+    scalar mass_scale = self.m_particles.mass_scale();
+    v.value("next_id", next_id);
+    v.value("mass_scale", mass_scale);
+    v.value("domain", self.m_domain);
+    v.value("domain_fixed", self.m_domain_fixed);
+    v.value("gravity", self.m_gravity);
+    v.array("loads", self.m_loads);
+    v.value("dt", self.m_dt);
+    v.value("safety", self.m_safety);
+    v.value("time", self.m_time);
+    v.value("step", self.m_step);
+    v.value("skin", self.m_skin);
+    v.value("skin_auto", self.m_skin_auto);
+    v.value("disp_accum", self.m_disp_accum);
+    v.value("wall_disp_accum", self.m_wall_disp_accum);
+    v.value("last_vmax", self.m_last_vmax);
+    v.value("r_min", self.m_r_min);
+    v.value("needs_rebuild", self.m_needs_rebuild);
+    v.value("forces_valid", self.m_forces_valid);
+    v.value("touching", self.m_touching);
+    v.value("rebuilds", self.m_rebuilds);
+    v.value("track", self.m_track);
+    v.value("ledger", self.m_acc);
+    v.value("guard_disp", self.m_guard_disp);
+    v.value("guard_overlap", self.m_guard_overlap);
+    self.m_particles.restore_after_read(next_id, mass_scale);
+    ++self.m_topology;  // the stores may have been read
+  }
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/state_visit.hpp
+// ---- begin include/lithodem/scene/step_view.hpp
+/// \file step_view.hpp
+/// \brief lithodem::step_view: what an integrator sees of a scene. The scene hands one to its
+/// integrator's `step(System& sys)` each step; the calls it forwards (the integrator
+/// protocol of integrate/concepts.hpp) are private to the scene, so users of the scene do not
+/// see them.
+///
+/// | call                              | does                                                   |
+/// |-----------------------------------|--------------------------------------------------------|
+/// | `begin_step()`                    | makes the forces of the current state available         |
+/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom
+/// | | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard | |
+/// `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
+/// | `evaluate_forces()`               | forces at the current state, contact states committed   |
+/// | `evaluate_forces_and_kick(h)`     | evaluate_forces() then kick(h), one pass                 |
+/// | `end_step()`                      | time and step counter advance, servo walls update        |
+/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed
+/// state (x, rotation, v, omega) for multi-stage integrators | | `evaluate_trial_forces(offset)` |
+/// forces at a trial state, nothing committed               | | `finish_external_step(y0, h)`     |
+/// book-keeping after the integrator moved the particles    | | `time_step()`, `time()`, `scene()`
+/// | the step (s), the simulated time (s), the scene (read only) |
+#ifndef LITHODEM_SCENE_STEP_VIEW_HPP
+#define LITHODEM_SCENE_STEP_VIEW_HPP
+
+#include <cstddef>
+
+namespace lithodem {
+
+/// The integrator's view of a scene (see the file comment). Cheap to copy: one reference.
+template <class Scene>
+class step_view {
+ public:
+  using scene_type = Scene;
+  using scalar = typename Scene::scalar;
+
+  explicit step_view(Scene& scene) noexcept : m_scene(scene) {}
+
+  /// The time step (s).
+  scalar time_step() const noexcept { return m_scene.time_step(); }
+  /// Simulated time (s).
+  double time() const noexcept { return m_scene.time(); }
+  /// The scene, read only (particles, contacts, walls, settings).
+  const Scene& scene() const noexcept { return m_scene; }
+
+  /// Makes the forces of the current state available (evaluates them, without advancing the
+  /// contact history, if the scene changed since the last evaluation).
+  void begin_step() { m_scene.begin_step(); }
+  /// v += h F / m and omega += h T / I on the free degrees of freedom.
+  void kick(scalar h) { m_scene.kick(h); }
+  /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
+  /// schedules a detection rebuild when needed.
+  void drift(scalar h) { m_scene.drift(h); }
+  /// kick(hk) then drift(hd) in one pass (the same bits).
+  void kick_drift(scalar hk, scalar hd) { m_scene.kick_drift(hk, hd); }
+  /// Forces at the current state; contact states are committed (the step's evaluation).
+  void evaluate_forces() { m_scene.evaluate_forces(); }
+  /// evaluate_forces() then kick(h) in one pass (the same bits).
+  void evaluate_forces_and_kick(scalar h) { m_scene.evaluate_forces_and_kick(h); }
+  /// Advances time and the step counter, updates servo walls.
+  void end_step() { m_scene.end_step(); }
+
+  /// Number of scalars in the packed state (x, rotation, v, omega).
+  std::size_t state_size() const noexcept { return m_scene.state_size(); }
+  /// Packs positions, orientations, velocities and angular velocities into y.
+  template <class Vector>
+  void pack_state(Vector& y) const {
+    m_scene.pack_state(y);
+  }
+  /// Writes a packed state back into the particle store (quaternions normalised).
+  template <class Vector>
+  void unpack_state(const Vector& y) {
+    m_scene.unpack_state(y);
+  }
+  /// Forces at a trial state without committing contact states: incremental springs see
+  /// the motion of the last `offset` seconds, walls sit at their committed position plus
+  /// velocity x offset.
+  void evaluate_trial_forces(scalar offset) { m_scene.evaluate_trial_forces(offset); }
+  /// Time derivative of the packed state from the forces in the store.
+  template <class Vector>
+  void state_derivative(Vector& dydt) const {
+    m_scene.state_derivative(dydt);
+  }
+  /// Book-keeping after the integrator moved the particles itself from y0 over one step of
+  /// h: walls move, displacement is accounted for detection, the instability guard runs.
+  template <class Vector>
+  void finish_external_step(const Vector& y0, scalar h) {
+    m_scene.finish_external_step(y0, h);
+  }
+
+ private:
+  Scene& m_scene;
+};
+
+}  // namespace lithodem
+
+#endif
+// ---- end include/lithodem/scene/step_view.hpp
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -5466,80 +7497,6 @@ enum class time_step_check : std::uint8_t {
   /// ledger (docs/stability.md).
   allow_above_critical,
 };
-
-namespace detail {
-
-struct empty_slot {};
-
-// Stands in for a law the scene diagnosed as incomplete, so that the diagnostic stays the
-// first error: a contact law that exerts nothing.
-template <class Space>
-struct placeholder_law {
-  using space_type = Space;
-  using scalar = typename Space::scalar;
-  struct params_type {};
-  struct contact_state {};
-  explicit placeholder_law(const params_type& = {}) {}
-  const params_type& params() const noexcept { return m_params; }
-  contact::contact_result<Space, contact_state> contact(const contact::pair_geometry<Space>&,
-                                                        const contact::pair_kinematics<Space>&,
-                                                        scalar, const contact_state&) const {
-    return {};
-  }
-  contact::pair_stiffness<scalar> stiffness(const contact::pair_geometry<Space>&) const {
-    return {};
-  }
-  scalar elastic_energy(const contact::pair_geometry<Space>&, const contact_state&) const {
-    return 0;
-  }
-  params_type m_params;
-};
-
-template <class P, class Space, bool Ok>
-struct select_law {
-  using type = placeholder_law<Space>;  // after a diagnosed error
-};
-template <class P, class Space>
-struct select_law<P, Space, true> {
-  using type = typename P::template bind<Space>;
-};
-
-template <class P, class Space, bool Ok>
-struct select_detector {
-  using type = detect::brute_force_detector<Space>;
-};
-template <class P, class Space>
-struct select_detector<P, Space, true> {
-  using type = typename P::template bind<Space>;
-};
-
-template <class I, class Space, bool Ok>
-struct select_integrator {
-  using type = integrate::velocity_verlet;
-};
-template <class I, class Space>
-struct select_integrator<I, Space, true> {
-  using type = integrate::bound_integrator_t<I, Space>;
-};
-
-template <class L, bool Bonded>
-struct bond_state_of {
-  using type = empty_slot;
-};
-template <class L>
-struct bond_state_of<L, true> {
-  using type = typename L::bond_state;
-};
-
-template <class T, bool Enabled>
-using maybe = std::conditional_t<Enabled, T, empty_slot>;
-
-template <class W, bool Ok>
-struct walls_enabled : std::false_type {};  // placeholder after a diagnosed error
-template <class W>
-struct walls_enabled<W, true> : std::bool_constant<static_cast<bool>(W::enabled)> {};
-
-}  // namespace detail
 
 // The scene's bodies differ with OpenMP: its own inline namespace (core/config.hpp).
 inline namespace LITHODEM_ABI_NAMESPACE {
@@ -5961,46 +7918,7 @@ class simulation {
   /// True while the energy ledger is accumulating.
   bool energy_ledger_enabled() const noexcept { return m_track; }
   /// The energy ledger now (kinetic and elastic terms computed on the spot).
-  energy_ledger energy() {
-    if (m_needs_rebuild) rebuild();
-    energy_ledger e = m_acc;
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    const auto& im = m_particles.inverse_inertial_masses();
-    const auto& ii = m_particles.inverse_inertial_inertias();
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      e.kinetic_translation += 0.5 * static_cast<double>(v[s].squaredNorm() / im[s]);
-      e.kinetic_rotation += 0.5 * static_cast<double>(geom::angvel_norm2(w[s]) / ii[s]);
-    }
-    const auto& cs = m_contacts;
-    for (std::size_t c = 0; c < cs.size(); ++c) {
-      if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;
-      }
-      const auto g = geometry(cs.slots_i()[c], cs.slots_j()[c]);
-      if (g.overlap > 0)
-        e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
-    }
-    if constexpr (has_bonds) {
-      for (std::size_t b = 0; b < m_bonds.size(); ++b) {
-        const auto g = geometry(m_bonds.slots_i()[b], m_bonds.slots_j()[b]);
-        e.elastic_bond += static_cast<double>(m_law.bond_energy(g, m_bonds.states()[b]));
-        const std::uint32_t c = m_bond_contact[b];
-        if (c != npos32 && g.overlap > 0)
-          e.elastic_contact += static_cast<double>(m_law.elastic_energy(g, cs.state(c)));
-      }
-    }
-    if constexpr (has_walls) {
-      for (std::size_t c = 0; c < m_wall_contacts.size(); ++c) {
-        const auto& key = m_wall_contacts.keys()[c];
-        const auto g = wall_geometry(m_walls[key.lo], m_wall_contacts.slots_i()[c], 0);
-        if (g.overlap > 0)
-          e.elastic_contact +=
-              static_cast<double>(m_law.elastic_energy(g, m_wall_contacts.state(c)));
-      }
-    }
-    return e;
-  }
+  energy_ledger energy() { return state_measures<simulation>::energy(*this); }
 
   // ------------------------------------------------------------------ running
 
@@ -6062,42 +7980,7 @@ class simulation {
   }
   /// Mean contact force magnitude (N) over touching contacts, bonds and wall contacts, from
   /// the current state (the laws are evaluated without advancing their history).
-  double mean_contact_force() {
-    if (m_needs_rebuild) rebuild();
-    double sum = 0;
-    std::size_t count = 0;
-    for (std::size_t c = 0; c < m_contacts.size(); ++c) {
-      if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;
-      }
-      const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
-      const auto g = geometry(i, j);
-      if (!(g.overlap > 0)) continue;
-      sum += static_cast<double>(
-          m_law.contact(g, make_kinematics(i, j, g), scalar(0), m_contacts.state(c))
-              .f.force.norm());
-      ++count;
-    }
-    if constexpr (has_bonds) {
-      for (std::size_t b = 0; b < m_bonds.size(); ++b) {
-        const slot_index i = m_bonds.slots_i()[b], j = m_bonds.slots_j()[b];
-        const auto g = geometry(i, j);
-        const std::uint32_t c = m_bond_contact[b];
-        const contact_state cs = c != npos32 ? m_contacts.state(c) : contact_state{};
-        sum += static_cast<double>(
-            m_law.bonded(g, make_kinematics(i, j, g), scalar(0), cs, m_bonds.states()[b])
-                .f.force.norm());
-        ++count;
-      }
-    }
-    if constexpr (has_walls) {
-      for (const auto& w : m_walls) {
-        sum += static_cast<double>(w.force.norm());
-        count += w.contacts > 0 ? w.contacts : 0;
-      }
-    }
-    return count > 0 ? sum / static_cast<double>(count) : 0.0;
-  }
+  double mean_contact_force() { return state_measures<simulation>::mean_contact_force(*this); }
   /// PFC's mechanical ratio: mean magnitude of the particles' resultant forces (last force
   /// evaluation) over the mean contact force. Tends to 0 at static equilibrium; particles
   /// without contacts (rattlers) carry no resultant force without gravity and so do not hold
@@ -6151,94 +8034,14 @@ class simulation {
     if (!m_forces_valid) evaluate_initial_forces();
   }
   /// v += h F / m and omega += h T / I on the free degrees of freedom.
-  void kick(scalar h) {
-    // Raw pointers: Eigen's vector stores may alias anything, so the std::vector data
-    // pointers would otherwise be reloaded at every particle.
-    vec* const v = m_particles.velocities().data();
-    angvel* const w = m_particles.omegas().data();
-    const vec* const f = m_particles.forces().data();
-    const angvel* const t = m_particles.torques().data();
-    const scalar* const im = m_particles.inverse_inertial_masses().data();
-    const scalar* const ii = m_particles.inverse_inertial_inertias().data();
-    const std::uint8_t* const fx = m_particles.fixities().data();
-    for_particles([=](int, std::size_t begin, std::size_t end) {
-      kick_block(v, w, f, t, im, ii, fx, h, begin, end);
-    });
-  }
+  /// v += h F / m and omega += h T / I on the free degrees of freedom.
+  void kick(scalar h) { particle_pass<simulation>::kick(*this, h); }
   /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
   /// schedules a detection rebuild when needed.
-  void drift(scalar h) {
-    vec* const x = m_particles.positions().data();
-    orientation* const q = m_particles.rotations().data();
-    const vec* const v = m_particles.velocities().data();
-    const angvel* const w = m_particles.omegas().data();
-    const scalar* const r = m_particles.radii().data();
-    // vmax2: fastest translation; spin2: fastest surface speed of a rotation (omega r)^2;
-    // sum: a NaN or infinity anywhere poisons it (std::max would silently drop a NaN).
-    // One partial per thread, combined in thread order (max is exact; the sum only feeds
-    // the finiteness test).
-    motion_partial* const part = motion_partials();
-    for_particles([=](int k, std::size_t begin, std::size_t end) {
-      part[k] = drift_block(x, q, v, w, r, h, begin, end);
-    });
-    finish_drift(h);
-  }
+  void drift(scalar h) { particle_pass<simulation>::drift(*this, h); }
   /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
   /// each particle in the same order, so the same bits; velocity Verlet's first half-step).
-  void kick_drift(scalar hk, scalar hd) {
-    vec* const x = m_particles.positions().data();
-    orientation* const q = m_particles.rotations().data();
-    vec* const v = m_particles.velocities().data();
-    angvel* const w = m_particles.omegas().data();
-    const vec* const f = m_particles.forces().data();
-    const angvel* const t = m_particles.torques().data();
-    const scalar* const im = m_particles.inverse_inertial_masses().data();
-    const scalar* const ii = m_particles.inverse_inertial_inertias().data();
-    const std::uint8_t* const fx = m_particles.fixities().data();
-    const scalar* const r = m_particles.radii().data();
-    motion_partial* const part = motion_partials();
-    for_particles([=](int k, std::size_t begin, std::size_t end) {
-      part[k] = kick_drift_block(x, q, v, w, f, t, im, ii, fx, r, hk, hd, begin, end);
-    });
-    finish_drift(hd);
-  }
-
-  // The bookkeeping of a drift over h after the particle pass: reduction of the thread
-  // partials, body-force work, instability guard, walls, rebuild schedule.
-  void finish_drift(scalar h) {
-    const motion_partial* const part = m_motion_part.data();
-    const vec* const v = m_particles.velocities().data();
-    const angvel* const w = m_particles.omegas().data();
-    const std::size_t n = m_particles.size();
-    scalar vmax2 = 0, spin2 = 0, sum = 0;
-    for (int t = 0; t < m_particle_team; ++t) {
-      vmax2 = std::max(vmax2, part[t].vmax2);
-      spin2 = std::max(spin2, part[t].spin2);
-      sum += part[t].sum;
-    }
-    if (m_track) {
-      const auto& m = m_particles.masses();
-      double work = 0;
-      for (std::size_t s = 0; s < n; ++s) work += static_cast<double>(m[s] * m_gravity.dot(v[s]));
-      for (const auto& l : m_loads) {
-        const slot_index s = m_particles.slot_of(l.id);
-        if (s == npos32) continue;
-        work += static_cast<double>(l.force.dot(v[s]));
-        if constexpr (dim == 2) {
-          work += static_cast<double>(l.torque * w[s]);
-        } else {
-          work += static_cast<double>(l.torque.dot(w[s]));
-        }
-      }
-      m_acc.body_force_work += work * static_cast<double>(h);
-    }
-    const scalar vmax = std::sqrt(vmax2);
-    guard_motion(vmax2, spin2, sum, h);
-    move_walls(h);
-    m_last_vmax = vmax;
-    note_displacement(vmax * h);
-  }
-
+  void kick_drift(scalar hk, scalar hd) { particle_pass<simulation>::kick_drift(*this, hk, hd); }
   /// Forces at the current state; contact states are committed (the step's evaluation).
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
@@ -6259,62 +8062,17 @@ class simulation {
     ++m_step;
     update_servos();
   }
-
-  /// Number of scalars in the packed state (x, rotation, v, omega).
-  std::size_t state_size() const noexcept {
-    constexpr std::size_t rot = dim == 2 ? 1 : 4;
-    return m_particles.size() * (2 * dim + rot + (dim == 2 ? 1 : 3));
-  }
+  /// Number of scalars in the packed state (x, rotation, v, omega; scene/packed_state.hpp).
+  std::size_t state_size() const noexcept { return packed_state<simulation>::state_size(*this); }
   /// Packs positions, orientations, velocities and angular velocities into y.
   template <class Vector>
   void pack_state(Vector& y) const {
-    y.resize(state_size());
-    std::size_t k = 0;
-    const auto& x = m_particles.positions();
-    const auto& q = m_particles.rotations();
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      for (int d = 0; d < dim; ++d) y[k++] = x[s][d];
-      if constexpr (dim == 2) {
-        y[k++] = q[s];
-      } else {
-        y[k++] = q[s].w();
-        y[k++] = q[s].x();
-        y[k++] = q[s].y();
-        y[k++] = q[s].z();
-      }
-      for (int d = 0; d < dim; ++d) y[k++] = v[s][d];
-      if constexpr (dim == 2) {
-        y[k++] = w[s];
-      } else {
-        for (int d = 0; d < 3; ++d) y[k++] = w[s][d];
-      }
-    }
+    packed_state<simulation>::pack_state(*this, y);
   }
   /// Writes a packed state back into the particle store (quaternions normalised).
   template <class Vector>
   void unpack_state(const Vector& y) {
-    std::size_t k = 0;
-    auto& x = m_particles.positions();
-    auto& q = m_particles.rotations();
-    auto& v = m_particles.velocities();
-    auto& w = m_particles.omegas();
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      for (int d = 0; d < dim; ++d) x[s][d] = y[k++];
-      if constexpr (dim == 2) {
-        q[s] = y[k++];
-      } else {
-        q[s] = Eigen::Quaternion<scalar>(y[k], y[k + 1], y[k + 2], y[k + 3]).normalized();
-        k += 4;
-      }
-      for (int d = 0; d < dim; ++d) v[s][d] = y[k++];
-      if constexpr (dim == 2) {
-        w[s] = y[k++];
-      } else {
-        for (int d = 0; d < 3; ++d) w[s][d] = y[k++];
-      }
-    }
+    packed_state<simulation>::unpack_state(*this, y);
   }
   /// Forces at the current (trial) state without committing contact states: incremental
   /// springs see the motion of the last `offset` seconds, walls sit at their committed
@@ -6323,72 +8081,13 @@ class simulation {
   /// Time derivative of the packed state from the forces in the store.
   template <class Vector>
   void state_derivative(Vector& dydt) const {
-    dydt.resize(state_size());
-    std::size_t k = 0;
-    const auto& q = m_particles.rotations();
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    const auto& f = m_particles.forces();
-    const auto& t = m_particles.torques();
-    const auto& im = m_particles.inverse_inertial_masses();
-    const auto& ii = m_particles.inverse_inertial_inertias();
-    const auto& fx = m_particles.fixities();
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      for (int d = 0; d < dim; ++d) dydt[k++] = v[s][d];
-      if constexpr (dim == 2) {
-        dydt[k++] = w[s];
-      } else {
-        const Eigen::Quaternion<scalar> wq(0, w[s][0], w[s][1], w[s][2]);
-        const Eigen::Quaternion<scalar> qd = wq * q[s];
-        dydt[k++] = scalar(0.5) * qd.w();
-        dydt[k++] = scalar(0.5) * qd.x();
-        dydt[k++] = scalar(0.5) * qd.y();
-        dydt[k++] = scalar(0.5) * qd.z();
-      }
-      for (int d = 0; d < dim; ++d) dydt[k++] = (fx[s] & (1u << d)) ? scalar(0) : f[s][d] * im[s];
-      const bool rot_fixed = fx[s] & fix_rotation;
-      if constexpr (dim == 2) {
-        dydt[k++] = rot_fixed ? scalar(0) : t[s] * ii[s];
-      } else {
-        for (int d = 0; d < 3; ++d) dydt[k++] = rot_fixed ? scalar(0) : t[s][d] * ii[s];
-      }
-    }
+    packed_state<simulation>::state_derivative(*this, dydt);
   }
   /// Book-keeping after an integrator moved the particles itself from y0 over one step of h:
   /// walls move, displacement is accounted for detection, the instability guard runs.
   template <class Vector>
   void finish_external_step(const Vector& y0, scalar h) {
-    scalar dmax2 = 0, vmax2 = 0, spin2 = 0, sum = 0;
-    const auto& x = m_particles.positions();
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    const auto& rad = m_particles.radii();
-    const std::size_t stride = state_size() / std::max<std::size_t>(1, m_particles.size());
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      vec x0;
-      for (int d = 0; d < dim; ++d) x0[d] = y0[s * stride + d];
-      dmax2 = std::max(dmax2, (x[s] - x0).squaredNorm());
-      const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-      vmax2 = std::max(vmax2, v2);
-      spin2 = std::max(spin2, w2 * rad[s] * rad[s]);
-      sum += v2 + w2 + (x[s] - x0).squaredNorm();
-      if (m_track)
-        m_acc.body_force_work +=
-            static_cast<double>(m_particles.masses()[s] * m_gravity.dot(x[s] - x0));
-    }
-    if (m_track) {
-      for (const auto& l : m_loads) {
-        const slot_index s = m_particles.slot_of(l.id);
-        if (s == npos32) continue;
-        vec x0;
-        for (int d = 0; d < dim; ++d) x0[d] = y0[s * stride + d];
-        m_acc.body_force_work += static_cast<double>(l.force.dot(x[s] - x0));
-      }
-    }
-    guard_motion(std::max(vmax2, dmax2 / (h * h)), spin2, sum, h);
-    move_walls(h);
-    m_last_vmax = std::sqrt(vmax2);
-    note_displacement(std::sqrt(dmax2));
+    packed_state<simulation>::finish_external_step(*this, y0, h);
   }
 
  public:
@@ -6398,74 +8097,38 @@ class simulation {
   /// `array(name, std::vector<T>&)` and `value(name, T&)`.
   template <class Visitor>
   void visit_state(Visitor& v) {
-    auto arr = [&](const char* name, auto& vecref) { v.array(name, vecref); };
-    m_particles.visit_arrays(arr);
-    m_contacts.visit_arrays("contacts", arr);
-    if constexpr (has_bonds) {
-      m_bonds.visit_arrays("bonds", arr);
-      v.array("bond_contact", m_bond_contact);
-      v.array("contact_bond", m_contact_bond);
-    }
-    if constexpr (has_walls) {
-      v.array("walls", m_walls);
-      m_wall_contacts.visit_arrays("wall_contacts", arr);
-    }
-    m_events.visit_arrays(arr);
-    particle_id next_id = m_particles.id_bound();
-    scalar mass_scale = m_particles.mass_scale();
-    v.value("next_id", next_id);
-    v.value("mass_scale", mass_scale);
-    v.value("domain", m_domain);
-    v.value("domain_fixed", m_domain_fixed);
-    v.value("gravity", m_gravity);
-    v.array("loads", m_loads);
-    v.value("dt", m_dt);
-    v.value("safety", m_safety);
-    v.value("time", m_time);
-    v.value("step", m_step);
-    v.value("skin", m_skin);
-    v.value("skin_auto", m_skin_auto);
-    v.value("disp_accum", m_disp_accum);
-    v.value("wall_disp_accum", m_wall_disp_accum);
-    v.value("last_vmax", m_last_vmax);
-    v.value("r_min", m_r_min);
-    v.value("needs_rebuild", m_needs_rebuild);
-    v.value("forces_valid", m_forces_valid);
-    v.value("touching", m_touching);
-    v.value("rebuilds", m_rebuilds);
-    v.value("track", m_track);
-    v.value("ledger", m_acc);
-    v.value("guard_disp", m_guard_disp);
-    v.value("guard_overlap", m_guard_overlap);
-    m_particles.restore_after_read(next_id, mass_scale);
-    ++m_topology;  // the stores may have been read
+    state_visit<simulation>::visit(*this, v);
   }
 
  private:
-  struct pending_break {
-    std::uint32_t bond;
-    contact::failure_mode mode;
-    double energy;
-    vec position;
-  };
-  struct pass_acc {
-    double friction = 0, dashpot = 0, breakage = 0;
-    std::size_t touching = 0;
-    std::uint32_t bad_overlap = npos32;  // contact (or bond | 0x80000000) index
-    scalar bad_ratio = 0;
-    std::vector<pending_break> breaks;
-    void reset() {
-      friction = dashpot = breakage = 0;
-      touching = 0;
-      bad_overlap = npos32;
-      bad_ratio = 0;
-      breaks.clear();
-    }
-  };
-  struct step_estimate {
-    scalar dt;
-    slot_index slot;
-  };
+  // The scene's parts, each a friend reaching the stores below (docs/architecture.md); named
+  // in full, since a friend declared by its plain name here would be a new template of this
+  // inline namespace.
+  template <class>
+  friend struct lithodem::particle_pass;
+  template <class>
+  friend struct lithodem::force_pass;
+  template <class>
+  friend struct lithodem::commit_pass;
+  template <class>
+  friend struct lithodem::instability_guard;
+  template <class>
+  friend struct lithodem::detection_refresh;
+  template <class>
+  friend struct lithodem::packed_state;
+  template <class>
+  friend struct lithodem::state_visit;
+  template <class>
+  friend struct lithodem::state_measures;
+  template <class>
+  friend struct lithodem::critical_step_of;
+  template <class>
+  friend struct lithodem::wall_motion;
+
+  using pass_acc = force_acc<Space>;
+  using motion_partial = lithodem::motion_partial<scalar>;
+  using wall_record = lithodem::wall_record<Space>;
+  using action = pair_action<Space, law_type>;
 
   static pair_candidate candidate_of(slot_index a, slot_index b,
                                      const std::vector<particle_id>& ids) {
@@ -6478,1207 +8141,44 @@ class simulation {
                                                                      scalar d) const {
     const auto& r = m_particles.radii();
     const auto& im = m_particles.inverse_inertial_masses();
-    return pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
-  }
-
-  // The geometry of a pair from its radii, inverse inertial masses, centre offset dx = x_j - x_i
-  // and distance d (the contact loop calls it with values it holds in registers).
-  LITHODEM_ALWAYS_INLINE static contact::pair_geometry<Space> pair_geometry_of(
-      scalar ri, scalar rj, scalar im_i, scalar im_j, const vec& dx, scalar d) {
-    contact::pair_geometry<Space> g;
-    g.distance = d;
-    g.normal = d > 0 ? vec(dx / d) : vec(vec::UnitX());
-    g.overlap = ri + rj - d;
-    g.radius_i = ri;
-    g.radius_j = rj;
-    g.radius_common = scalar(2) * ri * rj / (ri + rj);
-    g.radius_min = std::min(ri, rj);
-    g.lever_i = ri - scalar(0.5) * g.overlap;
-    g.lever_j = rj - scalar(0.5) * g.overlap;
-    g.mass_eff = scalar(1) / (im_i + im_j);
-    g.wall = false;
-    return g;
+    return action::pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
   }
 
   LITHODEM_ALWAYS_INLINE contact::pair_kinematics<Space> make_kinematics(
       slot_index i, slot_index j, const contact::pair_geometry<Space>& g) const {
     const auto& v = m_particles.velocities();
     const auto& w = m_particles.omegas();
-    return pair_kinematics_of(v[i], v[j], w[i], w[j], g);
-  }
-
-  LITHODEM_ALWAYS_INLINE static contact::pair_kinematics<Space> pair_kinematics_of(
-      const vec& vi, const vec& vj, const angvel& wi, const angvel& wj,
-      const contact::pair_geometry<Space>& g) {
-    contact::pair_kinematics<Space> k;
-    // Contact point of i at +lever_i n, of j at -lever_j n.
-    if constexpr (dim == 2) {
-      // w x (l n) = w l t with t = z x n = (-n_y, n_x): both rotations move the contact
-      // points along t only, so v_rel = (v_j - v_i) - (w_i l_i + w_j l_j) t (the same sum,
-      // in fewer operations).
-      const scalar spin = wi * g.lever_i + wj * g.lever_j;
-      k.v_rel = vec(vj[0] - vi[0] + spin * g.normal[1], vj[1] - vi[1] - spin * g.normal[0]);
-    } else {
-      k.v_rel = (vj + geom::rotational_velocity<Space>(wj, vec(-g.lever_j * g.normal))) -
-                (vi + geom::rotational_velocity<Space>(wi, vec(g.lever_i * g.normal)));
-    }
-    k.omega_rel = wj - wi;
-    return k;
+    return action::pair_kinematics_of(v[i], v[j], w[i], w[j], g);
   }
 
   contact::pair_geometry<Space> wall_geometry(const wall_type& wl, slot_index i,
                                               scalar offset) const {
-    const auto& x = m_particles.positions();
-    const auto& r = m_particles.radii();
-    const auto& im = m_particles.inverse_inertial_masses();
-    const vec p = wl.point + offset * wl.velocity;
-    const scalar d = (x[i] - p).dot(wl.normal);
-    contact::pair_geometry<Space> g;
-    g.distance = d;
-    g.normal = -wl.normal;
-    g.overlap = r[i] - d;
-    g.radius_i = r[i];
-    g.radius_j = std::numeric_limits<scalar>::infinity();
-    g.radius_common = scalar(2) * r[i];
-    g.radius_min = r[i];
-    g.lever_i = std::max(d, scalar(0));
-    g.lever_j = 0;
-    g.mass_eff = scalar(1) / im[i];
-    g.wall = true;
-    return g;
+    return action::wall_geometry(m_particles, wl, i, offset);
   }
 
-  // Adds the pair force and moment to the accumulators of i and j.
-  LITHODEM_ALWAYS_INLINE static void apply_pair(vec* F, angvel* T, slot_index i, slot_index j,
-                                                const contact::pair_geometry<Space>& g,
-                                                const contact::pair_force<Space>& f) {
-    F[j] += f.force;
-    F[i] -= f.force;
-    const angvel c = geom::cross<Space>(g.normal, f.force);
-    apply_torque_i(T, i, g, f, c);
-    apply_torque_j(T, j, g, f, c);
-  }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_i(angvel* T, slot_index i,
-                                                    const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f,
-                                                    const angvel& c) {
-    if constexpr (contact::moment_free<law_type>) {
-      // The law never applies a pure moment: skip the additions of zero (which IEEE
-      // arithmetic does not let the compiler drop).
-      T[i] -= g.lever_i * c;
-    } else {
-      T[i] -= g.lever_i * c + f.moment;
-    }
-  }
-  LITHODEM_ALWAYS_INLINE static void apply_torque_j(angvel* T, slot_index j,
-                                                    const contact::pair_geometry<Space>& g,
-                                                    const contact::pair_force<Space>& f,
-                                                    const angvel& c) {
-    if constexpr (contact::moment_free<law_type>) {
-      T[j] -= g.lever_j * c;
-    } else {
-      T[j] += f.moment - g.lever_j * c;
-    }
-  }
-
-  // A team's pair records: per pair the force on j, then the torque terms that apply_pair
-  // adds to i and to j, written by whichever thread evaluates the pair and gathered per
-  // particle afterwards (thread_team::gather). T_i -= a is recorded as +(-a): IEEE gives
-  // x - a and x + (-a) the same bits, so the gather only adds.
-  static constexpr std::size_t ang_dim = contact::kernel::pair_record<Space>::ang_dim;
-  static constexpr std::size_t record_stride = contact::kernel::pair_record<Space>::stride;
-  static_assert(contact::kernel::pair_record<Space>::torque_i == dim &&
-                    contact::kernel::pair_record<Space>::torque_j == dim + ang_dim,
-                "record_pair writes force, torque_i, torque_j in that order");
-  LITHODEM_ALWAYS_INLINE static void put_angvel(scalar* q, const angvel& a) {
-    if constexpr (dim == 2) {
-      *q = a;
-    } else {
-      q[0] = a[0], q[1] = a[1], q[2] = a[2];
-    }
-  }
-  LITHODEM_ALWAYS_INLINE static void record_pair(scalar* q, const contact::pair_geometry<Space>& g,
-                                                 const contact::pair_force<Space>& f) {
-    for (int d = 0; d < dim; ++d) q[d] = f.force[d];
-    const angvel c = geom::cross<Space>(g.normal, f.force);
-    if constexpr (contact::moment_free<law_type>) {
-      put_angvel(q + dim, angvel(-(g.lever_i * c)));
-      put_angvel(q + dim + ang_dim, angvel(-(g.lever_j * c)));
-    } else {
-      put_angvel(q + dim, angvel(-(g.lever_i * c + f.moment)));
-      put_angvel(q + dim + ang_dim, angvel(f.moment - g.lever_j * c));
-    }
-  }
-  // Where the pair loops put a pair's action: straight into the accumulators (one thread), or,
-  // in a team, straight for the particles whose every pair this thread evaluates and into the
-  // pair's record for the shared ones (gathered after the pass). none(k, i, j): pair k acts
-  // on nothing this time.
-  struct scatter_sink {
-    vec* F;
-    angvel* T;
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t, slot_index i, slot_index j,
-                                     const contact::pair_geometry<Space>& g,
-                                     const contact::pair_force<Space>& f) const {
-      apply_pair(F, T, i, j, g, f);
-    }
-    LITHODEM_ALWAYS_INLINE void none(std::size_t, slot_index, slot_index) const {}
-  };
-  struct team_sink {
-    vec* F;
-    angvel* T;
-    scalar* rec;                 // record_stride scalars per pair, indexed by the loop's pair index
-    const std::uint8_t* shared;  // per slot: 1 where the forces are gathered from the records
-    LITHODEM_ALWAYS_INLINE void pair(std::size_t k, slot_index i, slot_index j,
-                                     const contact::pair_geometry<Space>& g,
-                                     const contact::pair_force<Space>& f) const {
-      if (!LITHODEM_UNLIKELY(shared[i] | shared[j])) {
-        apply_pair(F, T, i, j, g, f);
-        return;
-      }
-      record_pair(rec + record_stride * k, g, f);
-      const angvel c = geom::cross<Space>(g.normal, f.force);
-      if (!shared[j]) {
-        F[j] += f.force;
-        apply_torque_j(T, j, g, f, c);
-      }
-      if (!shared[i]) {
-        F[i] -= f.force;
-        apply_torque_i(T, i, g, f, c);
-      }
-    }
-    LITHODEM_ALWAYS_INLINE void none(std::size_t k, slot_index i, slot_index j) const {
-      if (LITHODEM_UNLIKELY(shared[i] | shared[j])) {
-        for (std::size_t d = 0; d < record_stride; ++d) rec[record_stride * k + d] = scalar(0);
-      }
-    }
-  };
-  template <class Sink>
-  static constexpr bool mixed = std::is_same_v<Sink, team_sink>;
-
-  template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void contact_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
-                                      scalar dt) {
-    // Everything the loop reads is held in locals: Eigen stores F and T through SSE vector
-    // types, which may alias anything, so members would be reloaded for every pair (every
-    // array pointer, every law parameter). A small trivially copyable law is copied for the
-    // same reason.
-    using law_ref =
-        std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                           const law_type, const law_type&>;
-    law_ref law = m_law;
-    const vec* const x = m_particles.positions().data();
-    const vec* const v = m_particles.velocities().data();
-    const angvel* const w = m_particles.omegas().data();
-    const scalar* const r = m_particles.radii().data();
-    const scalar* const im = m_particles.inverse_inertial_masses().data();
-    const slot_index* const si = m_contacts.slots_i().data();
-    const slot_index* const sj = m_contacts.slots_j().data();
-    constexpr bool stateful = contact_store<contact_state>::stores_state;
-    contact_state* const states = m_contacts.states().data();  // null for a stateless law
-    auto state_of = [states](std::size_t c) {
-      if constexpr (stateful) {
-        return states[c];
-      } else {
-        (void)states, (void)c;
-        return contact_state{};
-      }
-    };
-    const scalar guard = m_guard_overlap;
-    // One pair on the scalar path; 1 when it touches.
-    auto one = [&](std::size_t c) -> int {
-      if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) return 0;  // evaluated with its bond
-      }
-      const slot_index i = si[c], j = sj[c];
-      const vec dx = x[j] - x[i];
-      const scalar d2 = dx.squaredNorm();
-      const scalar rs = r[i] + r[j];
-      if (d2 >= rs * rs) {
-        if constexpr (Commit && stateful) {
-          // Open (or opening) pair: the law resets the history and reports, as friction work,
-          // the energy its springs held; the ledger books it (only computed while tracking).
-          if constexpr (Track) {
-            const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, std::sqrt(d2));
-            acc.friction += static_cast<double>(
-                law.contact(g, pair_kinematics_of(v[i], v[j], w[i], w[j], g), dt, state_of(c))
-                    .friction_work);
-          }
-          states[c] = contact_state{};
-        }
-        sink.none(c, i, j);
-        return 0;
-      }
-      const scalar d = std::sqrt(d2);
-      const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
-      const auto k = pair_kinematics_of(v[i], v[j], w[i], w[j], g);
-      if (LITHODEM_UNLIKELY(g.overlap > guard * g.radius_min)) note_overlap(acc, c, g);
-      const auto res = law.contact(g, k, dt, state_of(c));
-      if constexpr (Commit && stateful) states[c] = res.next;
-      sink.pair(c, i, j, g, res.f);
-      if constexpr (Track) {
-        acc.friction += static_cast<double>(res.friction_work);
-        acc.dashpot += static_cast<double>(res.dashpot_work);
-      }
-      return 1;
-    };
-    std::size_t touching = 0;
-    if constexpr (Commit && !Track && has_pair_kernel) {
-      // The law's pair kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
-      using kernel_type = typename law_type::pair_kernel;
-      if (m_vectorised && kernel_type::applies(law)) {
-        contact::kernel::pair_batch<Space, contact_state> b;
-        b.x = x;
-        b.v = v;
-        b.w = w;
-        b.r = r;
-        b.inv_mass = im;
-        b.si = si;
-        b.sj = sj;
-        b.states = states;
-        b.F = sink.F;
-        b.T = sink.T;
-        if constexpr (mixed<Sink>) {
-          b.rec = sink.rec;
-          b.shared = sink.shared;
-        }
-        b.dt = dt;
-        b.guard = guard;
-        acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
-        return;
-      }
-    }
-    for (std::size_t c = begin; c < end; ++c) touching += static_cast<std::size_t>(one(c));
-    acc.touching += touching;
-  }
-
-  // The contact loop without the energy bookkeeping unless the ledger is on: the law's
-  // friction and dashpot work are then dead code, which the inlined law drops.
-  template <bool Commit, class Sink>
-  void contacts_of(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
-    if (m_track) {
-      contact_range<Commit, true>(begin, end, sink, acc, dt);
-    } else {
-      contact_range<Commit, false>(begin, end, sink, acc, dt);
-    }
-  }
-
-  template <bool Commit, bool Track, class Sink>
-  LITHODEM_FLATTEN void bond_loop(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc,
-                                  scalar dt) {
-    if constexpr (has_bonds) {
-      using law_ref =
-          std::conditional_t<std::is_trivially_copyable_v<law_type> && sizeof(law_type) <= 256,
-                             const law_type, const law_type&>;
-      law_ref law = m_law;
-      const vec* const x = m_particles.positions().data();
-      const vec* const v = m_particles.velocities().data();
-      const angvel* const w = m_particles.omegas().data();
-      const scalar* const r = m_particles.radii().data();
-      const scalar* const im = m_particles.inverse_inertial_masses().data();
-      const slot_index* const si = m_bonds.slots_i().data();
-      const slot_index* const sj = m_bonds.slots_j().data();
-      const std::uint32_t* const bc = m_bond_contact.data();
-      bond_state* const bstates = m_bonds.states().data();
-      contact_state* const cstates = m_contacts.states().data();
-      const scalar guard = m_guard_overlap;
-      // One bond on the scalar path; 1 when it counts as touching.
-      auto one = [&](std::size_t b) -> int {
-        const slot_index i = si[b], j = sj[b];
-        const vec dx = x[j] - x[i];
-        const scalar d = dx.norm();
-        const auto g = pair_geometry_of(r[i], r[j], im[i], im[j], dx, d);
-        const auto k = pair_kinematics_of(v[i], v[j], w[i], w[j], g);
-        const std::uint32_t c = bc[b];
-        constexpr bool stateful = contact_store<contact_state>::stores_state;
-        contact_state prev_c{};
-        if constexpr (stateful) {
-          if (c != npos32) prev_c = cstates[c];
-        }
-        if (LITHODEM_UNLIKELY(g.overlap > guard * g.radius_min))
-          note_overlap(acc, static_cast<std::uint32_t>(b) | 0x80000000u, g);
-        const auto res = law.bonded(g, k, dt, prev_c, bstates[b]);
-        if constexpr (Commit) {
-          if constexpr (stateful) {
-            if (c != npos32) cstates[c] = res.next_contact;
-          }
-          if (res.broken == contact::failure_mode::none) {
-            bstates[b] = res.next_bond;
-          } else {
-            acc.breaks.push_back({static_cast<std::uint32_t>(b), res.broken,
-                                  static_cast<double>(res.released_energy),
-                                  vec(x[i] + g.lever_i * g.normal)});
-            acc.breakage += static_cast<double>(res.released_energy);
-          }
-        }
-        sink.pair(b, i, j, g, res.f);
-        if constexpr (Track) {
-          acc.friction += static_cast<double>(res.friction_work);
-          acc.dashpot += static_cast<double>(res.dashpot_work);
-        }
-        return g.overlap > 0 || res.broken == contact::failure_mode::none ? 1 : 0;
-      };
-      if constexpr (Commit && !Track && has_bond_kernel) {
-        // The law's bond kernel (contact/kernel.hpp): the scalar path's arithmetic on a batch.
-        using kernel_type = typename law_type::bond_kernel;
-        if (m_vectorised && kernel_type::applies(law)) {
-          contact::kernel::bond_batch<Space, contact_state, bond_state> b;
-          b.x = x;
-          b.v = v;
-          b.w = w;
-          b.r = r;
-          b.inv_mass = im;
-          b.si = si;
-          b.sj = sj;
-          b.contact = bc;
-          b.contacts = cstates;
-          b.bonds = bstates;
-          b.F = sink.F;
-          b.T = sink.T;
-          if constexpr (mixed<Sink>) {
-            b.rec = sink.rec;
-            b.shared = sink.shared;
-          }
-          b.dt = dt;
-          b.guard = guard;
-          b.no_contact = npos32;
-          acc.touching += kernel_type::template evaluate<mixed<Sink>>(law, b, begin, end, one);
-          return;
-        }
-      }
-      std::size_t touching = 0;
-      for (std::size_t b = begin; b < end; ++b) touching += static_cast<std::size_t>(one(b));
-      acc.touching += touching;
-    } else {
-      (void)begin, (void)end, (void)sink, (void)acc, (void)dt;
-    }
-  }
-
-  template <bool Commit, class Sink>
-  void bond_range(std::size_t begin, std::size_t end, Sink sink, pass_acc& acc, scalar dt) {
-    if (m_track) {
-      bond_loop<Commit, true>(begin, end, sink, acc, dt);
-    } else {
-      bond_loop<Commit, false>(begin, end, sink, acc, dt);
-    }
-  }
-
-  template <bool Commit>
-  void wall_pass(vec* F, angvel* T, pass_acc& acc, scalar dt, scalar offset, double& wall_power) {
-    if constexpr (has_walls) {
-      reset_wall_sums();
-      wall_range<Commit>(0, m_particles.size(), F, T, acc, dt, offset, wall_power, nullptr);
-    } else {
-      (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power;
-    }
-  }
-
-  void reset_wall_sums() {
-    if constexpr (has_walls) {
-      for (auto& wl : m_walls) {
-        wl.force = vec::Zero();
-        wl.stiffness = 0;
-        wl.contacts = 0;
-      }
-    }
-  }
-
-  // What one wall contact adds to its wall, kept per contact by a team's pass and summed in
-  // store order after it (sum_wall_records), as one thread sums them.
-  struct wall_record {
-    vec force = vec::Zero();
-    scalar stiffness = 0;
-    bool on = false;  // touching
-  };
-
-  // The wall contacts whose particle slot lies in [lo, hi), in store order: their forces on
-  // the particles, and the walls' force, stiffness, contact count and power added to the
-  // walls and wall_power, or written to rec[contact] when rec is not null.
-  template <bool Commit>
-  void wall_range(std::size_t lo, std::size_t hi, vec* F, angvel* T, pass_acc& acc, scalar dt,
-                  scalar offset, double& wall_power, wall_record* rec) {
-    if constexpr (has_walls) {
-      const auto& v = m_particles.velocities();
-      const auto& w = m_particles.omegas();
-      const auto& keys = m_wall_contacts.keys();
-      const slot_index* si = m_wall_contacts.slots_i().data();
-      for (std::size_t c = 0; c < keys.size(); ++c) {
-        const slot_index i = si[c];
-        if (i < lo || i >= hi) continue;
-        const auto& wl = m_walls[keys[c].lo];
-        const auto g = wall_geometry(wl, i, offset);
-        if (!(g.overlap > 0)) {
-          if constexpr (Commit && contact_store<contact_state>::stores_state) {
-            // Open wall contact: book the energy of the reset history (see contact_range).
-            if (m_track) {
-              contact::pair_kinematics<Space> k0;
-              k0.v_rel = wl.velocity -
-                         (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
-              k0.omega_rel = -w[i];
-              acc.friction += static_cast<double>(
-                  m_law.contact(g, k0, dt, m_wall_contacts.state(c)).friction_work);
-            }
-            m_wall_contacts.states()[c] = contact_state{};
-          }
-          if (rec) rec[c].on = false;
-          continue;
-        }
-        contact::pair_kinematics<Space> k;
-        k.v_rel = wl.velocity -
-                  (v[i] + geom::rotational_velocity<Space>(w[i], vec(g.lever_i * g.normal)));
-        k.omega_rel = -w[i];
-        if (LITHODEM_UNLIKELY(g.overlap > m_guard_overlap * g.radius_min))
-          note_overlap(acc, static_cast<std::uint32_t>(c) | 0x40000000u, g);
-        const auto res = m_law.contact(g, k, dt, m_wall_contacts.state(c));
-        if constexpr (Commit) m_wall_contacts.set_state(c, res.next);
-        F[i] -= res.f.force;
-        T[i] -= g.lever_i * geom::cross<Space>(g.normal, res.f.force) + res.f.moment;
-        if (rec) {
-          rec[c].force = res.f.force;
-          rec[c].stiffness = m_law.stiffness(g).normal;
-          rec[c].on = true;
-        } else {
-          add_to_wall(m_walls[keys[c].lo], res.f.force, m_law.stiffness(g).normal, wall_power);
-        }
-        acc.friction += static_cast<double>(res.friction_work);
-        acc.dashpot += static_cast<double>(res.dashpot_work);
-      }
-    } else {
-      (void)lo, (void)hi, (void)F, (void)T, (void)acc, (void)dt, (void)offset, (void)wall_power,
-          (void)rec;
-    }
-  }
-
-  // One touching wall contact's share of its wall's sums and of the walls' power.
-  template <class Wall>
-  LITHODEM_ALWAYS_INLINE static void add_to_wall(Wall& wl, const vec& f, scalar stiffness,
-                                                 double& wall_power) {
-    wl.force += f;
-    wl.stiffness += stiffness;
-    ++wl.contacts;
-    wall_power -= static_cast<double>(f.dot(wl.velocity));
-  }
-
-  // The walls' sums from a team's wall records, in store order (the one-thread order).
-  void sum_wall_records(double& wall_power) {
-    if constexpr (has_walls) {
-      reset_wall_sums();
-      const auto& keys = m_wall_contacts.keys();
-      const wall_record* const rec = m_wall_rec.data();
-      for (std::size_t c = 0; c < keys.size(); ++c) {
-        if (rec[c].on) add_to_wall(m_walls[keys[c].lo], rec[c].force, rec[c].stiffness, wall_power);
-      }
-    } else {
-      (void)wall_power;
-    }
-  }
-
-  void note_overlap(pass_acc& acc, std::uint32_t index,
-                    const contact::pair_geometry<Space>& g) const {
-    const scalar ratio = g.overlap / g.radius_min;
-    if (ratio > acc.bad_ratio) {
-      acc.bad_ratio = ratio;
-      acc.bad_overlap = index;
-    }
-  }
-
-  // Per-thread partial results of drift().
-  struct motion_partial {
-    scalar vmax2 = 0, spin2 = 0, sum = 0;
-  };
-
-  // The per-particle steps and the blocks that loop over them take every array as an
-  // argument: locals, which Eigen's stores cannot alias (pointers captured by the lambdas of
-  // for_particles would be reloaded after every store).
-  LITHODEM_ALWAYS_INLINE static void kick_one(vec* v, angvel* w, const vec* f, const angvel* t,
-                                              const scalar* im, const scalar* ii,
-                                              const std::uint8_t* fx, scalar h, std::size_t s) {
-    if (LITHODEM_UNLIKELY(fx[s] != fix_none)) {
-      for (int d = 0; d < dim; ++d)
-        if (!(fx[s] & (1u << d))) v[s][d] += h * im[s] * f[s][d];
-      if (!(fx[s] & fix_rotation)) w[s] += (h * ii[s]) * t[s];
-      return;
-    }
-    v[s] += (h * im[s]) * f[s];
-    w[s] += (h * ii[s]) * t[s];
-  }
-  LITHODEM_ALWAYS_INLINE static void drift_one(vec* x, orientation* q, const vec* v,
-                                               const angvel* w, const scalar* r, scalar h,
-                                               std::size_t s, motion_partial& m) {
-    x[s] += h * v[s];
-    if constexpr (dim == 2) {
-      q[s] += h * w[s];
-    } else {
-      const scalar a = w[s].norm() * h;
-      if (a > 0)
-        q[s] = (Eigen::Quaternion<scalar>(Eigen::AngleAxis<scalar>(a, w[s] / w[s].norm())) * q[s])
-                   .normalized();
-    }
-    const scalar v2 = v[s].squaredNorm(), w2 = geom::angvel_norm2(w[s]);
-    m.vmax2 = std::max(m.vmax2, v2);
-    m.spin2 = std::max(m.spin2, w2 * r[s] * r[s]);
-    m.sum += v2 + w2;
-  }
-  LITHODEM_ALWAYS_INLINE static void kick_block(vec* v, angvel* w, const vec* f, const angvel* t,
-                                                const scalar* im, const scalar* ii,
-                                                const std::uint8_t* fx, scalar h, std::size_t begin,
-                                                std::size_t end) {
-    for (std::size_t s = begin; s < end; ++s) kick_one(v, w, f, t, im, ii, fx, h, s);
-  }
-  LITHODEM_ALWAYS_INLINE static motion_partial drift_block(vec* x, orientation* q, const vec* v,
-                                                           const angvel* w, const scalar* r,
-                                                           scalar h, std::size_t begin,
-                                                           std::size_t end) {
-    motion_partial m;
-    for (std::size_t s = begin; s < end; ++s) drift_one(x, q, v, w, r, h, s, m);
-    return m;
-  }
-  LITHODEM_ALWAYS_INLINE static motion_partial kick_drift_block(
-      vec* x, orientation* q, vec* v, angvel* w, const vec* f, const angvel* t, const scalar* im,
-      const scalar* ii, const std::uint8_t* fx, const scalar* r, scalar hk, scalar hd,
-      std::size_t begin, std::size_t end) {
-    motion_partial m;
-    for (std::size_t s = begin; s < end; ++s) {
-      kick_one(v, w, f, t, im, ii, fx, hk, s);
-      drift_one(x, q, v, w, r, hd, s, m);
-    }
-    return m;
-  }
-  LITHODEM_ALWAYS_INLINE static void init_force_block(vec* f, angvel* t, const scalar* m, vec g,
-                                                      std::size_t begin, std::size_t end) {
-    for (std::size_t s = begin; s < end; ++s) {
-      f[s] = m[s] * g;
-      t[s] = geom::zero_angvel<Space>();
-    }
-  }
-  motion_partial* motion_partials() {
-    const std::size_t nt = static_cast<std::size_t>(m_threads);
-    if (m_motion_part.size() < nt) m_motion_part.resize(nt);
-    return m_motion_part.data();
-  }
-
-  // Below this many particles a per-particle pass runs on one thread: the fork and join of
-  // a parallel region (a few microseconds) would cost more than the split saves.
-  static constexpr std::size_t parallel_pass_min = 4096;
-
-  // Runs body(thread, begin, end) over the particle slots, split in contiguous blocks over
-  // the threads in slot order (static: the same split for the same team, so results are
-  // reproducible), or as one block on the calling thread. m_particle_team: the number of
-  // blocks of the last pass.
-  bool parallel_pass() const noexcept {
-    return LITHODEM_HAS_OPENMP && m_threads > 1 && m_particles.size() >= parallel_pass_min;
-  }
-  template <class Body>
-  void for_particles(Body&& body) {
-    const std::size_t n = m_particles.size();
-#if LITHODEM_HAS_OPENMP
-    if (parallel_pass()) {
-      int team = m_threads;
-#pragma omp parallel num_threads(m_threads)
-      {
-        const int nteam = omp_get_num_threads();
-        const int t = omp_get_thread_num();
-        if (t == 0) team = nteam;
-        const std::size_t ut = static_cast<std::size_t>(t);
-        if (m_team.planned_for(static_cast<std::size_t>(nteam))) {
-          // The blocks of the last force pass (the particles this thread gathered).
-          body(t, m_team.share_bound(ut, n), m_team.share_bound(ut + 1, n));
-        } else {
-          const std::size_t chunk =
-              (n + static_cast<std::size_t>(nteam) - 1) / static_cast<std::size_t>(nteam);
-          body(t, std::min(n, chunk * ut), std::min(n, chunk * (ut + 1)));
-        }
-      }
-      m_particle_team = team;
-      return;
-    }
-#endif
-    body(0, std::size_t(0), n);
-    m_particle_team = 1;
-  }
-
-  // The damping policy on every particle: split over the threads when the policy can damp a
-  // range of slots (apply(particles, begin, end)), per-thread powers summed in thread order.
-  scalar apply_damping() {
-    // A policy may say it does nothing this time (local damping with alpha = 0).
-    if constexpr (requires(const damping_type& d) {
-                    { d.active() } -> std::convertible_to<bool>;
-                  }) {
-      if (!m_damping.active()) return scalar(0);
-    }
-    if constexpr (requires(particle_store<Space> & p) {
-                    {
-                      m_damping.apply(p, std::size_t(0), std::size_t(0))
-                      } -> std::convertible_to<scalar>;
-                  }) {
-      if (parallel_pass()) {
-        motion_partial* const part = motion_partials();
-        for_particles([&](int t, std::size_t begin, std::size_t end) {
-          part[t].sum = static_cast<scalar>(m_damping.apply(m_particles, begin, end));
-        });
-        scalar power = 0;
-        for (int t = 0; t < m_particle_team; ++t) power += part[t].sum;
-        return power;
-      }
-    }
-    return static_cast<scalar>(m_damping.apply(m_particles));
-  }
-
-  // The scene's pairs in the order a team's pass evaluates them (thread_team::plan): the
-  // contacts not evaluated with a bond, then the bonds at nc + b.
-  template <class F>
-  void each_team_pair(F&& f) const {
-    const std::size_t nc = m_contacts.size();
-    const slot_index* const csi = m_contacts.slots_i().data();
-    const slot_index* const csj = m_contacts.slots_j().data();
-    for (std::size_t c = 0; c < nc; ++c) {
-      if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;
-      }
-      f(c, csi[c], csj[c]);
-    }
-    if constexpr (has_bonds) {
-      const slot_index* const bsi = m_bonds.slots_i().data();
-      const slot_index* const bsj = m_bonds.slots_j().data();
-      for (std::size_t b = 0; b < m_bonds.size(); ++b) f(nc + b, bsi[b], bsj[b]);
-    }
-  }
-  void plan_team(int team) {
-    m_team.plan(team, m_track, m_particles.size(), m_contacts.size(), bond_count(), m_topology,
-                [this](auto&& f) { this->each_team_pair(f); });
-  }
-
-  void ensure_thread_buffers(int nt) {
-    if (static_cast<int>(m_acc_t.size()) < nt) m_acc_t.resize(static_cast<std::size_t>(nt));
-    m_team.reserve_threads(nt);
-  }
-
-  // Forces and torques of the current state. dt: time over which incremental springs
-  // advance (0 for a re-evaluation without motion); offset: wall position offset (trial).
-  // kick_h > 0: a team also kicks its blocks by kick_h after their damping where it can
-  // (returns true then; the caller kicks otherwise).
+  // One evaluation of the forces (scene/force_pass.hpp), committed (Commit) or trial. dt: time
+  // over which incremental springs advance (0 for a re-evaluation without motion); offset:
+  // wall position offset (trial). kick_h > 0: a team also kicks its blocks by kick_h after
+  // their damping where it can (returns true then; the caller kicks otherwise).
   template <bool Commit>
   bool compute_forces(scalar dt, scalar offset, scalar kick_h = scalar(0)) {
-    if (m_needs_rebuild) rebuild();
-    auto& F = m_particles.forces();
-    auto& T = m_particles.torques();
-    vec* const f0 = F.data();
-    angvel* const t0 = T.data();
-    const scalar* const m0 = m_particles.masses().data();
-    const vec g0 = m_gravity;
-    auto apply_loads = [&] {
-      for (const auto& l : m_loads) {
-        const slot_index s = m_particles.slot_of(l.id);
-        if (s == npos32) continue;  // particle removed
-        F[s] += l.force;
-        T[s] += l.torque;
-      }
-    };
-    const int nt = m_threads;
-    // A team sets gravity on its own particle blocks inside the force region (one parallel
-    // region fewer per evaluation); one thread does it here.
-    if (!(LITHODEM_HAS_OPENMP && nt > 1)) {
-      init_force_block(f0, t0, m0, g0, 0, m_particles.size());
-      apply_loads();
-    }
-    ensure_thread_buffers(nt);
-    for (int t = 0; t < nt; ++t) m_acc_t[t].reset();
-    const std::size_t nc = m_contacts.size();
-    const std::size_t nb = bond_count();
-    double wall_power = 0;
-    bool walls_done = false;  // the team's pass took the wall contacts
-    // The fused kick needs the damping on the threads' blocks first: a policy that damps a
-    // range of slots, or none this time.
-    constexpr bool ranged_damping = requires(particle_store<Space> & p) {
-      { m_damping.apply(p, std::size_t(0), std::size_t(0)) } -> std::convertible_to<scalar>;
-    };
-    bool damping_on = true;
-    if constexpr (requires(const damping_type& d) {
-                    { d.active() } -> std::convertible_to<bool>;
-                  }) {
-      damping_on = m_damping.active();
-    }
-    const bool fuse_kick = Commit && kick_h > 0 && nt > 1 && (ranged_damping || !damping_on);
-    if (fuse_kick) motion_partials();  // one partial per thread (the damping powers)
-    bool kicked = false;
-    scalar damping_power = 0;
-    m_team_pass = nt > 1;
-    if (nt == 1) {
-      const scatter_sink direct{F.data(), T.data()};
-      contacts_of<Commit>(0, nc, direct, m_acc_t[0], dt);
-      bond_range<Commit>(0, nb, direct, m_acc_t[0], dt);
-    } else {
-#if LITHODEM_HAS_OPENMP
-      if constexpr (has_walls) m_wall_rec.resize(m_wall_contacts.size());
-      // The team may be smaller than requested (nested inside a user's parallel region,
-      // OMP_THREAD_LIMIT, OMP_DYNAMIC): split the work by the team actually running.
-      int team = nt;
-#pragma omp parallel num_threads(nt)
-      {
-        // The single's closing barrier publishes the plan to the team.
-#pragma omp single
-        {
-          team = omp_get_num_threads();
-          plan_team(team);
-        }
-        const int t = omp_get_thread_num();
-        const std::size_t ut = static_cast<std::size_t>(t);
-        const typename thread_team<Space>::range rg = m_team.range_of(ut);
-        const double w0 = omp_get_wtime();
-        // Gravity on this thread's block, then (after every block is set) the loads.
-        init_force_block(f0, t0, m0, g0, rg.p0, rg.p1);
-#pragma omp barrier
-        if (!m_loads.empty()) {
-#pragma omp single
-          apply_loads();
-        }
-        const team_sink cs{F.data(), T.data(), m_team.records(), m_team.shared()};
-        contacts_of<Commit>(rg.c0, rg.c1, cs, m_acc_t[t], dt);
-        const team_sink bs{F.data(), T.data(), m_team.records() + record_stride * nc,
-                           m_team.shared()};
-        bond_range<Commit>(rg.b0, rg.b1, bs, m_acc_t[t], dt);
-        const double w1 = omp_get_wtime();
-#pragma omp barrier
-        const double w2 = omp_get_wtime();
-        m_team.gather(ut, F.data(), T.data());
-        if constexpr (has_walls) {
-          double unused = 0;  // the walls' power is summed from the records
-          wall_range<Commit>(rg.p0, rg.p1, F.data(), T.data(), m_acc_t[t], dt, offset, unused,
-                             m_wall_rec.data());
-        }
-        if (fuse_kick) {
-          if constexpr (ranged_damping) {
-            if (damping_on)
-              m_motion_part[ut].sum =
-                  static_cast<scalar>(m_damping.apply(m_particles, rg.p0, rg.p1));
-          }
-          kick_block(m_particles.velocities().data(), m_particles.omegas().data(), F.data(),
-                     T.data(), m_particles.inverse_inertial_masses().data(),
-                     m_particles.inverse_inertial_inertias().data(), m_particles.fixities().data(),
-                     kick_h, rg.p0, rg.p1);
-        }
-        m_team.busy(ut) = (w1 - w0) + (omp_get_wtime() - w2);
-      }
-      for (int t = team; t < nt; ++t) m_acc_t[t].reset();
-      walls_done = true;
-      if (fuse_kick) {
-        kicked = true;
-        if (damping_on) {
-          for (int t = 0; t < team; ++t)
-            damping_power += m_motion_part[static_cast<std::size_t>(t)].sum;
-        }
-      }
-      sum_wall_records(wall_power);
-      m_team.update_shares(team, m_track);
-#endif
-    }
-    pass_acc& acc = m_acc_t[0];
-    for (int t = 1; t < nt; ++t) {
-      acc.friction += m_acc_t[t].friction;
-      acc.dashpot += m_acc_t[t].dashpot;
-      acc.breakage += m_acc_t[t].breakage;
-      acc.touching += m_acc_t[t].touching;
-      if (m_acc_t[t].bad_ratio > acc.bad_ratio) {
-        acc.bad_ratio = m_acc_t[t].bad_ratio;
-        acc.bad_overlap = m_acc_t[t].bad_overlap;
-      }
-      acc.breaks.insert(acc.breaks.end(), m_acc_t[t].breaks.begin(), m_acc_t[t].breaks.end());
-    }
-
-    if (!walls_done) wall_pass<Commit>(F.data(), T.data(), acc, dt, offset, wall_power);
-    if (!kicked) damping_power = apply_damping();
-    if (acc.bad_overlap != npos32) report_overlap(acc, dt > 0);
-    if constexpr (Commit) {
-      m_touching = acc.touching;
-      if (m_track) {
-        m_acc.friction_dissipation += acc.friction;
-        m_acc.dashpot_dissipation += acc.dashpot;
-        m_acc.breakage_release += acc.breakage;
-        m_acc.damping_dissipation -= static_cast<double>(damping_power * dt);
-        m_acc.wall_work += wall_power * static_cast<double>(dt);
-        m_acc.fixity_work += fixity_power() * static_cast<double>(dt);
-      }
-      if (!acc.breaks.empty()) apply_breaks(acc.breaks);
-    }
-    return kicked;
+    return force_pass<simulation>::template run<Commit>(*this, dt, offset, kick_h);
   }
 
-  // Power of the prescribed-velocity constraints: they cancel the applied force on fixed
-  // degrees of freedom.
-  double fixity_power() const {
-    double p = 0;
-    const auto& fx = m_particles.fixities();
-    const auto& f = m_particles.forces();
-    const auto& t = m_particles.torques();
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      if (fx[s] == fix_none) continue;
-      for (int d = 0; d < dim; ++d)
-        if (fx[s] & (1u << d)) p -= static_cast<double>(f[s][d] * v[s][d]);
-      if (fx[s] & fix_rotation) {
-        if constexpr (dim == 2) {
-          p -= static_cast<double>(t[s] * w[s]);
-        } else {
-          p -= static_cast<double>(t[s].dot(w[s]));
-        }
-      }
-    }
-    return p;
-  }
-
-  void apply_breaks(const std::vector<pending_break>& breaks) {
-    if constexpr (has_bonds) {
-      std::vector<char> flag(m_bonds.size(), 0);
-      for (const auto& b : breaks) {
-        flag[b.bond] = 1;
-        break_event<Space> e;
-        e.step = m_step + 1;
-        e.time = m_time + static_cast<double>(m_dt);
-        e.id_i = m_bonds.keys()[b.bond].lo;
-        e.id_j = m_bonds.keys()[b.bond].hi;
-        e.position = b.position;
-        e.mode = b.mode;
-        e.released_energy = b.energy;
-        m_events.push(e);
-      }
-      m_bonds.erase_flagged(flag);
-      relink_bonds();
-    } else {
-      (void)breaks;
-    }
-  }
-
-  [[noreturn]] void report_overlap(const pass_acc& acc, bool during_run) {
-    std::uint32_t idx = acc.bad_overlap;
-    particle_id a = 0, b = 0;
-    std::string what;
-    bool wall = false;
-    if (idx & 0x80000000u) {
-      if constexpr (has_bonds) {
-        const auto& key = m_bonds.keys()[idx & 0x7fffffffu];
-        a = key.lo;
-        b = key.hi;
-      }
-      what = "bonded pair";
-    } else if (idx & 0x40000000u) {
-      if constexpr (has_walls) {
-        const auto& key = m_wall_contacts.keys()[idx & 0x3fffffffu];
-        a = key.hi;
-        b = key.lo;
-      }
-      what = "particle and wall";
-      wall = true;
-    } else {
-      a = m_contacts.keys()[idx].lo;
-      b = m_contacts.keys()[idx].hi;
-      what = "particles";
-    }
-    std::ostringstream os;
-    os.precision(4);
-    os << "overlap of " << static_cast<double>(acc.bad_ratio) << " x the smaller radius between "
-       << what;
-    // A wall contact names both roles: "particle and wall 3 and 0" read as two particles.
-    if (wall) {
-      os << ": particle " << a << ", wall " << b;
-    } else {
-      os << " " << a << " and " << b;
-    }
-    os << " (guard limit " << static_cast<double>(m_guard_overlap)
-       << "): the configuration overlaps far beyond normal, or the time step or loading rate "
-          "is too large";
-    // The initial configuration (no step taken yet) is as given and its estimate applies; an
-    // overlap reached by stepping is a blow-up, whose configuration (contacts opened, levers
-    // crushed) says little about a safe step.
-    const scalar sug = during_run ? after_blow_up(suggested_time_step()) : suggested_time_step();
-    throw instability_error(os.str(), m_step, a, static_cast<double>(sug));
-  }
-
-  // safety x the estimate of the configuration now; the estimate kept for later suggestions
-  // (m_last_critical) stays the one of the last sane configuration.
-  scalar suggested_time_step() {
-    const scalar kept = m_last_critical;
-    scalar s = 0;
-    try {
-      s = m_safety * estimate_critical_step().dt;
-    } catch (...) {
-      s = 0;
-    }
-    if (kept > 0) m_last_critical = kept;
-    return s;
-  }
-
-  // A suggestion after the run blew up: never more than safety x the last estimate of a sane
-  // configuration, nor more than half the step that just failed (when the run blew up at or
-  // below the suggestion, the estimate did not hold for this configuration, and repeating it
-  // would be no advice at all).
-  scalar after_blow_up(scalar s) const {
-    if (m_last_critical > 0) s = std::min(s, m_safety * m_last_critical);
-    if (m_dt > 0) s = std::min(s, scalar(0.5) * m_dt);
-    return s;
-  }
-
-  // A particle whose centre or surface (rotation) moves more than guard_disp x the smallest
-  // radius in one step, or a non-finite velocity anywhere, stops the run.
-  void guard_motion(scalar vmax2, scalar spin2, scalar finite_sum, scalar h) {
-    const scalar lim = m_guard_disp * m_r_min;
-    const bool ok =
-        vmax2 * h * h <= lim * lim && spin2 * h * h <= lim * lim && std::isfinite(finite_sum);
-    if (LITHODEM_UNLIKELY(!ok)) report_motion(h);
-  }
-
-  [[noreturn]] void report_motion(scalar h) {
-    const auto& v = m_particles.velocities();
-    const auto& w = m_particles.omegas();
-    const auto& x = m_particles.positions();
-    std::size_t worst = 0;
-    scalar worst_v = -1;
-    bool nonfinite = false;
-    for (std::size_t s = 0; s < m_particles.size(); ++s) {
-      if (!geom::all_finite(v[s]) || !geom::all_finite(w[s]) || !geom::all_finite(x[s])) {
-        worst = s;
-        nonfinite = true;
-        break;
-      }
-      const scalar r = m_particles.radii()[s];
-      const scalar speed2 = std::max(v[s].squaredNorm(), geom::angvel_norm2(w[s]) * r * r);
-      if (speed2 > worst_v) {
-        worst_v = speed2;
-        worst = s;
-      }
-    }
-    std::ostringstream os;
-    os.precision(4);
-    if (nonfinite) {
-      os << "non-finite position, velocity or angular velocity";
-    } else {
-      os << "particle centre or surface moved "
-         << static_cast<double>(std::sqrt(worst_v) * h / m_r_min)
-         << " x the smallest radius in one step (guard limit " << static_cast<double>(m_guard_disp)
-         << ")";
-    }
-    const particle_id id = m_particles.ids()[worst];
-    // Estimate on a sane state is impossible after a blow-up: report the last good estimate
-    // (capped, see after_blow_up()).
-    const scalar sug = after_blow_up(m_safety * (m_last_critical > 0 ? m_last_critical : m_dt));
-    throw instability_error(os.str(), m_step, id, static_cast<double>(sug));
-  }
-
-  void move_walls(scalar h) {
-    if constexpr (has_walls) {
-      scalar wmax = 0;
-      for (auto& wl : m_walls) {
-        wl.point += h * wl.velocity;
-        wl.displacement += h * wl.velocity;
-        wmax = std::max(wmax, wl.velocity.norm());
-      }
-      m_wall_disp_accum += wmax * h;
-    } else {
-      (void)h;
-    }
-  }
-
-  void note_displacement(scalar d) {
-    m_disp_accum += d;
-    if (scalar(2) * m_disp_accum >= m_skin || m_disp_accum + m_wall_disp_accum >= m_skin)
-      m_needs_rebuild = true;
-  }
-
-  void update_servos() {
-    if constexpr (has_walls) {
-      for (auto& wl : m_walls) {
-        if (wl.control != boundary::wall_control::servo) continue;
-        const scalar err = wl.target_stress - wl.stress();  // > 0: push harder
-        scalar vn;
-        if (wl.stiffness > 0) {
-          vn = wl.relaxation * wl.area * err / (wl.stiffness * m_dt);
-        } else {
-          vn = err > 0 ? wl.max_speed : (err < 0 ? -wl.max_speed : scalar(0));
-        }
-        if (!std::isfinite(vn)) vn = err > 0 ? wl.max_speed : -wl.max_speed;
-        vn = std::clamp(vn, -wl.max_speed, wl.max_speed);
-        if (!std::isfinite(vn)) vn = 0;
-        wl.velocity += (vn - wl.velocity.dot(wl.normal)) * wl.normal;
-      }
-    }
-  }
+  void update_servos() { wall_motion<simulation>::update_servos(*this); }
 
   void evaluate_initial_forces() {
     compute_forces<true>(scalar(0), scalar(0));
     m_forces_valid = true;
   }
 
-  void prepare_domain() {
-    const auto& x = m_particles.positions();
-    const std::size_t n = m_particles.size();
-    if (m_skin_auto) m_skin = scalar(0.3) * m_particles.min_radius();
-    if (!(m_skin > 0)) m_skin = scalar(1e-6);
-    if (m_domain_fixed) {
-      for (std::size_t s = 0; s < n; ++s) {
-        if (!m_domain.contains(x[s])) {
-          std::ostringstream os;
-          os.precision(6);
-          os << "lithodem: particle " << m_particles.ids()[s] << " at (";
-          for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[s][d]);
-          os << ") is outside the detection domain [";
-          for (int d = 0; d < dim; ++d)
-            os << (d ? ", " : "") << static_cast<double>(m_domain.lo[d]);
-          os << "] - [";
-          for (int d = 0; d < dim; ++d)
-            os << (d ? ", " : "") << static_cast<double>(m_domain.hi[d]);
-          os << "]: enlarge the domain with set_domain() or remove the particle";
-          throw domain_error(os.str());
-        }
-      }
-    } else if (n > 0) {
-      vec lo = x[0], hi = x[0];
-      for (std::size_t s = 1; s < n; ++s) {
-        lo = lo.cwiseMin(x[s]);
-        hi = hi.cwiseMax(x[s]);
-      }
-      for (std::size_t s = 0; s < n; ++s) {
-        if (!geom::all_finite(x[s]))
-          throw domain_error("lithodem: particle " + std::to_string(m_particles.ids()[s]) +
-                             " has a non-finite position");
-      }
-      const scalar pad = m_particles.max_radius() + m_skin;
-      m_domain.lo = lo - vec::Constant(pad);
-      m_domain.hi = hi + vec::Constant(pad);
-    }
-    check_precision();
-  }
-
-  // Positions are resolved no better than epsilon x |x|: far from the origin the contact
-  // overlaps (1e-3 to 1e-2 of a radius) drown in round-off and the forces become noise without
-  // any other symptom (float at 1 km with millimetre discs: overlaps wrong by 100 %, particles
-  // at "rest" jittering at cm/s). Checked at every rebuild, off the force loop.
-  void check_precision() const {
-    const std::size_t n = m_particles.size();
-    if (n == 0 || !(m_precision_limit < std::numeric_limits<scalar>::infinity())) return;
-    const auto& x = m_particles.positions();
-    scalar far = 0;
-    std::size_t worst = 0;
-    for (std::size_t s = 0; s < n; ++s) {
-      const scalar a = x[s].cwiseAbs().maxCoeff();
-      if (a > far) {
-        far = a;
-        worst = s;
-      }
-    }
-    const scalar r_min = m_particles.min_radius();
-    const double resolution =
-        static_cast<double>(std::numeric_limits<scalar>::epsilon()) * static_cast<double>(far);
-    if (!(resolution > static_cast<double>(m_precision_limit) * static_cast<double>(r_min))) return;
-    std::ostringstream os;
-    os.precision(4);
-    os << "lithodem: particle " << m_particles.ids()[worst] << " at (";
-    for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << static_cast<double>(x[worst][d]);
-    os << ") is too far from the origin for "
-       << (std::is_same_v<scalar, float> ? "float" : "double")
-       << " positions: they are resolved to " << resolution << " m there, "
-       << resolution / static_cast<double>(r_min) << " x the smallest radius (precision limit "
-       << static_cast<double>(m_precision_limit) << "), so a contact overlap of 1 % of a radius "
-       << "carries a round-off of " << 100.0 * resolution / (0.01 * static_cast<double>(r_min))
-       << " %. Move the scene towards the origin, use a double space (dim2, dim3), or relax the "
-          "limit with set_precision_limit()";
-    throw domain_error(os.str());
-  }
-
-  void rebuild() {
-    prepare_domain();
-    const auto& ids = m_particles.ids();
-    m_pairs.clear();
-    m_detector.find_pairs(m_particles, m_domain, m_skin, m_pairs);
-    m_candidates.resize(m_pairs.size());
-    for (std::size_t k = 0; k < m_pairs.size(); ++k)
-      m_candidates[k] = candidate_of(m_pairs[k].a, m_pairs[k].b, ids);
-    m_sort(m_candidates);
-    m_contacts.merge(m_candidates);
-    if constexpr (has_walls) {
-      m_candidates.clear();
-      const auto& x = m_particles.positions();
-      const auto& r = m_particles.radii();
-      for (std::size_t wk = 0; wk < m_walls.size(); ++wk) {
-        const auto& wl = m_walls[wk];
-        // Slots are in id order (ids grow with slots; removal keeps order).
-        for (std::size_t s = 0; s < m_particles.size(); ++s) {
-          if (wl.distance(x[s]) < r[s] + m_skin) {
-            m_candidates.push_back({pair_key{static_cast<particle_id>(wk), ids[s]},
-                                    static_cast<slot_index>(s), static_cast<slot_index>(s)});
-          }
-        }
-      }
-      m_wall_contacts.merge(m_candidates);
-    }
-    if constexpr (has_bonds) {
-      m_bonds.refresh_slots([&](particle_id id) { return m_particles.slot_of(id); });
-      relink_bonds();
-    }
-    m_r_min = m_particles.min_radius();
-    m_disp_accum = 0;
-    m_wall_disp_accum = 0;
-    m_needs_rebuild = false;
-    ++m_rebuilds;
-    ++m_topology;
-  }
-
-  void relink_bonds() {
-    ++m_topology;
-    if constexpr (has_bonds) {
-      m_bond_contact.assign(m_bonds.size(), npos32);
-      m_contact_bond.assign(m_contacts.size(), npos32);
-      const auto& bk = m_bonds.keys();
-      const auto& ck = m_contacts.keys();
-      std::size_t c = 0;
-      for (std::size_t b = 0; b < bk.size(); ++b) {
-        while (c < ck.size() && ck[c] < bk[b]) ++c;
-        if (c < ck.size() && ck[c] == bk[b]) {
-          m_bond_contact[b] = static_cast<std::uint32_t>(c);
-          m_contact_bond[c] = static_cast<std::uint32_t>(b);
-        }
-      }
-    }
-  }
-
-  // The critical-step estimate over the current pairs, bonds and wall contacts
+  // Detection (scene/detection_refresh.hpp).
+  void prepare_domain() { detection_refresh<simulation>::prepare_domain(*this); }
+  void rebuild() { detection_refresh<simulation>::rebuild(*this); }
+  void relink_bonds() { detection_refresh<simulation>::relink_bonds(*this); }
   // (scene/critical_step.hpp).
-  step_estimate estimate_critical_step() {
-    if (m_particles.size() == 0) return {std::numeric_limits<scalar>::infinity(), 0};
-    critical_step_estimate<Space> est(m_particles);
-    for (std::size_t c = 0; c < m_contacts.size(); ++c) {
-      if constexpr (has_bonds) {
-        if (m_contact_bond[c] != npos32) continue;
-      }
-      const slot_index i = m_contacts.slots_i()[c], j = m_contacts.slots_j()[c];
-      const auto g = geometry(i, j);
-      if (g.overlap > 0) est.add(i, j, false, g, m_law.stiffness(g));
-    }
-    if constexpr (has_bonds) {
-      for (std::size_t b = 0; b < m_bonds.size(); ++b) {
-        const slot_index i = m_bonds.slots_i()[b], j = m_bonds.slots_j()[b];
-        const auto g = geometry(i, j);
-        est.add(i, j, false, g, m_law.bond_stiffness(g, m_bonds.states()[b]));
-        // The contact part too, touching or not: a bonded pair sits at (or near) touching,
-        // and its contact spring engages at the first compression. Counting it only while
-        // overlap > 0 left a pair installed exactly touching with the bond alone, and a
-        // contact much stiffer than the bond (3D parallel bond: k_n = 1e8 N/m against
-        // k_n_bar A = 1.6e5 N/m) then ran 25 x above its critical step.
-        est.add(i, j, false, g, m_law.stiffness(g));
-      }
-    }
-    if constexpr (has_walls) {
-      for (std::size_t c = 0; c < m_wall_contacts.size(); ++c) {
-        const slot_index i = m_wall_contacts.slots_i()[c];
-        const auto g = wall_geometry(m_walls[m_wall_contacts.keys()[c].lo], i, 0);
-        if (g.overlap > 0) est.add(i, i, true, g, m_law.stiffness(g));
-      }
-    }
-    // A particle without contacts may get one: estimate it with an identical partner.
-    est.add_untouched(
-        [this](const contact::pair_geometry<Space>& g) { return m_law.stiffness(g); });
-    const auto r = est.finish();
-    if (!est.finite()) return {r.dt, 0};
-    m_last_critical = r.dt;
-    return {r.dt, r.slot};
+  typename critical_step_estimate<Space>::result estimate_critical_step() {
+    return critical_step_of<simulation>::estimate(*this);
   }
 
   law_type m_law;
