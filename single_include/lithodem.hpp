@@ -7386,20 +7386,19 @@ struct state_visit {
 /// protocol of integrate/concepts.hpp) are private to the scene, so users of the scene do not
 /// see them.
 ///
-/// | call                              | does                                                   |
-/// |-----------------------------------|--------------------------------------------------------|
-/// | `begin_step()`                    | makes the forces of the current state available         |
-/// | `kick(h)`                         | v += h F/m, omega += h T/I on the free degrees of freedom
-/// | | `drift(h)`                        | x += h v, rotation += h omega, walls move; guard | |
-/// `kick_drift(hk, hd)`              | kick(hk) then drift(hd), one pass                        |
-/// | `evaluate_forces()`               | forces at the current state, contact states committed   |
-/// | `evaluate_forces_and_kick(h)`     | evaluate_forces() then kick(h), one pass                 |
-/// | `end_step()`                      | time and step counter advance, servo walls update        |
-/// | `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)` | the packed
-/// state (x, rotation, v, omega) for multi-stage integrators | | `evaluate_trial_forces(offset)` |
-/// forces at a trial state, nothing committed               | | `finish_external_step(y0, h)`     |
-/// book-keeping after the integrator moved the particles    | | `time_step()`, `time()`, `scene()`
-/// | the step (s), the simulated time (s), the scene (read only) |
+/// - `begin_step()`: makes the forces of the current state available
+/// - `kick(h)`: v += h F/m, omega += h T/I on the free degrees of freedom
+/// - `drift(h)`: x += h v, rotation += h omega, walls move; instability guard
+/// - `kick_drift(hk, hd)`: kick(hk) then drift(hd), one pass
+/// - `evaluate_forces()`: forces at the current state, contact states committed
+/// - `evaluate_forces_and_kick(h)`: evaluate_forces() then kick(h), one pass
+/// - `end_step()`: time and step counter advance, servo walls update
+/// - `state_size()`, `pack_state(y)`, `unpack_state(y)`, `state_derivative(dydt)`: the packed
+///   state (x, rotation, v, omega) for multi-stage integrators
+/// - `evaluate_trial_forces(offset)`: forces at a trial state, nothing committed
+/// - `finish_external_step(y0, h)`: book-keeping after the integrator moved the particles
+/// - `time_step()`, `time()`, `scene()`: the step (s), the simulated time (s), the scene (read
+///   only)
 #ifndef LITHODEM_SCENE_STEP_VIEW_HPP
 #define LITHODEM_SCENE_STEP_VIEW_HPP
 
