@@ -8019,8 +8019,8 @@ class simulation {
  private:
   friend class step_view<simulation>;
 
-  /// Makes the forces of the current state available (evaluates them, without advancing the
-  /// contact history, if the scene changed since the last evaluation).
+  // The calls are documented on step_view; the passes run in particle_pass, force_pass and
+  // packed_state.
   void begin_step() {
     if (!(m_dt > 0 && std::isfinite(m_dt)))
       throw invalid_parameter("time_step", m_dt,
@@ -8032,58 +8032,43 @@ class simulation {
     }
     if (!m_forces_valid) evaluate_initial_forces();
   }
-  /// v += h F / m and omega += h T / I on the free degrees of freedom.
-  /// v += h F / m and omega += h T / I on the free degrees of freedom.
   void kick(scalar h) { particle_pass<simulation>::kick(*this, h); }
-  /// x += h v, rotation += h omega, walls move; checks the state (instability guard) and
-  /// schedules a detection rebuild when needed.
   void drift(scalar h) { particle_pass<simulation>::drift(*this, h); }
-  /// kick(hk) followed by drift(hd) in one pass over the particles (the same operations on
-  /// each particle in the same order, so the same bits; velocity Verlet's first half-step).
+  // The same operations on each particle in the same order as kick(hk), drift(hd): the same
+  // bits, one pass.
   void kick_drift(scalar hk, scalar hd) { particle_pass<simulation>::kick_drift(*this, hk, hd); }
-  /// Forces at the current state; contact states are committed (the step's evaluation).
   void evaluate_forces() {
     compute_forces<true>(m_dt, scalar(0));
     m_forces_valid = true;
   }
-  /// evaluate_forces() followed by kick(h): the same operations on each particle in the same
-  /// order, so the same bits. A thread team kicks its particle blocks inside the force pass
-  /// (after their damping), one parallel region fewer per step (velocity Verlet's second
-  /// half-step).
+  // evaluate_forces() then kick(h), the same bits: a thread team kicks its particle blocks
+  // inside the force pass (after their damping), one parallel region fewer per step.
   void evaluate_forces_and_kick(scalar h) {
     const bool kicked = compute_forces<true>(m_dt, scalar(0), h);
     m_forces_valid = true;
     if (!kicked) kick(h);
   }
-  /// Advances time and the step counter, updates servo walls.
   void end_step() {
     m_time += static_cast<double>(m_dt);
     ++m_step;
     update_servos();
   }
-  /// Number of scalars in the packed state (x, rotation, v, omega; scene/packed_state.hpp).
   std::size_t state_size() const noexcept { return packed_state<simulation>::state_size(*this); }
-  /// Packs positions, orientations, velocities and angular velocities into y.
   template <class Vector>
   void pack_state(Vector& y) const {
     packed_state<simulation>::pack_state(*this, y);
   }
-  /// Writes a packed state back into the particle store (quaternions normalised).
   template <class Vector>
   void unpack_state(const Vector& y) {
     packed_state<simulation>::unpack_state(*this, y);
   }
-  /// Forces at the current (trial) state without committing contact states: incremental
-  /// springs see the motion of the last `offset` seconds, walls sit at their committed
-  /// position plus velocity x offset. Used by multi-stage integrators.
+  // Incremental springs see the motion of the last `offset` seconds; walls sit at their
+  // committed position plus velocity x offset; nothing is committed.
   void evaluate_trial_forces(scalar offset) { compute_forces<false>(offset, offset); }
-  /// Time derivative of the packed state from the forces in the store.
   template <class Vector>
   void state_derivative(Vector& dydt) const {
     packed_state<simulation>::state_derivative(*this, dydt);
   }
-  /// Book-keeping after an integrator moved the particles itself from y0 over one step of h:
-  /// walls move, displacement is accounted for detection, the instability guard runs.
   template <class Vector>
   void finish_external_step(const Vector& y0, scalar h) {
     packed_state<simulation>::finish_external_step(*this, y0, h);
