@@ -75,6 +75,17 @@ target_include_directories(lithodem ${_lithodem_system} INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(lithodem INTERFACE Eigen3::Eigen Boost::headers)
 
+# Opt-in OpenMP: lithodem::openmp is lithodem::lithodem plus OpenMP::OpenMP_CXX, so a program
+# that links it gets the parallel force loop (simulation::set_threads). lithodem::lithodem itself
+# never carries OpenMP. An installed package defines the same target on request:
+# find_package(lithodem 0.1 REQUIRED COMPONENTS openmp) (cmake/lithodemConfig.cmake.in).
+find_package(OpenMP QUIET COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  add_library(lithodem_openmp INTERFACE)
+  add_library(lithodem::openmp ALIAS lithodem_openmp)
+  target_link_libraries(lithodem_openmp INTERFACE lithodem OpenMP::OpenMP_CXX)
+endif()
+
 # Private helpers for lithodem's own programs: warnings and (optionally) OpenMP. Never linked
 # by lithodem::lithodem, so consumers get neither.
 if(LITHODEM_BUILD_TESTS OR LITHODEM_BUILD_EXAMPLES OR LITHODEM_BUILD_BENCHMARKS)
@@ -93,7 +104,6 @@ if(LITHODEM_BUILD_TESTS OR LITHODEM_BUILD_EXAMPLES OR LITHODEM_BUILD_BENCHMARKS)
     target_link_options(lithodem_dev INTERFACE ${_lithodem_sanitize_flags})
   endif()
   if(LITHODEM_OPENMP)
-    find_package(OpenMP)
     if(OpenMP_CXX_FOUND)
       target_link_libraries(lithodem_dev INTERFACE OpenMP::OpenMP_CXX)
     endif()
@@ -119,6 +129,7 @@ endif()
 #   include/lithodem/...                 the headers
 #   include/lithodem_single/lithodem.hpp the single header
 #   share/cmake/lithodem/                lithodemConfig.cmake, ...Version.cmake, ...Targets.cmake
+#   share/pkgconfig/lithodem.pc          pkg-config file (relocatable: paths from ${pcfiledir})
 # Everything is in the component "lithodem" (cmake --install <dir> --component lithodem).
 if(LITHODEM_INSTALL)
   set(_lithodem_cmake_dir ${CMAKE_INSTALL_DATADIR}/cmake/lithodem)
@@ -137,6 +148,12 @@ if(LITHODEM_INSTALL)
   install(FILES ${PROJECT_BINARY_DIR}/lithodemConfig.cmake
                 ${PROJECT_BINARY_DIR}/lithodemConfigVersion.cmake
           DESTINATION ${_lithodem_cmake_dir} COMPONENT lithodem)
+  # pkg-config: the .pc file finds its prefix from its own location, so the package can be
+  # installed with --prefix or moved; share/, not lib/, since nothing in it depends on the
+  # architecture.
+  configure_file(cmake/lithodem.pc.in ${PROJECT_BINARY_DIR}/lithodem.pc @ONLY)
+  install(FILES ${PROJECT_BINARY_DIR}/lithodem.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig
+          COMPONENT lithodem)
   # Build-tree export: find_package(lithodem) with lithodem_DIR=<build dir> works uninstalled.
   export(EXPORT lithodemTargets NAMESPACE lithodem:: FILE ${PROJECT_BINARY_DIR}/lithodemTargets.cmake)
 endif()

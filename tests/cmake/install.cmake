@@ -23,7 +23,8 @@ foreach(_f
     include/lithodem_single/lithodem.hpp
     share/cmake/lithodem/lithodemConfig.cmake
     share/cmake/lithodem/lithodemConfigVersion.cmake
-    share/cmake/lithodem/lithodemTargets.cmake)
+    share/cmake/lithodem/lithodemTargets.cmake
+    share/pkgconfig/lithodem.pc)
   if(NOT EXISTS "${PREFIX}/${_f}")
     message(FATAL_ERROR "cmake --install did not install ${_f}:\n${_out}")
   endif()
@@ -31,7 +32,7 @@ endforeach()
 # Only headers: no build products, no test or example files.
 file(GLOB_RECURSE _all RELATIVE "${PREFIX}" "${PREFIX}/*")
 foreach(_f IN LISTS _all)
-  if(NOT _f MATCHES "^(include/lithodem/.*\\.hpp|include/lithodem_single/lithodem\\.hpp|share/cmake/lithodem/lithodem[A-Za-z-]*\\.cmake)$")
+  if(NOT _f MATCHES "^(include/lithodem/.*\\.hpp|include/lithodem_single/lithodem\\.hpp|share/cmake/lithodem/lithodem[A-Za-z-]*\\.cmake|share/pkgconfig/lithodem\\.pc)$")
     message(FATAL_ERROR "cmake --install put an unexpected file into the package: ${_f}")
   endif()
 endforeach()

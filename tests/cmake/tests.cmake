@@ -4,12 +4,17 @@
 #   cmake.install                  cmake --install of this build tree into a prefix (fixture)
 #   cmake.find_package             find_package(lithodem 0.1 REQUIRED) from the prefix, built
 #                                  against the headers and the installed single header
+#                                  and against lithodem::openmp (COMPONENTS openmp)
 #   cmake.find_package_version     find_package(lithodem 1.0) must be refused (SameMajorVersion)
 #   cmake.build_tree               find_package with lithodem_DIR = this build tree (no install)
 #   cmake.add_subdirectory         add_subdirectory(<lithodem source>)
 #   cmake.readme                   the first program of README.md, with the CMakeLists.txt
 #                                  shown there, against the installed package
 #   cmake.docs_examples            the example programs of docs/*.md ("<!-- file: x.cpp -->")
+#   cmake.quiet_include            <lithodem/lithodem.hpp> and the single header compile with
+#                                  -Wall -Wextra -Wpedantic -Werror and no compiler output
+#   cmake.pkg_config               pkg-config --cflags lithodem from the prefix builds and runs
+#                                  two_discs (registered when pkg-config is found)
 if(NOT LITHODEM_INSTALL)
   message(STATUS "LITHODEM_INSTALL is OFF: the CMake consumer tests are not registered")
   return()
@@ -30,8 +35,8 @@ set_tests_properties(cmake.install PROPERTIES FIXTURES_SETUP lithodem_installed)
 
 add_test(NAME cmake.find_package
   COMMAND ${_ct_run} -DSOURCE=${_ct_dir}/find_package -DBINARY=${_ct_bin}/find_package
-          "-DARGS=-DCMAKE_PREFIX_PATH=${_ct_prefix}|-DEXPECT_DIR=${_ct_prefix}/share/cmake/lithodem|-DWITH_SINGLE_HEADER=ON"
-          "-DRUN=two_discs|two_discs_single"
+          "-DARGS=-DCMAKE_PREFIX_PATH=${_ct_prefix}|-DEXPECT_DIR=${_ct_prefix}/share/cmake/lithodem|-DWITH_SINGLE_HEADER=ON|-DWITH_OPENMP=ON"
+          "-DRUN=two_discs|two_discs_single|openmp_on|openmp_off"
           -P ${_ct_dir}/run_consumer.cmake)
 
 add_test(NAME cmake.find_package_version
@@ -44,13 +49,13 @@ set_tests_properties(cmake.find_package cmake.find_package_version
 
 add_test(NAME cmake.build_tree
   COMMAND ${_ct_run} -DSOURCE=${_ct_dir}/find_package -DBINARY=${_ct_bin}/build_tree
-          "-DARGS=-Dlithodem_DIR=${PROJECT_BINARY_DIR}|-DEXPECT_DIR=${PROJECT_BINARY_DIR}"
-          -DRUN=two_discs
+          "-DARGS=-Dlithodem_DIR=${PROJECT_BINARY_DIR}|-DEXPECT_DIR=${PROJECT_BINARY_DIR}|-DWITH_OPENMP=ON"
+          "-DRUN=two_discs|openmp_on|openmp_off"
           -P ${_ct_dir}/run_consumer.cmake)
 
 add_test(NAME cmake.add_subdirectory
   COMMAND ${_ct_run} -DSOURCE=${_ct_dir}/add_subdirectory -DBINARY=${_ct_bin}/add_subdirectory
-          -DARGS=-DLITHODEM_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DRUN=resting_disc
+          -DARGS=-DLITHODEM_SOURCE_DIR=${PROJECT_SOURCE_DIR} "-DRUN=resting_disc|openmp_on"
           -P ${_ct_dir}/run_consumer.cmake)
 
 add_test(NAME cmake.readme
@@ -69,6 +74,23 @@ add_test(NAME cmake.docs_examples
           "-DRUN=custom_law|sweep_detector|position_verlet|first_scene"
           -P ${_ct_dir}/run_consumer.cmake)
 set_tests_properties(cmake.readme cmake.docs_examples PROPERTIES FIXTURES_REQUIRED lithodem_installed)
+
+get_target_property(_ct_eigen Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+add_test(NAME cmake.quiet_include
+  COMMAND ${CMAKE_COMMAND} -DMODE=quiet -DCXX=${CMAKE_CXX_COMPILER} -DPREFIX=${_ct_prefix}
+          -DWORK=${_ct_bin}/quiet_include "-DEIGEN=${_ct_eigen}"
+          -P ${_ct_dir}/plain_compile.cmake)
+set_tests_properties(cmake.quiet_include PROPERTIES FIXTURES_REQUIRED lithodem_installed)
+find_program(LITHODEM_PKG_CONFIG pkg-config)
+if(LITHODEM_PKG_CONFIG)
+  add_test(NAME cmake.pkg_config
+    COMMAND ${CMAKE_COMMAND} -DMODE=pkg_config -DCXX=${CMAKE_CXX_COMPILER} -DPREFIX=${_ct_prefix}
+            -DWORK=${_ct_bin}/pkg_config -DPKG_CONFIG=${LITHODEM_PKG_CONFIG}
+            -DVERSION=${PROJECT_VERSION} -P ${_ct_dir}/plain_compile.cmake)
+  set_tests_properties(cmake.pkg_config PROPERTIES FIXTURES_REQUIRED lithodem_installed)
+else()
+  message(STATUS "pkg-config not found: the test cmake.pkg_config is not registered")
+endif()
 
 get_property(_ct_tests DIRECTORY PROPERTY TESTS)
 list(FILTER _ct_tests INCLUDE REGEX "^cmake\\.")

@@ -27,3 +27,11 @@ add_executable(resting_disc ${CMAKE_CURRENT_SOURCE_DIR}/../programs/resting_disc
 target_link_libraries(resting_disc PRIVATE lithodem::lithodem)
 # Strict warnings: the include directory is SYSTEM for a subproject (LITHODEM_SYSTEM_INCLUDE).
 target_compile_options(resting_disc PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror)
+
+# The opt-in OpenMP target (defined when the compiler has OpenMP, as it has on the test systems).
+if(NOT TARGET lithodem::openmp)
+  message(FATAL_ERROR "add_subdirectory(lithodem) did not provide lithodem::openmp")
+endif()
+add_executable(openmp_on ${CMAKE_CURRENT_SOURCE_DIR}/../programs/openmp_check.cpp)
+target_link_libraries(openmp_on PRIVATE lithodem::openmp)
+target_compile_definitions(openmp_on PRIVATE EXPECT_OPENMP=1)

@@ -1,14 +1,27 @@
 # Consumer of an installed (or build-tree) lithodem: find_package + lithodem::lithodem only.
 # -DLITHODEM_REQUEST=<version> is the version asked for; -DEXPECT_DIR=<dir> the directory the
 # package config must come from; -DWITH_SINGLE_HEADER=ON also builds against the installed
-# single header <lithodem_single/lithodem.hpp>.
+# single header <lithodem_single/lithodem.hpp>; -DWITH_OPENMP=ON asks for the component openmp
+# and checks that lithodem::openmp compiles lithodem's parallel loop in and lithodem::lithodem
+# does not.
 cmake_minimum_required(VERSION 3.21)
 project(lithodem_find_package_consumer LANGUAGES CXX)
 
 set(LITHODEM_REQUEST 0.1 CACHE STRING "lithodem version to request")
 option(WITH_SINGLE_HEADER "Also build against the installed single header" OFF)
+option(WITH_OPENMP "Also ask for the component openmp and build against lithodem::openmp" OFF)
 
-find_package(lithodem ${LITHODEM_REQUEST} REQUIRED)
+if(WITH_OPENMP)
+  find_package(lithodem ${LITHODEM_REQUEST} REQUIRED COMPONENTS openmp)
+  if(NOT TARGET lithodem::openmp)
+    message(FATAL_ERROR "find_package(lithodem COMPONENTS openmp) did not provide lithodem::openmp")
+  endif()
+else()
+  find_package(lithodem ${LITHODEM_REQUEST} REQUIRED)
+  if(TARGET lithodem::openmp OR TARGET OpenMP::OpenMP_CXX)
+    message(FATAL_ERROR "find_package(lithodem) without the component openmp brought in OpenMP")
+  endif()
+endif()
 
 # The package config found the dependencies for us.
 foreach(_t lithodem::lithodem Eigen3::Eigen Boost::headers)
@@ -38,4 +51,15 @@ if(WITH_SINGLE_HEADER)
   target_link_libraries(two_discs_single PRIVATE lithodem::lithodem)
   target_compile_definitions(two_discs_single PRIVATE LITHODEM_CONSUMER_SINGLE_HEADER=1)
   target_compile_options(two_discs_single PRIVATE ${_strict})
+endif()
+
+if(WITH_OPENMP)
+  add_executable(openmp_on ${_programs}/openmp_check.cpp)
+  target_link_libraries(openmp_on PRIVATE lithodem::openmp)
+  target_compile_definitions(openmp_on PRIVATE EXPECT_OPENMP=1)
+  add_executable(openmp_off ${_programs}/openmp_check.cpp)
+  target_link_libraries(openmp_off PRIVATE lithodem::lithodem)
+  target_compile_definitions(openmp_off PRIVATE EXPECT_OPENMP=0)
+  target_compile_options(openmp_on PRIVATE ${_strict})
+  target_compile_options(openmp_off PRIVATE ${_strict})
 endif()
