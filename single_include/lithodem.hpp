@@ -3880,6 +3880,18 @@ struct cell_grid {
 
 // Only what the tree needs: the whole <boost/geometry.hpp> triples the compile time of every
 // translation unit that includes lithodem.hpp.
+//
+// Boost 1.74's <boost/math/tools/cxx03_warn.hpp>, which box.hpp reaches, includes the deprecated
+// forwarding header <boost/detail/no_exceptions_support.hpp>; that header prints a 14-line
+// #pragma message note in every translation unit and then only includes
+// <boost/core/no_exceptions_support.hpp>. Including the core header here and marking the
+// forwarding one as already seen (its include guard) removes the note and nothing else. The
+// documented switch, BOOST_ALLOW_DEPRECATED_HEADERS, would silence the user's own deprecated
+// Boost includes too: it fixes the note macro for the whole translation unit once read.
+#include <boost/core/no_exceptions_support.hpp>
+#ifndef BOOST_DETAIL_NO_EXCEPTIONS_SUPPORT_HPP
+#define BOOST_DETAIL_NO_EXCEPTIONS_SUPPORT_HPP
+#endif
 #include <boost/geometry/core/cs.hpp>
 #include <boost/geometry/geometries/box.hpp>
 #include <boost/geometry/geometries/point.hpp>
