@@ -475,7 +475,6 @@ class result_stream {
     if (!m_breaks)
       throw io_error("lithodem: cannot open '" + m_breaks_path +
                      "' for writing the bond-event log");
-    m_breaks.precision(17);
     m_breaks << io::bond_events_csv_header(Sim::dim) << '\n';
     m_breaks.flush();
     update();

@@ -4,6 +4,7 @@
 #include <lithodem/io/bond_events_csv.hpp>
 
 #include <fstream>
+#include <locale>
 #include <sstream>
 #include <string>
 
@@ -67,7 +68,7 @@ TEST_CASE("bond events CSV: header and one line per event") {
   std::ostringstream os;
   io::write_bond_events_csv(os, log);
   const std::string s = os.str();
-  CHECK(s.rfind("step,time,id_i,id_j,x,y,mode,released_energy\n12,", 0) == 0);
+  CHECK(s.rfind("step,time_s,id_i,id_j,x_m,y_m,mode,released_energy_J\n12,", 0) == 0);
   CHECK(s.find(",tension,") != std::string::npos);
   CHECK(s.find(",rolling,") != std::string::npos);
   CHECK(s.find(",compression,") != std::string::npos);
@@ -75,7 +76,37 @@ TEST_CASE("bond events CSV: header and one line per event") {
   std::size_t lines = 0;
   for (char c : s) lines += c == '\n';
   CHECK(lines == 1 + log.size());
-  CHECK(io::bond_events_csv_header(3) == "step,time,id_i,id_j,x,y,z,mode,released_energy");
+  CHECK(io::bond_events_csv_header(3) ==
+        "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,released_energy_J");
+}
+
+namespace {
+// A numeric punctuation like that of German or French locales: decimal comma, thousands
+// grouped by '.'. Built in, so the test does not depend on which locales the system has.
+struct comma_decimal : std::numpunct<char> {
+  char do_decimal_point() const override { return ','; }
+  char do_thousands_sep() const override { return '.'; }
+  std::string do_grouping() const override { return "\3"; }
+};
+}  // namespace
+
+TEST_CASE("bond events CSV: the stream's locale and precision do not change the bytes") {
+  const auto log = sample_log<dim2>();
+  std::ostringstream plain;
+  io::write_bond_events_csv(plain, log);
+  std::ostringstream odd;
+  odd.imbue(std::locale(std::locale::classic(), new comma_decimal));
+  odd.precision(3);
+  odd.setf(std::ios::fixed);
+  io::write_bond_events_csv(odd, log);
+  CHECK(odd.str() == plain.str());
+  // Shortest exact form: the first row holds the time as io::format_number writes it (all its
+  // digits) and the ids ungrouped.
+  CHECK(plain.str().find("\n12," + io::format_number(1.2345678901234567e-5) + ",3,17,") !=
+        std::string::npos);
+  CHECK(plain.str().find(",4000000000,4000000001,") != std::string::npos);
+  std::istringstream back(odd.str());
+  CHECK(io::read_bond_events_csv<dim2>(back).size() == log.size());
 }
 
 TEST_CASE("bond events CSV: exact round trip in 2D and 3D") {

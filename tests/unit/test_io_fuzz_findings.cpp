@@ -201,9 +201,9 @@ TEST_CASE("bond-event log: non-finite numbers and out-of-range integers are refu
   REQUIRE(read(h + "455,0.002,2,3,0.006,0.001,tension,0.008\n").size() == 1);
   // The fuzzer's finding: an exponent out of range read as inf.
   CHECK_CONTAINS(message("455,0.002,2,3,0.006,0.001,tension,0.0080e301521740829135"),
-                 "line 2: released_energy '0.0080e301521740829135' is not a finite number");
-  CHECK_CONTAINS(message("1,nan,2,3,0,0,tension,1"), "time 'nan' is not a finite number");
-  CHECK_CONTAINS(message("1,0.5,2,3,inf,0,shear,1"), "x 'inf' is not a finite number");
+                 "line 2: released_energy_J '0.0080e301521740829135' is not a finite number");
+  CHECK_CONTAINS(message("1,nan,2,3,0,0,tension,1"), "time_s 'nan' is not a finite number");
+  CHECK_CONTAINS(message("1,0.5,2,3,inf,0,shear,1"), "x_m 'inf' is not a finite number");
   CHECK_CONTAINS(message("1,0.5,4294967296,3,0,0,shear,1"), "id_i '4294967296' is out of range");
   CHECK_CONTAINS(message("18446744073709551616,0.5,2,3,0,0,shear,1"),
                  "step '18446744073709551616' is out of range");
