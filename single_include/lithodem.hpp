@@ -13878,18 +13878,19 @@ class uniaxial_compression
 ///
 /// One header line, then one line per event in log order (by step, within a step by bond
 /// key):
-///     step,time,id_i,id_j,x,y[,z],mode,released_energy
-/// time in s, position of the contact point in m, released strain energy in J (per unit
-/// thickness in 2D), mode one of tension, compression, shear, rolling. Numbers are written
-/// with 17 significant digits, so a read-back log is bit-identical.
+///     step,time_s,id_i,id_j,x_m,y_m[,z_m],mode,released_energy_J
+/// following the CSV rules of io/csv.hpp: the unit is the suffix of the column name (time in
+/// s, position of the contact point in m, released strain energy in J, per unit thickness in
+/// 2D), mode one of tension, compression, shear, rolling. Numbers are written in their
+/// shortest exact form (io/number_format.hpp), independent of the stream's locale and
+/// precision, so a read-back log is bit-identical.
 #ifndef LITHODEM_IO_BOND_EVENTS_CSV_HPP
 #define LITHODEM_IO_BOND_EVENTS_CSV_HPP
 
 
-#include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <fstream>
 #include <istream>
 #include <limits>
@@ -13902,27 +13903,40 @@ namespace lithodem::io {
 
 /// The CSV header of a bond-event log for a D-dimensional scene.
 inline std::string bond_events_csv_header(int dim) {
-  return dim == 2 ? "step,time,id_i,id_j,x,y,mode,released_energy"
-                  : "step,time,id_i,id_j,x,y,z,mode,released_energy";
+  return dim == 2 ? "step,time_s,id_i,id_j,x_m,y_m,mode,released_energy_J"
+                  : "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,released_energy_J";
 }
 
-/// Writes one event as a line of the log (after bond_events_csv_header(); the stream's
-/// precision must be 17, as write_bond_events_csv() sets it): a log streamed event by event
-/// and one written whole give the same bytes.
+/// Writes one event as a line of the log (after bond_events_csv_header()): a log streamed
+/// event by event and one written whole give the same bytes. The stream's precision, flags
+/// and locale do not matter.
 template <class Space>
 void write_bond_event_row(std::ostream& os, const break_event<Space>& e) {
-  os << e.step << ',' << e.time << ',' << e.id_i << ',' << e.id_j;
-  for (int d = 0; d < Space::dim; ++d) os << ',' << static_cast<double>(e.position[d]);
-  os << ',' << contact::to_string(e.mode) << ',' << e.released_energy << '\n';
+  std::string line;
+  append_number(line, e.step);
+  line += ',';
+  append_number(line, static_cast<double>(e.time));
+  line += ',';
+  append_number(line, e.id_i);
+  line += ',';
+  append_number(line, e.id_j);
+  for (int d = 0; d < Space::dim; ++d) {
+    line += ',';
+    append_number(line, static_cast<double>(e.position[d]));
+  }
+  line += ',';
+  line += contact::to_string(e.mode);
+  line += ',';
+  append_number(line, static_cast<double>(e.released_energy));
+  line += '\n';
+  os.write(line.data(), static_cast<std::streamsize>(line.size()));
 }
 
 /// Writes the events to a stream.
 template <class Space>
 void write_bond_events_csv(std::ostream& os, const event_log<Space>& log) {
-  const auto old = os.precision(17);
   os << bond_events_csv_header(Space::dim) << '\n';
   for (const auto& e : log.events()) write_bond_event_row(os, e);
-  os.precision(old);
 }
 
 /// Writes the events to a file.
@@ -13974,36 +13988,39 @@ std::vector<break_event<Space>> read_bond_events_csv(std::istream& is) {
                      std::to_string(f.size()) + " fields, expected " + std::to_string(want));
     // Cells are named after their header column in messages.
     auto column = [&](std::size_t k) {
-      static constexpr const char* names2[] = {"step", "time", "id_i", "id_j",
-                                               "x",    "y",    "mode", "released_energy"};
-      static constexpr const char* names3[] = {"step", "time", "id_i", "id_j",           "x",
-                                               "y",    "z",    "mode", "released_energy"};
+      static constexpr const char* names2[] = {"step", "time_s", "id_i", "id_j",
+                                               "x_m",  "y_m",    "mode", "released_energy_J"};
+      static constexpr const char* names3[] = {"step", "time_s", "id_i",
+                                               "id_j", "x_m",    "y_m",
+                                               "z_m",  "mode",   "released_energy_J"};
       return std::string(Space::dim == 2 ? names2[k] : names3[k]);
     };
     auto bad = [&](std::size_t k, const std::string& what) {
       throw io_error("lithodem: bond-event CSV line " + std::to_string(lineno) + ": " + column(k) +
                      " '" + f[k] + "' " + what);
     };
-    // A finite double: strtod turns an out-of-range exponent into inf and reads "nan".
+    // A finite double, parsed without the locale (std::from_chars); an exponent out of range
+    // and "nan"/"inf" are refused as not finite.
     auto num = [&](std::size_t k) {
       const std::string& s = f[k];
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (end == s.c_str() || *end != '\0') bad(k, "is not a number");
-      if (!std::isfinite(v)) bad(k, "is not a finite number");
+      double v = 0;
+      const char* first = s.c_str();
+      const char* last = first + s.size();
+      if (first != last && *first == '+') ++first;
+      const auto res = std::from_chars(first, last, v, std::chars_format::general);
+      if (res.ptr == first || res.ptr != last) bad(k, "is not a number");
+      if (res.ec == std::errc::result_out_of_range || !std::isfinite(v))
+        bad(k, "is not a finite number");
       return v;
     };
-    // A non-negative integer up to max: digits only (strtoull would skip blanks, accept a sign
-    // and negate, and clamp an overflow to its maximum).
+    // A non-negative integer up to max: digits only (no blanks, no sign), no overflow.
     auto integer = [&](std::size_t k, unsigned long long max) {
       const std::string& s = f[k];
       if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
         bad(k, "is not a non-negative integer");
-      errno = 0;
-      const unsigned long long v = std::strtoull(s.c_str(), nullptr, 10);
-      if (errno == ERANGE || v > max)
-        bad(k, "is out of range (at most " + std::to_string(max) + ")");
-      return v;
+      const auto v = parse_number<unsigned long long>(s);
+      if (!v || *v > max) bad(k, "is out of range (at most " + std::to_string(max) + ")");
+      return *v;
     };
     constexpr auto id_max =
         static_cast<unsigned long long>(std::numeric_limits<particle_id>::max());
