@@ -64,14 +64,15 @@ add_test(NAME cmake.readme
           -DARGS=-DCMAKE_PREFIX_PATH=${_ct_prefix} -DRUN=settling_box
           -P ${_ct_dir}/run_consumer.cmake)
 
-# The documentation examples (docs/architecture.md, docs/getting-started.md). RUN lists them
+# The documentation examples (docs/architecture.md, docs/getting-started.md: first_scene and
+# change_scene, the law swap under if constexpr (has_bonds) and set_radius). RUN lists them
 # so that a snippet lost from a page fails the test instead of silently vanishing.
 add_test(NAME cmake.docs_examples
   COMMAND ${_ct_run}
           "-DEXTRACT=${PROJECT_SOURCE_DIR}/docs/architecture.md|${PROJECT_SOURCE_DIR}/docs/getting-started.md"
           -DEXTRACT_TO=${_ct_bin}/docs_src -DSOURCE=${_ct_dir}/docs -DBINARY=${_ct_bin}/docs
           "-DARGS=-DCMAKE_PREFIX_PATH=${_ct_prefix}|-DSNIPPET_DIR=${_ct_bin}/docs_src"
-          "-DRUN=custom_law|sweep_detector|position_verlet|first_scene"
+          "-DRUN=custom_law|sweep_detector|position_verlet|first_scene|change_scene"
           -P ${_ct_dir}/run_consumer.cmake)
 set_tests_properties(cmake.readme cmake.docs_examples PROPERTIES FIXTURES_REQUIRED lithodem_installed)
 
