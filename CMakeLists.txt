@@ -130,6 +130,7 @@ endif()
 #   include/lithodem_single/lithodem.hpp the single header
 #   share/cmake/lithodem/                lithodemConfig.cmake, ...Version.cmake, ...Targets.cmake
 #   share/pkgconfig/lithodem.pc          pkg-config file (relocatable: paths from ${pcfiledir})
+#   share/lithodem/coefficients/         the calibrated macro-micro coefficient sets
 # Everything is in the component "lithodem" (cmake --install <dir> --component lithodem).
 if(LITHODEM_INSTALL)
   set(_lithodem_cmake_dir ${CMAKE_INSTALL_DATADIR}/cmake/lithodem)
@@ -148,6 +149,11 @@ if(LITHODEM_INSTALL)
   install(FILES ${PROJECT_BINARY_DIR}/lithodemConfig.cmake
                 ${PROJECT_BINARY_DIR}/lithodemConfigVersion.cmake
           DESTINATION ${_lithodem_cmake_dir} COMPONENT lithodem)
+  # The macro-micro coefficient sets lithodem calibrated (examples/calibrate): the lab programs
+  # look for them in <prefix>/share/lithodem/coefficients beside <prefix>/bin.
+  file(GLOB _lithodem_coefficient_sets ${PROJECT_SOURCE_DIR}/examples/calibrate/lithodem_coefficients*.txt)
+  install(FILES ${_lithodem_coefficient_sets}
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/lithodem/coefficients COMPONENT lithodem)
   # pkg-config: the .pc file finds its prefix from its own location, so the package can be
   # installed with --prefix or moved; share/, not lib/, since nothing in it depends on the
   # architecture.

@@ -27,10 +27,16 @@ endif()
 # The benches (bench/, added after examples/) name it too.
 set(LITHODEM_GIT_COMMIT "${LITHODEM_GIT_COMMIT}" PARENT_SCOPE)
 
+# The coefficient sets lithodem ships (examples/calibrate/lithodem_coefficients*.txt): the lab
+# programs find them here in the source tree, or installed in share/lithodem/coefficients
+# (examples/common/lab_example.hpp, coefficient_dirs()).
+set(_lithodem_coefficient_dir "${PROJECT_SOURCE_DIR}/examples/calibrate")
+
 function(lithodem_add_example name)
   add_executable(${name} ${ARGN})
   add_dependencies(lithodem_examples ${name})
-  target_compile_definitions(${name} PRIVATE LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}")
+  target_compile_definitions(${name} PRIVATE LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}"
+                             LITHODEM_COEFFICIENT_SOURCE_DIR="${_lithodem_coefficient_dir}")
   target_link_libraries(${name} PRIVATE lithodem_dev CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
   if(LITHODEM_BUILD_TESTS)
@@ -38,7 +44,8 @@ function(lithodem_add_example name)
     target_link_libraries(${name}_single PRIVATE lithodem_single CLI11::CLI11 nlohmann_json::nlohmann_json)
     target_include_directories(${name}_single PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
     target_compile_definitions(${name}_single PRIVATE LITHODEM_SINGLE_HEADER=1
-                               LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}")
+                               LITHODEM_GIT_COMMIT="${LITHODEM_GIT_COMMIT}"
+                               LITHODEM_COEFFICIENT_SOURCE_DIR="${_lithodem_coefficient_dir}")
     target_compile_options(${name}_single PRIVATE -Wall -Wextra)
   endif()
 endfunction()

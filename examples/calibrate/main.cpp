@@ -346,6 +346,7 @@ int main(int argc, char** argv) {
       program::prepare_output_folder("--out", out, overwrite, false,
                                      {"coefficients.txt", "fit_report.json", "study.csv",
                                       "calibration.svg", "sample.ckpt*"});
+      program::write_config(app, out);
       const weathering::macro_micro_coefficients paper = weathering::paper::coefficients();
       const double d50 = paper.d50;  // the study's sample has the paper's PSD (lab::paper_sample)
       const weathering::jiang_micro_parameters base = lab::paper_basalt_micro(0.0);

@@ -6,6 +6,7 @@
 #ifndef LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 #define LITHODEM_EXAMPLES_LAB_EXAMPLE_HPP
 
+#include "coefficient_json.hpp"
 #include "lithodem_include.hpp"
 #include "program.hpp"
 #include "program_checks.hpp"
@@ -22,8 +23,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -36,13 +39,91 @@ namespace fs = std::filesystem;
 template <class Law>
 using scene = simulation<dim2, detect::cell_grid, Law, integrate::velocity_verlet, damping::local>;
 
+/// A macro-micro coefficient set lithodem ships (examples/calibrate/lithodem_coefficients*.txt)
+/// with the sample it was fitted on, as its header states.
+struct shipped_set {
+  const char* file;
+  const char* rock;
+  std::size_t particles;
+  std::uint64_t seed;
+  const char* loading;
+};
+
+/// The shipped sets, by rock and sample size.
+inline const std::vector<shipped_set>& shipped_sets() {
+  static const std::vector<shipped_set> s = {
+      {"lithodem_coefficients.txt", "basalt", 2000, 1, "the programs' default strain rates"},
+      {"lithodem_coefficients_10000.txt", "basalt", 10000, 1, "1 /s"},
+      {"lithodem_coefficients_10000_rhyolite.txt", "rhyolite", 10000, 1,
+       "1 /s in compression, 0.25 /s in tension"}};
+  return s;
+}
+
+/// Where the shipped sets are looked for, in order: $LITHODEM_COEFFICIENT_DIR, the installed
+/// <prefix>/share/lithodem/coefficients beside <prefix>/bin/<program>, the source tree the
+/// program was built from (LITHODEM_COEFFICIENT_SOURCE_DIR, set by examples/CMakeLists.txt).
+inline std::vector<fs::path> coefficient_dirs() {
+  std::vector<fs::path> d;
+  if (const char* e = std::getenv("LITHODEM_COEFFICIENT_DIR"); e != nullptr && *e != '\0')
+    d.emplace_back(e);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) d.push_back(exe.parent_path().parent_path() / "share" / "lithodem" / "coefficients");
+#ifdef LITHODEM_COEFFICIENT_SOURCE_DIR
+  d.emplace_back(LITHODEM_COEFFICIENT_SOURCE_DIR);
+#endif
+  return d;
+}
+
+/// The path of shipped set \p file. \throws io_error naming every folder searched.
+inline fs::path find_shipped_set(const std::string& file) {
+  std::string searched;
+  for (const fs::path& dir : coefficient_dirs()) {
+    std::error_code ec;
+    if (fs::is_regular_file(dir / file, ec)) return dir / file;
+    searched += (searched.empty() ? "" : ", ") + dir.string();
+  }
+  throw io_error("lithodem: the coefficient set " + file + " that lithodem ships is in none of " +
+                 searched +
+                 " (set LITHODEM_COEFFICIENT_DIR to the folder that holds it, or give "
+                 "--coefficients paper or FILE)");
+}
+
+/// A coefficient set from \p path: JSON (an object, examples/common/coefficient_json.hpp) or
+/// the library's key = value text (weathering/coefficient_file.hpp), told apart by the first
+/// character. \throws io_error if it cannot be read or is malformed.
+inline weathering::macro_micro_coefficients read_coefficient_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw io_error("lithodem: cannot open the coefficient file '" + path + "'");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{')
+    return examples::coefficients_from_json(text, path);
+  return weathering::parse_coefficients(text, path);
+}
+
+/// The coefficient set a run uses and where it came from.
+struct coefficient_choice {
+  weathering::macro_micro_coefficients set;
+  std::string source;                ///< "paper", or the file read
+  std::size_t fitted_particles = 0;  ///< 0: not known (paper, a user's file)
+  std::uint64_t fitted_seed = 0;     ///< meaningful when fitted_particles > 0
+  std::string fitted_loading;        ///< the loading of the fit, when known
+  bool nearest_size = false;         ///< a shipped set fitted at another sample size
+  weathering::time_range supported;  ///< what the weathering chain supports with this set
+};
+
 /// Options shared by both programs.
 struct options {
   // Sample.
   std::size_t particles = 2000;
   std::uint64_t seed = 1;
   std::string save_sample, load_sample;
-  // Law: the paper's basalt at a weathering time (Eqs. 11-14, Table 3), then overrides.
+  // Law: the rock at a weathering time through its weathering chain (Eqs. 1-14, Table 3) with
+  // a macro-micro coefficient set, then overrides.
+  std::string rock = "basalt";
+  std::string coefficients = "lithodem";
+  std::optional<coefficient_choice> choice;  // set by choose_coefficients()
   double weathering_ka = 0.0;
   std::string envelope = "logarithmic";
   std::string interaction = "elliptical";
@@ -82,10 +163,20 @@ inline void add_options(CLI::App& app, options& o) {
   app.add_option("--load-sample", o.load_sample,
                  "load a sample saved with --save-sample instead of preparing one")
       ->check(CLI::ExistingFile);
+  app.add_option("--rock", o.rock,
+                 "the rock: basalt (Table 2, BW0) or rhyolite (Table 1); its weathering chain "
+                 "gives the micro-parameters (Eqs. 11-14)")
+      ->check(CLI::IsMember({"basalt", "rhyolite"}))
+      ->capture_default_str();
+  app.add_option("--coefficients", o.coefficients,
+                 "macro-micro coefficient set (Eqs. 5-10): lithodem (the set lithodem calibrated "
+                 "for the rock, at the nearest sample size), paper, or a FILE (key = value text "
+                 "or JSON)")
+      ->capture_default_str();
   app.add_option("--weathering-time", o.weathering_ka,
-                 "weathering time (ka) of the paper's basalt whose micro-parameters (Eqs. 11-14) "
-                 "are the defaults")
-      ->check(CLI::Range(0.0, 27.0))
+                 "weathering time (ka) of the rock; must lie in the range its chain supports "
+                 "(basalt with the lithodem set: 0 to 12 ka)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--envelope", o.envelope, "Jiang bond envelope shape")
       ->check(CLI::IsMember({"logarithmic", "parabolic"}))
@@ -181,9 +272,117 @@ void add_fit_options(CLI::App& app, Params& p) {
       ->capture_default_str();
 }
 
-/// The micro-parameters: the paper's basalt at the weathering time, then the overrides.
+/// The unweathered rock of --rock.
+inline weathering::unweathered_rock rock_of(const options& o) {
+  return o.rock == "rhyolite" ? weathering::rhyolite_unweathered()
+                              : weathering::basalt_unweathered();
+}
+
+/// The weathering chain of the options: the paper's macro laws (1)-(4), the chosen
+/// coefficient set, the rock.
+inline weathering::weathering_chain chain_of(const options& o) {
+  if (!o.choice) throw std::logic_error("lab_example: choose_coefficients() was not called");
+  return weathering::weathering_chain(weathering::paper::macro_laws(),
+                                      weathering::macro_micro_relations(o.choice->set), rock_of(o));
+}
+
+/// The sample size the coefficient set should fit: the saved sample's (its JSON beside it)
+/// with --load-sample, else --particles.
+inline std::size_t sample_size_of(const options& o) {
+  if (!o.load_sample.empty() && fs::exists(o.load_sample + ".json")) {
+    std::ifstream in(o.load_sample + ".json");
+    const nlohmann::json side = nlohmann::json::parse(in, nullptr, false);
+    if (side.is_object() && side.contains("particles") && side["particles"].is_number_unsigned())
+      return side["particles"].get<std::size_t>();
+  }
+  return o.particles;
+}
+
+/// Resolves --coefficients for --rock into o.choice and checks --weathering-time against the
+/// range the chain supports with it. The default (lithodem) takes the shipped set of the rock
+/// fitted at the sample size nearest this run's (in ratio), with a warning on stderr when the
+/// size differs. Prints the set on stdout.
+/// \throws program::usage_error for a time outside the chain's range or an unreadable FILE.
+inline void choose_coefficients(options& o) {
+  coefficient_choice c;
+  const std::size_t n = sample_size_of(o);
+  if (o.coefficients == "paper") {
+    c.set = weathering::paper::coefficients();
+    c.source = "paper";
+  } else if (o.coefficients == "lithodem") {
+    const shipped_set* best = nullptr;
+    for (const shipped_set& s : shipped_sets()) {
+      if (o.rock != s.rock) continue;
+      const double d = std::abs(std::log(double(n) / double(s.particles)));
+      if (!best || d < std::abs(std::log(double(n) / double(best->particles)))) best = &s;
+    }
+    if (!best) throw std::logic_error("lab_example: no shipped coefficient set for " + o.rock);
+    const fs::path path = find_shipped_set(best->file);
+    c.set = read_coefficient_file(path.string());
+    c.source = path.string();
+    c.fitted_particles = best->particles;
+    c.fitted_seed = best->seed;
+    c.fitted_loading = best->loading;
+    c.nearest_size = best->particles != n;
+  } else {
+    program::check_input_file("--coefficients", o.coefficients);
+    try {
+      c.set = read_coefficient_file(o.coefficients);
+    } catch (const lithodem::error& e) {
+      throw program::usage_error(std::string("--coefficients: ") + e.what());
+    }
+    c.source = o.coefficients;
+  }
+  o.choice = c;
+  const weathering::weathering_chain chain = chain_of(o);
+  o.choice->supported = chain.supported_range();
+  try {
+    chain.check(units::from_ka(o.weathering_ka));
+  } catch (const lithodem::error& e) {
+    throw program::usage_error("--weathering-time = " + io::format_number(o.weathering_ka) +
+                               " ka is outside the weathering chain of the " + o.rock +
+                               " with the coefficient set '" + c.set.name + "' (" +
+                               chain.supported_range().to_string_ka() + "): " + e.what());
+  }
+  std::cout << "coefficient set: " << c.set.name << " (" << c.source << ")";
+  if (c.fitted_particles > 0)
+    std::cout << ", fitted on " << c.fitted_particles << " discs, seed " << c.fitted_seed
+              << ", loaded at " << c.fitted_loading;
+  std::cout << "; " << o.rock << " at " << o.weathering_ka << " ka (the chain supports "
+            << chain.supported_range().to_string_ka() << ")\n";
+  if (c.nearest_size)
+    std::cerr << "warning: lithodem has no coefficient set for the " << o.rock << " fitted at " << n
+              << " discs; using the nearest, " << c.set.name << " (fitted at " << c.fitted_particles
+              << " discs): the DEM's response depends on the sample size, so expect larger "
+                 "errors than the validated ones (or calibrate a set for this size with "
+                 "examples/calibrate and give it with --coefficients FILE)\n";
+  else if (c.fitted_particles > 0 && o.load_sample.empty() && o.seed == c.fitted_seed)
+    std::cout << "note: this sample (seed " << o.seed
+              << ") is the one the set was fitted on: the run reproduces the fit, it is no "
+                 "prediction (give another --seed for one)\n";
+}
+
+/// The coefficient set as JSON (summary.json, the saved sample's JSON).
+inline nlohmann::json coefficients_json(const options& o) {
+  if (!o.choice) return nullptr;
+  const coefficient_choice& c = *o.choice;
+  nlohmann::json j = {{"option", o.coefficients},
+                      {"name", c.set.name},
+                      {"source", c.source},
+                      {"nearest_size", c.nearest_size},
+                      {"supported_ka",
+                       {units::to_ka(c.supported.lo), units::to_ka(c.supported.hi)}}};
+  if (c.fitted_particles > 0) {
+    j["fitted_particles"] = c.fitted_particles;
+    j["fitted_seed"] = c.fitted_seed;
+    j["fitted_loading"] = c.fitted_loading;
+  }
+  return j;
+}
+
+/// The micro-parameters: the rock's weathering chain at the weathering time, then the overrides.
 inline weathering::jiang_micro_parameters micro_of(const options& o) {
-  weathering::jiang_micro_parameters m = lab::paper_basalt_micro(units::from_ka(o.weathering_ka));
+  weathering::jiang_micro_parameters m = chain_of(o).micro(units::from_ka(o.weathering_ka));
   if (o.kn) m.kn = *o.kn;
   if (o.ks) m.ks = *o.ks;
   if (o.rt) m.rt = *o.rt;
@@ -209,6 +408,8 @@ inline nlohmann::json law_json(const options& o) {
   return {{"law", "jiang_bond"},
           {"envelope", o.envelope},
           {"interaction", o.interaction},
+          {"rock", o.rock},
+          {"coefficients", coefficients_json(o)},
           {"weathering_time_ka", o.weathering_ka},
           {"kn_N_per_m", p.kn},
           {"ks_N_per_m", p.ks},
@@ -249,7 +450,7 @@ template <class Sim>
 double prepare_or_load(Sim& sim, const options& o) {
   const auto t0 = std::chrono::steady_clock::now();
   auto say = [&](const std::string& s) {
-    if (!o.quiet) std::cout << "  " << s << '\n' << std::flush;
+    if (!o.quiet) std::cerr << "  " << s << '\n' << std::flush;  // progress: stderr
   };
   if (!o.load_sample.empty()) {
     io::load_checkpoint(sim, o.load_sample);
@@ -304,6 +505,8 @@ double prepare_or_load(Sim& sim, const options& o) {
 /// the values of the saved run. Names absent from a program are skipped.
 inline const std::vector<std::string>& defining_option_names() {
   static const std::vector<std::string> n = {"--weathering-time",
+                                             "--rock",
+                                             "--coefficients",
                                              "--envelope",
                                              "--interaction",
                                              "--kn",
@@ -530,7 +733,8 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
   const auto expected = static_cast<std::uint64_t>(max_strain / (test.setup().strain_rate * dt));
   io::progress_options po;
   po.label = "loading (steps to the maximum strain)";
-  io::progress_meter meter(std::cout, sim.step_count() + expected, po, sim.step_count());
+  // Progress goes to stderr, so that stdout holds the results alone (program | tee works).
+  io::progress_meter meter(std::cerr, sim.step_count() + expected, po, sim.step_count());
   const std::uint64_t chunk = 200;
   const std::size_t vtk_records =
       o.snapshots > 0
@@ -573,7 +777,7 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
     }
   }
   if (stopped_early) {
-    if (!o.quiet) std::cout << '\n';
+    if (!o.quiet) std::cerr << '\n';
     test.save(ckpt, options_note(o));
     return false;
   }
@@ -719,9 +923,10 @@ void write_outputs(const Sim& sim, const Test& test, const options& o,
               static_cast<unsigned long long>(test.setup().loading_steps));
   std::printf("outputs in %s: curve.csv summary.json bond_breaks.csv failure.svg sample.svg "
               "bond_network.svg "
-              "failed_bonds.svg vtk/*.pvd\n",
+              "failed_bonds.svg vtk/*.pvd config.toml\n",
               o.out.c_str());
-  std::printf("plot: python3 tools/plot_stress_strain.py %s\n", o.out.c_str());
+  std::printf("plot: %s tools/plot_stress_strain.py %s\n", program::plot_python().c_str(),
+              o.out.c_str());
 }
 
 /// Writes what an interrupted test has recorded into o.out: curve.csv, bond_breaks.csv and
@@ -774,8 +979,9 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
 /// Checks the files of a lab program before its first DEM step (program_checks.hpp): the
 /// inputs (--load-sample and the JSON file saved beside it, --resume) can be read, the outputs
 /// (--save-sample, --checkpoint-file) can be written, and --out is a writable folder that holds
-/// no results of an earlier run (the files of write_outputs(), vtk/, test.ckpt and \p extra)
-/// unless --overwrite or --resume. \throws program::usage_error naming the option.
+/// no results of an earlier run (the files of write_outputs(), vtk/, test.ckpt, config.toml and
+/// \p extra) unless --overwrite or --resume. A new run then writes OUT/config.toml
+/// (program::write_config()). \throws program::usage_error naming the option.
 inline void check_files(const options& o, std::initializer_list<std::string_view> extra = {}) {
   if (!o.load_sample.empty()) {
     program::check_input_file("--load-sample", o.load_sample);
@@ -789,9 +995,11 @@ inline void check_files(const options& o, std::initializer_list<std::string_view
   program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(),
                                  {"curve.csv", "summary.json", "bond_breaks.csv", "failure.svg",
                                   "sample.svg", "bond_network.svg", "failed_bonds.svg", "vtk",
-                                  "test.ckpt", "test.ckpt.lab"});
+                                  "test.ckpt", "test.ckpt.lab", program::config_file_name});
   for (const std::string_view e : extra)
     program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(), {e});
+  // A resumed run keeps the configuration of the run it continues.
+  if (o.resume.empty() && o.app != nullptr) program::write_config(*o.app, o.out);
 }
 
 }  // namespace lab_example

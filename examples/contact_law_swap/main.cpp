@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
       program::prepare_output_folder("--out", st.out, st.overwrite, false,
                                      {"linear_breaks.csv", "parallel_bond_breaks.csv",
                                       "jiang_bond_breaks.csv"});
+    if (!st.out.empty()) program::write_config(app, st.out);
     const auto t0 = std::chrono::steady_clock::now();
     const auto pk = swap_example::make_packing(st.sample);
     const double t_sample =

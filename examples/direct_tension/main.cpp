@@ -4,8 +4,8 @@
 // two notch polygons to narrow its middle (a dog-bone), and the gripped end bands are pulled
 // apart at a controlled strain rate until the specimen fails. The program prints E, nu and the
 // tensile strength, and writes into --out the same files as examples/ucs (curve.csv,
-// summary.json, bond_breaks.csv, failure.svg and its panels, vtk/) plus specimen.svg, the
-// specimen before loading with its grips.
+// summary.json, bond_breaks.csv, failure.svg and its panels, vtk/, config.toml) plus
+// specimen.svg, the specimen before loading with its grips.
 //
 //     direct_tension --particles 400 --out dt_small
 //     direct_tension --neck-width 1 --out dt_rect       (no notch: a rectangular specimen)
@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   program::add_version(app, "direct_tension");
 
   return program::run_main("direct_tension", app, argc, argv, [&] {
+    lab_example::choose_coefficients(o);
     lab_example::check_files(o, {"specimen.svg"});
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;

@@ -197,6 +197,7 @@ int main(int argc, char** argv) {
     program::prepare_output_folder("--out", out, cfg.overwrite, false,
                                    {"particles*", "contacts*", "walls*", "time_series.csv",
                                     "packing.txt", "settled.ckpt*"});
+    program::write_config(app, out);
 
     // ---------------------------------------------------------------- scene
     contact::linear_rolling_params law;

@@ -16,8 +16,11 @@
 //     docs/performance.md) ucs --weathering-time 12 --out ucs_12ka      (the basalt weathered for
 //     12 ka)
 //
-// The micro-parameters default to the paper's basalt at --weathering-time (Eqs. 11-14,
-// Table 3; lab/jiang_parameters.hpp); every one can be overridden.
+// The micro-parameters come from the weathering chain of --rock (basalt or rhyolite) at
+// --weathering-time (Eqs. 1-14, Table 3) with the coefficient set of --coefficients (default:
+// lithodem's calibrated set for the rock at the nearest sample size; docs/lab-tests.md);
+// every one can be overridden. Options can also come from --config FILE; the run writes
+// OUT/config.toml, which repeats it.
 #include "lithodem_include.hpp"
 
 #include "lab_example.hpp"
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
   program::add_version(app, "ucs");
 
   return program::run_main("ucs", app, argc, argv, [&] {
+    lab_example::choose_coefficients(o);
     lab_example::check_files(o);
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;

@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
                                    {"series.csv", "series.json", "series_details.csv",
                                     "analytic.csv", "fig14.svg", "fig15.svg", "curves", "fig16",
                                     "sample.ckpt*"});
+    program::write_config(app, out);
     fs::create_directories(fs::path(out) / "curves");
     fs::create_directories(fs::path(out) / "fig16");
 

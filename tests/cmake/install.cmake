@@ -24,15 +24,18 @@ foreach(_f
     share/cmake/lithodem/lithodemConfig.cmake
     share/cmake/lithodem/lithodemConfigVersion.cmake
     share/cmake/lithodem/lithodemTargets.cmake
-    share/pkgconfig/lithodem.pc)
+    share/pkgconfig/lithodem.pc
+    share/lithodem/coefficients/lithodem_coefficients.txt
+    share/lithodem/coefficients/lithodem_coefficients_10000_rhyolite.txt)
   if(NOT EXISTS "${PREFIX}/${_f}")
     message(FATAL_ERROR "cmake --install did not install ${_f}:\n${_out}")
   endif()
 endforeach()
-# Only headers: no build products, no test or example files.
+# Only headers, the package files and the coefficient sets: no build products, no test or
+# example files.
 file(GLOB_RECURSE _all RELATIVE "${PREFIX}" "${PREFIX}/*")
 foreach(_f IN LISTS _all)
-  if(NOT _f MATCHES "^(include/lithodem/.*\\.hpp|include/lithodem_single/lithodem\\.hpp|share/cmake/lithodem/lithodem[A-Za-z-]*\\.cmake|share/pkgconfig/lithodem\\.pc)$")
+  if(NOT _f MATCHES "^(include/lithodem/.*\\.hpp|include/lithodem_single/lithodem\\.hpp|share/cmake/lithodem/lithodem[A-Za-z-]*\\.cmake|share/pkgconfig/lithodem\\.pc|share/lithodem/coefficients/lithodem_coefficients[A-Za-z0-9_]*\\.txt)$")
     message(FATAL_ERROR "cmake --install put an unexpected file into the package: ${_f}")
   endif()
 endforeach()

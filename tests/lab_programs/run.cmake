@@ -32,8 +32,11 @@ function(_expect_between name value lo hi)
   endif()
 endfunction()
 
-# A small sample: 150 discs of the paper's PSD (about 8 x 17 mm).
-set(_sample --particles 150 --seed 2 --quiet)
+# A small sample: 150 discs of the paper's PSD (about 8 x 17 mm), with the paper's coefficient
+# set, for which the sanity bounds below were chosen (lithodem's sets, the default, are fitted
+# at 2000 and 10,000 discs; at 150 discs the direct tension's nu with them is near 0 and of
+# either sign; rock.cmake tests those sets).
+set(_sample --particles 150 --seed 2 --quiet --coefficients paper)
 
 if(MODE STREQUAL "help")
   _run(_out --help)
@@ -115,9 +118,10 @@ elseif(MODE STREQUAL "run")
 elseif(MODE STREQUAL "resume")
   # A prepared sample, saved; the test on the loaded sample equals the test on the original.
   _run(_a ${_sample} --out a --snapshots 0 --save-sample sample.ckpt)
-  _run(_b --load-sample sample.ckpt --out b --snapshots 0 --quiet --checkpoint-every 1000 --checkpoint-file b.ckpt)
+  # The same law (--coefficients of _sample) on the loaded sample and on the resume.
+  _run(_b --load-sample sample.ckpt --coefficients paper --out b --snapshots 0 --quiet --checkpoint-every 1000 --checkpoint-file b.ckpt)
   # Resumed from the last checkpoint written during run b.
-  _run(_c --resume b.ckpt --out c --snapshots 0 --quiet)
+  _run(_c --resume b.ckpt --coefficients paper --out c --snapshots 0 --quiet)
   foreach(_key E_Pa nu peak_stress_Pa strain_at_peak)
     _json(_va a/summary.json ${_key})
     _json(_vb b/summary.json ${_key})

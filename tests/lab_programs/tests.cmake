@@ -18,6 +18,15 @@
 #                                is refused (status 4, option and both values named), one with
 #                                --threads 2 accepted and reported; a checkpoint beside the test
 #                                state of another save is refused naming both files and steps
+#   lab_programs.<name>.config   a run writes OUT/config.toml (options, version, commit); the
+#                                run repeated with --config OUT/config.toml --out NEW gives the
+#                                same curve.csv, bond_breaks.csv and summary; --config with a
+#                                missing file or an unknown option exits 2 naming it
+#   lab_programs.<name>.rock     --rock rhyolite on 150 discs uses lithodem's rhyolite set with
+#                                the nearest-size warning and names it (stdout, summary.json);
+#                                the default basalt set given as a JSON file gives the same
+#                                test; --weathering-time 27 is refused (status 2) with the
+#                                range; the progress line is on stderr, not on stdout
 foreach(_lp IN ITEMS ucs direct_tension)
   if(NOT TARGET ${_lp})
     continue()
@@ -29,6 +38,17 @@ foreach(_lp IN ITEMS ucs direct_tension)
               -P ${CMAKE_CURRENT_LIST_DIR}/run.cmake)
     set_tests_properties(lab_programs.${_lp}.${_mode} PROPERTIES LABELS lab_programs TIMEOUT 300)
   endforeach()
+  add_test(NAME lab_programs.${_lp}.config
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp}
+            -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_config
+            -P ${CMAKE_CURRENT_LIST_DIR}/config.cmake)
+  set_tests_properties(lab_programs.${_lp}.config PROPERTIES LABELS lab_programs TIMEOUT 300)
+  add_test(NAME lab_programs.${_lp}.rock
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp}
+            -DSETS=${PROJECT_SOURCE_DIR}/examples/calibrate
+            -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_rock
+            -P ${CMAKE_CURRENT_LIST_DIR}/rock.cmake)
+  set_tests_properties(lab_programs.${_lp}.rock PROPERTIES LABELS lab_programs TIMEOUT 300)
   foreach(_mode IN ITEMS interrupt refuse)
     add_test(NAME lab_programs.${_lp}.${_mode}
       COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp} -DMODE=${_mode}
