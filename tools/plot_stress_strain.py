@@ -11,9 +11,11 @@ has three panels, like Fig. 15 of the weathering paper:
   (b) lateral strain against axial strain (the slope is -nu);
   (c) bond failure rate (% of the bonds intact when loading began) against axial strain,
       tension against shear-rolling (Fig. 15b).
-With one folder the figure is written to OUT/stress_strain.png, with several to
-stress_strain.png in the working folder (or --output). Needs matplotlib (Debian:
-python3-matplotlib).
+With one folder the figure is written to OUT/stress_strain.png and OUT/stress_strain.svg, with
+several to stress_strain.png and .svg in the working folder (or --output FILE.png / FILE.svg,
+and its twin). The legends sit below the panels, outside the axes, so that they cover no curve.
+Needs matplotlib (Debian: python3-matplotlib, installed by tools/install-deps; run it with
+/usr/bin/python3 when another python3 comes first on PATH).
 """
 
 import argparse
@@ -89,11 +91,17 @@ def main():
     ax[2].set_title("(c) bond failures by mode")
     for x in ax:
         x.grid(alpha=0.3)
-        x.legend(fontsize=8, loc="lower right" if x is not ax[0] else "upper right")
+        # Below the panel, outside the axes: a legend inside would cover curves that fill it.
+        x.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=2, frameon=False)
     fig.tight_layout()
     out = a.output or (os.path.join(a.folders[0], "stress_strain.png") if len(a.folders) == 1 else "stress_strain.png")
-    fig.savefig(out, dpi=120)
-    print(out)
+    base, ext = os.path.splitext(out)
+    if ext.lower() not in (".png", ".svg"):
+        sys.exit(f"--output {out}: give a .png or .svg file name (the other one is written beside it)")
+    for path in (base + ".png", base + ".svg"):
+        # bbox_inches="tight": the legends below the axes stay inside the picture.
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        print(path)
 
 
 if __name__ == "__main__":

@@ -7,12 +7,15 @@ Usage:
 The error of a run is the largest of its relative errors of E, nu and sigma_c against the
 reference run (err_max). Runs that failed (an unstable step, no elastic window) are listed
 in the legend title, not plotted. The Pareto front (no other run is both faster and more
-accurate) is drawn as a step line. Needs matplotlib (Debian: python3-matplotlib).
+accurate) is drawn as a step line. Writes FILE as PNG and beside it the same figure as SVG
+(or the other way round for a .svg FILE); the legend sits right of the axes, clear of the
+points. Needs matplotlib (Debian: python3-matplotlib; /usr/bin/python3 has it).
 """
 
 import argparse
 import csv
 import math
+import os
 
 import matplotlib
 
@@ -59,13 +62,18 @@ def main():
     ax.set_ylabel("largest relative error of E, nu, sigma_c (%)")
     title = "lithodem speed-accuracy trade (one bonded sample, uniaxial compression)"
     ax.set_title(title, fontsize=10)
-    leg = ax.legend(fontsize=7, loc="upper right")
+    # Outside the axes, on the right: inside, the legend covered points of the front.
+    leg = ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     if failed:
         leg.set_title("failed: " + "; ".join(failed), prop={"size": 7})
     ax.grid(True, which="both", alpha=0.2)
     fig.tight_layout()
-    fig.savefig(a.output, dpi=120)
-    print("wrote", a.output)
+    base, ext = os.path.splitext(a.output)
+    if ext.lower() not in (".png", ".svg"):
+        raise SystemExit(f"--output {a.output}: give a .png or .svg file name")
+    for path in (base + ".png", base + ".svg"):
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        print("wrote", path)
 
 
 if __name__ == "__main__":
