@@ -47,15 +47,17 @@ struct shipped_set {
   std::size_t particles;
   std::uint64_t seed;
   const char* loading;
+  double rate_compression;  ///< strain rate of the fit's compression tests (1/s; 0: not stated)
+  double rate_tension;      ///< strain rate of the fit's tension tests (1/s; 0: not stated)
 };
 
 /// The shipped sets, by rock and sample size.
 inline const std::vector<shipped_set>& shipped_sets() {
   static const std::vector<shipped_set> s = {
-      {"lithodem_coefficients.txt", "basalt", 2000, 1, "the programs' default strain rates"},
-      {"lithodem_coefficients_10000.txt", "basalt", 10000, 1, "1 /s"},
+      {"lithodem_coefficients.txt", "basalt", 2000, 1, "the programs' default strain rates", 0, 0},
+      {"lithodem_coefficients_10000.txt", "basalt", 10000, 1, "1 /s", 1, 1},
       {"lithodem_coefficients_10000_rhyolite.txt", "rhyolite", 10000, 1,
-       "1 /s in compression, 0.25 /s in tension"}};
+       "1 /s in compression, 0.25 /s in tension", 1, 0.25}};
   return s;
 }
 
@@ -109,6 +111,7 @@ struct coefficient_choice {
   std::size_t fitted_particles = 0;  ///< 0: not known (paper, a user's file)
   std::uint64_t fitted_seed = 0;     ///< meaningful when fitted_particles > 0
   std::string fitted_loading;        ///< the loading of the fit, when known
+  double fitted_rate = 0;            ///< strain rate of the fit for this test (1/s; 0: not known)
   bool nearest_size = false;         ///< a shipped set fitted at another sample size
   weathering::time_range supported;  ///< what the weathering chain supports with this set
 };
@@ -301,9 +304,10 @@ inline std::size_t sample_size_of(const options& o) {
 /// Resolves --coefficients for --rock into o.choice and checks --weathering-time against the
 /// range the chain supports with it. The default (lithodem) takes the shipped set of the rock
 /// fitted at the sample size nearest this run's (in ratio), with a warning on stderr when the
-/// size differs. Prints the set on stdout.
+/// size differs, and when \p strain_rate (1/s) is not the one the set was fitted at for this
+/// test (\p tension: direct tension, else compression). Prints the set on stdout.
 /// \throws program::usage_error for a time outside the chain's range or an unreadable FILE.
-inline void choose_coefficients(options& o) {
+inline void choose_coefficients(options& o, double strain_rate, bool tension) {
   coefficient_choice c;
   const std::size_t n = sample_size_of(o);
   if (o.coefficients == "paper") {
@@ -323,6 +327,7 @@ inline void choose_coefficients(options& o) {
     c.fitted_particles = best->particles;
     c.fitted_seed = best->seed;
     c.fitted_loading = best->loading;
+    c.fitted_rate = tension ? best->rate_tension : best->rate_compression;
     c.nearest_size = best->particles != n;
   } else {
     program::check_input_file("--coefficients", o.coefficients);
@@ -356,7 +361,13 @@ inline void choose_coefficients(options& o) {
               << " discs): the DEM's response depends on the sample size, so expect larger "
                  "errors than the validated ones (or calibrate a set for this size with "
                  "examples/calibrate and give it with --coefficients FILE)\n";
-  else if (c.fitted_particles > 0 && o.load_sample.empty() && o.seed == c.fitted_seed)
+  if (c.fitted_rate > 0 && std::abs(strain_rate - c.fitted_rate) > 1e-9 * c.fitted_rate)
+    std::cerr << "warning: " << c.set.name << " was fitted with the "
+              << (tension ? "direct tension" : "compression") << " tests loaded at "
+              << c.fitted_rate << " /s; this run loads at " << strain_rate
+              << " /s, where the response differs (give --strain-rate " << c.fitted_rate
+              << " for the conditions of the fit)\n";
+  if (!c.nearest_size && c.fitted_particles > 0 && o.load_sample.empty() && o.seed == c.fitted_seed)
     std::cout << "note: this sample (seed " << o.seed
               << ") is the one the set was fitted on: the run reproduces the fit, it is no "
                  "prediction (give another --seed for one)\n";
@@ -372,6 +383,7 @@ inline nlohmann::json coefficients_json(const options& o) {
                       {"nearest_size", c.nearest_size},
                       {"supported_ka",
                        {units::to_ka(c.supported.lo), units::to_ka(c.supported.hi)}}};
+  if (c.fitted_rate > 0) j["fitted_strain_rate_per_s"] = c.fitted_rate;
   if (c.fitted_particles > 0) {
     j["fitted_particles"] = c.fitted_particles;
     j["fitted_seed"] = c.fitted_seed;

@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   program::add_version(app, "direct_tension");
 
   return program::run_main("direct_tension", app, argc, argv, [&] {
-    lab_example::choose_coefficients(o);
+    lab_example::choose_coefficients(o, tp.strain_rate, true);
     lab_example::check_files(o, {"specimen.svg"});
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   program::add_version(app, "ucs");
 
   return program::run_main("ucs", app, argc, argv, [&] {
-    lab_example::choose_coefficients(o);
+    lab_example::choose_coefficients(o, cp.strain_rate, false);
     lab_example::check_files(o);
     return lab_example::with_law(o, [&]<class Law>() {
       using scene = lab_example::scene<Law>;

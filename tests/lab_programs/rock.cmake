@@ -41,6 +41,11 @@ endif()
 if(NOT r_err MATCHES "warning: .*nearest, ${_rset} \\(fitted at 10000 discs\\)")
   message(FATAL_ERROR "--rock rhyolite at 150 discs gives no nearest-size warning:\n${r_err}")
 endif()
+# The rhyolite's set was fitted at 1 /s (compression) and 0.25 /s (tension): this run, at the
+# default rate, is told so.
+if(NOT r_err MATCHES "warning: ${_rset} was fitted with the [a-z ]+ tests loaded at (1|0\\.25) /s; this run loads at")
+  message(FATAL_ERROR "--rock rhyolite at the default strain rate gives no rate warning:\n${r_err}")
+endif()
 _summary(_name r law coefficients name)
 _summary(_rock r law rock)
 _summary(_near r law coefficients nearest_size)
