@@ -32,7 +32,9 @@
 #include <iostream>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <set>
+#include <sstream>
 
 namespace {
 
@@ -55,9 +57,53 @@ std::string time_tag(double t_ka) {
 
 double nan_if(bool ok, double v) { return ok ? v : std::numeric_limits<double>::quiet_NaN(); }
 
+/// A test's summary and wall time, for the progress lines.
+struct summary_view {
+  lab::test_summary s;
+  double seconds = 0;
+};
+
+/// Writes series.csv and series_details.csv with the rows \p done (the times whose two tests
+/// are finished, in the order of --times), each atomically: rewritten after every finished
+/// run, they hold every finished time at any moment.
+void write_tables(const std::string& out, const std::vector<const row*>& done) {
+  std::ostringstream csv;
+  csv << "time_ka,E_dem_Pa,E_analytic_Pa,nu_dem,nu_analytic,sigma_c_dem_Pa,sigma_c_analytic_Pa,"
+         "sigma_t_dem_Pa,"
+         "sigma_t_analytic_Pa\n";
+  csv.precision(10);
+  for (const row* p : done) {
+    const row& r = *p;
+    csv << r.t_ka << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.E) << ',' << r.analytic.E << ','
+        << nan_if(r.ucs.elastic_ok, r.ucs.elastic.nu) << ',' << r.analytic.nu << ','
+        << r.ucs.peak.stress << ',' << r.analytic.sigma_c << ',' << r.dt.peak.stress << ','
+        << r.analytic.sigma_t << '\n';
+  }
+  std::ostringstream det;
+  det << "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,E_gauge_dem_Pa,nu_dem,sigma_c_dem_"
+         "Pa,sigma_t_dem_Pa,"
+         "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_force_imbalance,ucs_"
+         "broken_tension,"
+         "ucs_broken_shear_rolling,ucs_bonds_at_start,ucs_s,tension_s\n";
+  det.precision(17);  // every bit: calibrate --from-study reads it
+  for (const row* p : done) {
+    const row& r = *p;
+    det << r.t_ka << ',' << r.micro.kn << ',' << r.micro.ks_over_kn() << ',' << r.micro.rt << ','
+        << r.micro.rc << ',' << r.ucs.elastic.E << ',' << r.ucs.elastic.E_gauge << ','
+        << r.ucs.elastic.nu << ',' << r.ucs.peak.stress << ',' << r.dt.peak.stress << ','
+        << r.dt.elastic.E << ',' << r.ucs.quasi_static << ',' << r.dt.quasi_static << ','
+        << r.ucs.force_imbalance << ',' << r.ucs.broken_tension << ','
+        << r.ucs.broken_shear + r.ucs.broken_rolling << ',' << r.ucs.bonds_at_start << ','
+        << r.ucs_s << ',' << r.dt_s << '\n';
+  }
+  sweep::write_file_atomic(fs::path(out) / "series.csv", csv.str());
+  sweep::write_file_atomic(fs::path(out) / "series_details.csv", det.str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  sweep::context ctx(argc, argv);
   std::string rock_name = "basalt";
   std::string coefficients = "paper";
   std::size_t particles = 2000;
@@ -70,6 +116,8 @@ int main(int argc, char** argv) {
   lab::tension_params tp;
   int jobs = 1;
   bool overwrite = false;
+  bool resume = false;
+  long long stop_after_runs = 0;
   CLI::App app{"weathering_series: DEM series of a weathered rock against Eqs. (1)-(4) (lithodem " +
                std::string(lithodem::version_string) + ")"};
   app.add_option("--rock", rock_name, "basalt (Table 2) or rhyolite (Table 1)")
@@ -87,6 +135,13 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
+  app.add_flag("--resume", resume,
+               "continue the interrupted sweep in --out (the same options): finished runs are "
+               "kept, the others run");
+  app.add_option("--stop-after-runs", stop_after_runs,
+                 "test hook: stop as an interrupt does once this many runs are finished")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->group("");
   app.add_option("--times", times, "weathering times (ka), comma separated")
       ->delimiter(',')
       ->check(program::non_empty())
@@ -105,13 +160,53 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("-j,--jobs", jobs,
-                 "tests run side by side, one thread each (results do not depend on it)")
+                 "tests run side by side (on each MPI rank), one thread each (results do not "
+                 "depend on it)")
       ->check(program::thread_count())
       ->capture_default_str();
   program::add_version(app, "weathering_series");
 
-  return program::run_main("weathering_series", app, argc, argv, [&] {
+  // One run of the sweep (also on the other MPI ranks, which know only the command line, the
+  // sample and the run's spec).
+  const sweep::run_function run =
+      [&](const nlohmann::json& spec, const fs::path& sample, const fs::path& scratch) {
+    const bool compression = spec.at("test") == "ucs";
+    const weathering::jiang_micro_parameters m = micro_from_json(spec.at("micro"));
+    test_outcome o = compression ? run_compression(sample, m, cp) : run_tension(sample, m, tp);
+    const std::string tag = time_tag(spec.at("t_ka").get<double>());
+    const std::string test = compression ? "ucs_" : "tension_";
+    sweep::run_output r;
+    r.result["summary"] = summary_to_json(o.summary);
+    r.result["seconds"] = sweep::number(o.seconds);
+    r.result["particles"] = o.particles;
+    if (compression && spec.at("fig15").get<bool>()) {
+      nlohmann::json c;
+      for (const auto& rec : o.records) {
+        c["strain"].push_back(sweep::number(rec.axial_strain));
+        c["stress"].push_back(sweep::number(rec.axial_stress));
+        c["tension"].push_back(rec.broken_tension);
+        c["shear_rolling"].push_back(rec.broken_shear + rec.broken_rolling);
+      }
+      r.result["curve"] = c;
+    }
+    lab::write_records_csv(scratch / "curve.csv", o.records, o.summary.bonds_at_start);
+    r.files.emplace_back("curves/" + test + tag + ".csv", sweep::read_file(scratch / "curve.csv"));
+    const std::string who = spec.at("fig16").get<std::string>();
+    if (!who.empty()) {
+      lab::write_failure_figure_svg(*o.sim, scratch / "fig16.svg", o.first_event);
+      r.files.emplace_back("fig16/" + who + test + tag + ".svg",
+                           sweep::read_file(scratch / "fig16.svg"));
+    }
+    return r;
+  };
+
+  const int status = program::run_main("weathering_series", app, argc, argv, [&]() -> int {
+    ctx.check_launch();
+    if (ctx.worker()) return ctx.serve(run);
     const auto t_start = std::chrono::steady_clock::now();
+    if (resume && overwrite)
+      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
+                                 "sweep in --out, --overwrite replaces it)");
     if (coefficients != "paper") program::check_input_file("--coefficients", coefficients);
     if (!load_sample.empty()) {
       program::check_input_file("--load-sample", load_sample);
@@ -136,12 +231,31 @@ int main(int argc, char** argv) {
         throw program::usage_error(std::string("--times: ") + e.what());
       }
     }
-    program::prepare_output_folder("--out", out, overwrite, false,
+    if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
+      throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
+                                 (fs::path(out) / sweep::manifest_name).string() +
+                                 "): --resume continues it, --overwrite replaces it, or give a "
+                                 "new folder");
+    program::prepare_output_folder("--out", out, overwrite, resume,
                                    {"series.csv", "series.json", "series_details.csv",
                                     "analytic.csv", "fig14.svg", "fig15.svg", "curves", "fig16",
-                                    "sample.ckpt*"});
+                                    "sample.ckpt*", sweep::manifest_name, sweep::registry_name});
     fs::create_directories(fs::path(out) / "curves");
     fs::create_directories(fs::path(out) / "fig16");
+    // The options that define the runs: a resume must give the same.
+    sweep::options physics;
+    physics.add("--rock", rock_name);
+    physics.add("--coefficients", coefficients);
+    physics.add("coefficient set (named in --coefficients)", coeffs.name);
+    physics.add("--particles", static_cast<std::uint64_t>(particles));
+    physics.add("--seed", seed);
+    physics.add("--times", times);
+    physics.add("--E0", E0_GPa);
+    physics.add("--load-sample", load_sample);
+    physics.add("--strain-rate-ucs", cp.strain_rate);
+    physics.add("--strain-rate-tension", tp.strain_rate);
+    ctx.open(out, "weathering_series", physics, resume);
+    ctx.stop_after(static_cast<std::size_t>(stop_after_runs));
 
     std::cout << "weathering series: " << rock_name << ", coefficient set '" << coeffs.name << "', "
               << times.size() << " times, E0 = " << units::to_GPa(rock.E0)
@@ -149,13 +263,17 @@ int main(int argc, char** argv) {
               << " MPa, sigma_t0 = " << units::to_MPa(rock.sigma_t0) << " MPa\n";
     fs::path sample = load_sample;
     double prep_s = 0;
-    if (sample.empty()) {
+    if (sample.empty() && resume && fs::exists(fs::path(out) / "sample.ckpt")) {
+      sample = fs::path(out) / "sample.ckpt";
+      std::cout << "the sample prepared before: " << sample.string() << '\n';
+    } else if (sample.empty()) {
       sample = fs::path(out) / "sample.ckpt";
       std::cout << "preparing the sample with the micro-parameters at t = " << times.front()
                 << " ka (reused for every time: the bonds are installed stress-free)\n";
       prep_s =
           prepare_sample(particles, seed, chain.micro(units::from_ka(times.front())), sample, true);
     }
+    ctx.share_sample(sample);
 
     const std::set<double> fig15_times{0, 2, 5, 10, 12};
     const std::size_t n = times.size();
@@ -170,66 +288,88 @@ int main(int argc, char** argv) {
                   k + 1, n, r.t_ka, r.micro.kn, r.micro.ks_over_kn(), r.micro.rt, r.micro.rc);
     }
     std::fflush(stdout);
-    // Task 2k: compression at times[k]; 2k + 1: direct tension. The scenes after the first and
-    // the last time's tests are drawn (Fig. 16) inside the task and then released, so that at
-    // most --jobs scenes are alive at once; the curves are kept for the files and Fig. 15.
-    std::vector<test_outcome> ucs_out(n), dt_out(n);
-    std::mutex print_mutex;
-    run_tasks(2 * n, jobs, [&](std::size_t i) {
-      const std::size_t k = i / 2;
-      const bool compression = i % 2 == 0;
-      const row& r = rows[k];
-      test_outcome o =
-          compression ? run_compression(sample, r.micro, cp) : run_tension(sample, r.micro, tp);
-      const std::string tag = time_tag(r.t_ka);
-      if (k == 0 || k + 1 == n) {
-        const std::string who = k == 0 ? "first_" : "last_";
-        lab::write_failure_figure_svg(
-            *o.sim,
-            fs::path(out) / "fig16" / (who + (compression ? "ucs_" : "tension_") + tag + ".svg"),
-            o.first_event);
+    // Run 2k: compression at times[k]; 2k + 1: direct tension. Each run writes its curve and,
+    // for the first and the last time, its post-failure picture (Fig. 16); its result keeps the
+    // summary and, for the times of Fig. 15, the curve's points.
+    std::vector<nlohmann::json> specs;
+    for (std::size_t k = 0; k < n; ++k)
+      for (const char* test : {"ucs", "tension"}) {
+        nlohmann::json sp;
+        sp["k"] = k;
+        sp["t_ka"] = rows[k].t_ka;
+        sp["test"] = test;
+        sp["micro"] = micro_to_json(rows[k].micro);
+        sp["fig15"] = fig15_times.count(rows[k].t_ka) > 0;
+        sp["fig16"] = k == 0 ? "first_" : k + 1 == n ? "last_" : "";
+        specs.push_back(sp);
       }
-      o.sim.reset();
-      std::lock_guard<std::mutex> lock(print_mutex);
-      if (compression)
+    std::vector<std::optional<nlohmann::json>> results;
+    auto fill_rows = [&](const std::vector<std::optional<nlohmann::json>>& res) {
+      std::vector<const row*> done;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!res[2 * k] || !res[2 * k + 1]) continue;
+        row& r = rows[k];
+        r.ucs = summary_from_json(res[2 * k]->at("summary"));
+        r.ucs_s = sweep::to_double(res[2 * k]->at("seconds"));
+        r.dt = summary_from_json(res[2 * k + 1]->at("summary"));
+        r.dt_s = sweep::to_double(res[2 * k + 1]->at("seconds"));
+        done.push_back(&r);
+      }
+      return done;
+    };
+    auto on_commit = [&](std::size_t i, const std::vector<std::optional<nlohmann::json>>& res) {
+      const nlohmann::json& j = *res[i];
+      const summary_view v{summary_from_json(j.at("summary")), sweep::to_double(j.at("seconds"))};
+      const double t_ka = rows[i / 2].t_ka;
+      if (i % 2 == 0)
         std::printf("  t = %g ka, UCS: E = %.4g GPa, nu = %.4f, sigma_c = %.4g MPa (%.1f s)\n",
-                    r.t_ka, units::to_GPa(o.summary.elastic.E), o.summary.elastic.nu,
-                    units::to_MPa(o.summary.peak.stress), o.seconds);
+                    t_ka, units::to_GPa(v.s.elastic.E), v.s.elastic.nu,
+                    units::to_MPa(v.s.peak.stress), v.seconds);
       else
-        std::printf("  t = %g ka, direct tension: sigma_t = %.4g MPa (%.1f s)\n", r.t_ka,
-                    units::to_MPa(o.summary.peak.stress), o.seconds);
+        std::printf("  t = %g ka, direct tension: sigma_t = %.4g MPa (%.1f s)\n", t_ka,
+                    units::to_MPa(v.s.peak.stress), v.seconds);
       std::fflush(stdout);
-      (compression ? ucs_out : dt_out)[k] = std::move(o);
-    });
+      write_tables(out, fill_rows(res));
+    };
+    results = ctx.execute(specs, jobs, run, on_commit);
+    const std::vector<const row*> finished = fill_rows(results);
+    write_tables(out, finished);
+    if (ctx.interrupted()) {
+      nlohmann::ordered_json j;
+      j["complete"] = false;
+      j["incomplete_reason"] = ctx.stop_message();
+      j["rock"] = rock_name;
+      j["coefficients"] = coeffs.name;
+      j["times_ka"] = times;
+      j["finished_runs"] = ctx.finished_runs();
+      j["runs"] = specs.size();
+      j["finished_times_ka"] = nlohmann::json::array();
+      for (const row* r : finished) j["finished_times_ka"].push_back(r->t_ka);
+      sweep::write_file_atomic(fs::path(out) / "series.json", j.dump(2) + "\n");
+      throw program::interrupted(ctx.stop_message());
+    }
     std::vector<plot_series> f15_stress, f15_rate;
     std::size_t sample_discs = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      row& r = rows[k];
-      const test_outcome& u = ucs_out[k];
-      const test_outcome& d = dt_out[k];
-      r.ucs = u.summary;
-      r.ucs_s = u.seconds;
-      r.dt = d.summary;
-      r.dt_s = d.seconds;
-      sample_discs = u.particles;
-      const std::string tag = time_tag(r.t_ka);
-      lab::write_records_csv(fs::path(out) / "curves" / ("ucs_" + tag + ".csv"), u.records,
-                             u.summary.bonds_at_start);
-      lab::write_records_csv(fs::path(out) / "curves" / ("tension_" + tag + ".csv"), d.records,
-                             d.summary.bonds_at_start);
-      if (fig15_times.count(r.t_ka)) {
+      const row& r = rows[k];
+      const nlohmann::json& u = *results[2 * k];
+      sample_discs = u.at("particles").get<std::size_t>();
+      if (u.contains("curve")) {
+        const nlohmann::json& c = u.at("curve");
         plot_series s, ft, fs_;
-        const double b0 = std::max<double>(1.0, static_cast<double>(u.summary.bonds_at_start));
-        for (const auto& rec : u.records) {
-          s.x.push_back(100 * rec.axial_strain);
-          s.y.push_back(units::to_MPa(rec.axial_stress));
-          ft.x.push_back(100 * rec.axial_strain);
-          ft.y.push_back(100 * static_cast<double>(rec.broken_tension) / b0);
-          fs_.x.push_back(100 * rec.axial_strain);
-          fs_.y.push_back(100 * static_cast<double>(rec.broken_shear + rec.broken_rolling) / b0);
+        const double b0 = std::max<double>(1.0, static_cast<double>(r.ucs.bonds_at_start));
+        for (std::size_t q = 0; q < c.at("strain").size(); ++q) {
+          const double strain = sweep::to_double(c.at("strain")[q]);
+          s.x.push_back(100 * strain);
+          s.y.push_back(units::to_MPa(sweep::to_double(c.at("stress")[q])));
+          ft.x.push_back(100 * strain);
+          ft.y.push_back(100 * static_cast<double>(c.at("tension")[q].get<std::uint64_t>()) / b0);
+          fs_.x.push_back(100 * strain);
+          fs_.y.push_back(100 * static_cast<double>(c.at("shear_rolling")[q].get<std::uint64_t>()) /
+                          b0);
         }
-        const char* c = palette(f15_stress.size());
-        s.color = ft.color = fs_.color = c;
+        const char* col = palette(f15_stress.size());
+        s.color = ft.color = fs_.color = col;
         s.label = ft.label =
             std::to_string(r.t_ka).substr(0, std::to_string(r.t_ka).find('.') + 2) + " ka";
         ft.label += " tension";
@@ -241,33 +381,7 @@ int main(int argc, char** argv) {
       }
     }
 
-    // Tables and files.
     {
-      std::ofstream csv(fs::path(out) / "series.csv");
-      csv << "time_ka,E_dem_Pa,E_analytic_Pa,nu_dem,nu_analytic,sigma_c_dem_Pa,sigma_c_analytic_Pa,"
-             "sigma_t_dem_Pa,"
-             "sigma_t_analytic_Pa\n";
-      csv.precision(10);
-      for (const auto& r : rows)
-        csv << r.t_ka << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.E) << ',' << r.analytic.E
-            << ',' << nan_if(r.ucs.elastic_ok, r.ucs.elastic.nu) << ',' << r.analytic.nu << ','
-            << r.ucs.peak.stress << ',' << r.analytic.sigma_c << ',' << r.dt.peak.stress << ','
-            << r.analytic.sigma_t << '\n';
-      std::ofstream det(fs::path(out) / "series_details.csv");
-      det << "time_ka,kn_N_per_m,ks_over_kn,Rt_N,Rc_N,E_dem_Pa,E_gauge_dem_Pa,nu_dem,sigma_c_dem_"
-             "Pa,sigma_t_dem_Pa,"
-             "E_tension_dem_Pa,ucs_quasi_static,tension_quasi_static,ucs_force_imbalance,ucs_"
-             "broken_tension,"
-             "ucs_broken_shear_rolling,ucs_bonds_at_start,ucs_s,tension_s\n";
-      det.precision(17);  // every bit: calibrate --from-study reads it
-      for (const auto& r : rows)
-        det << r.t_ka << ',' << r.micro.kn << ',' << r.micro.ks_over_kn() << ',' << r.micro.rt
-            << ',' << r.micro.rc << ',' << r.ucs.elastic.E << ',' << r.ucs.elastic.E_gauge << ','
-            << r.ucs.elastic.nu << ',' << r.ucs.peak.stress << ',' << r.dt.peak.stress << ','
-            << r.dt.elastic.E << ',' << r.ucs.quasi_static << ',' << r.dt.quasi_static << ','
-            << r.ucs.force_imbalance << ',' << r.ucs.broken_tension << ','
-            << r.ucs.broken_shear + r.ucs.broken_rolling << ',' << r.ucs.bonds_at_start << ','
-            << r.ucs_s << ',' << r.dt_s << '\n';
       std::ofstream an(fs::path(out) / "analytic.csv");
       an << "time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa\n";
       an.precision(10);
@@ -303,6 +417,7 @@ int main(int argc, char** argv) {
       // Summary for scripts and tests: the largest errors, and how much each property falls
       // from the first to the last time, in the DEM and in Eqs. (1)-(4).
       nlohmann::ordered_json j;
+      j["complete"] = true;
       j["rock"] = rock_name;
       j["coefficients"] = coeffs.name;
       j["particles"] = sample_discs;
@@ -329,7 +444,7 @@ int main(int argc, char** argv) {
                                      {"sigma_t", fall(a.dt.peak.stress, b.dt.peak.stress) /
                                                      fall(a.analytic.sigma_t, b.analytic.sigma_t)}};
       j["timing_s"] = {{"preparation", prep_s}, {"total", seconds_since(t_start)}};
-      std::ofstream(fs::path(out) / "series.json") << j.dump(2) << '\n';
+      sweep::write_file_atomic(fs::path(out) / "series.json", j.dump(2) + "\n");
     }
     std::printf("largest |error|: E %.1f %%, nu %.1f %%, sigma_c %.1f %%, sigma_t %.1f %%  (paper, "
                 "Fig. 14: 9, 7, 2, 7 %%)\n",
@@ -406,4 +521,6 @@ int main(int argc, char** argv) {
                 out.c_str());
     return 0;
   });
+  ctx.finish(status);
+  return status;
 }

@@ -17,6 +17,7 @@
 #define LITHODEM_EXAMPLES_WEATHERING_DEM_HPP
 
 #include "lithodem_include.hpp"
+#include "sweep.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -93,7 +94,15 @@ inline double prepare_sample(std::size_t particles, std::uint64_t seed,
     if (verbose) std::cout << "  " << s << '\n' << std::flush;
   };
   const sample::consolidation_result c = lab::prepare_rock_sample(sim, rp, say);
-  io::save_checkpoint(sim, path);
+  // Saved under a temporary name and renamed: a kill leaves no half sample that a restarted
+  // sweep would take for the prepared one.
+  const fs::path tmp = path.string() + ".tmp";
+  io::save_checkpoint(sim, tmp);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec)
+    throw io_error("cannot move '" + tmp.string() + "' to '" + path.string() +
+                   "': " + ec.message());
   const double s = seconds_since(t0);
   std::cout << "sample: " << sim.particles().size() << " discs, " << c.bonds << " bonds, "
             << units::to_mm(c.width) << " mm x " << units::to_mm(c.height) << " mm, prepared in "
@@ -125,7 +134,69 @@ inline void widen_domain(scene& sim) {
   sim.set_domain(d);
 }
 
-/// Uniaxial compression of the saved sample \p sample with micro-parameters \p m.
+/// Steps of a test between two looks at the interrupt flag (sweep::check_stop(), which abandons
+/// the test at a stop request): a few milliseconds at 100 discs, under a second at 10,000.
+inline constexpr std::uint64_t steps_between_stop_checks = 200;
+
+/// The micro-parameters \p m as JSON (every bit: sweep::number).
+inline nlohmann::json micro_to_json(const weathering::jiang_micro_parameters& m) {
+  return {{"kn", sweep::number(m.kn)},           {"ks", sweep::number(m.ks)},
+          {"rt", sweep::number(m.rt)},           {"rc", sweep::number(m.rc)},
+          {"density", sweep::number(m.density)}, {"mu_p", sweep::number(m.mu_p)},
+          {"beta_p", sweep::number(m.beta_p)},   {"mu_b", sweep::number(m.mu_b)},
+          {"beta_b", sweep::number(m.beta_b)}};
+}
+
+/// The micro-parameters written by micro_to_json().
+inline weathering::jiang_micro_parameters micro_from_json(const nlohmann::json& j) {
+  weathering::jiang_micro_parameters m;
+  m.kn = sweep::to_double(j.at("kn"));
+  m.ks = sweep::to_double(j.at("ks"));
+  m.rt = sweep::to_double(j.at("rt"));
+  m.rc = sweep::to_double(j.at("rc"));
+  m.density = sweep::to_double(j.at("density"));
+  m.mu_p = sweep::to_double(j.at("mu_p"));
+  m.beta_p = sweep::to_double(j.at("beta_p"));
+  m.mu_b = sweep::to_double(j.at("mu_b"));
+  m.beta_b = sweep::to_double(j.at("beta_b"));
+  return m;
+}
+
+/// The parts of a test's summary that the weathering programs write, as JSON (what a sweep's
+/// registry keeps of a run).
+inline nlohmann::json summary_to_json(const lab::test_summary& s) {
+  return {{"E", sweep::number(s.elastic.E)},
+          {"E_gauge", sweep::number(s.elastic.E_gauge)},
+          {"nu", sweep::number(s.elastic.nu)},
+          {"elastic_ok", s.elastic_ok},
+          {"peak_stress", sweep::number(s.peak.stress)},
+          {"quasi_static", s.quasi_static},
+          {"force_imbalance", sweep::number(s.force_imbalance)},
+          {"bonds_at_start", s.bonds_at_start},
+          {"broken_tension", s.broken_tension},
+          {"broken_shear", s.broken_shear},
+          {"broken_rolling", s.broken_rolling}};
+}
+
+/// The summary written by summary_to_json() (the other fields keep their defaults).
+inline lab::test_summary summary_from_json(const nlohmann::json& j) {
+  lab::test_summary s;
+  s.elastic.E = sweep::to_double(j.at("E"));
+  s.elastic.E_gauge = sweep::to_double(j.at("E_gauge"));
+  s.elastic.nu = sweep::to_double(j.at("nu"));
+  s.elastic_ok = j.at("elastic_ok").get<bool>();
+  s.peak.stress = sweep::to_double(j.at("peak_stress"));
+  s.quasi_static = j.at("quasi_static").get<bool>();
+  s.force_imbalance = sweep::to_double(j.at("force_imbalance"));
+  s.bonds_at_start = j.at("bonds_at_start").get<std::uint64_t>();
+  s.broken_tension = j.at("broken_tension").get<std::uint64_t>();
+  s.broken_shear = j.at("broken_shear").get<std::uint64_t>();
+  s.broken_rolling = j.at("broken_rolling").get<std::uint64_t>();
+  return s;
+}
+
+/// Uniaxial compression of the saved sample \p sample with micro-parameters \p m. Abandoned
+/// (sweep::abandoned) at a stop request.
 inline test_outcome run_compression(const fs::path& sample,
                                     const weathering::jiang_micro_parameters& m,
                                     const lab::compression_params& cp = {}) {
@@ -134,7 +205,7 @@ inline test_outcome run_compression(const fs::path& sample,
   r.sim = std::make_unique<scene>(lab::jiang_bond_params_from(m), damping::local{local_damping});
   io::load_checkpoint(*r.sim, sample);
   lab::uniaxial_compression<scene> test(*r.sim, lab::sample_walls(*r.sim), cp);
-  test.advance();
+  while (!test.advance(steps_between_stop_checks)) sweep::check_stop();
   r.summary = test.summary();
   r.records = test.records();
   r.particles = r.sim->particles().size();
@@ -144,7 +215,7 @@ inline test_outcome run_compression(const fs::path& sample,
 }
 
 /// Direct tension of the default dog-bone (lab::make_tension_specimen) cut from the saved
-/// sample \p sample, with micro-parameters \p m.
+/// sample \p sample, with micro-parameters \p m. Abandoned (sweep::abandoned) at a stop request.
 inline test_outcome run_tension(const fs::path& sample, const weathering::jiang_micro_parameters& m,
                                 const lab::tension_params& tp = {}) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -156,7 +227,7 @@ inline test_outcome run_tension(const fs::path& sample, const weathering::jiang_
   const box<dim2> region = lab::sample_region(*r.sim, walls);
   const lab::tension_specimen spec = lab::make_tension_specimen(*r.sim, region);
   lab::direct_tension<scene> test(*r.sim, spec, tp);
-  test.advance();
+  while (!test.advance(steps_between_stop_checks)) sweep::check_stop();
   r.summary = test.summary();
   r.records = test.records();
   r.particles = r.sim->particles().size();
