@@ -27,6 +27,45 @@ endif()
 # The benches (bench/, added after examples/) name it too.
 set(LITHODEM_GIT_COMMIT "${LITHODEM_GIT_COMMIT}" PARENT_SCOPE)
 
+# MPI for the sweep programs (weathering_series, calibrate; docs/sweeps.md): AUTO builds them
+# with MPI when find_package(MPI) finds it, ON requires it, OFF builds them without. The library
+# stays header-only and MPI-free; without MPI the programs run as one process.
+set(LITHODEM_WITH_MPI AUTO CACHE STRING "Build the sweep programs with MPI: AUTO (if found), ON, OFF")
+set_property(CACHE LITHODEM_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
+set(LITHODEM_MPI_ENABLED OFF)
+if(NOT LITHODEM_WITH_MPI STREQUAL "OFF")
+  # The programs use the C API only (mpi.h): no C++ bindings, and no C language for the project.
+  set(MPI_CXX_SKIP_MPICXX ON CACHE BOOL "lithodem: the C API only")
+  if(LITHODEM_WITH_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  else()
+    find_package(MPI QUIET COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    set(LITHODEM_MPI_ENABLED ON)
+    message(STATUS "lithodem: sweep programs with MPI (MPI ${MPI_CXX_VERSION}, the C API)")
+  else()
+    message(STATUS "lithodem: MPI not found; the sweep programs run as one process")
+  endif()
+else()
+  message(STATUS "lithodem: LITHODEM_WITH_MPI=OFF; the sweep programs run as one process")
+endif()
+# The tests (added after examples/) need to know.
+set(LITHODEM_MPI_ENABLED ${LITHODEM_MPI_ENABLED} PARENT_SCOPE)
+
+# Builds the example \p name (and its single-header twin) with MPI when it is enabled.
+function(lithodem_example_mpi name)
+  if(NOT LITHODEM_MPI_ENABLED)
+    return()
+  endif()
+  foreach(_t IN ITEMS ${name} ${name}_single)
+    if(TARGET ${_t})
+      target_link_libraries(${_t} PRIVATE MPI::MPI_CXX)
+      target_compile_definitions(${_t} PRIVATE LITHODEM_WITH_MPI=1)
+    endif()
+  endforeach()
+endfunction()
+
 function(lithodem_add_example name)
   add_executable(${name} ${ARGN})
   add_dependencies(lithodem_examples ${name})

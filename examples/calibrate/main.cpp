@@ -42,6 +42,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -146,9 +147,35 @@ bool is_tension_along_chain(const run& r) {
 /// Compression runs along the chain (study (d), or a series).
 bool is_compression_along_chain(const run& r) { return r.study == "path" || r.study == "series"; }
 
+/// Writes study.csv with the runs \p runs (atomically: rewritten after every finished run, it
+/// holds every finished run at any moment).
+void write_study(const fs::path& out, const std::vector<run>& runs) {
+  std::ostringstream f;
+  f << "study,ks_over_kn,kn_N_per_m,Rt_N,Rc_N,Rt_over_Rc,E_Pa,nu,sigma_c_Pa,sigma_t_Pa,quasi_"
+       "static,seconds\n";
+  f.precision(17);  // every bit: --from-study refits exactly
+  for (const run& r : runs)
+    f << r.study << ',' << r.m.ks_over_kn() << ',' << r.m.kn << ',' << r.m.rt << ',' << r.m.rc
+      << ',' << r.m.rt_over_rc() << ',' << r.E << ',' << r.nu << ',' << r.sigma_c << ','
+      << r.sigma_t << ',' << r.quasi_static << ',' << r.seconds << '\n';
+  sweep::write_file_atomic(out / "study.csv", f.str());
+}
+
+/// The run \p r with the measured values of the sweep result \p j.
+run with_result(run r, const nlohmann::json& j) {
+  r.E = sweep::to_double(j.at("E"));
+  r.nu = sweep::to_double(j.at("nu"));
+  r.sigma_c = sweep::to_double(j.at("sigma_c"));
+  r.sigma_t = sweep::to_double(j.at("sigma_t"));
+  r.seconds = sweep::to_double(j.at("seconds"));
+  r.quasi_static = j.at("quasi_static").get<bool>();
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  sweep::context ctx(argc, argv);
   std::size_t particles = 300;
   std::uint64_t seed = 1;
   std::string out = "calibrate_out";
@@ -173,6 +200,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> from_study;
   int jobs = 1;
   bool overwrite = false;
+  bool resume = false;
+  long long stop_after_runs = 0;
   lab::compression_params cp;
   lab::tension_params tp;
   CLI::App app{"calibrate: parametric DEM study and fit of the macro-micro relations, Eqs. "
@@ -187,6 +216,13 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
+  app.add_flag("--resume", resume,
+               "continue the interrupted study in --out (the same options): finished runs are "
+               "kept, the others run");
+  app.add_option("--stop-after-runs", stop_after_runs,
+                 "test hook: stop as an interrupt does once this many runs are finished")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->group("Test hooks");
   app.add_option("--name", name,
                  "name of the coefficient set (default: lithodem-<N>discs-seed<S>)");
   app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")
@@ -265,12 +301,45 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("-j,--jobs", jobs,
-                 "runs side by side, one thread each (results do not depend on it)")
+                 "runs side by side (on each MPI rank), one thread each (results do not depend "
+                 "on it)")
       ->check(program::thread_count())
       ->capture_default_str();
   program::add_version(app, "calibrate");
 
-  return program::run_main("calibrate", app, argc, argv, [&] {
+  // One run of the study (also on the other MPI ranks, which know only the command line, the
+  // sample and the run's spec).
+  const sweep::run_function run_one =
+      [&](const nlohmann::json& spec, const fs::path& sample, const fs::path&) {
+    const weathering::jiang_micro_parameters m = micro_from_json(spec.at("micro"));
+    const std::string study = spec.at("study").get<std::string>();
+    sweep::run_output o;
+    if (is_tension(run{study, m})) {
+      const test_outcome t = run_tension(sample, m, tp);
+      o.result = {{"E", sweep::number(t.summary.elastic.E)},
+                  {"nu", sweep::number(t.summary.elastic.nu)},
+                  {"sigma_c", 0.0},
+                  {"sigma_t", sweep::number(t.summary.peak.stress)},
+                  {"seconds", sweep::number(t.seconds)},
+                  {"quasi_static", t.summary.quasi_static}};
+    } else {
+      const test_outcome t = run_compression(sample, m, cp);
+      o.result = {{"E", sweep::number(t.summary.elastic.E)},
+                  {"nu", sweep::number(t.summary.elastic.nu)},
+                  {"sigma_c", sweep::number(t.summary.peak.stress)},
+                  {"sigma_t", 0.0},
+                  {"seconds", sweep::number(t.seconds)},
+                  {"quasi_static", t.summary.quasi_static && t.summary.elastic_ok}};
+    }
+    return o;
+  };
+
+  const int status = program::run_main("calibrate", app, argc, argv, [&]() -> int {
+    ctx.check_launch();
+    if (ctx.worker()) return ctx.serve(run_one);
+    if (resume && overwrite)
+      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
+                                 "study in --out, --overwrite replaces it)");
     if (quick) {
       if (app.count("--particles") == 0) particles = 100;
       // ks/kn up to 0.7 only: at 100 discs a ks/kn = 1 sample may fail inside the E window
@@ -331,7 +400,25 @@ int main(int argc, char** argv) {
       // Every input read and every output folder checked before the first DEM run.
       if (!path_prior.empty() && path_prior != "paper") {
         program::check_input_file("--path-prior", path_prior);
-        (void)load_coefficient_set(path_prior);
+        try {
+          (void)load_coefficient_set(path_prior);
+        } catch (const lithodem::error& e) {
+          throw program::usage_error("--path-prior = '" + path_prior + "': " + e.what());
+        }
+      }
+      const weathering::jiang_micro_parameters base = lab::paper_basalt_micro(0.0);
+      std::vector<run> runs;
+      for (const std::string& f : from_study) {
+        std::vector<run> r;
+        try {
+          r = read_runs(f, base);
+        } catch (const lithodem::error& e) {
+          throw program::usage_error(e.what());  // names the file and what is wrong
+        } catch (const std::exception& e) {      // a number that does not parse (std::stod)
+          throw program::usage_error("--from-study = '" + f + "': " + e.what());
+        }
+        std::printf("--from-study %s: %zu runs\n", f.c_str(), r.size());
+        runs.insert(runs.end(), r.begin(), r.end());
       }
       if (!load_sample.empty()) {
         program::check_input_file("--load-sample", load_sample);
@@ -343,34 +430,59 @@ int main(int argc, char** argv) {
               "--load-sample = '" + load_sample + "' lies in --out = '" + out +
               "', which --overwrite clears: give another --out or move the sample");
       }
-      program::prepare_output_folder("--out", out, overwrite, false,
+      if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
+        throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
+                                   (fs::path(out) / sweep::manifest_name).string() +
+                                   "): --resume continues it, --overwrite replaces it, or give "
+                                   "a new folder");
+      program::prepare_output_folder("--out", out, overwrite, resume,
                                      {"coefficients.txt", "fit_report.json", "study.csv",
-                                      "calibration.svg", "sample.ckpt*"});
+                                      "calibration.svg", "sample.ckpt*", sweep::manifest_name,
+                                      sweep::registry_name});
+      // The options that define the runs and the fits: a resume must give the same.
+      sweep::options physics;
+      physics.add("--particles", static_cast<std::uint64_t>(particles));
+      physics.add("--seed", seed);
+      physics.add("--name", name);
+      physics.add("--load-sample", load_sample);
+      physics.add("--quick", quick);
+      physics.add("--ratios", ratios);
+      physics.add("--rt-factors", rt_factors);
+      physics.add("--strength-ratios", strength_ratios);
+      physics.add("--sc-ratios", sc_ratios);
+      physics.add("--sc-rt-factors", sc_rt_factors);
+      physics.add("--path-times", path_times);
+      physics.add("--path-rho-factors", path_rho_factors);
+      physics.add("--path-prior", path_prior);
+      physics.add("--path-chain", path_chain);
+      physics.add("--path-tension", path_tension);
+      physics.add("--path-rock", path_rock);
+      physics.add("--from-study", from_study);
+      physics.add("--compressive-runs", compressive_runs);
+      physics.add("--elastic-runs", elastic_runs);
+      physics.add("--strain-rate-ucs", cp.strain_rate);
+      physics.add("--strain-rate-tension", tp.strain_rate);
+      ctx.open(out, "calibrate", physics, resume);
+      ctx.stop_after(static_cast<std::size_t>(stop_after_runs));
       const weathering::macro_micro_coefficients paper = weathering::paper::coefficients();
       const double d50 = paper.d50;  // the study's sample has the paper's PSD (lab::paper_sample)
-      const weathering::jiang_micro_parameters base = lab::paper_basalt_micro(0.0);
       std::printf("calibration study around the paper's basalt at t = 0: kn = %.4g N/m, ks/kn = "
                   "%.4f, Rt = %.4g N, "
                   "Rt/Rc = %.4g\n",
                   base.kn, base.ks_over_kn(), base.rt, base.rt_over_rc());
-      std::vector<run> runs;
-      for (const std::string& f : from_study) {
-        const std::vector<run> r = read_runs(f, base);
-        std::printf("--from-study %s: %zu runs\n", f.c_str(), r.size());
-        runs.insert(runs.end(), r.begin(), r.end());
-      }
       fs::path sample = load_sample;
       double prep_s = 0;
       if (sample.empty() && (run_a || run_b || grid_c || path)) {
         sample = fs::path(out) / "sample.ckpt";
-        prep_s = prepare_sample(particles, seed, base, sample, false);
+        if (!(resume && fs::exists(sample)))
+          prep_s = prepare_sample(particles, seed, base, sample, false);
       }
+      ctx.share_sample(sample);
       const std::size_t total =
           runs.size() + (run_a ? ratios.size() : 0) + (run_b ? rt_factors.size() : 0) +
           (grid_c ? strength_ratios.size() * sc_ratios.size() * sc_rt_factors.size() : 0) +
           path_times.size() * (path_rho_factors.size() + (path_tension ? 1 : 0));
       std::size_t done = runs.size();
-      std::mutex print_mutex;
       auto report = [&](const run& r) {
         std::printf("[%zu/%zu] %-12s ks/kn = %.3f, Rt = %.4g N, Rt/Rc = %.4g: ", done, total,
                     r.study.c_str(), r.m.ks_over_kn(), r.m.rt, r.m.rt_over_rc());
@@ -381,32 +493,38 @@ int main(int argc, char** argv) {
         std::printf(" (%.1f s%s)\n", r.seconds, r.quasi_static ? "" : ", not quasi-static");
         std::fflush(stdout);
       };
-      // Runs a list of tests (--jobs side by side) and appends them to runs in list order, so
-      // that study.csv and the fits do not depend on --jobs.
+      // Runs a list of tests (--jobs side by side on each MPI rank) and appends them to runs in
+      // list order, so that study.csv and the fits do not depend on --jobs or the ranks.
+      // study.csv is rewritten after every finished run; an interrupt writes what is finished
+      // and a fit_report.json marked incomplete, and ends with status 3.
       auto execute = [&](const std::vector<run>& list) {
-        std::vector<run> result = list;
-        run_tasks(list.size(), jobs, [&](std::size_t i) {
-          run& r = result[i];
-          if (is_tension(r)) {
-            const test_outcome o = run_tension(sample, r.m, tp);
-            r.E = o.summary.elastic.E;
-            r.nu = o.summary.elastic.nu;
-            r.sigma_t = o.summary.peak.stress;
-            r.seconds = o.seconds;
-            r.quasi_static = o.summary.quasi_static;
-          } else {
-            const test_outcome o = run_compression(sample, r.m, cp);
-            r.E = o.summary.elastic.E;
-            r.nu = o.summary.elastic.nu;
-            r.sigma_c = o.summary.peak.stress;
-            r.seconds = o.seconds;
-            r.quasi_static = o.summary.quasi_static && o.summary.elastic_ok;
-          }
-          std::lock_guard<std::mutex> lock(print_mutex);
+        std::vector<nlohmann::json> specs;
+        for (const run& r : list)
+          specs.push_back({{"study", r.study}, {"micro", micro_to_json(r.m)}});
+        auto finished = [&](const std::vector<std::optional<nlohmann::json>>& res) {
+          std::vector<run> v = runs;
+          for (std::size_t i = 0; i < list.size(); ++i)
+            if (res[i]) v.push_back(with_result(list[i], *res[i]));
+          return v;
+        };
+        const auto res =
+            ctx.execute(specs, jobs, run_one,
+                        [&](std::size_t i, const std::vector<std::optional<nlohmann::json>>& r) {
           ++done;
-          report(r);
-        });
-        runs.insert(runs.end(), result.begin(), result.end());
+          report(with_result(list[i], *r[i]));
+          write_study(out, finished(r));
+            });
+        write_study(out, finished(res));
+        if (ctx.interrupted()) {
+          nlohmann::ordered_json rep;
+          rep["complete"] = false;
+          rep["incomplete_reason"] = ctx.stop_message();
+          rep["name"] = name;
+          rep["finished_runs"] = ctx.finished_runs();
+          sweep::write_file_atomic(fs::path(out) / "fit_report.json", rep.dump(2) + "\n");
+          throw program::interrupted(ctx.stop_message());
+        }
+        runs = finished(res);
       };
       {
         std::vector<run> list;
@@ -615,21 +733,13 @@ int main(int argc, char** argv) {
       const relation_fits::compressive_fit fc = relation_fits::fit_compressive(lnc, kc);
       const weathering::macro_micro_coefficients c = with_fits(fc.k0, fc.k1, name);
       {
-        std::ofstream f(fs::path(out) / "coefficients.txt");
+        std::ostringstream f;
         f << "# fitted by examples/calibrate: " << particles << " discs, seed " << seed << ", "
           << runs.size() << " runs\n";
         weathering::write_coefficients(f, c);
+        sweep::write_file_atomic(fs::path(out) / "coefficients.txt", f.str());
       }
-      {
-        std::ofstream f(fs::path(out) / "study.csv");
-        f << "study,ks_over_kn,kn_N_per_m,Rt_N,Rc_N,Rt_over_Rc,E_Pa,nu,sigma_c_Pa,sigma_t_Pa,quasi_"
-             "static,seconds\n";
-        f.precision(17);  // every bit: --from-study refits exactly
-        for (const run& r : runs)
-          f << r.study << ',' << r.m.ks_over_kn() << ',' << r.m.kn << ',' << r.m.rt << ',' << r.m.rc
-            << ',' << r.m.rt_over_rc() << ',' << r.E << ',' << r.nu << ',' << r.sigma_c << ','
-            << r.sigma_t << ',' << r.quasi_static << ',' << r.seconds << '\n';
-      }
+      write_study(out, runs);
       auto qj = [](const relation_fits::quality& q) {
         return nlohmann::json{{"rms", q.rms},
                               {"rms_relative", q.rms_relative},
@@ -637,6 +747,7 @@ int main(int argc, char** argv) {
                               {"points", q.points}};
       };
       nlohmann::ordered_json rep;
+      rep["complete"] = true;
       rep["name"] = name;
       rep["particles"] = particles;
       rep["seed"] = seed;
@@ -697,7 +808,7 @@ int main(int argc, char** argv) {
                         : "");
       }
       rep["timing_s"] = {{"preparation", prep_s}, {"total", seconds_since(t_start)}};
-      std::ofstream(fs::path(out) / "fit_report.json") << rep.dump(2) << '\n';
+      sweep::write_file_atomic(fs::path(out) / "fit_report.json", rep.dump(2) + "\n");
 
       // Figures: each fit beside the paper's curve.
       const relation_fits::modulus_fit pe{paper.modulus_c, paper.modulus_q,
@@ -801,4 +912,6 @@ int main(int argc, char** argv) {
       return 0;
     }
   });
+  ctx.finish(status);
+  return status;
 }

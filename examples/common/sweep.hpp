@@ -120,12 +120,18 @@ class options {
   void add(const std::string& name, std::uint64_t value) { add(name, std::to_string(value)); }
   void add(const std::string& name, const std::vector<double>& v) {
     std::string s;
-    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + text(v[i]);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (i) s += ',';
+      s += text(v[i]);
+    }
     add(name, s);
   }
   void add(const std::string& name, const std::vector<std::string>& v) {
     std::string s;
-    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + v[i];
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (i) s += ',';
+      s += v[i];
+    }
     add(name, s);
   }
   const std::vector<std::pair<std::string, std::string>>& items() const noexcept { return m_items; }
@@ -338,10 +344,10 @@ class context {
   /// True on ranks other than 0: they only run what rank 0 sends them (serve()).
   bool worker() const noexcept { return m_rank != 0; }
 
-  /// Refuses to run as several independent copies: a program built without MPI and started by
-  /// mpirun with several processes would run the whole sweep in each, into the same folder.
-  /// \throws program::usage_error.
-  void check_launch() const {
+  /// Call first in the program's body, on every rank. Refuses to run as several independent copies:
+  /// a program built without MPI and started by mpirun with several processes would run the whole
+  /// sweep in each, into the same folder. \throws program::usage_error.
+  void check_launch() {
     const long n = launcher_size();
     if (n > 1 && m_size == 1)
       throw program::usage_error(
@@ -349,6 +355,7 @@ class context {
           (LITHODEM_WITH_MPI ? "MPI sees this one alone (srun: give --mpi=pmix or pmi2)"
                              : "this build has no MPI (configure with LITHODEM_WITH_MPI=ON)") +
           ": each process would run the whole sweep into the same --out");
+    m_started = true;  // every rank passed the same check: the others now serve()
   }
 
   /// Rank 0: checks (\p resume) or writes the manifest of \p program with \p opts in \p out and
@@ -596,7 +603,7 @@ class context {
   /// (they return it from serve()). Call it once, after the program's body, with its status.
   void finish(int status) {
 #if LITHODEM_WITH_MPI
-    if (m_mpi && m_rank == 0 && m_size > 1) {
+    if (m_mpi && m_rank == 0 && m_size > 1 && m_started) {
       json j;
       j["status"] = status;
       for (int r = 1; r < m_size; ++r) send(r, tag_down, tagged('F', j.dump()));
@@ -640,7 +647,9 @@ class context {
     }
     void wait(std::chrono::milliseconds d) {
       std::unique_lock<std::mutex> lock(m_mutex);
-      m_cv.wait_for(lock, d, [this] { return !m_queue.empty() || m_running == 0; });
+      // Not woken by the end of the runs: once they are over, the caller polls MPI at this pace
+      // instead of spinning.
+      m_cv.wait_for(lock, d, [this] { return !m_queue.empty(); });
     }
     void join() {
       for (auto& t : m_threads)
@@ -759,6 +768,7 @@ class context {
   registry m_registry;
   std::size_t m_next_index = 0;
   bool m_incomplete = false;
+  bool m_started = false;
   std::string m_stop_what;
   std::size_t m_committed = 0;
   std::size_t m_stop_after = 0;

@@ -1,1 +1,2 @@
 lithodem_add_example(weathering_series main.cpp)
+lithodem_example_mpi(weathering_series)

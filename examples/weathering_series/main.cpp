@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   app.add_option("--stop-after-runs", stop_after_runs,
                  "test hook: stop as an interrupt does once this many runs are finished")
       ->check(program::count_in(0, std::numeric_limits<long long>::max()))
-      ->group("");
+      ->group("Test hooks");
   app.add_option("--times", times, "weathering times (ka), comma separated")
       ->delimiter(',')
       ->check(program::non_empty())
@@ -219,7 +219,13 @@ int main(int argc, char** argv) {
             "', which --overwrite clears: give another --out or move the sample");
     }
     const weathering::unweathered_rock rock = rock_by_name(rock_name, units::from_GPa(E0_GPa));
-    const weathering::macro_micro_coefficients coeffs = load_coefficient_set(coefficients);
+    const weathering::macro_micro_coefficients coeffs = [&] {
+      try {
+        return load_coefficient_set(coefficients);
+      } catch (const lithodem::error& e) {  // read before the first DEM step: a usage error
+        throw program::usage_error("--coefficients = '" + coefficients + "': " + e.what());
+      }
+    }();
     const weathering::weathering_chain chain(weathering::paper::macro_laws(),
                                              weathering::macro_micro_relations(coeffs), rock);
     if (times.empty())

@@ -236,42 +236,6 @@ inline test_outcome run_tension(const fs::path& sample, const weathering::jiang_
   return r;
 }
 
-/// Runs task(i) for i in [0, n) on \p jobs threads (1: on the calling thread, in order).
-/// The tests of the weathering programs are independent (each loads the saved sample into
-/// its own scene, and lithodem keeps no global state), so they run side by side; each scene
-/// stays single-threaded, which uses the cores better than the engine's threads for a 10,000-
-/// disc scene (docs/performance.md: 1.34x from a second engine thread). Tasks are taken in
-/// index order; the first exception thrown stops the taking of new tasks and is rethrown.
-template <class Task>
-void run_tasks(std::size_t n, int jobs, Task&& task) {
-  if (jobs < 1) throw invalid_parameter("--jobs", jobs, ">= 1");
-  if (jobs == 1 || n <= 1) {
-    for (std::size_t i = 0; i < n; ++i) task(i);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      try {
-        task(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next.store(n);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  const std::size_t nt = std::min<std::size_t>(static_cast<std::size_t>(jobs), n);
-  for (std::size_t k = 0; k < nt; ++k) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
-
 /// Relative error (a - b) / b.
 inline double rel(double a, double b) { return (a - b) / b; }
 
