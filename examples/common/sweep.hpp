@@ -352,7 +352,7 @@ class context {
     if (n > 1 && m_size == 1)
       throw program::usage_error(
           std::string("started as one of ") + std::to_string(n) + " processes, but " +
-          (LITHODEM_WITH_MPI ? "MPI sees this one alone (srun: give --mpi=pmix or pmi2)"
+          (LITHODEM_WITH_MPI ? "MPI sees this one alone"
                              : "this build has no MPI (configure with LITHODEM_WITH_MPI=ON)") +
           ": each process would run the whole sweep into the same --out");
     m_started = true;  // every rank passed the same check: the others now serve()
@@ -720,7 +720,8 @@ class context {
 
   /// Processes of the launch as the launcher's environment tells (1 when none).
   static long launcher_size() {
-    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS"})
+    // Not SLURM_NTASKS: it is set in a batch job's own shell too, where one process is right.
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
       if (const char* s = std::getenv(v)) {
         const long n = std::strtol(s, nullptr, 10);
         if (n > 0) return n;
