@@ -28,6 +28,9 @@
 // Writes into DIR: study.csv (every run), coefficients.txt (the fitted set, key = value),
 // fit_report.json (coefficients, fit quality, the chain's supported range with the set) and
 // calibration.svg (each fit beside the paper's curve, four panels).
+// study.csv grows as the runs finish (with sweep.json and sweep_runs.jsonl: the options and
+// the finished runs); --resume continues an interrupted study; built with MPI, mpirun -n K
+// spreads the runs (docs/sweeps.md).
 #include "lithodem_include.hpp"
 
 #include "../weathering_series/weathering_dem.hpp"

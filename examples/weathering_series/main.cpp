@@ -20,6 +20,9 @@
 //   curves/           every test's record (lab::write_records_csv columns)
 //   fig16/            post-failure pictures of the first (unweathered) and last time, both tests
 //   sample.ckpt       the prepared sample (reused by --load-sample)
+//   sweep.json, sweep_runs.jsonl  the sweep's options and its finished runs: each run is
+//                     written when it finishes, and --resume continues an interrupted series;
+//                     built with MPI, mpirun -n K spreads the runs (docs/sweeps.md)
 #include "lithodem_include.hpp"
 
 #include "program.hpp"
