@@ -119,14 +119,23 @@ inline void add_config(CLI::App& app) {
 namespace detail {
 // config_to_str(default_also) writes an option that has no default and was not given as
 // name="" (with its comment lines before it); read back, "" is a value: an empty file name
-// or a number that does not parse. Drops those blocks (blocks are separated by blank lines).
+// or a number that does not parse. Drops those blocks, and the run-control options (resume,
+// overwrite, the stop-after test hooks); blocks are separated by blank lines.
 inline std::string without_unset_options(const CLI::App& app, const std::string& text) {
   std::string out, block;
   auto flush = [&] {
     const auto nl = block.find_last_of('\n', block.size() >= 2 ? block.size() - 2 : 0);
     const std::string last = block.substr(nl == std::string::npos ? 0 : nl + 1);
     bool drop = false;
-    if (const auto eq = last.find("=\"\"\n"); eq != std::string::npos && eq + 4 == last.size()) {
+    // Run-control options say how this folder was produced, not what the run is: a replay into
+    // a new folder must not resume, overwrite or stop early because this one did.
+    if (const auto eq = last.find('='); eq != std::string::npos) {
+      const std::string key = last.substr(0, eq);
+      drop = key == "resume" || key == "overwrite" || key == "stop-after-runs" ||
+             key == "stop-after-steps";
+    }
+    if (const auto eq = last.find("=\"\"\n");
+        !drop && eq != std::string::npos && eq + 4 == last.size()) {
       const CLI::Option* opt = app.get_option_no_throw("--" + last.substr(0, eq));
       drop = opt != nullptr && opt->count() == 0;
     }
