@@ -8,18 +8,26 @@
 //     paraview settle_out/particles.pvd     (Glyph: Sphere, scale array radius, factor 2)
 //
 // Every number of the summary is measured from the simulation, none is assumed.
+//
+// SIGINT or SIGTERM stops the run after the current step: the scene and the program's state
+// are saved to OUT/resume.ckpt (with OUT/resume.ckpt.state), packing.txt and summary.json are
+// written marked incomplete, and the program exits with status 3; `--resume OUT/resume.ckpt
+// --out OUT` with the same options continues, bit-identically (docs/reliability.md).
 #include "lithodem_include.hpp"  // lithodem (io/ included), or its single header
 #include "program.hpp"
 #include "program_checks.hpp"
+#include "resume_check.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <numbers>
@@ -54,7 +62,59 @@ struct settings {
   double settled_ke_ratio = 1e-6;
   int threads = 1;
   bool overwrite = false;
+  bool quiet = false;
+  std::string resume;
 };
+
+// What the run loop keeps besides the scene: saved with the checkpoint of an interrupted run
+// (resume_check.hpp), so that a resumed run takes the same decisions as an uninterrupted one.
+struct settle_state {
+  std::uint64_t step_limit = 0;     // the run ends at this step
+  std::uint64_t quiet_samples = 0;  // consecutive CSV samples below --settled-ke-ratio
+  std::uint64_t dt_reductions = 0;  // time-step reductions as the bed stiffened
+  std::uint64_t csv_rows = 0;       // rows of time_series.csv
+  double ke_peak = 0;               // largest kinetic energy sampled (J per m thickness)
+  double ke_ratio = 1;              // last sampled kinetic energy / ke_peak
+
+  template <class V>
+  void visit(V& v) {
+    v.value("step_limit", step_limit);
+    v.value("quiet_samples", quiet_samples);
+    v.value("dt_reductions", dt_reductions);
+    v.value("csv_rows", csv_rows);
+    v.value("ke_peak", ke_peak);
+    v.value("ke_ratio", ke_ratio);
+  }
+
+  // A state the loop can continue from at step \p step. Throws resume_refused naming the field.
+  void check(std::uint64_t step, const std::string& file) const {
+    auto bad = [&](const std::string& what) {
+      throw program::resume_refused("the state '" + file + "' is damaged: " + what);
+    };
+    if (step_limit == 0 || step_limit < step)
+      bad("step_limit = " + std::to_string(step_limit) + ", valid range is [" +
+          std::to_string(std::max<std::uint64_t>(1, step)) + ", ...] (the checkpoint is at step " +
+          std::to_string(step) + ")");
+    if (!(std::isfinite(ke_peak) && ke_peak >= 0))
+      bad("ke_peak = " + io::format_number(ke_peak) + ", valid range is [0, inf)");
+    if (!(std::isfinite(ke_ratio) && ke_ratio >= 0))
+      bad("ke_ratio = " + io::format_number(ke_ratio) + ", valid range is [0, inf)");
+    if (quiet_samples > step || csv_rows > step + 2 || dt_reductions > step + 1)
+      bad("counts beyond the checkpoint's step " + std::to_string(step) + " (quiet_samples " +
+          std::to_string(quiet_samples) + ", csv_rows " + std::to_string(csv_rows) +
+          ", dt_reductions " + std::to_string(dt_reductions) + ")");
+  }
+};
+
+// Options that define the run's result (a resume must repeat them) and options that only
+// change how it runs or what it writes.
+const program::resume_rules& resume_rules() {
+  static const program::resume_rules r{{"--particles", "--seed", "--steps", "--csv-every", "--rmin",
+                                        "--rmax", "--density", "--kn", "--friction", "--rolling",
+                                        "--damping", "--settled-ke-ratio"},
+                                       {"--threads", "--vtk-every", "--quiet", "--out"}};
+  return r;
+}
 
 // Area of the disc (cx, cy, r) inside the rectangle [x0, x1] x [y0, y1]: chord lengths
 // integrated over the angle y = cy + r sin(theta), where the integrand is smooth except for
@@ -128,6 +188,42 @@ double surface_height(const scene& sim, double width, double r_max) {
   return top[columns / 2];
 }
 
+// The summary, measured from the final (or interrupted) state.
+struct settle_summary {
+  double surface = 0;  // bed height (m)
+  double window = 0;   // area of the packing-fraction window (m^2), 0 when too shallow
+  double window_w = 0, window_h = 0;
+  double packing_fraction = 0;
+  coordination z;
+  double max_overlap = 0;  // largest overlap / smaller radius
+  double floor_force = 0;  // N per m thickness
+};
+
+settle_summary measure_summary(const scene& sim, double width, double r_max) {
+  settle_summary m;
+  m.surface = surface_height(sim, width, r_max);
+  const double wx0 = 4 * r_max, wx1 = width - 4 * r_max, wy0 = 4 * r_max,
+               wy1 = m.surface - 4 * r_max;
+  double solid = 0;
+  if (wx1 > wx0 && wy1 > wy0) {
+    const auto& p = sim.particles();
+    for (std::size_t s = 0; s < p.size(); ++s)
+      solid += disc_in_rectangle(p.positions()[s][0], p.positions()[s][1], p.radii()[s], wx0, wx1,
+                                 wy0, wy1);
+  }
+  m.window_w = std::max(0.0, wx1 - wx0);
+  m.window_h = std::max(0.0, wy1 - wy0);
+  m.window = m.window_w * m.window_h;
+  m.packing_fraction = m.window > 0 ? solid / m.window : 0.0;
+  m.z = measure_coordination(sim);
+  for (std::size_t c = 0; c < sim.contacts().size(); ++c) {
+    const auto gm = sim.geometry(sim.contacts().slots_i()[c], sim.contacts().slots_j()[c]);
+    m.max_overlap = std::max(m.max_overlap, gm.overlap / gm.radius_min);
+  }
+  m.floor_force = -sim.wall(0).force.dot(sim.wall(0).normal);
+  return m;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -185,18 +281,32 @@ int main(int argc, char** argv) {
   app.add_option("--threads", cfg.threads, "threads of the force loop")
       ->check(program::thread_count())
       ->capture_default_str();
+  app.add_flag("--quiet", cfg.quiet, "no progress line");
+  app.add_option("--resume", cfg.resume,
+                 "continue the run saved in this checkpoint (OUT/resume.ckpt of an interrupted "
+                 "run) with the same options, in the same --out")
+      ->check(CLI::ExistingFile);
   program::add_version(app, "settle_packing");
 
-  return program::run_main("settle_packing", app, argc, argv, [&] {
+  return program::run_main("settle_packing", app, argc, argv, [&]() -> program::exit_status {
     const double r_min = units::from_mm(cfg.r_min_mm), r_max = units::from_mm(cfg.r_max_mm);
     if (!(cfg.r_min_mm <= cfg.r_max_mm))
       throw program::usage_error("--rmin = " + io::format_number(cfg.r_min_mm) +
                                  " mm: valid range is (0, --rmax] = (0, " +
                                  io::format_number(cfg.r_max_mm) + "] mm");
     const std::filesystem::path out(cfg.out);
-    program::prepare_output_folder("--out", out, cfg.overwrite, false,
+    const bool resuming = !cfg.resume.empty();
+    // A missing or damaged CKPT.state is a refused resume (status 4), found when it is loaded.
+    if (resuming) program::check_input_file("--resume", cfg.resume);
+    program::prepare_output_folder("--out", out, cfg.overwrite, resuming,
                                    {"particles*", "contacts*", "walls*", "time_series.csv",
-                                    "packing.txt", "settled.ckpt*"});
+                                    "packing.txt", "settled.ckpt*", "summary.json",
+                                    "resume.ckpt*"});
+    if (resuming && !std::filesystem::exists(out / "time_series.csv"))
+      throw program::resume_refused("--out = '" + out.string() +
+                                    "' holds no time_series.csv: a resumed run continues the "
+                                    "results of the interrupted run in its --out; give that "
+                                    "folder");
 
     // ---------------------------------------------------------------- scene
     contact::linear_rolling_params law;
@@ -209,7 +319,8 @@ int main(int argc, char** argv) {
     sim.set_threads(cfg.threads);
 
     // Discs on a jittered grid of cells 2.2 r_max wide, in a box about 1.5 times wider
-    // than the grid is high: no initial overlap, and a bed a few dozen discs deep.
+    // than the grid is high: no initial overlap, and a bed a few dozen discs deep. A resumed
+    // run builds the same scene, then replaces its dynamic state by the checkpoint's.
     const double cell = 2.2 * r_max;
     const auto nx =
         static_cast<std::size_t>(std::ceil(std::sqrt(1.5 * static_cast<double>(cfg.particles))));
@@ -245,56 +356,77 @@ int main(int argc, char** argv) {
 
     // Time for the top row to reach the floor under gravity reduced by local damping.
     const double fall_time = std::sqrt(2 * height / (g * (1 - cfg.alpha)));
-    // The automatic plan is refused when it cannot finish in reasonable time: a stiffness far
-    // above the discs' scale (--kn 1e30) makes dt tiny and the plan astronomical.
-    constexpr double max_planned_steps = 1e9;
-    const double planned = std::ceil(6 * fall_time / dt);
-    if (cfg.steps == 0 && !(planned <= max_planned_steps)) {
-      std::ostringstream os;
-      os << "the automatic step limit would be " << planned << " steps (6 fall times of "
-         << fall_time << " s at the critical-step estimate's dt = " << dt << " s), more than "
-         << max_planned_steps << ": lower --kn or raise --density, or give --steps";
-      throw program::usage_error(os.str());
+    settle_state st;
+    const std::filesystem::path ckpt = out / "resume.ckpt";
+    if (resuming) {
+      const std::string note = program::load_checkpoint_pair(sim, cfg.resume, st, "settle_packing");
+      program::check_resume_options(app, note, cfg.resume, resume_rules());
+      st.check(sim.step_count(), program::state_path(cfg.resume).string());
+      if (sim.particles().size() != cfg.particles || sim.walls().size() != 4)
+        throw program::resume_refused(
+            "the checkpoint '" + cfg.resume + "' holds " + std::to_string(sim.particles().size()) +
+            " discs and " + std::to_string(sim.walls().size()) + " walls, this run builds " +
+            std::to_string(cfg.particles) + " discs and 4 walls");
+      dt = static_cast<double>(sim.time_step());
+      io::truncate_csv_after(out / "time_series.csv", "step",
+                             static_cast<double>(sim.step_count()));
+    } else {
+      // The automatic plan is refused when it cannot finish in reasonable time: a stiffness
+      // far above the discs' scale (--kn 1e30) makes dt tiny and the plan astronomical.
+      constexpr double max_planned_steps = 1e9;
+      const double planned = std::ceil(6 * fall_time / dt);
+      if (cfg.steps == 0 && !(planned <= max_planned_steps)) {
+        std::ostringstream os;
+        os << "the automatic step limit would be " << planned << " steps (6 fall times of "
+           << fall_time << " s at the critical-step estimate's dt = " << dt << " s), more than "
+           << max_planned_steps << ": lower --kn or raise --density, or give --steps";
+        throw program::usage_error(os.str());
+      }
+      st.step_limit = cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(planned);
     }
-    const std::uint64_t step_limit =
-        cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(planned);
+    const std::uint64_t step_limit = st.step_limit;
     const std::uint64_t vtk_every =
         cfg.vtk_every > 0 ? cfg.vtk_every : std::max<std::uint64_t>(1, step_limit / 30);
     const double weight = mass * g;
 
+    if (resuming)
+      std::cout << "settle_packing: resumed from " << cfg.resume << " at step " << sim.step_count()
+                << ", t = " << sim.time() << " s\n";
     std::cout << "settle_packing: " << cfg.particles << " discs, radii " << cfg.r_min_mm << "-"
               << cfg.r_max_mm << " mm, box " << units::to_mm(width) << " x " << units::to_mm(height)
               << " mm, dt " << dt << " s, " << (cfg.steps > 0 ? "steps " : "step limit ")
               << step_limit << ", output " << out.string() << "\n";
 
     // ---------------------------------------------------------------- output
-    io::vtk_series vtk(out);
+    // Rows and snapshots go to disk as they are taken (a killed run keeps them); a resumed
+    // run continues both after the rows and snapshots of its checkpoint's step.
+    io::vtk_series vtk(out, {.resume = resuming});
+    if (resuming) vtk.drop_after(sim.time());
     io::csv_writer csv(out / "time_series.csv",
                        {"time_s", "step", "kinetic_energy_J", "elastic_energy_J",
                         "kinetic_energy_ratio", "floor_stress_Pa", "floor_force_per_weight",
                         "coordination_number", "touching_contacts", "wall_contacts", "time_step_s",
-                        "rebuilds"});
-    double ke_peak = 0;
-    double ke_ratio = 1;
-    std::uint64_t dt_reductions = 0;
+                        "rebuilds"},
+                       {.append = resuming, .flush_every = 1});
     auto sample = [&] {
       const auto e = sim.energy();
       const double ke = e.kinetic_translation + e.kinetic_rotation;
-      ke_peak = std::max(ke_peak, ke);
-      ke_ratio = ke_peak > 0 ? ke / ke_peak : 1.0;
+      st.ke_peak = std::max(st.ke_peak, ke);
+      st.ke_ratio = st.ke_peak > 0 ? ke / st.ke_peak : 1.0;
       const auto z = measure_coordination(sim);
       std::uint32_t wall_contacts = 0;
       for (const auto& w : sim.walls()) wall_contacts += w.contacts;
-      csv.row({sim.time(), sim.step_count(), ke, e.elastic_contact, ke_ratio, sim.wall(0).stress(),
-               -sim.wall(0).force.dot(sim.wall(0).normal) / weight, z.z, z.contacts, wall_contacts,
-               dt, sim.rebuild_count()});
+      csv.row({sim.time(), sim.step_count(), ke, e.elastic_contact, st.ke_ratio,
+               sim.wall(0).stress(), -sim.wall(0).force.dot(sim.wall(0).normal) / weight, z.z,
+               z.contacts, wall_contacts, dt, sim.rebuild_count()});
+      ++st.csv_rows;
       // The contact network stiffens as the bed forms: keep dt below safety x the current
       // critical-step estimate (the estimate of the loose start has one contact per disc).
       const double safe = cfg.safety * sim.critical_time_step();
       if (safe < dt) {
         sim.set_time_step(safe);
         dt = safe;
-        ++dt_reductions;
+        ++st.dt_reductions;
       }
     };
 
@@ -303,89 +435,140 @@ int main(int argc, char** argv) {
     io::progress_meter progress(std::cerr, step_limit,
                                 {.interval_s = 1.0,
                                  .style = io::progress_style::automatic,
-                                 .label = "settle"});
-    vtk.write(sim);
-    sample();
+                                 .label = "settle"},
+                                sim.step_count());
+    if (!resuming) {
+      vtk.write(sim);
+      sample();
+    }
+    // From here on the first SIGINT or SIGTERM stops the run after its current step.
+    program::install_interrupt_handlers();
+    std::uint64_t hook = program::interrupt_hook_step();
     bool settled = false;
-    int quiet_samples = 0;
+    bool interrupted = false;
     while (sim.step_count() < step_limit) {
+      if (hook > 0 && sim.step_count() >= hook) {
+        hook = 0;
+        std::raise(SIGINT);
+      }
+      if (program::interrupt_requested()) {
+        interrupted = true;
+        break;
+      }
       sim.step();
       const auto k = sim.step_count();
       if (k % cfg.csv_every == 0) {
         sample();
         // Settled: past the fall time, and the kinetic energy a tiny fraction of its peak at
         // three samples in a row (a single low sample can be a lull between two collapses).
-        quiet_samples = ke_ratio < cfg.settled_ke_ratio ? quiet_samples + 1 : 0;
-        if (cfg.steps == 0 && sim.time() > fall_time && quiet_samples >= 3) settled = true;
+        st.quiet_samples = st.ke_ratio < cfg.settled_ke_ratio ? st.quiet_samples + 1 : 0;
+        if (cfg.steps == 0 && sim.time() > fall_time && st.quiet_samples >= 3) settled = true;
       }
       if (k % vtk_every == 0 || settled) vtk.write(sim);
-      progress.update(k, sim.time());
+      if (!cfg.quiet) progress.update(k, sim.time());
       if (settled) break;
     }
-    if (sim.step_count() % cfg.csv_every != 0) sample();
-    if (sim.step_count() % vtk_every != 0 && !settled) vtk.write(sim);
-    progress.finish(sim.step_count(), sim.time());
-    csv.flush();
+    std::string why;
+    if (interrupted) {
+      // No extra row or snapshot: the resumed run continues exactly where this one stopped.
+      if (!cfg.quiet) std::cerr << '\n';
+      csv.flush();
+      why = "interrupted by " + program::signal_name(program::interrupt_signal()) + " at step " +
+            std::to_string(sim.step_count()) + " of " + std::to_string(step_limit);
+      program::save_checkpoint_pair(sim, ckpt, st, "settle_packing",
+                                    program::options_note(app, resume_rules()));
+    } else {
+      if (sim.step_count() % cfg.csv_every != 0) sample();
+      if (sim.step_count() % vtk_every != 0 && !settled) vtk.write(sim);
+      if (!cfg.quiet) progress.finish(sim.step_count(), sim.time());
+      csv.flush();
+    }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
     io::write_packing(sim, out / "packing.txt",
                       {.velocities = true,
-                       .comment = "settle_packing: " + std::to_string(cfg.particles) +
-                                  " discs, seed " + std::to_string(cfg.seed) + ", density " +
-                                  io::format_number(cfg.density) + " kg/m^3, box width " +
-                                  io::format_number(width) + " m, step " +
-                                  std::to_string(sim.step_count())});
-    io::save_checkpoint(sim, out / "settled.ckpt");
+                       .comment =
+                           "settle_packing: " + std::to_string(cfg.particles) + " discs, seed " +
+                           std::to_string(cfg.seed) + ", density " +
+                           io::format_number(cfg.density) + " kg/m^3, box width " +
+                           io::format_number(width) + " m, step " +
+                           std::to_string(sim.step_count()) +
+                           (interrupted ? "\nINCOMPLETE: " + why +
+                                              "; the run continues with --resume " + ckpt.string()
+                                        : std::string{})});
+    if (!interrupted) io::save_checkpoint(sim, out / "settled.ckpt");
 
     // ---------------------------------------------------------------- summary (measured)
-    const double surface = surface_height(sim, width, r_max);
-    const double wx0 = 4 * r_max, wx1 = width - 4 * r_max, wy0 = 4 * r_max,
-                 wy1 = surface - 4 * r_max;
-    double solid = 0;
-    if (wx1 > wx0 && wy1 > wy0) {
-      const auto& p = sim.particles();
-      for (std::size_t s = 0; s < p.size(); ++s)
-        solid += disc_in_rectangle(p.positions()[s][0], p.positions()[s][1], p.radii()[s], wx0, wx1,
-                                   wy0, wy1);
+    const settle_summary m = measure_summary(sim, width, r_max);
+    const char* state = interrupted ? "interrupted" : settled ? "settled" : "step limit reached";
+    nlohmann::json j = {{"complete", !interrupted},
+                        {"state", state},
+                        {"particles", cfg.particles},
+                        {"seed", cfg.seed},
+                        {"steps", sim.step_count()},
+                        {"step_limit", step_limit},
+                        {"time_s", sim.time()},
+                        {"kinetic_energy_ratio", st.ke_ratio},
+                        {"bed_height_m", m.surface},
+                        {"packing_fraction",
+                         m.window > 0 ? nlohmann::json(m.packing_fraction) : nlohmann::json()},
+                        {"coordination_number", m.z.z},
+                        {"mechanical_coordination_number", m.z.z_mechanical},
+                        {"touching_contacts", m.z.contacts},
+                        {"rattlers", m.z.rattlers},
+                        {"floor_force_per_weight", m.floor_force / weight},
+                        {"largest_overlap_fraction", m.max_overlap},
+                        {"time_step_s", dt},
+                        {"time_step_reductions", st.dt_reductions},
+                        {"time_series_rows", st.csv_rows}};
+    if (interrupted) {
+      j["incomplete_reason"] = why;
+      j["checkpoint"] = ckpt.string();
     }
-    const double window = std::max(0.0, wx1 - wx0) * std::max(0.0, wy1 - wy0);
-    const auto z = measure_coordination(sim);
-    double max_overlap = 0;
-    for (std::size_t c = 0; c < sim.contacts().size(); ++c) {
-      const auto gm = sim.geometry(sim.contacts().slots_i()[c], sim.contacts().slots_j()[c]);
-      max_overlap = std::max(max_overlap, gm.overlap / gm.radius_min);
+    {
+      std::ofstream f(out / "summary.json");
+      f << j.dump(2) << '\n';
+      f.flush();
+      if (!f) throw io_error("lithodem: writing '" + (out / "summary.json").string() + "' failed");
     }
-    const double floor_force = -sim.wall(0).force.dot(sim.wall(0).normal);
 
-    std::printf("\nsummary (measured from the final state)\n");
+    std::printf("\nsummary (measured from the %s state)\n", interrupted ? "interrupted" : "final");
     std::printf("  state                     %s after %llu steps, t = %.4f s (%.1f s wall clock, "
                 "%.0f steps/s)\n",
-                settled ? "settled" : "step limit reached",
-                static_cast<unsigned long long>(sim.step_count()), sim.time(), elapsed,
-                static_cast<double>(sim.step_count()) / elapsed);
-    std::printf("  kinetic energy ratio      %.3e (final / peak kinetic energy)\n", ke_ratio);
-    std::printf("  bed height                %.2f mm (median column top)\n", units::to_mm(surface));
-    if (window > 0) {
+                state, static_cast<unsigned long long>(sim.step_count()), sim.time(), elapsed,
+                elapsed > 0 ? static_cast<double>(sim.step_count()) / elapsed : 0.0);
+    std::printf("  kinetic energy ratio      %.3e (final / peak kinetic energy)\n", st.ke_ratio);
+    std::printf("  bed height                %.2f mm (median column top)\n",
+                units::to_mm(m.surface));
+    if (m.window > 0) {
       std::printf("  packing fraction          %.4f (window %.1f x %.1f mm, 4 r_max from walls and "
                   "surface)\n",
-                  solid / window, units::to_mm(wx1 - wx0), units::to_mm(wy1 - wy0));
+                  m.packing_fraction, units::to_mm(m.window_w), units::to_mm(m.window_h));
     } else {
       std::printf("  packing fraction          n/a (bed too shallow for a measurement window)\n");
     }
     std::printf("  coordination number       %.3f (2C/N, %zu contacts); mechanical %.3f (%zu "
                 "rattlers excluded)\n",
-                z.z, z.contacts, z.z_mechanical, z.rattlers);
+                m.z.z, m.z.contacts, m.z.z_mechanical, m.z.rattlers);
     std::printf("  floor force / weight      %.4f (floor stress %.1f Pa, weight %.3f N per m "
                 "thickness)\n",
-                floor_force / weight, sim.wall(0).stress(), weight);
-    std::printf("  largest overlap           %.3f %% of the smaller radius\n", 100 * max_overlap);
+                m.floor_force / weight, sim.wall(0).stress(), weight);
+    std::printf("  largest overlap           %.3f %% of the smaller radius\n", 100 * m.max_overlap);
     std::printf("  time step                 %.4g s (%llu reductions as the bed stiffened)\n", dt,
-                static_cast<unsigned long long>(dt_reductions));
+                static_cast<unsigned long long>(st.dt_reductions));
     std::printf("  output                    %s: particles/contacts/walls .pvd (%zu snapshots), "
-                "time_series.csv (%zu rows), "
-                "packing.txt, settled.ckpt\n",
-                out.string().c_str(), vtk.snapshots(), csv.rows());
-    return 0;
+                "time_series.csv (%llu rows), packing.txt, summary.json, %s\n",
+                out.string().c_str(), vtk.snapshots(), static_cast<unsigned long long>(st.csv_rows),
+                interrupted ? "resume.ckpt" : "settled.ckpt");
+    std::fflush(stdout);
+    if (interrupted)
+      throw program::interrupted(why + ": the run is saved in " + ckpt.string() +
+                                 " and the results so far in " + out.string() +
+                                 " (summary.json: \"complete\": false); continue it with "
+                                 "--resume " +
+                                 ckpt.string() + " --out " + out.string() +
+                                 " and the same options");
+    return program::exit_status::ok;
   });
 }
