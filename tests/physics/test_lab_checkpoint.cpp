@@ -10,7 +10,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
+#include <type_traits>
 
 using namespace lithodem;
 using lab_samples::bonded_scene;
@@ -246,4 +248,109 @@ TEST_CASE("a checkpoint and its test state are one unit: a pair from two saves i
                        doctest::Contains("the checkpoint is not the one saved with the state"),
                        io_error);
   CHECK(fresh.particles().size() == 0);
+}
+
+namespace {
+
+using compression = lab::uniaxial_compression<bonded_scene>;
+
+// A visitor of a gauge's state that replaces the first id of its left side by 999999.
+struct first_id_edit {
+  template <class T>
+  void value(const std::string&, T&) {}
+  template <class T>
+  void array(const std::string& n, std::vector<T>& v) {
+    if constexpr (std::is_same_v<T, particle_id>)
+      if (n == "lateral.left" && !v.empty()) v[0] = 999999;
+  }
+};
+
+// The state saved with \p file, changed by \p damage and written back re-hashed (as someone
+// who edits the file would: the hash then matches and the content checks must find it).
+template <class State, class Damage>
+void damage_state(const std::filesystem::path& file, const char* kind, Damage&& damage) {
+  lab::detail::saved_test<State> s;
+  const auto lab_file = std::filesystem::path(file.string() + ".lab");
+  lab::load_state(s, kind, lab_file);
+  damage(s);
+  lab::save_state(s, kind, lab_file);
+}
+
+// The message of the refusal of resuming \p file into a fresh scene, after \p damage.
+template <class Damage>
+std::string refusal_of(const std::filesystem::path& saved, const std::string& name, Damage&& damage,
+                       bool* scene_untouched = nullptr) {
+  const auto file = out(name);
+  std::filesystem::copy_file(saved, file, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(saved.string() + ".lab", file.string() + ".lab",
+                             std::filesystem::copy_options::overwrite_existing);
+  damage_state<lab::compression_state>(file, "uniaxial_compression", damage);
+  bonded_scene fresh(lab_samples::basalt(), damping::local{0.7});
+  std::string message;
+  try {
+    (void)compression::resume(fresh, file);
+  } catch (const io_error& e) {
+    message = e.what();
+  }
+  if (scene_untouched) *scene_untouched = fresh.particles().size() == 0;
+  return message;
+}
+
+}  // namespace
+
+TEST_CASE("a re-hashed test state with inconsistent content is refused with a message") {
+  const auto file = out("content.ckpt");
+  bonded_scene sim = sample_300();
+  compression t(sim, lab::sample_walls(sim), lab::compression_params{});
+  while (t.records().size() < 3 && !t.finished()) t.advance(200);
+  REQUIRE(t.records().size() >= 3);
+  REQUIRE(!t.finished());
+  t.save(file);
+  const std::uint64_t step = sim.step_count();
+  using saved = lab::detail::saved_test<lab::compression_state>;
+  {  // The undamaged pair resumes (the checks refuse only what is wrong).
+    bonded_scene fresh(lab_samples::basalt(), damping::local{0.7});
+    CHECK_NOTHROW((void)compression::resume(fresh, file));
+  }
+  bool untouched = false;
+  CHECK(refusal_of(
+            file, "c_rate.ckpt", [](saved& s) { s.state.params.strain_rate = -5; }, &untouched)
+            .find("compression.strain_rate") != std::string::npos);
+  CHECK(untouched);
+  CHECK(refusal_of(file, "c_setup_rate.ckpt", [](saved& s) {
+          s.state.setup.strain_rate = -5;
+        }).find("setup.strain_rate = -5") != std::string::npos);
+  CHECK(refusal_of(file, "c_nan.ckpt", [](saved& s) {
+          s.state.records[1].axial_stress = std::numeric_limits<double>::quiet_NaN();
+        }).find("records[1]") != std::string::npos);
+  CHECK(refusal_of(file, "c_dt.ckpt", [](saved& s) {
+          s.state.setup.time_step = std::numeric_limits<double>::infinity();
+        }).find("setup.time_step = inf") != std::string::npos);
+  CHECK(refusal_of(file, "c_step.ckpt", [&](saved& s) {
+          s.state.records.back().step = step + 10;
+        }).find("not after the checkpoint") != std::string::npos);
+  CHECK(refusal_of(file, "c_loading.ckpt", [&](saved& s) {
+          s.state.setup.loading_steps = step + 1;
+        }).find("setup.loading_steps = " + std::to_string(step + 1)) != std::string::npos);
+  CHECK(refusal_of(file, "c_stop.ckpt", [](saved& s) {
+          s.state.stopped = static_cast<lab::stop_reason>(9);
+        }).find("stopped = 9") != std::string::npos);
+  CHECK(refusal_of(file, "c_empty.ckpt", [](saved& s) {
+          s.state.records.clear();
+        }).find("at least the first record") != std::string::npos);
+  CHECK(refusal_of(file, "c_time0.ckpt", [](saved& s) {
+          s.state.time0 = 1e9;
+        }).find("time0 = 1000000000") != std::string::npos);
+  // Checked against the loaded scene: counts beyond the checkpoint's, particles and walls
+  // that are not in it.
+  CHECK(refusal_of(file, "c_events.ckpt", [](saved& s) {
+          s.state.failures.events = 1000000;
+        }).find("failures.events = 1000000") != std::string::npos);
+  CHECK(refusal_of(file, "c_wall.ckpt", [](saved& s) {
+          s.state.bottom = 7;
+        }).find("platen walls bottom = 7") != std::string::npos);
+  CHECK(refusal_of(file, "c_gauge.ckpt", [](saved& s) {
+          first_id_edit e;
+          s.state.lateral.visit(e, "lateral");
+        }).find("lateral gauge particle id = 999999") != std::string::npos);
 }

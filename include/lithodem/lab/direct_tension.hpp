@@ -184,6 +184,26 @@ class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_sta
  private:
   direct_tension(Sim& sim, tension_state st) : base(sim, std::move(st)) {}
 
+  // resume(): both grips hold particles of the loaded scene; the neck and grip distance are
+  // finite lengths.
+  static void check_resumed_state(const Sim& sim, const tension_state& st,
+                                  const std::string& file) {
+    auto bad = [&](const std::string& what) {
+      throw io_error("lithodem: the test state '" + file + "' is inconsistent: " + what);
+    };
+    if (st.bottom_grip.empty() || st.top_grip.empty())
+      bad("grips of " + std::to_string(st.bottom_grip.size()) + " and " +
+          std::to_string(st.top_grip.size()) + " particles, valid: at least one each");
+    for (const auto* grip : {&st.bottom_grip, &st.top_grip})
+      for (const particle_id id : *grip)
+        if (sim.particles().slot_of(id) == npos32)
+          bad("grip particle id = " + std::to_string(id) + ", valid: a particle of the checkpoint");
+    if (!(std::isfinite(st.neck_width) && st.neck_width > 0))
+      bad("neck_width = " + std::to_string(st.neck_width) + " m, valid: finite and > 0");
+    if (!std::isfinite(st.grip_distance0))
+      bad("grip_distance0 = " + std::to_string(st.grip_distance0) + " m, valid: finite");
+  }
+
   // The grips move at exactly -/+ v(t): the strain that triggers a record follows from the
   // time (cheap, every step); the record takes the measured one.
   double loading_strain() const {

@@ -17,6 +17,8 @@
 ///                                               // stress_bottom and stress_top
 ///     void stop_loading();                      // halts the ends once the test has stopped
 ///     Derived(Sim& sim, State st);              // resume(): the test from a saved state
+///     static void check_resumed_state(const Sim&, const State&, const std::string& file);
+///                                               // resume(): the derived state fits the scene
 ///
 /// \p State holds at least the fields of compression_state / tension_state that the loop
 /// uses (params, setup, failures, bonds0, time0, ramp_time, next_record, records_since_dt,
@@ -31,12 +33,14 @@
 #include <lithodem/sample/equilibrate.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -102,13 +106,23 @@ class loading_test {
   /// The two files are one unit: the state records the step, the time and the content hash
   /// of the checkpoint it was saved with, and a pair that disagrees (a save interrupted
   /// between its two renames, or files of two saves) is refused naming both files and steps.
-  /// \throws io_error (leaving \p sim unchanged) if either file is missing, damaged, does not
-  /// fit, or the two are not one pair.
+  /// The state's content is checked before the checkpoint is read (settings that
+  /// validate(), finite and positive measures, records and counts not beyond the checkpoint's
+  /// step and time, a known stop reason) and against the loaded scene (failure counts not
+  /// above the scene's event log, gauge particles present, the test's walls or grips).
+  /// \throws io_error if either file is missing, damaged, does not fit, the two are not one
+  /// pair, or the content is inconsistent (the message names the field, its value and what is
+  /// valid); \p sim is unchanged unless the error is found against the loaded scene, when it
+  /// holds the checkpoint's scene and no test is made.
   static Derived resume(Sim& sim, const std::filesystem::path& path) {
     detail::saved_test<State> saved;
     load_state(saved, Derived::test_name, state_path(path));
     check_pair(saved, path);
+    const std::string lab = state_path(path).string();
+    check_saved_state(saved.state, saved.step, saved.time, lab);
     io::load_checkpoint(sim, path);
+    check_state_against_scene(sim, saved.state, lab);
+    Derived::check_resumed_state(sim, saved.state, lab);
     Derived d(sim, std::move(saved.state));
     loading_test& base = d;
     base.m_run_id = saved.run_id;
@@ -265,6 +279,119 @@ class loading_test {
  private:
   std::uint64_t m_run_id = 0;
   std::string m_note;
+
+  // Refuses a damaged state: \p what (a field) with \p value and what is valid.
+  [[noreturn]] static void refuse(const std::string& lab, const std::string& what,
+                                  const std::string& value, const std::string& valid) {
+    throw io_error("lithodem: the test state '" + lab + "' is inconsistent: " + what + " = " +
+                   value + ", valid: " + valid);
+  }
+  static std::string number(double v) {
+    std::ostringstream os;
+    os.precision(17);
+    os << v;
+    return os.str();
+  }
+
+  // The content a test can run from, checked before the checkpoint is read: the pair's step
+  // and time bound every count and time of the state.
+  static void check_saved_state(const State& st, std::uint64_t step, double time,
+                                const std::string& lab) {
+    try {
+      st.params.validate();
+    } catch (const invalid_parameter& e) {
+      throw io_error("lithodem: the test state '" + lab +
+                     "' is inconsistent: its settings: " + e.what());
+    }
+    const test_setup& su = st.setup;
+    auto positive = [&](const char* what, double v) {
+      if (!(std::isfinite(v) && v > 0)) refuse(lab, what, number(v), "finite and > 0");
+    };
+    auto finite = [&](const char* what, double v) {
+      if (!std::isfinite(v)) refuse(lab, what, number(v), "a finite number");
+    };
+    positive("setup.width", su.width);
+    positive("setup.length", su.length);
+    positive("setup.strain_rate", su.strain_rate);
+    if (su.strain_rate != st.params.strain_rate)
+      refuse(lab, "setup.strain_rate", number(su.strain_rate),
+             "the settings' strain rate " + number(st.params.strain_rate));
+    if (!(std::isfinite(su.end_velocity) && su.end_velocity >= 0))
+      refuse(lab, "setup.end_velocity", number(su.end_velocity), "finite and >= 0");
+    positive("setup.time_step", su.time_step);
+    positive("setup.mass_scale", su.mass_scale);
+    positive("setup.mean_diameter", su.mean_diameter);
+    positive("setup.inertial_density", su.inertial_density);
+    finite("setup.rest_mechanical_ratio", su.rest_mechanical_ratio);
+    const std::string steps = "[0, " + std::to_string(step) + "] (the checkpoint's step)";
+    if (su.loading_steps > step)
+      refuse(lab, "setup.loading_steps", std::to_string(su.loading_steps), steps);
+    if (!(std::isfinite(st.time0) && st.time0 >= 0 && st.time0 <= time))
+      refuse(lab, "time0", number(st.time0), "[0, " + number(time) + "] s (the checkpoint's time)");
+    if (!(std::isfinite(st.ramp_time) && st.ramp_time >= 0))
+      refuse(lab, "ramp_time", number(st.ramp_time), "finite and >= 0");
+    finite("next_record", st.next_record);
+    if (static_cast<unsigned>(st.stopped) > static_cast<unsigned>(stop_reason::max_strain))
+      refuse(lab, "stopped", std::to_string(static_cast<unsigned>(st.stopped)),
+             "0 (running), 1 (post-peak drop) or 2 (maximum strain)");
+    if (st.records.empty()) refuse(lab, "records", "0 records", "at least the first record");
+    if (st.records_since_dt > st.records.size())
+      refuse(lab, "records_since_dt", std::to_string(st.records_since_dt),
+             "[0, " + std::to_string(st.records.size()) + "] (the records)");
+    std::uint64_t previous = 0;
+    for (std::size_t k = 0; k < st.records.size(); ++k) {
+      const test_record& r = st.records[k];
+      const std::string at = "records[" + std::to_string(k) + "]";
+      if (r.step > step || r.step < previous)
+        refuse(lab, at + ".step", std::to_string(r.step),
+               "[" + std::to_string(previous) + ", " + std::to_string(step) +
+                   "] (after the record before it, not after the checkpoint)");
+      previous = r.step;
+      for (const double v : {r.time, r.axial_strain, r.gauge_strain, r.lateral_strain,
+                             r.axial_stress, r.stress_bottom, r.stress_top})
+        if (!std::isfinite(v)) refuse(lab, at, "a non-finite value " + number(v), "finite values");
+      if (r.time > time)
+        refuse(lab, at + ".time", number(r.time), "at most the checkpoint's time " + number(time));
+    }
+    check_gauge_lists(lab, "lateral", st.lateral.left(), st.lateral.right(),
+                      st.lateral.initial_width());
+    check_gauge_lists(lab, "gauge", st.gauge.lower(), st.gauge.upper(), st.gauge.initial_length());
+  }
+
+  static void check_gauge_lists(const std::string& lab, const std::string& name,
+                                const std::vector<particle_id>& a,
+                                const std::vector<particle_id>& b, double initial) {
+    if (a.empty() || b.empty())
+      refuse(lab, name, std::to_string(a.size()) + " and " + std::to_string(b.size()) + " markers",
+             "at least one on each side");
+    if (!(std::isfinite(initial) && initial > 0))
+      refuse(lab, name + " initial length", number(initial), "finite and > 0");
+  }
+
+  // What the state says about the scene it was saved with, checked on the loaded scene.
+  static void check_state_against_scene(const Sim& sim, const State& st, const std::string& lab) {
+    const auto events = sim.events().size();
+    if (st.failures.events > events)
+      refuse(lab, "failures.events", std::to_string(st.failures.events),
+             "[0, " + std::to_string(events) + "] (the checkpoint's bond events)");
+    for (int m = 0; m < 5; ++m) {
+      const auto n = sim.events().count(static_cast<contact::failure_mode>(m));
+      if (st.failures.base[m] > n)
+        refuse(lab, "failures.base[" + std::to_string(m) + "]", std::to_string(st.failures.base[m]),
+               "[0, " + std::to_string(n) + "] (the checkpoint's breakages of that mode)");
+    }
+    auto present = [&](const std::string& what, const std::vector<particle_id>& ids) {
+      for (const particle_id id : ids)
+        if (sim.particles().slot_of(id) == npos32)
+          refuse(lab, what + " particle id", std::to_string(id),
+                 "a particle of the checkpoint (" + std::to_string(sim.particles().size()) +
+                     " particles)");
+    };
+    present("lateral gauge", st.lateral.left());
+    present("lateral gauge", st.lateral.right());
+    present("axial gauge", st.gauge.lower());
+    present("axial gauge", st.gauge.upper());
+  }
 
   // The state file and the checkpoint must come from the same save().
   static void check_pair(const detail::saved_test<State>& s, const std::filesystem::path& path) {

@@ -353,6 +353,24 @@ struct test_setup {
   std::uint64_t rest_steps = 0;      ///< steps taken to bring it to rest
   double rest_mechanical_ratio = 0;  ///< mechanical ratio when loading began
   std::uint64_t loading_steps = 0;   ///< steps of the loading so far
+
+  /// Lists the members for lab/state_archive.hpp, which then writes the padding after
+  /// at_rest as zeros (the same state gives the same bytes).
+  template <class F>
+  void archive_fields(F& f) const {
+    f(width);
+    f(length);
+    f(strain_rate);
+    f(end_velocity);
+    f(time_step);
+    f(mass_scale);
+    f(mean_diameter);
+    f(inertial_density);
+    f(at_rest);
+    f(rest_steps);
+    f(rest_mechanical_ratio);
+    f(loading_steps);
+  }
 };
 
 /// Refuses a test whose loaded ends move by too little per step for the scene's scalar to

@@ -17,6 +17,13 @@
 /// A state object exposes `template <class V> void visit(V& v)` calling `v.value(name, x)` and
 /// `v.array(name, std::vector<T>&)` for trivially copyable T (lithodem::bytewise_copyable),
 /// in a fixed order.
+///
+/// A value is written as its bytes (sizeof(T) each). A struct with padding between or after
+/// its members (a bool before a double) would carry whatever those bytes held in memory, so
+/// that two saves of the same state could differ: such a struct lists its members with
+/// `template <class F> void archive_fields(F& f) const { f(a); f(b); ... }`, and the writer
+/// copies them into zeroed bytes (padding written as 0). The reader checks every bool member
+/// listed that way to hold 0 or 1.
 #ifndef LITHODEM_LAB_STATE_ARCHIVE_HPP
 #define LITHODEM_LAB_STATE_ARCHIVE_HPP
 
@@ -49,6 +56,54 @@ inline std::uint64_t fnv1a(const unsigned char* p, std::size_t n) noexcept {
   return h;
 }
 
+// A visitor of archive_fields() that does nothing: what the concept below tries.
+struct any_field {
+  template <class M>
+  void operator()(const M&) noexcept {}
+};
+
+// A struct that lists its members for the archive (see the file comment).
+template <class T>
+concept has_archive_fields = requires(const T& t, any_field& f) {
+  t.archive_fields(f);
+};
+
+// Copies the members listed by archive_fields() of the object at `from` into the bytes at
+// `to` (same layout), leaving the padding as it was there (zero).
+struct field_copier {
+  const unsigned char* from;
+  unsigned char* to;
+  template <class M>
+  void operator()(const M& m) {
+    const auto offset = reinterpret_cast<const unsigned char*>(&m) - from;
+    if constexpr (has_archive_fields<M>) {
+      field_copier inner{reinterpret_cast<const unsigned char*>(&m), to + offset};
+      m.archive_fields(inner);
+    } else {
+      std::memcpy(to + offset, &m, sizeof(M));
+    }
+  }
+};
+
+// Checks that every bool member listed by archive_fields() holds 0 or 1 in the bytes at
+// `bytes` (laid out as the object at `base`); a 2 would be undefined behaviour once read.
+struct bool_checker {
+  const unsigned char* base;
+  const unsigned char* bytes;
+  bool ok = true;
+  template <class M>
+  void operator()(const M& m) {
+    const auto offset = reinterpret_cast<const unsigned char*>(&m) - base;
+    if constexpr (has_archive_fields<M>) {
+      bool_checker inner{reinterpret_cast<const unsigned char*>(&m), bytes + offset};
+      m.archive_fields(inner);
+      ok = ok && inner.ok;
+    } else if constexpr (std::is_same_v<M, bool>) {
+      ok = ok && bytes[offset] <= 1;
+    }
+  }
+};
+
 // Collects the bytes of an archive in memory.
 struct archive_writer {
   std::vector<unsigned char> bytes;
@@ -64,13 +119,25 @@ struct archive_writer {
     pod(static_cast<std::uint32_t>(s.size()));
     raw(s.data(), s.size());
   }
+  // The bytes of one element: as in memory, or with zeroed padding (has_archive_fields).
+  template <class T>
+  void element(const T& v) {
+    if constexpr (has_archive_fields<T>) {
+      unsigned char b[sizeof(T)] = {};
+      field_copier c{reinterpret_cast<const unsigned char*>(&v), b};
+      v.archive_fields(c);
+      raw(b, sizeof(T));
+    } else {
+      raw(&v, sizeof(T));
+    }
+  }
   template <class T>
   void value(const std::string& name, const T& v) {
     static_assert(bytewise_copyable<T>, "state_archive: values must be trivially copyable");
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(std::uint64_t{1});
-    raw(&v, sizeof(T));
+    element(v);
   }
   template <class T>
   void array(const std::string& name, const std::vector<T>& v) {
@@ -78,7 +145,11 @@ struct archive_writer {
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(static_cast<std::uint64_t>(v.size()));
-    if (!v.empty()) raw(v.data(), v.size() * sizeof(T));
+    if constexpr (has_archive_fields<T>) {
+      for (const T& e : v) element(e);
+    } else if (!v.empty()) {
+      raw(v.data(), v.size() * sizeof(T));
+    }
   }
 };
 
@@ -125,10 +196,27 @@ struct archive_reader {
     if (elem > 0 && count > (end - pos) / elem)
       throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
   }
+  // Refuses a bool member of a listed struct that holds neither 0 nor 1.
+  template <class T>
+  void check_bools(const std::string& name, std::uint64_t count) const {
+    if constexpr (has_archive_fields<T>) {
+      const T probe{};
+      for (std::uint64_t k = 0; k < count; ++k) {
+        bool_checker c{reinterpret_cast<const unsigned char*>(&probe),
+                       bytes.data() + pos + static_cast<std::size_t>(k) * sizeof(T)};
+        probe.archive_fields(c);
+        if (!c.ok)
+          throw io_error("lithodem: lab state '" + source + "' is corrupted: entry '" + name +
+                         "' (element " + std::to_string(k) +
+                         ") holds a truth value other than 0 or 1");
+      }
+    }
+  }
   template <class T>
   void value(const std::string& name, T& v) {
     std::uint64_t count = 0;
     header(name, sizeof(T), false, count);
+    check_bools<T>(name, 1);
     std::memcpy(&v, bytes.data() + pos, sizeof(T));
     pos += sizeof(T);
   }
@@ -136,6 +224,7 @@ struct archive_reader {
   void array(const std::string& name, std::vector<T>& v) {
     std::uint64_t count = 0;
     header(name, sizeof(T), true, count);
+    check_bools<T>(name, count);
     v.resize(static_cast<std::size_t>(count));
     if (count > 0)
       std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));

@@ -239,6 +239,21 @@ class uniaxial_compression
  private:
   uniaxial_compression(Sim& sim, compression_state st) : base(sim, std::move(st)) {}
 
+  // resume(): the platens are two distinct walls of the loaded scene.
+  static void check_resumed_state(const Sim& sim, const compression_state& st,
+                                  const std::string& file) {
+    const auto n = sim.walls().size();
+    if (st.bottom >= n || st.top >= n || st.bottom == st.top)
+      throw io_error("lithodem: the test state '" + file +
+                     "' is inconsistent: platen walls bottom = " + std::to_string(st.bottom) +
+                     ", top = " + std::to_string(st.top) + ", valid: two distinct indices in [0, " +
+                     std::to_string(n) + ") (the checkpoint's walls)");
+    if (!(std::isfinite(st.bottom0) && std::isfinite(st.top0) && st.top0 > st.bottom0))
+      throw io_error("lithodem: the test state '" + file +
+                     "' is inconsistent: platen heights bottom0 = " + std::to_string(st.bottom0) +
+                     " m, top0 = " + std::to_string(st.top0) + " m, valid: finite, top0 > bottom0");
+  }
+
   // Platen speed: the full speed, scaled down linearly during the ramp.
   void set_loading_speed() {
     const auto& st = this->m_state;
