@@ -354,3 +354,66 @@ TEST_CASE("a re-hashed test state with inconsistent content is refused with a me
           s.state.lateral.visit(e, "lateral");
         }).find("lateral gauge particle id = 999999") != std::string::npos);
 }
+
+// Every loop of the sample preparation and the loading has a step limit: a plan beyond it is
+// refused before the first step, a run that reaches it stops with an error naming what did
+// not converge, the limit and the parameter that raises it.
+TEST_CASE("loops have step limits: consolidation, pressure matching and loading stop with a "
+          "message") {
+  {  // Pressure matching (the first stage of the consolidation) within 400 steps: impossible.
+    lab::rock_sample_params rp;
+    rp.generation = lab::paper_sample(60, 3);
+    rp.consolidation.max_steps = 400;
+    bonded_scene sim(lab_samples::basalt(), damping::local{0.7});
+    CHECK_THROWS_WITH_AS(lab::prepare_rock_sample(sim, rp),
+                         doctest::Contains("within max_steps = 400 steps"), error);
+  }
+  {  // The consolidation's stage 1, without the pressure matching.
+    lab::rock_sample_params rp;
+    rp.generation = lab::paper_sample(60, 3);
+    rp.consolidation.max_steps = 400;
+    rp.consolidation.match_pressure = false;
+    bonded_scene sim(lab_samples::basalt(), damping::local{0.7});
+    std::string message;
+    try {
+      lab::prepare_rock_sample(sim, rp);
+    } catch (const error& e) {
+      message = e.what();
+    }
+    CHECK(message.find("consolidation stage 1 did not reach") != std::string::npos);
+    CHECK(message.find("within 400 steps") != std::string::npos);
+    CHECK(message.find("raise consolidation.max_steps") != std::string::npos);
+  }
+  {  // A loading plan beyond stop.max_steps: refused when the test is set up.
+    bonded_scene sim = sample_300();
+    lab::compression_params p;
+    p.stop.max_steps = 50;
+    using test_type = lab::uniaxial_compression<bonded_scene>;
+    CHECK_THROWS_WITH_AS(test_type(sim, lab::sample_walls(sim), p),
+                         doctest::Contains("uniaxial_compression.strain_rate"), invalid_parameter);
+    bonded_scene sim2 = sample_300();
+    lab::compression_params slow;
+    slow.strain_rate = 1e-9;  // 2e7 s of loading
+    CHECK_THROWS_WITH_AS(test_type(sim2, lab::sample_walls(sim2), slow),
+                         doctest::Contains("raise the strain rate or stop.max_steps"),
+                         invalid_parameter);
+  }
+  {  // A test that reaches stop.max_steps while it runs (here: a saved state whose limit was
+     // lowered below the steps already taken) stops with an error, not a loop.
+    const auto file = out("limit.ckpt");
+    bonded_scene sim = sample_300();
+    compression t(sim, lab::sample_walls(sim), lab::compression_params{});
+    t.advance(300);
+    t.save(file);
+    damage_state<lab::compression_state>(file, "uniaxial_compression",
+                                         [](lab::detail::saved_test<lab::compression_state>& s) {
+      s.state.params.stop.max_steps = 200;
+    });
+    bonded_scene fresh(lab_samples::basalt(), damping::local{0.7});
+    auto resumed = compression::resume(fresh, file);
+    const auto before = fresh.step_count();
+    CHECK_THROWS_WITH_AS(resumed.advance(),
+                         doctest::Contains("did not reach its stop rule (a post-peak drop"), error);
+    CHECK(fresh.step_count() == before);
+  }
+}

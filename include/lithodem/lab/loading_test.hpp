@@ -166,6 +166,15 @@ class loading_test {
     auto& st = m_state;
     Sim& sim = *m_sim;
     for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
+      if (st.setup.loading_steps >= st.params.stop.max_steps)
+        throw error(
+            "lithodem: " + std::string(Derived::test_name) +
+            ": the loading did not reach its stop rule (a post-peak drop to " +
+            std::to_string(st.params.stop.post_peak_fraction) +
+            " of the peak, or the axial strain " + std::to_string(st.params.stop.max_strain) +
+            ") within stop.max_steps = " + std::to_string(st.params.stop.max_steps) +
+            " steps (the time step is now " + std::to_string(static_cast<double>(sim.time_step())) +
+            " s): raise the strain rate or stop.max_steps");
       // The speed follows the ramp and is set at full speed at the first steps past its end:
       // the last step inside the ramp leaves the ends at a fraction below 1 (the applied rate
       // fell short of the requested one), and a ramp shorter than one step leaves them at rest.
@@ -253,6 +262,19 @@ class loading_test {
     derived().set_loading_speed();
     m_sim->set_time_step_from_critical(st.params.time_step_safety);
     st.setup.time_step = static_cast<double>(m_sim->time_step());
+    // The plan: steps to the maximum strain at full speed. A rate or time step that makes it
+    // astronomical (1e-9 /s) is refused now, not found after days.
+    const double planned = st.params.stop.max_strain / (st.params.strain_rate * st.setup.time_step);
+    if (!(planned <= static_cast<double>(st.params.stop.max_steps)))
+      throw invalid_parameter(std::string(Derived::test_name) + ".strain_rate",
+                              st.params.strain_rate,
+                              "a rate whose loading to the maximum strain " +
+                                  std::to_string(st.params.stop.max_strain) +
+                                  " takes at most stop.max_steps = " +
+                                  std::to_string(st.params.stop.max_steps) + " steps (at the " +
+                                  "time step " + std::to_string(st.setup.time_step) + " s it " +
+                                  "would take " + std::to_string(planned) +
+                                  "): raise the strain rate or stop.max_steps");
     check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
                                                   farthest_coordinate(*m_sim), Derived::test_name);
   }

@@ -96,6 +96,9 @@ struct stop_rule {
   std::size_t min_records_before_peak = 10;
   /// Stop at this axial strain in any case (-), > 0.
   double max_strain = 0.02;
+  /// Refuse a test whose loading to max_strain would take more steps than this, and stop one
+  /// with an error that has taken this many (a time step that shrank far), >= 1.
+  std::uint64_t max_steps = 1000000000;
 
   /// \throws invalid_parameter naming the bad field.
   void validate() const {
@@ -103,6 +106,7 @@ struct stop_rule {
     if (min_records_before_peak < 1)
       throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
     check::positive("stop_rule.max_strain", max_strain);
+    if (max_steps < 1) throw invalid_parameter("stop_rule.max_steps", 0, ">= 1");
   }
 };
 

@@ -117,11 +117,12 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     kn_real = static_cast<double>(sim.law().stiffness(g).normal);
   }
   const packing<typename Sim::space_type> q =
-      c.match_pressure ? compress_isotropic(p,
-                                            c.isotropic_fraction * c.vertical_stress *
-                                                c.generation.stiffness / kn_real,
-                                            c.generation, 1e-3, 2000000, c.match_tolerance, report)
-                       : p;
+      c.match_pressure
+          ? compress_isotropic(p,
+                               c.isotropic_fraction * c.vertical_stress * c.generation.stiffness /
+                                   kn_real,
+                               c.generation, 1e-3, c.max_steps, c.match_tolerance, report)
+          : p;
   add_to(sim, q);
   const double W = q.region.extent()[0], H = q.region.extent()[1];
   const vec lo = q.region.lo;

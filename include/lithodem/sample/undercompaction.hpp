@@ -260,9 +260,24 @@ inline undercompaction_result multilayer_undercompaction(
     sim.set_time_step_from_critical(0.5);
     const double speed = p.platen_step * r_min / sim.time_step();
     sim.wall(platen).velocity = vec(0, -speed);
+    // The platen moves platen_step x r_min per step: twice the steps that takes, and 1000
+    // more, bound the loop (a platen whose step is below its coordinate's resolution, or one
+    // that the time step left behind, would otherwise never arrive).
+    const double travel = sim.wall(platen).point[1] - target;
+    const double max_steps = 2 * travel / (p.platen_step * r_min) + 1000;
+    std::uint64_t layer_steps = 0;
     while (sim.wall(platen).point[1] > target) {
+      if (!(static_cast<double>(layer_steps) < max_steps))
+        throw error("lithodem: undercompaction layer " + std::to_string(n) +
+                    ": the platen did not reach y = " + std::to_string(target) + " m within " +
+                    std::to_string(layer_steps) +
+                    " steps (it is at y = " + std::to_string(sim.wall(platen).point[1]) +
+                    " m, moving undercompaction.platen_step x r_min = " +
+                    std::to_string(p.platen_step * r_min) +
+                    " m per step): raise undercompaction.platen_step");
       sim.step();
       ++out.steps;
+      ++layer_steps;
     }
     sim.wall(platen).velocity = vec::Zero();
     sim.wall(platen).point[1] = target;
@@ -345,8 +360,14 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
              std::to_string(sim.mechanical_ratio()));
     }
     if (steps >= max_steps) {
-      throw error("lithodem: compress_isotropic did not reach " + std::to_string(stress) +
-                  " Pa at rest within " + std::to_string(max_steps) + " steps");
+      throw error("lithodem: compress_isotropic (pressure matching) did not reach " +
+                  std::to_string(stress) +
+                  " Pa at rest within max_steps = " + std::to_string(max_steps) +
+                  " steps (walls within " + std::to_string(100 * worst) + " % of it, goal " +
+                  std::to_string(100 * tolerance) + " %; mechanical ratio " +
+                  std::to_string(sim.mechanical_ratio()) +
+                  "): raise max_steps (consolidate(): consolidation.max_steps) or the tolerance "
+                  "(consolidation.match_tolerance)");
     }
   }
   const box<dim2> region{vec(sim.wall(walls[2]).point[0], sim.wall(walls[0]).point[1]),
