@@ -8447,9 +8447,24 @@ inline undercompaction_result multilayer_undercompaction(
     sim.set_time_step_from_critical(0.5);
     const double speed = p.platen_step * r_min / sim.time_step();
     sim.wall(platen).velocity = vec(0, -speed);
+    // The platen moves platen_step x r_min per step: twice the steps that takes, and 1000
+    // more, bound the loop (a platen whose step is below its coordinate's resolution, or one
+    // that the time step left behind, would otherwise never arrive).
+    const double travel = sim.wall(platen).point[1] - target;
+    const double max_steps = 2 * travel / (p.platen_step * r_min) + 1000;
+    std::uint64_t layer_steps = 0;
     while (sim.wall(platen).point[1] > target) {
+      if (!(static_cast<double>(layer_steps) < max_steps))
+        throw error("lithodem: undercompaction layer " + std::to_string(n) +
+                    ": the platen did not reach y = " + std::to_string(target) + " m within " +
+                    std::to_string(layer_steps) +
+                    " steps (it is at y = " + std::to_string(sim.wall(platen).point[1]) +
+                    " m, moving undercompaction.platen_step x r_min = " +
+                    std::to_string(p.platen_step * r_min) +
+                    " m per step): raise undercompaction.platen_step");
       sim.step();
       ++out.steps;
+      ++layer_steps;
     }
     sim.wall(platen).velocity = vec::Zero();
     sim.wall(platen).point[1] = target;
@@ -8532,8 +8547,14 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
              std::to_string(sim.mechanical_ratio()));
     }
     if (steps >= max_steps) {
-      throw error("lithodem: compress_isotropic did not reach " + std::to_string(stress) +
-                  " Pa at rest within " + std::to_string(max_steps) + " steps");
+      throw error("lithodem: compress_isotropic (pressure matching) did not reach " +
+                  std::to_string(stress) +
+                  " Pa at rest within max_steps = " + std::to_string(max_steps) +
+                  " steps (walls within " + std::to_string(100 * worst) + " % of it, goal " +
+                  std::to_string(100 * tolerance) + " %; mechanical ratio " +
+                  std::to_string(sim.mechanical_ratio()) +
+                  "): raise max_steps (consolidate(): consolidation.max_steps) or the tolerance "
+                  "(consolidation.match_tolerance)");
     }
   }
   const box<dim2> region{vec(sim.wall(walls[2]).point[0], sim.wall(walls[0]).point[1]),
@@ -8642,11 +8663,12 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
     kn_real = static_cast<double>(sim.law().stiffness(g).normal);
   }
   const packing<typename Sim::space_type> q =
-      c.match_pressure ? compress_isotropic(p,
-                                            c.isotropic_fraction * c.vertical_stress *
-                                                c.generation.stiffness / kn_real,
-                                            c.generation, 1e-3, 2000000, c.match_tolerance, report)
-                       : p;
+      c.match_pressure
+          ? compress_isotropic(p,
+                               c.isotropic_fraction * c.vertical_stress * c.generation.stiffness /
+                                   kn_real,
+                               c.generation, 1e-3, c.max_steps, c.match_tolerance, report)
+          : p;
   add_to(sim, q);
   const double W = q.region.extent()[0], H = q.region.extent()[1];
   const vec lo = q.region.lo;
@@ -9997,6 +10019,8 @@ class axial_gauge {
 ///                                               // stress_bottom and stress_top
 ///     void stop_loading();                      // halts the ends once the test has stopped
 ///     Derived(Sim& sim, State st);              // resume(): the test from a saved state
+///     static void check_resumed_state(const Sim&, const State&, const std::string& file);
+///                                               // resume(): the derived state fits the scene
 ///
 /// \p State holds at least the fields of compression_state / tension_state that the loop
 /// uses (params, setup, failures, bonds0, time0, ramp_time, next_record, records_since_dt,
@@ -10572,6 +10596,9 @@ struct stop_rule {
   std::size_t min_records_before_peak = 10;
   /// Stop at this axial strain in any case (-), > 0.
   double max_strain = 0.02;
+  /// Refuse a test whose loading to max_strain would take more steps than this, and stop one
+  /// with an error that has taken this many (a time step that shrank far), >= 1.
+  std::uint64_t max_steps = 1000000000;
 
   /// \throws invalid_parameter naming the bad field.
   void validate() const {
@@ -10579,6 +10606,7 @@ struct stop_rule {
     if (min_records_before_peak < 1)
       throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
     check::positive("stop_rule.max_strain", max_strain);
+    if (max_steps < 1) throw invalid_parameter("stop_rule.max_steps", 0, ">= 1");
   }
 };
 
@@ -10829,6 +10857,24 @@ struct test_setup {
   std::uint64_t rest_steps = 0;      ///< steps taken to bring it to rest
   double rest_mechanical_ratio = 0;  ///< mechanical ratio when loading began
   std::uint64_t loading_steps = 0;   ///< steps of the loading so far
+
+  /// Lists the members for lab/state_archive.hpp, which then writes the padding after
+  /// at_rest as zeros (the same state gives the same bytes).
+  template <class F>
+  void archive_fields(F& f) const {
+    f(width);
+    f(length);
+    f(strain_rate);
+    f(end_velocity);
+    f(time_step);
+    f(mass_scale);
+    f(mean_diameter);
+    f(inertial_density);
+    f(at_rest);
+    f(rest_steps);
+    f(rest_mechanical_ratio);
+    f(loading_steps);
+  }
 };
 
 /// Refuses a test whose loaded ends move by too little per step for the scene's scalar to
@@ -10982,6 +11028,13 @@ inline void write_records_csv(const std::filesystem::path& path, const std::vect
 /// A state object exposes `template <class V> void visit(V& v)` calling `v.value(name, x)` and
 /// `v.array(name, std::vector<T>&)` for trivially copyable T (lithodem::bytewise_copyable),
 /// in a fixed order.
+///
+/// A value is written as its bytes (sizeof(T) each). A struct with padding between or after
+/// its members (a bool before a double) would carry whatever those bytes held in memory, so
+/// that two saves of the same state could differ: such a struct lists its members with
+/// `template <class F> void archive_fields(F& f) const { f(a); f(b); ... }`, and the writer
+/// copies them into zeroed bytes (padding written as 0). The reader checks every bool member
+/// listed that way to hold 0 or 1.
 #ifndef LITHODEM_LAB_STATE_ARCHIVE_HPP
 #define LITHODEM_LAB_STATE_ARCHIVE_HPP
 
@@ -11012,6 +11065,54 @@ inline std::uint64_t fnv1a(const unsigned char* p, std::size_t n) noexcept {
   return h;
 }
 
+// A visitor of archive_fields() that does nothing: what the concept below tries.
+struct any_field {
+  template <class M>
+  void operator()(const M&) noexcept {}
+};
+
+// A struct that lists its members for the archive (see the file comment).
+template <class T>
+concept has_archive_fields = requires(const T& t, any_field& f) {
+  t.archive_fields(f);
+};
+
+// Copies the members listed by archive_fields() of the object at `from` into the bytes at
+// `to` (same layout), leaving the padding as it was there (zero).
+struct field_copier {
+  const unsigned char* from;
+  unsigned char* to;
+  template <class M>
+  void operator()(const M& m) {
+    const auto offset = reinterpret_cast<const unsigned char*>(&m) - from;
+    if constexpr (has_archive_fields<M>) {
+      field_copier inner{reinterpret_cast<const unsigned char*>(&m), to + offset};
+      m.archive_fields(inner);
+    } else {
+      std::memcpy(to + offset, &m, sizeof(M));
+    }
+  }
+};
+
+// Checks that every bool member listed by archive_fields() holds 0 or 1 in the bytes at
+// `bytes` (laid out as the object at `base`); a 2 would be undefined behaviour once read.
+struct bool_checker {
+  const unsigned char* base;
+  const unsigned char* bytes;
+  bool ok = true;
+  template <class M>
+  void operator()(const M& m) {
+    const auto offset = reinterpret_cast<const unsigned char*>(&m) - base;
+    if constexpr (has_archive_fields<M>) {
+      bool_checker inner{reinterpret_cast<const unsigned char*>(&m), bytes + offset};
+      m.archive_fields(inner);
+      ok = ok && inner.ok;
+    } else if constexpr (std::is_same_v<M, bool>) {
+      ok = ok && bytes[offset] <= 1;
+    }
+  }
+};
+
 // Collects the bytes of an archive in memory.
 struct archive_writer {
   std::vector<unsigned char> bytes;
@@ -11027,13 +11128,25 @@ struct archive_writer {
     pod(static_cast<std::uint32_t>(s.size()));
     raw(s.data(), s.size());
   }
+  // The bytes of one element: as in memory, or with zeroed padding (has_archive_fields).
+  template <class T>
+  void element(const T& v) {
+    if constexpr (has_archive_fields<T>) {
+      unsigned char b[sizeof(T)] = {};
+      field_copier c{reinterpret_cast<const unsigned char*>(&v), b};
+      v.archive_fields(c);
+      raw(b, sizeof(T));
+    } else {
+      raw(&v, sizeof(T));
+    }
+  }
   template <class T>
   void value(const std::string& name, const T& v) {
     static_assert(bytewise_copyable<T>, "state_archive: values must be trivially copyable");
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(std::uint64_t{1});
-    raw(&v, sizeof(T));
+    element(v);
   }
   template <class T>
   void array(const std::string& name, const std::vector<T>& v) {
@@ -11041,7 +11154,11 @@ struct archive_writer {
     text(name);
     pod(static_cast<std::uint64_t>(sizeof(T)));
     pod(static_cast<std::uint64_t>(v.size()));
-    if (!v.empty()) raw(v.data(), v.size() * sizeof(T));
+    if constexpr (has_archive_fields<T>) {
+      for (const T& e : v) element(e);
+    } else if (!v.empty()) {
+      raw(v.data(), v.size() * sizeof(T));
+    }
   }
 };
 
@@ -11088,10 +11205,27 @@ struct archive_reader {
     if (elem > 0 && count > (end - pos) / elem)
       throw io_error("lithodem: lab state '" + source + "' is truncated in entry '" + name + "'");
   }
+  // Refuses a bool member of a listed struct that holds neither 0 nor 1.
+  template <class T>
+  void check_bools(const std::string& name, std::uint64_t count) const {
+    if constexpr (has_archive_fields<T>) {
+      const T probe{};
+      for (std::uint64_t k = 0; k < count; ++k) {
+        bool_checker c{reinterpret_cast<const unsigned char*>(&probe),
+                       bytes.data() + pos + static_cast<std::size_t>(k) * sizeof(T)};
+        probe.archive_fields(c);
+        if (!c.ok)
+          throw io_error("lithodem: lab state '" + source + "' is corrupted: entry '" + name +
+                         "' (element " + std::to_string(k) +
+                         ") holds a truth value other than 0 or 1");
+      }
+    }
+  }
   template <class T>
   void value(const std::string& name, T& v) {
     std::uint64_t count = 0;
     header(name, sizeof(T), false, count);
+    check_bools<T>(name, 1);
     std::memcpy(&v, bytes.data() + pos, sizeof(T));
     pos += sizeof(T);
   }
@@ -11099,6 +11233,7 @@ struct archive_reader {
   void array(const std::string& name, std::vector<T>& v) {
     std::uint64_t count = 0;
     header(name, sizeof(T), true, count);
+    check_bools<T>(name, count);
     v.resize(static_cast<std::size_t>(count));
     if (count > 0)
       std::memcpy(v.data(), bytes.data() + pos, static_cast<std::size_t>(count) * sizeof(T));
@@ -11180,12 +11315,14 @@ void load_state(State& state, const std::string& kind, const std::filesystem::pa
 // ---- end include/lithodem/lab/state_archive.hpp
 
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -11251,13 +11388,23 @@ class loading_test {
   /// The two files are one unit: the state records the step, the time and the content hash
   /// of the checkpoint it was saved with, and a pair that disagrees (a save interrupted
   /// between its two renames, or files of two saves) is refused naming both files and steps.
-  /// \throws io_error (leaving \p sim unchanged) if either file is missing, damaged, does not
-  /// fit, or the two are not one pair.
+  /// The state's content is checked before the checkpoint is read (settings that
+  /// validate(), finite and positive measures, records and counts not beyond the checkpoint's
+  /// step and time, a known stop reason) and against the loaded scene (failure counts not
+  /// above the scene's event log, gauge particles present, the test's walls or grips).
+  /// \throws io_error if either file is missing, damaged, does not fit, the two are not one
+  /// pair, or the content is inconsistent (the message names the field, its value and what is
+  /// valid); \p sim is unchanged unless the error is found against the loaded scene, when it
+  /// holds the checkpoint's scene and no test is made.
   static Derived resume(Sim& sim, const std::filesystem::path& path) {
     detail::saved_test<State> saved;
     load_state(saved, Derived::test_name, state_path(path));
     check_pair(saved, path);
+    const std::string lab = state_path(path).string();
+    check_saved_state(saved.state, saved.step, saved.time, lab);
     io::load_checkpoint(sim, path);
+    check_state_against_scene(sim, saved.state, lab);
+    Derived::check_resumed_state(sim, saved.state, lab);
     Derived d(sim, std::move(saved.state));
     loading_test& base = d;
     base.m_run_id = saved.run_id;
@@ -11301,6 +11448,15 @@ class loading_test {
     auto& st = m_state;
     Sim& sim = *m_sim;
     for (std::uint64_t k = 0; k < max_steps && st.stopped == stop_reason::running; ++k) {
+      if (st.setup.loading_steps >= st.params.stop.max_steps)
+        throw error(
+            "lithodem: " + std::string(Derived::test_name) +
+            ": the loading did not reach its stop rule (a post-peak drop to " +
+            std::to_string(st.params.stop.post_peak_fraction) +
+            " of the peak, or the axial strain " + std::to_string(st.params.stop.max_strain) +
+            ") within stop.max_steps = " + std::to_string(st.params.stop.max_steps) +
+            " steps (the time step is now " + std::to_string(static_cast<double>(sim.time_step())) +
+            " s): raise the strain rate or stop.max_steps");
       // The speed follows the ramp and is set at full speed at the first steps past its end:
       // the last step inside the ramp leaves the ends at a fraction below 1 (the applied rate
       // fell short of the requested one), and a ramp shorter than one step leaves them at rest.
@@ -11388,6 +11544,19 @@ class loading_test {
     derived().set_loading_speed();
     m_sim->set_time_step_from_critical(st.params.time_step_safety);
     st.setup.time_step = static_cast<double>(m_sim->time_step());
+    // The plan: steps to the maximum strain at full speed. A rate or time step that makes it
+    // astronomical (1e-9 /s) is refused now, not found after days.
+    const double planned = st.params.stop.max_strain / (st.params.strain_rate * st.setup.time_step);
+    if (!(planned <= static_cast<double>(st.params.stop.max_steps)))
+      throw invalid_parameter(std::string(Derived::test_name) + ".strain_rate",
+                              st.params.strain_rate,
+                              "a rate whose loading to the maximum strain " +
+                                  std::to_string(st.params.stop.max_strain) +
+                                  " takes at most stop.max_steps = " +
+                                  std::to_string(st.params.stop.max_steps) + " steps (at the " +
+                                  "time step " + std::to_string(st.setup.time_step) + " s it " +
+                                  "would take " + std::to_string(planned) +
+                                  "): raise the strain rate or stop.max_steps");
     check_motion_resolution<typename Sim::scalar>(st.setup.end_velocity * st.setup.time_step,
                                                   farthest_coordinate(*m_sim), Derived::test_name);
   }
@@ -11414,6 +11583,119 @@ class loading_test {
  private:
   std::uint64_t m_run_id = 0;
   std::string m_note;
+
+  // Refuses a damaged state: \p what (a field) with \p value and what is valid.
+  [[noreturn]] static void refuse(const std::string& lab, const std::string& what,
+                                  const std::string& value, const std::string& valid) {
+    throw io_error("lithodem: the test state '" + lab + "' is inconsistent: " + what + " = " +
+                   value + ", valid: " + valid);
+  }
+  static std::string number(double v) {
+    std::ostringstream os;
+    os.precision(17);
+    os << v;
+    return os.str();
+  }
+
+  // The content a test can run from, checked before the checkpoint is read: the pair's step
+  // and time bound every count and time of the state.
+  static void check_saved_state(const State& st, std::uint64_t step, double time,
+                                const std::string& lab) {
+    try {
+      st.params.validate();
+    } catch (const invalid_parameter& e) {
+      throw io_error("lithodem: the test state '" + lab +
+                     "' is inconsistent: its settings: " + e.what());
+    }
+    const test_setup& su = st.setup;
+    auto positive = [&](const char* what, double v) {
+      if (!(std::isfinite(v) && v > 0)) refuse(lab, what, number(v), "finite and > 0");
+    };
+    auto finite = [&](const char* what, double v) {
+      if (!std::isfinite(v)) refuse(lab, what, number(v), "a finite number");
+    };
+    positive("setup.width", su.width);
+    positive("setup.length", su.length);
+    positive("setup.strain_rate", su.strain_rate);
+    if (su.strain_rate != st.params.strain_rate)
+      refuse(lab, "setup.strain_rate", number(su.strain_rate),
+             "the settings' strain rate " + number(st.params.strain_rate));
+    if (!(std::isfinite(su.end_velocity) && su.end_velocity >= 0))
+      refuse(lab, "setup.end_velocity", number(su.end_velocity), "finite and >= 0");
+    positive("setup.time_step", su.time_step);
+    positive("setup.mass_scale", su.mass_scale);
+    positive("setup.mean_diameter", su.mean_diameter);
+    positive("setup.inertial_density", su.inertial_density);
+    finite("setup.rest_mechanical_ratio", su.rest_mechanical_ratio);
+    const std::string steps = "[0, " + std::to_string(step) + "] (the checkpoint's step)";
+    if (su.loading_steps > step)
+      refuse(lab, "setup.loading_steps", std::to_string(su.loading_steps), steps);
+    if (!(std::isfinite(st.time0) && st.time0 >= 0 && st.time0 <= time))
+      refuse(lab, "time0", number(st.time0), "[0, " + number(time) + "] s (the checkpoint's time)");
+    if (!(std::isfinite(st.ramp_time) && st.ramp_time >= 0))
+      refuse(lab, "ramp_time", number(st.ramp_time), "finite and >= 0");
+    finite("next_record", st.next_record);
+    if (static_cast<unsigned>(st.stopped) > static_cast<unsigned>(stop_reason::max_strain))
+      refuse(lab, "stopped", std::to_string(static_cast<unsigned>(st.stopped)),
+             "0 (running), 1 (post-peak drop) or 2 (maximum strain)");
+    if (st.records.empty()) refuse(lab, "records", "0 records", "at least the first record");
+    if (st.records_since_dt > st.records.size())
+      refuse(lab, "records_since_dt", std::to_string(st.records_since_dt),
+             "[0, " + std::to_string(st.records.size()) + "] (the records)");
+    std::uint64_t previous = 0;
+    for (std::size_t k = 0; k < st.records.size(); ++k) {
+      const test_record& r = st.records[k];
+      const std::string at = "records[" + std::to_string(k) + "]";
+      if (r.step > step || r.step < previous)
+        refuse(lab, at + ".step", std::to_string(r.step),
+               "[" + std::to_string(previous) + ", " + std::to_string(step) +
+                   "] (after the record before it, not after the checkpoint)");
+      previous = r.step;
+      for (const double v : {r.time, r.axial_strain, r.gauge_strain, r.lateral_strain,
+                             r.axial_stress, r.stress_bottom, r.stress_top})
+        if (!std::isfinite(v)) refuse(lab, at, "a non-finite value " + number(v), "finite values");
+      if (r.time > time)
+        refuse(lab, at + ".time", number(r.time), "at most the checkpoint's time " + number(time));
+    }
+    check_gauge_lists(lab, "lateral", st.lateral.left(), st.lateral.right(),
+                      st.lateral.initial_width());
+    check_gauge_lists(lab, "gauge", st.gauge.lower(), st.gauge.upper(), st.gauge.initial_length());
+  }
+
+  static void check_gauge_lists(const std::string& lab, const std::string& name,
+                                const std::vector<particle_id>& a,
+                                const std::vector<particle_id>& b, double initial) {
+    if (a.empty() || b.empty())
+      refuse(lab, name, std::to_string(a.size()) + " and " + std::to_string(b.size()) + " markers",
+             "at least one on each side");
+    if (!(std::isfinite(initial) && initial > 0))
+      refuse(lab, name + " initial length", number(initial), "finite and > 0");
+  }
+
+  // What the state says about the scene it was saved with, checked on the loaded scene.
+  static void check_state_against_scene(const Sim& sim, const State& st, const std::string& lab) {
+    const auto events = sim.events().size();
+    if (st.failures.events > events)
+      refuse(lab, "failures.events", std::to_string(st.failures.events),
+             "[0, " + std::to_string(events) + "] (the checkpoint's bond events)");
+    for (int m = 0; m < 5; ++m) {
+      const auto n = sim.events().count(static_cast<contact::failure_mode>(m));
+      if (st.failures.base[m] > n)
+        refuse(lab, "failures.base[" + std::to_string(m) + "]", std::to_string(st.failures.base[m]),
+               "[0, " + std::to_string(n) + "] (the checkpoint's breakages of that mode)");
+    }
+    auto present = [&](const std::string& what, const std::vector<particle_id>& ids) {
+      for (const particle_id id : ids)
+        if (sim.particles().slot_of(id) == npos32)
+          refuse(lab, what + " particle id", std::to_string(id),
+                 "a particle of the checkpoint (" + std::to_string(sim.particles().size()) +
+                     " particles)");
+    };
+    present("lateral gauge", st.lateral.left());
+    present("lateral gauge", st.lateral.right());
+    present("axial gauge", st.gauge.lower());
+    present("axial gauge", st.gauge.upper());
+  }
 
   // The state file and the checkpoint must come from the same save().
   static void check_pair(const detail::saved_test<State>& s, const std::filesystem::path& path) {
@@ -11813,6 +12095,26 @@ class direct_tension : public loading_test<direct_tension<Sim>, Sim, tension_sta
 
  private:
   direct_tension(Sim& sim, tension_state st) : base(sim, std::move(st)) {}
+
+  // resume(): both grips hold particles of the loaded scene; the neck and grip distance are
+  // finite lengths.
+  static void check_resumed_state(const Sim& sim, const tension_state& st,
+                                  const std::string& file) {
+    auto bad = [&](const std::string& what) {
+      throw io_error("lithodem: the test state '" + file + "' is inconsistent: " + what);
+    };
+    if (st.bottom_grip.empty() || st.top_grip.empty())
+      bad("grips of " + std::to_string(st.bottom_grip.size()) + " and " +
+          std::to_string(st.top_grip.size()) + " particles, valid: at least one each");
+    for (const auto* grip : {&st.bottom_grip, &st.top_grip})
+      for (const particle_id id : *grip)
+        if (sim.particles().slot_of(id) == npos32)
+          bad("grip particle id = " + std::to_string(id) + ", valid: a particle of the checkpoint");
+    if (!(std::isfinite(st.neck_width) && st.neck_width > 0))
+      bad("neck_width = " + std::to_string(st.neck_width) + " m, valid: finite and > 0");
+    if (!std::isfinite(st.grip_distance0))
+      bad("grip_distance0 = " + std::to_string(st.grip_distance0) + " m, valid: finite");
+  }
 
   // The grips move at exactly -/+ v(t): the strain that triggers a record follows from the
   // time (cheap, every step); the record takes the measured one.
@@ -13827,6 +14129,21 @@ class uniaxial_compression
 
  private:
   uniaxial_compression(Sim& sim, compression_state st) : base(sim, std::move(st)) {}
+
+  // resume(): the platens are two distinct walls of the loaded scene.
+  static void check_resumed_state(const Sim& sim, const compression_state& st,
+                                  const std::string& file) {
+    const auto n = sim.walls().size();
+    if (st.bottom >= n || st.top >= n || st.bottom == st.top)
+      throw io_error("lithodem: the test state '" + file +
+                     "' is inconsistent: platen walls bottom = " + std::to_string(st.bottom) +
+                     ", top = " + std::to_string(st.top) + ", valid: two distinct indices in [0, " +
+                     std::to_string(n) + ") (the checkpoint's walls)");
+    if (!(std::isfinite(st.bottom0) && std::isfinite(st.top0) && st.top0 > st.bottom0))
+      throw io_error("lithodem: the test state '" + file +
+                     "' is inconsistent: platen heights bottom0 = " + std::to_string(st.bottom0) +
+                     " m, top0 = " + std::to_string(st.top0) + " m, valid: finite, top0 > bottom0");
+  }
 
   // Platen speed: the full speed, scaled down linearly during the ramp.
   void set_loading_speed() {
