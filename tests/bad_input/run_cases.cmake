@@ -39,6 +39,10 @@ function(_make_fixtures dir)
     file(WRITE "${dir}/used/${_f}" "results of an earlier run\n")
   endforeach()
   file(WRITE "${dir}/used/sample.ckpt" "a sample of an earlier run\n")
+  # A damaged checkpoint pair: companions (a program state, a test state) that are no state.
+  file(WRITE "${dir}/damaged.ckpt" "not a checkpoint\n")
+  file(WRITE "${dir}/damaged.ckpt.state" "LITHOLAB, then nothing\n")
+  file(WRITE "${dir}/damaged.ckpt.lab" "LITHOLAB, then nothing\n")
 endfunction()
 
 # Semicolons would split a line and brackets group list elements in CMake: they travel as
