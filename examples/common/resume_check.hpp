@@ -29,11 +29,14 @@
 namespace program {
 
 /// The value of option \p name on the parsed command line: what was given (several values
-/// joined by spaces), else the default ("" for an option without one).
+/// joined by spaces), else the default ("" for an option without one, "false" for a flag).
 inline std::string given_or_default(const CLI::App& app, const std::string& name) {
   const CLI::Option* opt = app.get_option_no_throw(name);
   if (!opt) return {};
-  if (opt->count() == 0) return opt->get_default_str();
+  if (opt->count() == 0) {
+    const std::string d = opt->get_default_str();
+    return d.empty() && opt->get_expected_max() == 0 ? std::string("false") : d;
+  }
   std::string v;
   for (const std::string& r : opt->results()) v += (v.empty() ? "" : " ") + r;
   return v;

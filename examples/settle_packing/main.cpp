@@ -298,10 +298,16 @@ int main(int argc, char** argv) {
     const bool resuming = !cfg.resume.empty();
     // A missing or damaged CKPT.state is a refused resume (status 4), found when it is loaded.
     if (resuming) program::check_input_file("--resume", cfg.resume);
-    program::prepare_output_folder("--out", out, cfg.overwrite, resuming,
-                                   {"particles*", "contacts*", "walls*", "time_series.csv",
-                                    "packing.txt", "settled.ckpt*", "summary.json",
-                                    "resume.ckpt*"});
+    // An earlier run's results in --out: refused now, or, with --overwrite, removed only once
+    // every other check has passed (a refused run removes nothing).
+    const auto prepare_out = [&](bool overwrite) {
+      program::prepare_output_folder("--out", out, overwrite, resuming,
+                                     {"particles*", "contacts*", "walls*", "time_series.csv",
+                                      "packing.txt", "settled.ckpt*", "summary.json",
+                                      "resume.ckpt*"});
+    };
+    if (cfg.overwrite) program::check_writable_folder("--out", out);
+    else prepare_out(false);
     if (resuming && !std::filesystem::exists(out / "time_series.csv"))
       throw program::resume_refused("--out = '" + out.string() +
                                     "' holds no time_series.csv: a resumed run continues the "
@@ -384,6 +390,7 @@ int main(int argc, char** argv) {
       }
       st.step_limit = cfg.steps > 0 ? cfg.steps : static_cast<std::uint64_t>(planned);
     }
+    if (cfg.overwrite) prepare_out(true);
     const std::uint64_t step_limit = st.step_limit;
     const std::uint64_t vtk_every =
         cfg.vtk_every > 0 ? cfg.vtk_every : std::max<std::uint64_t>(1, step_limit / 30);
