@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -307,6 +308,16 @@ TEST_CASE("a re-hashed test state with inconsistent content is refused with a me
   REQUIRE(!t.finished());
   t.save(file);
   const std::uint64_t step = sim.step_count();
+  {  // A second save of the same test writes the same bytes (no padding left uninitialised).
+    const auto again = out("content_again.ckpt");
+    t.save(again);
+    auto bytes = [](const std::filesystem::path& f) {
+      std::ifstream in(f, std::ios::binary);
+      return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    };
+    CHECK(bytes(file.string() + ".lab") == bytes(again.string() + ".lab"));
+    CHECK(bytes(file) == bytes(again));
+  }
   using saved = lab::detail::saved_test<lab::compression_state>;
   {  // The undamaged pair resumes (the checks refuse only what is wrong).
     bonded_scene fresh(lab_samples::basalt(), damping::local{0.7});
