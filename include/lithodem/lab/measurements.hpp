@@ -96,6 +96,9 @@ struct stop_rule {
   std::size_t min_records_before_peak = 10;
   /// Stop at this axial strain in any case (-), > 0.
   double max_strain = 0.02;
+  /// Refuse a test whose loading to max_strain would take more steps than this, and stop one
+  /// with an error that has taken this many (a time step that shrank far), >= 1.
+  std::uint64_t max_steps = 1000000000;
 
   /// \throws invalid_parameter naming the bad field.
   void validate() const {
@@ -103,6 +106,7 @@ struct stop_rule {
     if (min_records_before_peak < 1)
       throw invalid_parameter("stop_rule.min_records_before_peak", 0, ">= 1");
     check::positive("stop_rule.max_strain", max_strain);
+    if (max_steps < 1) throw invalid_parameter("stop_rule.max_steps", 0, ">= 1");
   }
 };
 
@@ -353,6 +357,24 @@ struct test_setup {
   std::uint64_t rest_steps = 0;      ///< steps taken to bring it to rest
   double rest_mechanical_ratio = 0;  ///< mechanical ratio when loading began
   std::uint64_t loading_steps = 0;   ///< steps of the loading so far
+
+  /// Lists the members for lab/state_archive.hpp, which then writes the padding after
+  /// at_rest as zeros (the same state gives the same bytes).
+  template <class F>
+  void archive_fields(F& f) const {
+    f(width);
+    f(length);
+    f(strain_rate);
+    f(end_velocity);
+    f(time_step);
+    f(mass_scale);
+    f(mean_diameter);
+    f(inertial_density);
+    f(at_rest);
+    f(rest_steps);
+    f(rest_mechanical_ratio);
+    f(loading_steps);
+  }
 };
 
 /// Refuses a test whose loaded ends move by too little per step for the scene's scalar to
