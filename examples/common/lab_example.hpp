@@ -993,7 +993,8 @@ void run_and_report(Sim& sim, Test& test, const options& o, io::vtk_series_optio
 /// (--save-sample, --checkpoint-file) can be written, and --out is a writable folder that holds
 /// no results of an earlier run (the files of write_outputs(), vtk/, test.ckpt, config.toml and
 /// \p extra) unless --overwrite or --resume. A new run then writes OUT/config.toml
-/// (program::write_config()). \throws program::usage_error naming the option.
+/// (program::write_config()). The law is built first, so that a run it refuses removes nothing.
+/// \throws program::usage_error naming the option; the law's error for impossible parameters.
 inline void check_files(const options& o, std::initializer_list<std::string_view> extra = {}) {
   if (!o.load_sample.empty()) {
     program::check_input_file("--load-sample", o.load_sample);
@@ -1004,6 +1005,12 @@ inline void check_files(const options& o, std::initializer_list<std::string_view
   if (!o.save_sample.empty()) program::check_output_file("--save-sample", o.save_sample);
   if (!o.checkpoint_file.empty())
     program::check_output_file("--checkpoint-file", o.checkpoint_file);
+  // The law refuses impossible parameters (Rt >= Rc, ...) when it is built: build it once here,
+  // so that --overwrite removes nothing of an earlier run for a run that is then refused.
+  with_law(o, [&]<class Law>() {
+    [[maybe_unused]] const typename scene<Law>::law_type law(law_of(o));
+    return 0;
+  });
   program::prepare_output_folder("--out", o.out, o.overwrite, !o.resume.empty(),
                                  {"curve.csv", "summary.json", "bond_breaks.csv", "failure.svg",
                                   "sample.svg", "bond_network.svg", "failed_bonds.svg", "vtk",
