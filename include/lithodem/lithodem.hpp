@@ -49,6 +49,7 @@
 #include <lithodem/lab/gauges.hpp>
 #include <lithodem/lab/jiang_parameters.hpp>
 #include <lithodem/lab/measurements.hpp>
+#include <lithodem/lab/quasi_static.hpp>
 #include <lithodem/lab/rock_sample.hpp>
 #include <lithodem/lab/specimen.hpp>
 #include <lithodem/lab/state_archive.hpp>
