@@ -798,16 +798,40 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
   return true;
 }
 
-/// Strain applied while a longitudinal wave crosses the sample once: eps_dot L / c, with
-/// c = sqrt(E_s / rho) from the secant modulus at the peak and the inertial density of the
-/// particles (an estimate: on the 10,000-disc basalt sample the stress steps of a wave came
-/// at about this spacing). Both ends move in these tests, so the end forces balance even
-/// while a wave runs (docs/lab-tests.md); a crossing strain that is not small against the
-/// strain at the peak is a sign of a dynamic test. 0 when there is no peak.
-inline double wave_crossing_strain(const lab::test_setup& st, const lab::test_summary& s) {
-  if (!(s.peak.strain > 0) || !(s.peak.stress > 0) || !(st.inertial_density > 0)) return 0.0;
-  const double c = std::sqrt(s.peak.stress / s.peak.strain / st.inertial_density);
-  return st.strain_rate * st.length / c;
+/// The quasi-static indicators and verdict of \p test (lab/quasi_static.hpp), the end forces
+/// compared above the fit window's lower end.
+template <class Test>
+lab::quasi_static_report quasi_static_of(const Test& test) {
+  return lab::judge_quasi_static(test.records(), test.setup(),
+                                 lab::quasi_static_criteria_for(Test::test_name),
+                                 test.state().params.fit.low);
+}
+
+/// The "quasi_static" block of summary.json: the indicators, the verdict ("ok", every check of
+/// lab::quasi_static_criteria), the checks that failed and the limits.
+template <class Test>
+nlohmann::json quasi_static_json(const lab::quasi_static_report& q, const lab::test_summary& s) {
+  const lab::quasi_static_criteria c = lab::quasi_static_criteria_for(Test::test_name);
+  return {{"force_imbalance", q.max_force_imbalance},
+          {"mean_force_imbalance", q.mean_force_imbalance},
+          {"force_imbalance_at_peak", q.force_imbalance_at_peak},
+          {"inertial_number", q.inertial_number},
+          {"secant_modulus_Pa", q.secant_modulus},
+          {"wave_speed_m_per_s", q.wave_speed},
+          {"transit_time_s", q.transit_time},
+          {"time_to_peak_s", q.time_to_peak},
+          {"transits_to_peak", q.transits_to_peak},
+          {"wave_crossing_strain", q.transit_strain},
+          {"wave_crossing_over_strain_at_peak",
+           q.transits_to_peak > 0 ? 1.0 / q.transits_to_peak : 0.0},
+          {"force_and_inertia_ok", s.quasi_static},
+          {"failed", q.failed},
+          {"limits",
+           {{"max_force_imbalance", c.max_force_imbalance},
+            {"mean_force_imbalance", c.mean_force_imbalance},
+            {"inertial_number", c.inertial_number},
+            {"min_transits_to_peak", c.min_transits_to_peak}}},
+          {"ok", q.quasi_static}};
 }
 
 /// The summary as JSON (SI; units in the keys).
@@ -842,13 +866,7 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o,
                       {"stress_high_Pa", s.elastic.stress_high},
                       {"points", s.elastic.points},
                       {"r_squared", s.elastic.r_squared}};
-  j["quasi_static"] = {{"force_imbalance", s.force_imbalance},
-                       {"force_imbalance_at_peak", s.force_imbalance_at_peak},
-                       {"inertial_number", s.inertial_number},
-                       {"wave_crossing_strain", wave_crossing_strain(st, s)},
-                       {"wave_crossing_over_strain_at_peak",
-                        s.peak.strain > 0 ? wave_crossing_strain(st, s) / s.peak.strain : 0.0},
-                       {"ok", s.quasi_static}};
+  j["quasi_static"] = quasi_static_json<Test>(quasi_static_of(test), s);
   j["setup"] = {{"particles", sim.particles().size()},
                 {"width_m", st.width},
                 {"length_m", st.length},
@@ -916,18 +934,17 @@ void write_outputs(const Sim& sim, const Test& test, const options& o,
               static_cast<unsigned long long>(s.broken_rolling),
               static_cast<unsigned long long>(s.broken_compression),
               static_cast<unsigned long long>(s.bonds_at_start));
-  std::printf("quasi-static: end-force imbalance %.2f %% (at peak %.2f %%), inertial number %.2e: "
-              "%s\n",
-              100 * s.force_imbalance, 100 * s.force_imbalance_at_peak, s.inertial_number,
-              s.quasi_static ? "ok" : "NOT quasi-static, lower --strain-rate");
-  const double crossing = wave_crossing_strain(test.setup(), s);
-  if (s.peak.strain > 0) {
+  const lab::quasi_static_report q = quasi_static_of(test);
+  std::printf("quasi-static: end-force imbalance %.2f %% (mean %.2f %%, at peak %.2f %%), inertial "
+              "number %.2e, peak after %.0f wave transits (c = %.0f m/s over %.1f mm): %s%s%s\n",
+              100 * q.max_force_imbalance, 100 * q.mean_force_imbalance,
+              100 * q.force_imbalance_at_peak, q.inertial_number, q.transits_to_peak, q.wave_speed,
+              1e3 * test.setup().length, q.quasi_static ? "ok" : "NOT quasi-static (",
+              q.failed.c_str(), q.quasi_static ? "" : "), lower --strain-rate (docs/lab-tests.md)");
+  if (q.transits_to_peak > 0) {
     std::printf("wave crossing: a stress wave crosses the sample in %.2e of strain, %.1f %% of the "
-                "strain at peak%s\n",
-                crossing, 100 * crossing / s.peak.strain,
-                crossing > 0.05 * s.peak.strain ? ": above 5 %, check the result with a run at "
-                                                  "half the --strain-rate (docs/lab-tests.md)"
-                                                : "");
+                "strain at peak\n",
+                q.transit_strain, 100 / q.transits_to_peak);
   }
   std::printf("time: sample %.1f s, set-up %.1f s (%llu steps to rest), loading %.1f s (%llu "
               "steps)\n",
