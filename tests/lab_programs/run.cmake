@@ -50,7 +50,7 @@ if(MODE STREQUAL "help")
   message(STATUS "${NAME} --help lists every flag")
 
 elseif(MODE STREQUAL "run")
-  _run(_out ${_sample} --out out --snapshots 2)
+  _run(_out ${_sample} --out out --snapshots 2 --save-sample sample.ckpt)
   set(_files curve.csv summary.json bond_breaks.csv failure.svg sample.svg bond_network.svg failed_bonds.svg
              vtk/particles.pvd vtk/contacts.pvd)
   if(NAME STREQUAL "direct_tension")
@@ -113,6 +113,28 @@ elseif(MODE STREQUAL "run")
   if(NOT qs_ok AND transits GREATER qs_limit AND qs_failed MATCHES "transits_to_peak")
     message(FATAL_ERROR "transits_to_peak ${transits} > limit ${qs_limit} but named as failed")
   endif()
+  # The same sample loaded at a quarter of the rate: the indicators follow the rate. The peak
+  # comes after about 4 x as many transits (N = eps_peak c / (eps_dot L); eps_peak and the
+  # secant c move by a few per cent with the rate) and the ends balance better on average.
+  _run(_slow --load-sample sample.ckpt --coefficients paper --quiet --snapshots 0
+       --strain-rate 1.25 --out slow)
+  _json(transits_slow slow/summary.json quasi_static transits_to_peak)
+  _json(imb_mean_slow slow/summary.json quasi_static mean_force_imbalance)
+  # (CMake's math is integer: the whole transits, ratio between 3 and 6.)
+  string(REGEX MATCH "^[0-9]+" _n_fast "${transits}")
+  string(REGEX MATCH "^[0-9]+" _n_slow "${transits_slow}")
+  math(EXPR _lo "3 * ${_n_fast}")
+  math(EXPR _hi "6 * (${_n_fast} + 1)")
+  if(_n_slow LESS _lo OR _n_slow GREATER _hi)
+    message(FATAL_ERROR "transits_to_peak at 1.25 /s (${transits_slow}) is not 3-6 x the one at "
+                        "5 /s (${transits})")
+  endif()
+  if(NOT imb_mean_slow LESS imb_mean)
+    message(FATAL_ERROR "mean_force_imbalance at 1.25 /s (${imb_mean_slow}) is not below the one "
+                        "at 5 /s (${imb_mean})")
+  endif()
+  message(STATUS "${NAME}: transits to the peak ${transits} at 5 /s, ${transits_slow} at 1.25 /s; "
+                 "mean imbalance ${imb_mean}, ${imb_mean_slow}")
   if(NOT reason STREQUAL "post_peak_drop")
     message(FATAL_ERROR "${NAME} stopped by ${reason}, not after the post-peak drop:\n${_out}")
   endif()

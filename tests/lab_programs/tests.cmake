@@ -4,8 +4,11 @@
 #   lab_programs.<name>.run      a 150-disc sample: exit 0, every output file, summary.json
 #                                with E_Pa, nu, peak_stress_Pa, strain_at_peak and the broken
 #                                bonds by mode, physically sane values, a wave-crossing strain
-#                                below 5 % of the strain at the peak; a second run into the
-#                                same --out is refused (exit status 2)
+#                                below 10 % of the strain at the peak, the quasi_static block
+#                                with finite indicators and a consistent verdict; the sample
+#                                loaded at 1.25 /s peaks after 3-6 x the transits and with a
+#                                lower mean end-force imbalance; a second run into the same
+#                                --out is refused (exit status 2)
 #   lab_programs.<name>.resume   the run saved every 1000 steps and resumed from its last
 #                                checkpoint ends with the same summary (E, peak, breaks) as
 #                                the uninterrupted run; a saved sample loads and gives the
