@@ -808,9 +808,11 @@ lab::quasi_static_report quasi_static_of(const Test& test) {
 }
 
 /// The "quasi_static" block of summary.json: the indicators, the verdict ("ok", every check of
-/// lab::quasi_static_criteria), the checks that failed and the limits.
+/// lab::quasi_static_criteria), the checks that failed, the limits and the rate estimated to
+/// meet them (lab::quasi_static_rate_from()).
 template <class Test>
-nlohmann::json quasi_static_json(const lab::quasi_static_report& q, const lab::test_summary& s) {
+nlohmann::json quasi_static_json(const lab::quasi_static_report& q, const lab::test_summary& s,
+                                 const lab::test_setup& st) {
   const lab::quasi_static_criteria c = lab::quasi_static_criteria_for(Test::test_name);
   return {{"force_imbalance", q.max_force_imbalance},
           {"mean_force_imbalance", q.mean_force_imbalance},
@@ -825,6 +827,7 @@ nlohmann::json quasi_static_json(const lab::quasi_static_report& q, const lab::t
           {"wave_crossing_over_strain_at_peak",
            q.transits_to_peak > 0 ? 1.0 / q.transits_to_peak : 0.0},
           {"force_and_inertia_ok", s.quasi_static},
+          {"suggested_strain_rate_per_s", lab::quasi_static_rate_from(q, st, c)},
           {"failed", q.failed},
           {"limits",
            {{"max_force_imbalance", c.max_force_imbalance},
@@ -866,7 +869,7 @@ nlohmann::json summary_json(const Sim& sim, const Test& test, const options& o,
                       {"stress_high_Pa", s.elastic.stress_high},
                       {"points", s.elastic.points},
                       {"r_squared", s.elastic.r_squared}};
-  j["quasi_static"] = quasi_static_json<Test>(quasi_static_of(test), s);
+  j["quasi_static"] = quasi_static_json<Test>(quasi_static_of(test), s, st);
   j["setup"] = {{"particles", sim.particles().size()},
                 {"width_m", st.width},
                 {"length_m", st.length},
@@ -940,7 +943,16 @@ void write_outputs(const Sim& sim, const Test& test, const options& o,
               100 * q.max_force_imbalance, 100 * q.mean_force_imbalance,
               100 * q.force_imbalance_at_peak, q.inertial_number, q.transits_to_peak, q.wave_speed,
               1e3 * test.setup().length, q.quasi_static ? "ok" : "NOT quasi-static (",
-              q.failed.c_str(), q.quasi_static ? "" : "), lower --strain-rate (docs/lab-tests.md)");
+              q.failed.c_str(), q.quasi_static ? "" : ")");
+  if (!q.quasi_static) {
+    const double suggested =
+        lab::quasi_static_rate_from(q, test.setup(),
+                                    lab::quasi_static_criteria_for(Test::test_name));
+    if (suggested > 0)
+      std::printf("  rerun with --strain-rate %.3g or lower (estimated from these indicators, "
+                  "docs/lab-tests.md)\n",
+                  suggested);
+  }
   if (q.transits_to_peak > 0) {
     std::printf("wave crossing: a stress wave crosses the sample in %.2e of strain, %.1f %% of the "
                 "strain at peak\n",

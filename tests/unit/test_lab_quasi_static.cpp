@@ -139,6 +139,24 @@ TEST_CASE("quasi_static_rate: the rate at which the peak comes after the require
   CHECK(lab::bar_wave_speed(0.0, 2700.0) == 0.0);
 }
 
+TEST_CASE("quasi_static_rate_from: the rate that just meets the criteria, from the indicators") {
+  // 200 /s, ends 12 % apart: N ~ 1.4 (limit 150), mean imbalance 0.12 (limit 1.5e-3).
+  const double rate = 200.0;
+  const auto q = lab::judge_quasi_static(record(E, ep, rate, 0.12), setup(rate));
+  const lab::quasi_static_criteria c;
+  const double by_transits = rate * q.transits_to_peak / c.min_transits_to_peak;
+  const double by_imbalance = rate * c.mean_force_imbalance / q.mean_force_imbalance;
+  CHECK(lab::quasi_static_rate_from(q, setup(rate), c) ==
+        doctest::Approx(std::min(by_transits, by_imbalance)).epsilon(1e-12));
+  // Balanced: the transits decide, and a record at that rate has exactly N_min transits.
+  const auto b = lab::judge_quasi_static(record(E, ep, rate, 0.0), setup(rate));
+  const double slow = lab::quasi_static_rate_from(b, setup(rate), c);
+  const auto at = lab::judge_quasi_static(record(E, ep, slow, 0.0), setup(slow));
+  CHECK(at.transits_to_peak == doctest::Approx(c.min_transits_to_peak).epsilon(1e-9));
+  CHECK(at.quasi_static);
+  CHECK(lab::quasi_static_rate_from(lab::quasi_static_report{}, setup(rate), c) == 0.0);
+}
+
 TEST_CASE("judge_quasi_static and quasi_static_rate refuse bad input naming it") {
   CHECK_THROWS_AS(lab::judge_quasi_static({}, setup(1.0)), invalid_parameter);
   lab::quasi_static_criteria bad;
