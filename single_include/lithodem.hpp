@@ -14146,6 +14146,23 @@ inline double quasi_static_rate(
   return strain_at_peak * wave_speed / (min_transits * length);
 }
 
+/// The rate (1/s) at which a test run at \p setup.strain_rate with indicators \p q would just
+/// meet \p criteria: its rate times min(N / N_min, limit / mean imbalance), from N being
+/// inversely proportional to the rate (above) and the mean imbalance about proportional to it
+/// (measured: docs/speed-accuracy.md, 2,000 discs). An estimate: the strain at the peak and
+/// the secant modulus move with the rate too, so the run at this rate is judged again. Above
+/// the test's own rate when it passed with room. 0 when \p q has no transits.
+inline double quasi_static_rate_from(const quasi_static_report& q, const test_setup& setup,
+                                     const quasi_static_criteria& criteria = {}) {
+  criteria.validate();
+  if (!(q.transits_to_peak > 0) || !(setup.strain_rate > 0)) return 0.0;
+  double f = criteria.min_transits_to_peak > 0 ? q.transits_to_peak / criteria.min_transits_to_peak
+                                               : std::numeric_limits<double>::infinity();
+  if (q.mean_force_imbalance > 0)
+    f = std::min(f, criteria.mean_force_imbalance / q.mean_force_imbalance);
+  return std::isfinite(f) ? f * setup.strain_rate : 0.0;
+}
+
 }  // namespace lithodem::lab
 
 #endif
