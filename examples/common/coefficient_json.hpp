@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "lithodem_include.hpp"
@@ -48,6 +50,19 @@ inline lithodem::weathering::macro_micro_coefficients coefficients_from_json(
   }
   c.validate();
   return c;
+}
+
+/// A coefficient set from \p path: JSON (an object, examples/common/coefficient_json.hpp) or
+/// the library's key = value text (weathering/coefficient_file.hpp), told apart by the first
+/// character. \throws io_error if it cannot be read or is malformed.
+inline lithodem::weathering::macro_micro_coefficients read_coefficient_file(
+    const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw lithodem::io_error("lithodem: cannot open the coefficient file '" + path + "'");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') return coefficients_from_json(text, path);
+  return lithodem::weathering::parse_coefficients(text, path);
 }
 
 }  // namespace examples

@@ -91,18 +91,7 @@ inline fs::path find_shipped_set(const std::string& file) {
                  "--coefficients paper or FILE)");
 }
 
-/// A coefficient set from \p path: JSON (an object, examples/common/coefficient_json.hpp) or
-/// the library's key = value text (weathering/coefficient_file.hpp), told apart by the first
-/// character. \throws io_error if it cannot be read or is malformed.
-inline weathering::macro_micro_coefficients read_coefficient_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw io_error("lithodem: cannot open the coefficient file '" + path + "'");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '{')
-    return examples::coefficients_from_json(text, path);
-  return weathering::parse_coefficients(text, path);
-}
+using examples::read_coefficient_file;
 
 /// The coefficient set a run uses and where it came from.
 struct coefficient_choice {

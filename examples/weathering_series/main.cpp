@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"basalt", "rhyolite"}))
       ->capture_default_str();
   app.add_option("--coefficients", coefficients,
-                 "macro-micro coefficient set: paper or a key = value FILE")
+                 "macro-micro coefficient set: paper or a FILE (key = value text or JSON)")
       ->capture_default_str();
   app.add_option("-n,--particles", particles, "discs of the sample (the paper: 10000)")
       ->check(CLI::Range(std::size_t{50}, std::size_t{2000000}))

@@ -16,6 +16,7 @@
 #ifndef LITHODEM_EXAMPLES_WEATHERING_DEM_HPP
 #define LITHODEM_EXAMPLES_WEATHERING_DEM_HPP
 
+#include "coefficient_json.hpp"
 #include "lithodem_include.hpp"
 #include "sweep.hpp"
 
@@ -58,11 +59,12 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// A coefficient set by name: "paper" or a file in the key = value format
-/// (weathering/coefficient_file.hpp). \throws io_error or invalid_parameter.
+/// A coefficient set by name: "paper" or a file, key = value text (weathering/coefficient_file.hpp)
+/// or JSON (examples/common/coefficient_json.hpp), as weathering_params reads them.
+/// \throws io_error or invalid_parameter.
 inline weathering::macro_micro_coefficients load_coefficient_set(const std::string& spec) {
   if (spec == "paper") return weathering::paper::coefficients();
-  return weathering::load_coefficients(spec);
+  return examples::read_coefficient_file(spec);
 }
 
 /// The unweathered rock by name ("basalt": Table 2, BW0; "rhyolite": Table 1 maxima and the

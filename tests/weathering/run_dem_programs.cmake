@@ -79,7 +79,27 @@ if(CASE STREQUAL "series")
       message(FATAL_ERROR "weathering_series --jobs 2 wrote another ${_f} than --jobs 1")
     endif()
   endforeach()
-  message(STATUS "weathering series: E, sigma_c, sigma_t fall and nu rises from 0 to 10 ka; --jobs 2 gives the same")
+  # The same coefficient set as JSON (what weathering_params and the lab programs read too):
+  # the same series.
+  file(STRINGS "${COEFFICIENTS}" _lines REGEX "^[a-z_0-9]+ = ")
+  set(_json "{}")
+  foreach(_l IN LISTS _lines)
+    string(REGEX MATCH "^([a-z_0-9]+) = (.*)$" _m "${_l}")
+    if(CMAKE_MATCH_1 STREQUAL "name")
+      string(JSON _json SET "${_json}" name "\"${CMAKE_MATCH_2}\"")
+    else()
+      string(JSON _json SET "${_json}" "${CMAKE_MATCH_1}" "${CMAKE_MATCH_2}")
+    endif()
+  endforeach()
+  file(WRITE "${WORK_DIR}/set.json" "${_json}\n")
+  run_ok(_out3 ${SERIES} --rock basalt --coefficients ${WORK_DIR}/set.json --times 0,10
+         --load-sample s/sample.ckpt --out s3)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files "${WORK_DIR}/s/series.csv" "${WORK_DIR}/s3/series.csv"
+                  RESULT_VARIABLE _diff)
+  if(NOT _diff EQUAL 0)
+    message(FATAL_ERROR "weathering_series with the coefficient set as JSON wrote another series.csv")
+  endif()
+  message(STATUS "weathering series: E, sigma_c, sigma_t fall and nu rises from 0 to 10 ka; --jobs 2 and the set as JSON give the same")
 
 elseif(CASE STREQUAL "calibrate")
   run_ok(_out ${CALIBRATE} --quick --out c)
