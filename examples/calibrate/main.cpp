@@ -619,6 +619,13 @@ int main(int argc, char** argv) {
         std::ofstream f(fs::path(out) / "coefficients.txt");
         f << "# fitted by examples/calibrate: " << particles << " discs, seed " << seed << ", "
           << runs.size() << " runs\n";
+        // The fits' uncertainty (relation_fits.hpp): standard errors, RSS, dof and R^2.
+        f << "# Eq. (5): "
+          << relation_fits::describe(fe.fit, {"modulus_c", "modulus_q", "modulus_p"})
+          << "\n# Eq. (6): "
+          << relation_fits::describe(fn.fit, {"poisson_a", "poisson_b", "poisson_c"})
+          << "\n# Eq. (7): " << relation_fits::describe(ft.fit, {"tensile_c"}) << "\n# Eq. (9): "
+          << relation_fits::describe(fc.fit, {"compressive_k0", "compressive_k1"}) << "\n";
         weathering::write_coefficients(f, c);
       }
       {
@@ -635,7 +642,11 @@ int main(int argc, char** argv) {
         return nlohmann::json{{"rms", q.rms},
                               {"rms_relative", q.rms_relative},
                               {"r_squared", q.r_squared},
-                              {"points", q.points}};
+                              {"points", q.points},
+                              {"rss", q.rss},
+                              {"dof", q.dof},
+                              {"exactly_determined", q.exactly_determined()},
+                              {"standard_errors", q.standard_errors}};
       };
       nlohmann::ordered_json rep;
       rep["name"] = name;
@@ -667,20 +678,22 @@ int main(int argc, char** argv) {
       if (from) rep["from_study"] = from_study;
       std::printf("\nfitted coefficient set '%s' (paper's in brackets):\n", name.c_str());
       std::printf("  Eq. (5) c_E = %.4g [%.4g], q_E = %.4g [%.4g], p_E = %.4g [%.4g]; rms %.2f %% "
-                  "of E/kn, R^2 = %.4f%s\n",
+                  "of E/kn%s\n",
                   fe.c, paper.modulus_c, fe.q, paper.modulus_q, fe.p, paper.modulus_p,
-                  100 * fe.fit.rms_relative, fe.fit.r_squared,
+                  100 * fe.fit.rms_relative,
                   fe.p_at_search_bound ? " (p_E at the search bound)" : "");
-      std::printf("  Eq. (6) a = %.4g [%.4g], b = %.4g [%.4g], c = %.4g [%.4g]; rms %.4f in nu, "
-                  "R^2 = %.4f%s\n",
+      std::printf("          %s\n", relation_fits::describe(fe.fit, {"c_E", "q_E", "p_E"}).c_str());
+      std::printf("  Eq. (6) a = %.4g [%.4g], b = %.4g [%.4g], c = %.4g [%.4g]; rms %.4f in nu%s\n",
                   fn.a, paper.poisson_a, fn.b, paper.poisson_b, fn.c, paper.poisson_c, fn.fit.rms,
-                  fn.fit.r_squared, fn.c_at_search_bound ? " (c at the search bound)" : "");
-      std::printf("  Eq. (7) c_t = %.5g [%.5g]; rms %.2f %% of sigma_t, R^2 = %.4f\n", ft.c,
-                  paper.tensile_c, 100 * ft.fit.rms_relative, ft.fit.r_squared);
-      std::printf("  Eq. (9) k0 = %.5g [%.5g], k1 = %.5g [%.5g]; rms %.2f %% of sigma_c d50^2/Rt, "
-                  "R^2 = %.4f\n",
+                  fn.c_at_search_bound ? " (c at the search bound)" : "");
+      std::printf("          %s\n", relation_fits::describe(fn.fit, {"a", "b", "c"}).c_str());
+      std::printf("  Eq. (7) c_t = %.5g [%.5g]; rms %.2f %% of sigma_t\n", ft.c, paper.tensile_c,
+                  100 * ft.fit.rms_relative);
+      std::printf("          %s\n", relation_fits::describe(ft.fit, {"c_t"}).c_str());
+      std::printf("  Eq. (9) k0 = %.5g [%.5g], k1 = %.5g [%.5g]; rms %.2f %% of sigma_c d50^2/Rt\n",
                   fc.k0, paper.compressive_k0, fc.k1, paper.compressive_k1,
-                  100 * fc.fit.rms_relative, fc.fit.r_squared);
+                  100 * fc.fit.rms_relative);
+      std::printf("          %s\n", relation_fits::describe(fc.fit, {"k0", "k1"}).c_str());
       std::printf("  calibration range ks/kn in [%g, %g]\n", c.ratio_min, c.ratio_max);
       for (const char* rock : {"basalt", "rhyolite"}) {
         const weathering::weathering_chain chain(weathering::paper::macro_laws(),

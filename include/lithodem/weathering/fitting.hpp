@@ -7,9 +7,16 @@
 /// normalised values y/y0 with y0 the maximum of the data and the amplitude fixed at 1, is the
 /// one that reproduces the paper's Eqs. (1) and (3) (docs/weathering.md lists all variants
 /// against the printed constants).
+///
+/// Every fit reports its uncertainty beside its coefficients: the residual sum of squares, the
+/// degrees of freedom n - p, R^2 and the standard errors of the coefficients from the Jacobian
+/// at the optimum (least_squares_standard_errors()). A fit with fewer points than coefficients
+/// is refused; one with exactly as many is exactly determined: it has no residual and no
+/// standard errors (NaN), and exactly_determined() says so, for callers to print.
 #ifndef LITHODEM_WEATHERING_FITTING_HPP
 #define LITHODEM_WEATHERING_FITTING_HPP
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <boost/math/tools/minima.hpp>
 #include <boost/math/tools/toms748_solve.hpp>
@@ -26,6 +33,59 @@
 #include <vector>
 
 namespace lithodem::weathering {
+
+/// Standard errors of least-squares coefficients from the Jacobian J (n x p, d model / d
+/// coefficient at the optimum) and the residual sum of squares rss: the square roots of the
+/// diagonal of the linearised covariance s^2 (J^T J)^-1 with s^2 = rss/(n - p) (Seber & Wild
+/// 2003, Nonlinear Regression, Sect. 2.1.2, Theorem 2.1 and Eq. (2.21) for s^2; for a linear
+/// model J is the design matrix and this is the ordinary least-squares covariance). J is
+/// column-scaled before the solve, so that coefficients of very different magnitudes do not
+/// ruin the conditioning. NaN for every coefficient when n <= p (no residual to estimate s^2)
+/// or when J is rank deficient (a coefficient the data do not determine).
+inline Eigen::VectorXd least_squares_standard_errors(const Eigen::MatrixXd& jacobian, double rss) {
+  const Eigen::Index n = jacobian.rows();
+  const Eigen::Index p = jacobian.cols();
+  Eigen::VectorXd se = Eigen::VectorXd::Constant(p, std::numeric_limits<double>::quiet_NaN());
+  if (n <= p || !std::isfinite(rss) || !jacobian.allFinite()) return se;
+  Eigen::VectorXd scale(p);
+  for (Eigen::Index j = 0; j < p; ++j) {
+    const double norm = jacobian.col(j).norm();
+    if (!(norm > 0)) return se;
+    scale[j] = 1.0 / norm;
+  }
+  const Eigen::MatrixXd js = jacobian * scale.asDiagonal();
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(js);
+  if (qr.rank() < p) return se;
+  // (Js^T Js)^-1 with Js = Q R P^T is P R^-1 R^-T P^T.
+  const Eigen::MatrixXd r =
+      qr.matrixR().topLeftCorner(p, p).template triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv =
+      r.template triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd cov_scaled =
+      qr.colsPermutation() * (r_inv * r_inv.transpose()) * qr.colsPermutation().transpose();
+  const double s2 = rss / static_cast<double>(n - p);
+  for (Eigen::Index j = 0; j < p; ++j) se[j] = std::sqrt(s2 * cov_scaled(j, j)) * scale[j];
+  return se;
+}
+
+/// Goodness of a least-squares fit in the space of its residuals.
+struct fit_statistics {
+  double rss = std::numeric_limits<double>::quiet_NaN();  ///< residual sum of squares
+  std::size_t points = 0;                                 ///< n, number of data points
+  std::size_t parameters = 0;                             ///< p, number of fitted coefficients
+  /// R^2 = 1 - rss/(total sum of squares about the mean); NaN when exactly determined.
+  double r_squared = std::numeric_limits<double>::quiet_NaN();
+
+  /// Degrees of freedom n - p of the residual.
+  std::size_t dof() const noexcept { return points - parameters; }
+  /// True when n = p: the curve passes through every point, with no residual and no standard
+  /// errors; callers print "exactly determined: no residual, no standard errors".
+  bool exactly_determined() const noexcept { return points == parameters; }
+  /// s^2 = rss/(n - p), NaN when exactly determined.
+  double residual_variance() const noexcept {
+    return dof() > 0 ? rss / static_cast<double>(dof()) : std::numeric_limits<double>::quiet_NaN();
+  }
+};
 
 /// Where the residuals of an exponential fit are taken.
 enum class residual_space : std::uint8_t {
@@ -50,6 +110,12 @@ struct decay_fit {
   double rms_residual = 0.0;  ///< sqrt(mean squared residual) in the chosen residual space
   std::size_t points = 0;     ///< number of data points
   time_range data_span;       ///< [0, largest t]: where the fit is supported by data
+  /// rss, dof and R^2 in the chosen residual space (of y/y0, or of ln(y/y0)).
+  fit_statistics statistics;
+  /// Standard error of rate (1/s); NaN when exactly determined.
+  double rate_standard_error = std::numeric_limits<double>::quiet_NaN();
+  /// Standard error of amplitude (-); NaN when exactly determined or when the amplitude is fixed.
+  double amplitude_standard_error = std::numeric_limits<double>::quiet_NaN();
 
   /// b per ka (1/ka).
   double rate_per_ka() const noexcept { return rate * units::ka; }
@@ -71,6 +137,11 @@ struct linear_fit {
   double rms_residual = 0.0;  ///< sqrt(mean squared residual)
   std::size_t points = 0;     ///< number of data points
   time_range data_span;       ///< [smallest t, largest t]
+  fit_statistics statistics;  ///< rss (units of y squared), dof and R^2
+  /// Standard error of intercept (units of y); NaN when exactly determined (two points).
+  double intercept_standard_error = std::numeric_limits<double>::quiet_NaN();
+  /// Standard error of slope (units of y per s); NaN when exactly determined.
+  double slope_standard_error = std::numeric_limits<double>::quiet_NaN();
 
   /// s per ka.
   double slope_per_ka() const noexcept { return slope * units::ka; }
@@ -89,7 +160,9 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
                             "equal to t.size() = " + std::to_string(t.size()));
   if (t.size() < min_n)
     throw invalid_parameter("fit: number of points", static_cast<double>(t.size()),
-                            ">= " + std::to_string(min_n));
+                            ">= " + std::to_string(min_n) +
+                                " (the number of fitted coefficients; fewer points do not "
+                                "determine them)");
   for (std::size_t i = 0; i < t.size(); ++i) {
     check::non_negative("fit: t[" + std::to_string(i) + "] (s)", t[i]);
     if (positive_y) check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
@@ -97,9 +170,21 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
   }
 }
 
+inline double r_squared(std::span<const double> y, double rss) {
+  double m = 0.0;
+  for (double v : y) m += v;
+  m /= static_cast<double>(y.size());
+  double st = 0.0;
+  for (double v : y) st += (v - m) * (v - m);
+  return st > 0 ? 1.0 - rss / st : std::numeric_limits<double>::quiet_NaN();
+}
+
 /// Minimises a profile S(beta) on beta >= 0 given its derivative g(beta) (scaled rate).
 /// Scans a geometric grid to bracket the global minimum, then solves g = 0 there to full
-/// precision (falls back on Brent's minimiser when g does not change sign in the bracket).
+/// precision with Boost's TOMS 748 (falls back on Boost's Brent minimiser when g does not change
+/// sign in the bracket). The grid is there because S need not be unimodal in beta over twelve
+/// decades (with a free amplitude, a fast decay that fits only the first point is a second
+/// local minimum), and because it needs no starting guess.
 template <class S, class G>
 double minimise_rate(const S& s, const G& g) {
   constexpr int n = 601;
@@ -166,6 +251,8 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
   decay_fit fit;
   fit.reference = y0;
   fit.points = n;
+  fit.statistics.points = n;
+  fit.statistics.parameters = opt.free_amplitude ? 2 : 1;
   fit.data_span = time_range{0.0, t_scale, false};
   double beta = 0.0;
   double amp = 1.0;
@@ -203,11 +290,22 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
       amp = std::exp(lm + beta * tm);
     }
     double ss = 0.0;
+    Eigen::MatrixXd jac(n, opt.free_amplitude ? 2 : 1);
     for (std::size_t i = 0; i < n; ++i) {
       const double r = ly[i] - std::log(amp) + beta * tau[i];
       ss += r * r;
+      const auto row = static_cast<Eigen::Index>(i);
+      jac(row, 0) = -tau[i];                    // d(ln a - beta tau)/d beta
+      if (opt.free_amplitude) jac(row, 1) = 1;  // d(ln a - beta tau)/d ln a
     }
     fit.rms_residual = std::sqrt(ss / double(n));
+    fit.statistics.rss = ss;
+    fit.statistics.r_squared = fit.statistics.exactly_determined()
+                                   ? std::numeric_limits<double>::quiet_NaN()
+                                   : detail::r_squared(ly, ss);
+    const Eigen::VectorXd se = least_squares_standard_errors(jac, ss);
+    fit.rate_standard_error = se[0] / t_scale;
+    if (opt.free_amplitude) fit.amplitude_standard_error = amp * se[1];  // delta method, a = e^ln a
   } else {
     // Optimal amplitude for a given rate (linear in a), so that only the rate is searched.
     auto amplitude = [&](double b) {
@@ -242,7 +340,22 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
     };
     beta = detail::minimise_rate(sum_sq, d_sum_sq);
     amp = amplitude(beta);
-    fit.rms_residual = std::sqrt(sum_sq(beta) / double(n));
+    const double ss = sum_sq(beta);
+    fit.rms_residual = std::sqrt(ss / double(n));
+    Eigen::MatrixXd jac(n, opt.free_amplitude ? 2 : 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double e = std::exp(-beta * tau[i]);
+      const auto row = static_cast<Eigen::Index>(i);
+      jac(row, 0) = -amp * tau[i] * e;          // d(a e^{-beta tau})/d beta
+      if (opt.free_amplitude) jac(row, 1) = e;  // d(a e^{-beta tau})/d a
+    }
+    fit.statistics.rss = ss;
+    fit.statistics.r_squared = fit.statistics.exactly_determined()
+                                   ? std::numeric_limits<double>::quiet_NaN()
+                                   : detail::r_squared(ny, ss);
+    const Eigen::VectorXd se = least_squares_standard_errors(jac, ss);
+    fit.rate_standard_error = se[0] / t_scale;
+    if (opt.free_amplitude) fit.amplitude_standard_error = se[1];
   }
   fit.rate = beta / t_scale;
   fit.amplitude = amp;
@@ -281,6 +394,13 @@ inline linear_fit fit_linear(std::span<const double> t, std::span<const double> 
   }
   fit.rms_residual = std::sqrt(ss / double(n));
   fit.points = n;
+  fit.statistics = {ss, n, 2, std::numeric_limits<double>::quiet_NaN()};
+  if (!fit.statistics.exactly_determined()) fit.statistics.r_squared = detail::r_squared(y, ss);
+  // Ordinary least squares: se(s)^2 = s^2/Sxx, se(a)^2 = s^2 (1/n + tm^2/Sxx), the closed form
+  // of s^2 (J^T J)^-1 for J = [1, t] (least_squares_standard_errors); NaN for two points.
+  const double s2 = fit.statistics.residual_variance();
+  fit.slope_standard_error = std::sqrt(s2 / sxx);
+  fit.intercept_standard_error = std::sqrt(s2 * (1.0 / double(n) + tm * tm / sxx));
   fit.data_span = time_range{*std::min_element(t.begin(), t.end()),
                              *std::max_element(t.begin(), t.end()), false};
   return fit;
