@@ -614,7 +614,12 @@ int main(int argc, char** argv) {
                 ? ">= 2 (give a series_details.csv of weathering_series with --from-study)"
                 : ">= 2 (Eq. (9) has two coefficients)");
       const relation_fits::compressive_fit fc = relation_fits::fit_compressive(lnc, kc);
-      const weathering::macro_micro_coefficients c = with_fits(fc.k0, fc.k1, name);
+      weathering::macro_micro_coefficients c = with_fits(fc.k0, fc.k1, name);
+      // The Rt/Rc range of Eq. (9): the span of the compression runs it is fitted to (the chain
+      // refuses Rt/Rc outside it, docs/weathering.md, "Domain guard").
+      c.strength_ratio_min = std::exp(*std::min_element(lnc.begin(), lnc.end()));
+      c.strength_ratio_max = std::exp(*std::max_element(lnc.begin(), lnc.end()));
+      c.validate();
       {
         std::ofstream f(fs::path(out) / "coefficients.txt");
         f << "# fitted by examples/calibrate: " << particles << " discs, seed " << seed << ", "
@@ -694,7 +699,8 @@ int main(int argc, char** argv) {
                   fc.k0, paper.compressive_k0, fc.k1, paper.compressive_k1,
                   100 * fc.fit.rms_relative);
       std::printf("          %s\n", relation_fits::describe(fc.fit, {"k0", "k1"}).c_str());
-      std::printf("  calibration range ks/kn in [%g, %g]\n", c.ratio_min, c.ratio_max);
+      std::printf("  calibration range ks/kn in [%g, %g], Rt/Rc in [%g, %g]\n", c.ratio_min,
+                  c.ratio_max, c.strength_ratio_min, c.strength_ratio_max);
       for (const char* rock : {"basalt", "rhyolite"}) {
         const weathering::weathering_chain chain(weathering::paper::macro_laws(),
                                                  weathering::macro_micro_relations(c),

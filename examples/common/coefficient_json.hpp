@@ -1,7 +1,9 @@
 // The JSON coefficient format of the example programs: an object with the keys of
 // lithodem::weathering::coefficient_fields() plus "name" (the same keys as the library's
-// key = value format, weathering/coefficient_file.hpp). Kept out of the library, which has no
-// JSON dependency; read by weathering_params and by the fuzz harness tests/fuzz.
+// key = value format, weathering/coefficient_file.hpp), and optionally those of
+// optional_coefficient_fields() (the Rt/Rc range of Eq. (9); unknown when absent). Kept out of the
+// library, which has no JSON dependency; read by weathering_params and by the fuzz harness
+// tests/fuzz.
 #ifndef LITHODEM_EXAMPLES_COEFFICIENT_JSON_HPP
 #define LITHODEM_EXAMPLES_COEFFICIENT_JSON_HPP
 
@@ -37,10 +39,20 @@ inline lithodem::weathering::macro_micro_coefficients coefficients_from_json(
     c.*member = j[k].get<double>();
     ++used;
   }
+  for (const auto& [key, member] : lithodem::weathering::optional_coefficient_fields()) {
+    const std::string k(key);
+    if (!j.contains(k)) continue;
+    if (!j[k].is_number())
+      throw lithodem::io_error("coefficient file " + path + ": '" + k + "' is not a number");
+    c.*member = j[k].get<double>();
+    ++used;
+  }
   if (used != j.size()) {
     for (const auto& item : j.items()) {
       bool known = item.key() == "name";
       for (const auto& field : lithodem::weathering::coefficient_fields())
+        known = known || item.key() == field.first;
+      for (const auto& field : lithodem::weathering::optional_coefficient_fields())
         known = known || item.key() == field.first;
       if (!known)
         throw lithodem::io_error("coefficient file " + path + ": unknown key '" + item.key() + "'");
@@ -48,6 +60,19 @@ inline lithodem::weathering::macro_micro_coefficients coefficients_from_json(
   }
   c.validate();
   return c;
+}
+
+/// The JSON form of a coefficient set (the keys read by coefficients_from_json; the Rt/Rc range
+/// only when the set has one). nlohmann writes doubles so that they read back exactly.
+inline std::string coefficients_to_json(const lithodem::weathering::macro_micro_coefficients& c) {
+  nlohmann::ordered_json j;
+  j["name"] = c.name;
+  for (const auto& [key, member] : lithodem::weathering::coefficient_fields())
+    j[std::string(key)] = c.*member;
+  if (c.has_strength_ratio_range())
+    for (const auto& [key, member] : lithodem::weathering::optional_coefficient_fields())
+      j[std::string(key)] = c.*member;
+  return j.dump(2);
 }
 
 }  // namespace examples

@@ -2,13 +2,16 @@
 // chain of the seed paper (Eqs. (1)-(14); docs/weathering.md).
 //
 //   weathering_params --rock basalt|rhyolite --time T [--coefficients paper|FILE] [--E0 GPa]
+//                     [--allow-rt-rc-extrapolation]
 //
 // Prints one JSON object in SI (the key names carry the units). FILE is a coefficient set of
 // Eqs. (5)-(10), either JSON (an object with the keys of lithodem::weathering::coefficient_fields
 // plus "name") or the library's key = value text (coefficient_file.hpp). Out-of-range input
 // (a flag, a time outside the chain's range, a coefficient file that cannot be read or is
 // refused) ends with exit status 2 and an error naming it on stderr, nothing on stdout
-// (docs/reliability.md).
+// (docs/reliability.md). A Rt/Rc outside the range the set's Eq. (9) was fitted on is refused
+// (exit 2) unless --allow-rt-rc-extrapolation, which records the warning in the JSON
+// ("domain_warning"; docs/weathering.md, "Domain guard").
 #include <CLI/CLI.hpp>
 #include <fstream>
 #include <iostream>
@@ -39,7 +42,7 @@ lw::macro_micro_coefficients load(const std::string& spec) {
 }
 
 int run(const std::string& rock_name, double time_ka, const std::string& coeff_spec,
-        const double* E0_GPa) {
+        const double* E0_GPa, bool allow_extrapolation) {
   lithodem::check::finite("--time (ka)", time_ka);
   lw::unweathered_rock rock;
   if (rock_name == "basalt") {
@@ -52,8 +55,10 @@ int run(const std::string& rock_name, double time_ka, const std::string& coeff_s
     rock.E0 = units::from_GPa(*E0_GPa);
   }
   const lw::macro_micro_coefficients coeffs = load(coeff_spec);
-  const lw::weathering_chain chain(lw::paper::macro_laws(), lw::macro_micro_relations(coeffs),
-                                   rock);
+  const lw::weathering_chain chain(lw::paper::macro_laws(), lw::macro_micro_relations(coeffs), rock,
+                                   {},
+                                   allow_extrapolation ? lw::strength_ratio_domain::warn
+                                                       : lw::strength_ratio_domain::refuse);
   const double t = units::from_ka(time_ka);
   const lw::jiang_micro_parameters m = chain.micro(t);
   const lw::macro_properties macro = chain.macro(t);
@@ -90,6 +95,15 @@ int run(const std::string& rock_name, double time_ka, const std::string& coeff_s
   j["supported_time_ka"] = {units::to_ka(chain.supported_range().lo),
                             units::to_ka(chain.supported_range().hi)};
   j["round_trip_max_relative_error"] = round_trip;
+  // The Rt/Rc range Eq. (9) was fitted on (null: the set does not record it) and the chain's
+  // note at t: empty inside the range; the warning when extrapolated or the range is unknown.
+  if (coeffs.has_strength_ratio_range())
+    j["Rt_over_Rc_fitted_range"] = {coeffs.strength_ratio_min, coeffs.strength_ratio_max};
+  else j["Rt_over_Rc_fitted_range"] = nullptr;
+  const std::string warning = chain.domain_warning(t);
+  j["domain_warning"] = warning;
+  if (coeffs.has_strength_ratio_range() && !warning.empty())
+    std::cerr << "weathering_params: " << warning << "\n";
   std::cout << j.dump(2) << "\n";
   return 0;
 }
@@ -102,6 +116,7 @@ int main(int argc, char** argv) {
   double time_ka = 0.0;
   std::string coefficients = "paper";
   double E0_GPa = 0.0;
+  bool allow_extrapolation = false;
   app.add_option("--rock", rock, "basalt (Table 2, BW0) or rhyolite (Table 1)")
       ->required()
       ->check(CLI::IsMember({"basalt", "rhyolite"}));
@@ -110,10 +125,13 @@ int main(int argc, char** argv) {
                  "macro-micro coefficient set: 'paper' or a file (JSON or key = value)");
   auto* e0 = app.add_option("--E0", E0_GPa,
                             "unweathered modulus (GPa); default 46.51 (basalt), 4.124 (rhyolite)");
+  app.add_flag("--allow-rt-rc-extrapolation", allow_extrapolation,
+               "accept Rt/Rc outside the range the set's Eq. (9) was fitted on, with a warning "
+               "in the output (default: refuse)");
   program::add_version(app, "weathering_params");
   return program::run_main("weathering_params", app, argc, argv, [&] {
     try {
-      return run(rock, time_ka, coefficients, e0->count() ? &E0_GPa : nullptr);
+      return run(rock, time_ka, coefficients, e0->count() ? &E0_GPa : nullptr, allow_extrapolation);
     } catch (const lithodem::error& e) {
       // Every value here comes from the command line or the coefficient file: a value the
       // chain refuses is a usage error (status 2), named in the message.

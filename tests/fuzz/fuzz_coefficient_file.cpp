@@ -10,5 +10,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto c = lithodem::weathering::parse_coefficients(fz::as_text(data, size), "fuzz input");
     for (const auto& [key, member] : lithodem::weathering::coefficient_fields())
       fz::expect_finite(&(c.*member), 1, "coefficient " + std::string(key));
+    if (c.has_strength_ratio_range())
+      for (const auto& [key, member] : lithodem::weathering::optional_coefficient_fields())
+        fz::expect_finite(&(c.*member), 1, "coefficient " + std::string(key));
   });
 }

@@ -11,5 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto c = examples::coefficients_from_json(text, "fuzz input");
     for (const auto& [key, member] : lithodem::weathering::coefficient_fields())
       fz::expect_finite(&(c.*member), 1, "coefficient " + std::string(key));
+    if (c.has_strength_ratio_range())
+      for (const auto& [key, member] : lithodem::weathering::optional_coefficient_fields())
+        fz::expect_finite(&(c.*member), 1, "coefficient " + std::string(key));
   });
 }

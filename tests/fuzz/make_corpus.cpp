@@ -54,6 +54,12 @@ std::string json_coefficients(const ld::weathering::macro_micro_coefficients& c)
     const auto r = std::to_chars(buf, buf + sizeof(buf), c.*member);
     s += ",\n  \"" + std::string(k) + "\": " + std::string(buf, r.ptr);
   }
+  if (c.has_strength_ratio_range())
+    for (const auto& [k, member] : ld::weathering::optional_coefficient_fields()) {
+      char buf[64];
+      const auto r = std::to_chars(buf, buf + sizeof(buf), c.*member);
+      s += ",\n  \"" + std::string(k) + "\": " + std::string(buf, r.ptr);
+    }
   return s + "\n}\n";
 }
 
@@ -130,13 +136,23 @@ int main(int argc, char** argv) {
     ld::lab::save_state(t, "direct_tension", dir("state_archive") / "tension.lab");
   }
 
-  // Coefficient sets: the paper's, as key = value text and as JSON.
+  // Coefficient sets: the paper's, as key = value text and as JSON, and one with the Rt/Rc range.
   const auto paper = ld::weathering::paper::coefficients();
   {
     std::ofstream f(dir("coefficient_file") / "paper.txt");
     ld::weathering::write_coefficients(f, paper);
   }
   std::ofstream(dir("coefficient_json") / "paper.json") << json_coefficients(paper);
+  // A set that records the Rt/Rc range of its Eq. (9) (the optional keys).
+  auto ranged = paper;
+  ranged.name = "paper-with-rt-rc-range";
+  ranged.strength_ratio_min = 1e-4;
+  ranged.strength_ratio_max = 0.1;
+  {
+    std::ofstream f(dir("coefficient_file") / "rt_rc_range.txt");
+    ld::weathering::write_coefficients(f, ranged);
+  }
+  std::ofstream(dir("coefficient_json") / "rt_rc_range.json") << json_coefficients(ranged);
   std::printf("corpus written to %s\n", out.string().c_str());
   return 0;
 }

@@ -105,8 +105,13 @@ elseif(CASE STREQUAL "calibrate")
     expect_less("round trip of the calibrated set" "${_rt}" "1e-14")
     string(JSON _kn GET "${_json}" kn_N_per_m)
     expect_less("kn of the calibrated set is positive" "0" "${_kn}")
+    # The rhyolite's Rt/Rc (2e-4 to 1e-6) lies below the quick study's Rt/Rc range (0.03-0.1), which
+    # the set records: its chain may support no time (the domain guard, docs/weathering.md).
+    string(JSON _r_lo GET "${_report}" supported_time_ka rhyolite 0)
     string(JSON _r_hi GET "${_report}" supported_time_ka rhyolite 1)
-    run_ok(_json12 ${PARAMS} --rock rhyolite --time ${_r_hi} --coefficients ${WORK_DIR}/c/coefficients.txt)
+    if(_r_lo LESS _r_hi)
+      run_ok(_json12 ${PARAMS} --rock rhyolite --time ${_r_hi} --coefficients ${WORK_DIR}/c/coefficients.txt)
+    endif()
     set(_what "coefficient file accepted by weathering_params")
   else()
     execute_process(COMMAND ${PARAMS} --rock basalt --time 6 --coefficients ${WORK_DIR}/c/coefficients.txt

@@ -6,10 +6,12 @@
 /// Format: one "key = value" per line; '#' starts a comment; blank lines are ignored. The keys
 /// are the members of macro_micro_coefficients, all SI:
 ///   name, d50, modulus_c, modulus_q, modulus_p, poisson_a, poisson_b, poisson_c, tensile_c,
-///   compressive_k0, compressive_k1, ratio_min, ratio_max.
-/// Every key is required exactly once; unknown keys are errors (a misspelt key must not fall
-/// back on a default). write_coefficients() writes this format with 17 significant digits, so
-/// that reading it back gives the same doubles.
+///   compressive_k0, compressive_k1, ratio_min, ratio_max;
+/// and, optionally, strength_ratio_min and strength_ratio_max, the Rt/Rc range Eq. (9) was
+/// fitted on (both or neither; a set without them loads with the range unknown).
+/// Every required key appears exactly once, an optional one at most once; unknown keys are
+/// errors (a misspelt key must not fall back on a default). write_coefficients() writes this format
+/// with 17 significant digits, so that reading it back gives the same doubles.
 #ifndef LITHODEM_WEATHERING_COEFFICIENT_FILE_HPP
 #define LITHODEM_WEATHERING_COEFFICIENT_FILE_HPP
 
@@ -46,6 +48,16 @@ inline auto coefficient_fields() {
       {"compressive_k1", &C::compressive_k1},
       {"ratio_min", &C::ratio_min},
       {"ratio_max", &C::ratio_max},
+  }};
+}
+
+/// The optional numeric members with their file keys: the Rt/Rc range of Eq. (9), unknown (NaN)
+/// when absent, so that sets written before it was recorded still load.
+inline auto optional_coefficient_fields() {
+  using C = macro_micro_coefficients;
+  return std::array<std::pair<std::string_view, double C::*>, 2>{{
+      {"strength_ratio_min", &C::strength_ratio_min},
+      {"strength_ratio_max", &C::strength_ratio_max},
   }};
 }
 
@@ -92,15 +104,17 @@ inline macro_micro_coefficients read_coefficients(std::istream& in,
       continue;
     }
     bool known = false;
-    for (const auto& [k, member] : coefficient_fields()) {
-      if (k != key) continue;
+    auto read_field = [&](std::string_view k, double macro_micro_coefficients::*member) {
+      if (k != key) return;
       known = true;
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
       if (ec != std::errc() || ptr != value.data() + value.size())
         fail("value of '" + std::string(key) + "' is not a number: '" + std::string(value) + "'");
       c.*member = v;
-    }
+    };
+    for (const auto& [k, member] : coefficient_fields()) read_field(k, member);
+    for (const auto& [k, member] : optional_coefficient_fields()) read_field(k, member);
     if (!known) fail("unknown key '" + std::string(key) + "'");
   }
   if (!seen.contains("name")) {
@@ -133,7 +147,8 @@ inline macro_micro_coefficients load_coefficients(const std::string& path) {
 }
 
 /// Writes a coefficient set in the key = value format. Numbers are written in the shortest form
-/// that reads back to the same double (std::to_chars), so write -> read is exact.
+/// that reads back to the same double (std::to_chars), so write -> read is exact. The Rt/Rc
+/// range is written when the set has one.
 inline void write_coefficients(std::ostream& out, const macro_micro_coefficients& c) {
   std::string s =
       "# lithodem macro-micro coefficient set, Eqs. (5)-(10); SI, 2D per 1 m thickness\n";
@@ -142,6 +157,13 @@ inline void write_coefficients(std::ostream& out, const macro_micro_coefficients
     std::array<char, 64> buf{};
     const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), c.*member);
     s += std::string(k) + " = " + std::string(buf.data(), r.ptr) + "\n";
+  }
+  if (c.has_strength_ratio_range()) {
+    for (const auto& [k, member] : optional_coefficient_fields()) {
+      std::array<char, 64> buf{};
+      const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), c.*member);
+      s += std::string(k) + " = " + std::string(buf.data(), r.ptr) + "\n";
+    }
   }
   out << s;
 }

@@ -52,6 +52,21 @@ struct macro_micro_coefficients {
   double compressive_k1 = unset;  ///< k_1 of Eq. (9) (-), != 0
   double ratio_min = unset;       ///< lower end of the ks/kn calibration range of Eq. (9) (-), > 0
   double ratio_max = unset;       ///< upper end of the ks/kn calibration range of Eq. (9) (-)
+  /// Lower end of the Rt/Rc range Eq. (9) was fitted on (-), in (0, 1); NaN: unknown (a set
+  /// from before the range was recorded, or the paper's, which does not print it).
+  double strength_ratio_min = unset;
+  /// Upper end of the Rt/Rc range Eq. (9) was fitted on (-), > strength_ratio_min; NaN: unknown.
+  double strength_ratio_max = unset;
+
+  /// True when the set records the Rt/Rc range it was fitted on.
+  bool has_strength_ratio_range() const noexcept {
+    return !std::isnan(strength_ratio_min) && !std::isnan(strength_ratio_max);
+  }
+  /// True when rho = Rt/Rc lies in the fitted range [strength_ratio_min, strength_ratio_max];
+  /// false when outside or when the range is unknown.
+  bool strength_ratio_fitted(double rho) const noexcept {
+    return has_strength_ratio_range() && rho >= strength_ratio_min && rho <= strength_ratio_max;
+  }
 
   /// Bounds (1/m) of the scale checks on modulus_c/d50 and 1/(tensile_c d50) in validate().
   static constexpr double scale_min = 1e-6;
@@ -90,6 +105,19 @@ struct macro_micro_coefficients {
     check::positive(n + "ratio_min", ratio_min);
     check::finite(n + "ratio_max", ratio_max);
     check::less_than(n + "ratio_min", ratio_min, n + "ratio_max", ratio_max);
+    // The Rt/Rc range is optional (unknown for older sets), but both ends or neither.
+    if (std::isnan(strength_ratio_min) != std::isnan(strength_ratio_max))
+      throw invalid_parameter(std::isnan(strength_ratio_min) ? n + "strength_ratio_min"
+                                                             : n + "strength_ratio_max",
+                              std::numeric_limits<double>::quiet_NaN(),
+                              "given together with the other end of the Rt/Rc range");
+    if (has_strength_ratio_range()) {
+      // The Jiang bond needs Rt < Rc, so a fitted Rt/Rc lies in (0, 1).
+      check::in_open(n + "strength_ratio_min (Rt/Rc)", strength_ratio_min, 0.0, 1.0);
+      check::in_open(n + "strength_ratio_max (Rt/Rc)", strength_ratio_max, 0.0, 1.0);
+      check::less_than(n + "strength_ratio_min", strength_ratio_min, n + "strength_ratio_max",
+                       strength_ratio_max);
+    }
   }
 };
 

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <concepts>
+#include <cstdint>
 #include <limits>
 #include <lithodem/core/error.hpp>
 #include <lithodem/core/units.hpp>
@@ -102,6 +103,13 @@ inline jiang_micro_parameters evaluate_micro_constants(const derived_micro_const
   return m;
 }
 
+/// What the chain does where Rt/Rc of Eq. (14) leaves the range Eq. (9) was fitted on
+/// (macro_micro_coefficients::strength_ratio_min/max; a set without the range is not checked).
+enum class strength_ratio_domain : std::uint8_t {
+  refuse,  ///< the default: such times lie outside supported_range(); micro() throws there
+  warn,    ///< extrapolate Eq. (9): the time is supported, domain_warning() names the excursion
+};
+
 /// The weathering chain for one rock: macro laws (1)-(4), macro-micro relations (5)-(10) and the
 /// micro laws (11)-(14) derived from them, with the range of weathering time they support.
 /// \tparam LawSet a basic_macro_law_set (any macro_law types).
@@ -112,10 +120,14 @@ class basic_weathering_chain {
   /// \param relations the macro-micro relations (5)-(10) with their coefficient set.
   /// \param rock      the unweathered rock (normalisers of (1)-(3)).
   /// \param fixed     the micro-parameters weathering does not change (Table 3 by default).
+  /// \param domain    refuse (default) or allow, with domain_warning(), Rt/Rc outside the range
+  ///                  the coefficient set's Eq. (9) was fitted on.
   /// \throws invalid_parameter on a bad rock or fixed parameter.
   basic_weathering_chain(LawSet laws, macro_micro_relations relations, unweathered_rock rock,
-                         jiang_fixed_parameters fixed = {})
-      : m_laws(std::move(laws)), m_rel(std::move(relations)), m_rock(rock), m_fixed(fixed) {
+                         jiang_fixed_parameters fixed = {},
+                         strength_ratio_domain domain = strength_ratio_domain::refuse)
+      : m_laws(std::move(laws)), m_rel(std::move(relations)), m_rock(rock), m_fixed(fixed),
+        m_domain(domain) {
     m_rock.validate();
     m_fixed.validate();
     compute_supported_range();
@@ -136,6 +148,27 @@ class basic_weathering_chain {
   const time_range& supported_range() const noexcept { return m_supported; }
   /// The law that ends supported_range() (for an empty range, the one that fails at its start).
   const std::string& range_limited_by() const noexcept { return m_limited_by; }
+  /// How Rt/Rc outside the fitted range of Eq. (9) is treated.
+  strength_ratio_domain domain() const noexcept { return m_domain; }
+
+  /// The note a program records beside the micro-parameters at t (s): empty when Rt/Rc of
+  /// Eq. (14) lies in the range Eq. (9) was fitted on; otherwise a warning that names Rt/Rc,
+  /// its value and the fitted range (only reachable with strength_ratio_domain::warn), or, for
+  /// a set that does not record the range, that the range is unknown.
+  std::string domain_warning(double t) const {
+    const auto& c = m_rel.coefficients();
+    if (!c.has_strength_ratio_range())
+      return "the Rt/Rc range of coefficient set '" + c.name +
+             "' is unknown (the set does not record it): Eq. (9) is not checked against it";
+    const double rho = rho_at(t);
+    if (c.strength_ratio_fitted(rho)) return {};
+    std::ostringstream os;
+    os.precision(6);
+    os << "WARNING: Rt/Rc = " << rho << " at t = " << units::to_ka(t)
+       << " ka lies outside the range [" << c.strength_ratio_min << ", " << c.strength_ratio_max
+       << "] Eq. (9) of coefficient set '" << c.name << "' was fitted on: extrapolated";
+    return os.str();
+  }
 
   /// \throws out_of_range_error naming the law that fails at t and the supported range;
   ///         invalid_parameter when t is not finite.
@@ -260,6 +293,18 @@ class basic_weathering_chain {
        << "], coefficient set '" << c.name << "'; ks/kn from Eq. (12))";
     return os.str();
   }
+  std::string strength_ratio_label() const {
+    const auto& c = m_rel.coefficients();
+    std::ostringstream os;
+    os.precision(6);
+    os << "Eq. (9) (fitted for Rt/Rc in [" << c.strength_ratio_min << ", " << c.strength_ratio_max
+       << "], coefficient set '" << c.name << "'; Rt/Rc from Eq. (14))";
+    return os.str();
+  }
+  double rho_at(double t) const {
+    const double rt = m_rel.bond_tensile_strength(tensile_at(t));
+    return std::exp(m_rel.log_strength_ratio(compressive_at(t), rt));  // Eq. (14)
+  }
   std::string pole_label() const {
     const auto& c = m_rel.coefficients();
     std::ostringstream os;
@@ -303,6 +348,10 @@ class basic_weathering_chain {
               "requires; check compressive_k0 and compressive_k1 of coefficient set '" +
                   m_rel.coefficients().name + "')",
               false};
+    const auto& c = m_rel.coefficients();
+    if (m_domain == strength_ratio_domain::refuse && c.has_strength_ratio_range() &&
+        !c.strength_ratio_fitted(rt / rc))
+      return {strength_ratio_label(), true};
     return {};
   }
 
@@ -315,6 +364,13 @@ class basic_weathering_chain {
     if (std::isfinite(r))
       os << " and (ks/kn - " << c.modulus_p << ")/(ks/kn - " << c.modulus_q
          << ") = " << 1.0 / m_rel.modulus_shape(r);
+    if (c.has_strength_ratio_range()) {
+      const double rho = rho_at(t);
+      if (!c.strength_ratio_fitted(rho))
+        os << "; Rt/Rc = " << rho << " leaves the fitted range [" << c.strength_ratio_min << ", "
+           << c.strength_ratio_max
+           << "] (strength_ratio_domain::warn extrapolates, with a warning)";
+    }
     return os.str();
   }
 
@@ -444,6 +500,7 @@ class basic_weathering_chain {
   macro_micro_relations m_rel;
   unweathered_rock m_rock;
   jiang_fixed_parameters m_fixed;
+  strength_ratio_domain m_domain = strength_ratio_domain::refuse;
   time_range m_supported;
   std::string m_limited_by;
 };
