@@ -13276,6 +13276,7 @@ struct jiang_micro_parameters {
 #include <algorithm>
 #include <cmath>
 #include <concepts>
+#include <cstdint>
 #include <limits>
 // ---- begin include/lithodem/weathering/macro_micro_relations.hpp
 /// \file macro_micro_relations.hpp
@@ -13328,6 +13329,21 @@ struct macro_micro_coefficients {
   double compressive_k1 = unset;  ///< k_1 of Eq. (9) (-), != 0
   double ratio_min = unset;       ///< lower end of the ks/kn calibration range of Eq. (9) (-), > 0
   double ratio_max = unset;       ///< upper end of the ks/kn calibration range of Eq. (9) (-)
+  /// Lower end of the Rt/Rc range Eq. (9) was fitted on (-), in (0, 1); NaN: unknown (a set
+  /// from before the range was recorded, or the paper's, which does not print it).
+  double strength_ratio_min = unset;
+  /// Upper end of the Rt/Rc range Eq. (9) was fitted on (-), > strength_ratio_min; NaN: unknown.
+  double strength_ratio_max = unset;
+
+  /// True when the set records the Rt/Rc range it was fitted on.
+  bool has_strength_ratio_range() const noexcept {
+    return !std::isnan(strength_ratio_min) && !std::isnan(strength_ratio_max);
+  }
+  /// True when rho = Rt/Rc lies in the fitted range [strength_ratio_min, strength_ratio_max];
+  /// false when outside or when the range is unknown.
+  bool strength_ratio_fitted(double rho) const noexcept {
+    return has_strength_ratio_range() && rho >= strength_ratio_min && rho <= strength_ratio_max;
+  }
 
   /// Bounds (1/m) of the scale checks on modulus_c/d50 and 1/(tensile_c d50) in validate().
   static constexpr double scale_min = 1e-6;
@@ -13366,6 +13382,19 @@ struct macro_micro_coefficients {
     check::positive(n + "ratio_min", ratio_min);
     check::finite(n + "ratio_max", ratio_max);
     check::less_than(n + "ratio_min", ratio_min, n + "ratio_max", ratio_max);
+    // The Rt/Rc range is optional (unknown for older sets), but both ends or neither.
+    if (std::isnan(strength_ratio_min) != std::isnan(strength_ratio_max))
+      throw invalid_parameter(std::isnan(strength_ratio_min) ? n + "strength_ratio_min"
+                                                             : n + "strength_ratio_max",
+                              std::numeric_limits<double>::quiet_NaN(),
+                              "given together with the other end of the Rt/Rc range");
+    if (has_strength_ratio_range()) {
+      // The Jiang bond needs Rt < Rc, so a fitted Rt/Rc lies in (0, 1).
+      check::in_open(n + "strength_ratio_min (Rt/Rc)", strength_ratio_min, 0.0, 1.0);
+      check::in_open(n + "strength_ratio_max (Rt/Rc)", strength_ratio_max, 0.0, 1.0);
+      check::less_than(n + "strength_ratio_min", strength_ratio_min, n + "strength_ratio_max",
+                       strength_ratio_max);
+    }
   }
 };
 
@@ -13575,6 +13604,13 @@ inline jiang_micro_parameters evaluate_micro_constants(const derived_micro_const
   return m;
 }
 
+/// What the chain does where Rt/Rc of Eq. (14) leaves the range Eq. (9) was fitted on
+/// (macro_micro_coefficients::strength_ratio_min/max; a set without the range is not checked).
+enum class strength_ratio_domain : std::uint8_t {
+  refuse,  ///< the default: such times lie outside supported_range(); micro() throws there
+  warn,    ///< extrapolate Eq. (9): the time is supported, domain_warning() names the excursion
+};
+
 /// The weathering chain for one rock: macro laws (1)-(4), macro-micro relations (5)-(10) and the
 /// micro laws (11)-(14) derived from them, with the range of weathering time they support.
 /// \tparam LawSet a basic_macro_law_set (any macro_law types).
@@ -13585,10 +13621,14 @@ class basic_weathering_chain {
   /// \param relations the macro-micro relations (5)-(10) with their coefficient set.
   /// \param rock      the unweathered rock (normalisers of (1)-(3)).
   /// \param fixed     the micro-parameters weathering does not change (Table 3 by default).
+  /// \param domain    refuse (default) or allow, with domain_warning(), Rt/Rc outside the range
+  ///                  the coefficient set's Eq. (9) was fitted on.
   /// \throws invalid_parameter on a bad rock or fixed parameter.
   basic_weathering_chain(LawSet laws, macro_micro_relations relations, unweathered_rock rock,
-                         jiang_fixed_parameters fixed = {})
-      : m_laws(std::move(laws)), m_rel(std::move(relations)), m_rock(rock), m_fixed(fixed) {
+                         jiang_fixed_parameters fixed = {},
+                         strength_ratio_domain domain = strength_ratio_domain::refuse)
+      : m_laws(std::move(laws)), m_rel(std::move(relations)), m_rock(rock), m_fixed(fixed),
+        m_domain(domain) {
     m_rock.validate();
     m_fixed.validate();
     compute_supported_range();
@@ -13609,6 +13649,27 @@ class basic_weathering_chain {
   const time_range& supported_range() const noexcept { return m_supported; }
   /// The law that ends supported_range() (for an empty range, the one that fails at its start).
   const std::string& range_limited_by() const noexcept { return m_limited_by; }
+  /// How Rt/Rc outside the fitted range of Eq. (9) is treated.
+  strength_ratio_domain domain() const noexcept { return m_domain; }
+
+  /// The note a program records beside the micro-parameters at t (s): empty when Rt/Rc of
+  /// Eq. (14) lies in the range Eq. (9) was fitted on; otherwise a warning that names Rt/Rc,
+  /// its value and the fitted range (only reachable with strength_ratio_domain::warn), or, for
+  /// a set that does not record the range, that the range is unknown.
+  std::string domain_warning(double t) const {
+    const auto& c = m_rel.coefficients();
+    if (!c.has_strength_ratio_range())
+      return "the Rt/Rc range of coefficient set '" + c.name +
+             "' is unknown (the set does not record it): Eq. (9) is not checked against it";
+    const double rho = rho_at(t);
+    if (c.strength_ratio_fitted(rho)) return {};
+    std::ostringstream os;
+    os.precision(6);
+    os << "WARNING: Rt/Rc = " << rho << " at t = " << units::to_ka(t)
+       << " ka lies outside the range [" << c.strength_ratio_min << ", " << c.strength_ratio_max
+       << "] Eq. (9) of coefficient set '" << c.name << "' was fitted on: extrapolated";
+    return os.str();
+  }
 
   /// \throws out_of_range_error naming the law that fails at t and the supported range;
   ///         invalid_parameter when t is not finite.
@@ -13733,6 +13794,18 @@ class basic_weathering_chain {
        << "], coefficient set '" << c.name << "'; ks/kn from Eq. (12))";
     return os.str();
   }
+  std::string strength_ratio_label() const {
+    const auto& c = m_rel.coefficients();
+    std::ostringstream os;
+    os.precision(6);
+    os << "Eq. (9) (fitted for Rt/Rc in [" << c.strength_ratio_min << ", " << c.strength_ratio_max
+       << "], coefficient set '" << c.name << "'; Rt/Rc from Eq. (14))";
+    return os.str();
+  }
+  double rho_at(double t) const {
+    const double rt = m_rel.bond_tensile_strength(tensile_at(t));
+    return std::exp(m_rel.log_strength_ratio(compressive_at(t), rt));  // Eq. (14)
+  }
   std::string pole_label() const {
     const auto& c = m_rel.coefficients();
     std::ostringstream os;
@@ -13776,6 +13849,10 @@ class basic_weathering_chain {
               "requires; check compressive_k0 and compressive_k1 of coefficient set '" +
                   m_rel.coefficients().name + "')",
               false};
+    const auto& c = m_rel.coefficients();
+    if (m_domain == strength_ratio_domain::refuse && c.has_strength_ratio_range() &&
+        !c.strength_ratio_fitted(rt / rc))
+      return {strength_ratio_label(), true};
     return {};
   }
 
@@ -13788,6 +13865,13 @@ class basic_weathering_chain {
     if (std::isfinite(r))
       os << " and (ks/kn - " << c.modulus_p << ")/(ks/kn - " << c.modulus_q
          << ") = " << 1.0 / m_rel.modulus_shape(r);
+    if (c.has_strength_ratio_range()) {
+      const double rho = rho_at(t);
+      if (!c.strength_ratio_fitted(rho))
+        os << "; Rt/Rc = " << rho << " leaves the fitted range [" << c.strength_ratio_min << ", "
+           << c.strength_ratio_max
+           << "] (strength_ratio_domain::warn extrapolates, with a warning)";
+    }
     return os.str();
   }
 
@@ -13917,6 +14001,7 @@ class basic_weathering_chain {
   macro_micro_relations m_rel;
   unweathered_rock m_rock;
   jiang_fixed_parameters m_fixed;
+  strength_ratio_domain m_domain = strength_ratio_domain::refuse;
   time_range m_supported;
   std::string m_limited_by;
 };
@@ -15898,10 +15983,12 @@ class vtk_series {
 /// Format: one "key = value" per line; '#' starts a comment; blank lines are ignored. The keys
 /// are the members of macro_micro_coefficients, all SI:
 ///   name, d50, modulus_c, modulus_q, modulus_p, poisson_a, poisson_b, poisson_c, tensile_c,
-///   compressive_k0, compressive_k1, ratio_min, ratio_max.
-/// Every key is required exactly once; unknown keys are errors (a misspelt key must not fall
-/// back on a default). write_coefficients() writes this format with 17 significant digits, so
-/// that reading it back gives the same doubles.
+///   compressive_k0, compressive_k1, ratio_min, ratio_max;
+/// and, optionally, strength_ratio_min and strength_ratio_max, the Rt/Rc range Eq. (9) was
+/// fitted on (both or neither; a set without them loads with the range unknown).
+/// Every required key appears exactly once, an optional one at most once; unknown keys are
+/// errors (a misspelt key must not fall back on a default). write_coefficients() writes this format
+/// with 17 significant digits, so that reading it back gives the same doubles.
 #ifndef LITHODEM_WEATHERING_COEFFICIENT_FILE_HPP
 #define LITHODEM_WEATHERING_COEFFICIENT_FILE_HPP
 
@@ -15936,6 +16023,16 @@ inline auto coefficient_fields() {
       {"compressive_k1", &C::compressive_k1},
       {"ratio_min", &C::ratio_min},
       {"ratio_max", &C::ratio_max},
+  }};
+}
+
+/// The optional numeric members with their file keys: the Rt/Rc range of Eq. (9), unknown (NaN)
+/// when absent, so that sets written before it was recorded still load.
+inline auto optional_coefficient_fields() {
+  using C = macro_micro_coefficients;
+  return std::array<std::pair<std::string_view, double C::*>, 2>{{
+      {"strength_ratio_min", &C::strength_ratio_min},
+      {"strength_ratio_max", &C::strength_ratio_max},
   }};
 }
 
@@ -15982,15 +16079,17 @@ inline macro_micro_coefficients read_coefficients(std::istream& in,
       continue;
     }
     bool known = false;
-    for (const auto& [k, member] : coefficient_fields()) {
-      if (k != key) continue;
+    auto read_field = [&](std::string_view k, double macro_micro_coefficients::*member) {
+      if (k != key) return;
       known = true;
       double v = 0.0;
       const auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
       if (ec != std::errc() || ptr != value.data() + value.size())
         fail("value of '" + std::string(key) + "' is not a number: '" + std::string(value) + "'");
       c.*member = v;
-    }
+    };
+    for (const auto& [k, member] : coefficient_fields()) read_field(k, member);
+    for (const auto& [k, member] : optional_coefficient_fields()) read_field(k, member);
     if (!known) fail("unknown key '" + std::string(key) + "'");
   }
   if (!seen.contains("name")) {
@@ -16023,7 +16122,8 @@ inline macro_micro_coefficients load_coefficients(const std::string& path) {
 }
 
 /// Writes a coefficient set in the key = value format. Numbers are written in the shortest form
-/// that reads back to the same double (std::to_chars), so write -> read is exact.
+/// that reads back to the same double (std::to_chars), so write -> read is exact. The Rt/Rc
+/// range is written when the set has one.
 inline void write_coefficients(std::ostream& out, const macro_micro_coefficients& c) {
   std::string s =
       "# lithodem macro-micro coefficient set, Eqs. (5)-(10); SI, 2D per 1 m thickness\n";
@@ -16032,6 +16132,13 @@ inline void write_coefficients(std::ostream& out, const macro_micro_coefficients
     std::array<char, 64> buf{};
     const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), c.*member);
     s += std::string(k) + " = " + std::string(buf.data(), r.ptr) + "\n";
+  }
+  if (c.has_strength_ratio_range()) {
+    for (const auto& [k, member] : optional_coefficient_fields()) {
+      std::array<char, 64> buf{};
+      const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), c.*member);
+      s += std::string(k) + " = " + std::string(buf.data(), r.ptr) + "\n";
+    }
   }
   out << s;
 }
@@ -16050,9 +16157,16 @@ inline void write_coefficients(std::ostream& out, const macro_micro_coefficients
 /// normalised values y/y0 with y0 the maximum of the data and the amplitude fixed at 1, is the
 /// one that reproduces the paper's Eqs. (1) and (3) (docs/weathering.md lists all variants
 /// against the printed constants).
+///
+/// Every fit reports its uncertainty beside its coefficients: the residual sum of squares, the
+/// degrees of freedom n - p, R^2 and the standard errors of the coefficients from the Jacobian
+/// at the optimum (least_squares_standard_errors()). A fit with fewer points than coefficients
+/// is refused; one with exactly as many is exactly determined: it has no residual and no
+/// standard errors (NaN), and exactly_determined() says so, for callers to print.
 #ifndef LITHODEM_WEATHERING_FITTING_HPP
 #define LITHODEM_WEATHERING_FITTING_HPP
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <boost/math/tools/minima.hpp>
 #include <boost/math/tools/toms748_solve.hpp>
@@ -16065,6 +16179,59 @@ inline void write_coefficients(std::ostream& out, const macro_micro_coefficients
 #include <vector>
 
 namespace lithodem::weathering {
+
+/// Standard errors of least-squares coefficients from the Jacobian J (n x p, d model / d
+/// coefficient at the optimum) and the residual sum of squares rss: the square roots of the
+/// diagonal of the linearised covariance s^2 (J^T J)^-1 with s^2 = rss/(n - p) (Seber & Wild
+/// 2003, Nonlinear Regression, Sect. 2.1.2, Theorem 2.1 and Eq. (2.21) for s^2; for a linear
+/// model J is the design matrix and this is the ordinary least-squares covariance). J is
+/// column-scaled before the solve, so that coefficients of very different magnitudes do not
+/// ruin the conditioning. NaN for every coefficient when n <= p (no residual to estimate s^2)
+/// or when J is rank deficient (a coefficient the data do not determine).
+inline Eigen::VectorXd least_squares_standard_errors(const Eigen::MatrixXd& jacobian, double rss) {
+  const Eigen::Index n = jacobian.rows();
+  const Eigen::Index p = jacobian.cols();
+  Eigen::VectorXd se = Eigen::VectorXd::Constant(p, std::numeric_limits<double>::quiet_NaN());
+  if (n <= p || !std::isfinite(rss) || !jacobian.allFinite()) return se;
+  Eigen::VectorXd scale(p);
+  for (Eigen::Index j = 0; j < p; ++j) {
+    const double norm = jacobian.col(j).norm();
+    if (!(norm > 0)) return se;
+    scale[j] = 1.0 / norm;
+  }
+  const Eigen::MatrixXd js = jacobian * scale.asDiagonal();
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(js);
+  if (qr.rank() < p) return se;
+  // (Js^T Js)^-1 with Js = Q R P^T is P R^-1 R^-T P^T.
+  const Eigen::MatrixXd r =
+      qr.matrixR().topLeftCorner(p, p).template triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inv =
+      r.template triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd cov_scaled =
+      qr.colsPermutation() * (r_inv * r_inv.transpose()) * qr.colsPermutation().transpose();
+  const double s2 = rss / static_cast<double>(n - p);
+  for (Eigen::Index j = 0; j < p; ++j) se[j] = std::sqrt(s2 * cov_scaled(j, j)) * scale[j];
+  return se;
+}
+
+/// Goodness of a least-squares fit in the space of its residuals.
+struct fit_statistics {
+  double rss = std::numeric_limits<double>::quiet_NaN();  ///< residual sum of squares
+  std::size_t points = 0;                                 ///< n, number of data points
+  std::size_t parameters = 0;                             ///< p, number of fitted coefficients
+  /// R^2 = 1 - rss/(total sum of squares about the mean); NaN when exactly determined.
+  double r_squared = std::numeric_limits<double>::quiet_NaN();
+
+  /// Degrees of freedom n - p of the residual.
+  std::size_t dof() const noexcept { return points - parameters; }
+  /// True when n = p: the curve passes through every point, with no residual and no standard
+  /// errors; callers print "exactly determined: no residual, no standard errors".
+  bool exactly_determined() const noexcept { return points == parameters; }
+  /// s^2 = rss/(n - p), NaN when exactly determined.
+  double residual_variance() const noexcept {
+    return dof() > 0 ? rss / static_cast<double>(dof()) : std::numeric_limits<double>::quiet_NaN();
+  }
+};
 
 /// Where the residuals of an exponential fit are taken.
 enum class residual_space : std::uint8_t {
@@ -16089,6 +16256,12 @@ struct decay_fit {
   double rms_residual = 0.0;  ///< sqrt(mean squared residual) in the chosen residual space
   std::size_t points = 0;     ///< number of data points
   time_range data_span;       ///< [0, largest t]: where the fit is supported by data
+  /// rss, dof and R^2 in the chosen residual space (of y/y0, or of ln(y/y0)).
+  fit_statistics statistics;
+  /// Standard error of rate (1/s); NaN when exactly determined.
+  double rate_standard_error = std::numeric_limits<double>::quiet_NaN();
+  /// Standard error of amplitude (-); NaN when exactly determined or when the amplitude is fixed.
+  double amplitude_standard_error = std::numeric_limits<double>::quiet_NaN();
 
   /// b per ka (1/ka).
   double rate_per_ka() const noexcept { return rate * units::ka; }
@@ -16110,6 +16283,11 @@ struct linear_fit {
   double rms_residual = 0.0;  ///< sqrt(mean squared residual)
   std::size_t points = 0;     ///< number of data points
   time_range data_span;       ///< [smallest t, largest t]
+  fit_statistics statistics;  ///< rss (units of y squared), dof and R^2
+  /// Standard error of intercept (units of y); NaN when exactly determined (two points).
+  double intercept_standard_error = std::numeric_limits<double>::quiet_NaN();
+  /// Standard error of slope (units of y per s); NaN when exactly determined.
+  double slope_standard_error = std::numeric_limits<double>::quiet_NaN();
 
   /// s per ka.
   double slope_per_ka() const noexcept { return slope * units::ka; }
@@ -16128,7 +16306,9 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
                             "equal to t.size() = " + std::to_string(t.size()));
   if (t.size() < min_n)
     throw invalid_parameter("fit: number of points", static_cast<double>(t.size()),
-                            ">= " + std::to_string(min_n));
+                            ">= " + std::to_string(min_n) +
+                                " (the number of fitted coefficients; fewer points do not "
+                                "determine them)");
   for (std::size_t i = 0; i < t.size(); ++i) {
     check::non_negative("fit: t[" + std::to_string(i) + "] (s)", t[i]);
     if (positive_y) check::positive("fit: y[" + std::to_string(i) + "]", y[i]);
@@ -16136,9 +16316,21 @@ inline void check_series(std::span<const double> t, std::span<const double> y, s
   }
 }
 
+inline double r_squared(std::span<const double> y, double rss) {
+  double m = 0.0;
+  for (double v : y) m += v;
+  m /= static_cast<double>(y.size());
+  double st = 0.0;
+  for (double v : y) st += (v - m) * (v - m);
+  return st > 0 ? 1.0 - rss / st : std::numeric_limits<double>::quiet_NaN();
+}
+
 /// Minimises a profile S(beta) on beta >= 0 given its derivative g(beta) (scaled rate).
 /// Scans a geometric grid to bracket the global minimum, then solves g = 0 there to full
-/// precision (falls back on Brent's minimiser when g does not change sign in the bracket).
+/// precision with Boost's TOMS 748 (falls back on Boost's Brent minimiser when g does not change
+/// sign in the bracket). The grid is there because S need not be unimodal in beta over twelve
+/// decades (with a free amplitude, a fast decay that fits only the first point is a second
+/// local minimum), and because it needs no starting guess.
 template <class S, class G>
 double minimise_rate(const S& s, const G& g) {
   constexpr int n = 601;
@@ -16205,6 +16397,8 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
   decay_fit fit;
   fit.reference = y0;
   fit.points = n;
+  fit.statistics.points = n;
+  fit.statistics.parameters = opt.free_amplitude ? 2 : 1;
   fit.data_span = time_range{0.0, t_scale, false};
   double beta = 0.0;
   double amp = 1.0;
@@ -16242,11 +16436,22 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
       amp = std::exp(lm + beta * tm);
     }
     double ss = 0.0;
+    Eigen::MatrixXd jac(n, opt.free_amplitude ? 2 : 1);
     for (std::size_t i = 0; i < n; ++i) {
       const double r = ly[i] - std::log(amp) + beta * tau[i];
       ss += r * r;
+      const auto row = static_cast<Eigen::Index>(i);
+      jac(row, 0) = -tau[i];                    // d(ln a - beta tau)/d beta
+      if (opt.free_amplitude) jac(row, 1) = 1;  // d(ln a - beta tau)/d ln a
     }
     fit.rms_residual = std::sqrt(ss / double(n));
+    fit.statistics.rss = ss;
+    fit.statistics.r_squared = fit.statistics.exactly_determined()
+                                   ? std::numeric_limits<double>::quiet_NaN()
+                                   : detail::r_squared(ly, ss);
+    const Eigen::VectorXd se = least_squares_standard_errors(jac, ss);
+    fit.rate_standard_error = se[0] / t_scale;
+    if (opt.free_amplitude) fit.amplitude_standard_error = amp * se[1];  // delta method, a = e^ln a
   } else {
     // Optimal amplitude for a given rate (linear in a), so that only the rate is searched.
     auto amplitude = [&](double b) {
@@ -16281,7 +16486,22 @@ inline decay_fit fit_exponential_decay(std::span<const double> t, std::span<cons
     };
     beta = detail::minimise_rate(sum_sq, d_sum_sq);
     amp = amplitude(beta);
-    fit.rms_residual = std::sqrt(sum_sq(beta) / double(n));
+    const double ss = sum_sq(beta);
+    fit.rms_residual = std::sqrt(ss / double(n));
+    Eigen::MatrixXd jac(n, opt.free_amplitude ? 2 : 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double e = std::exp(-beta * tau[i]);
+      const auto row = static_cast<Eigen::Index>(i);
+      jac(row, 0) = -amp * tau[i] * e;          // d(a e^{-beta tau})/d beta
+      if (opt.free_amplitude) jac(row, 1) = e;  // d(a e^{-beta tau})/d a
+    }
+    fit.statistics.rss = ss;
+    fit.statistics.r_squared = fit.statistics.exactly_determined()
+                                   ? std::numeric_limits<double>::quiet_NaN()
+                                   : detail::r_squared(ny, ss);
+    const Eigen::VectorXd se = least_squares_standard_errors(jac, ss);
+    fit.rate_standard_error = se[0] / t_scale;
+    if (opt.free_amplitude) fit.amplitude_standard_error = se[1];
   }
   fit.rate = beta / t_scale;
   fit.amplitude = amp;
@@ -16320,6 +16540,13 @@ inline linear_fit fit_linear(std::span<const double> t, std::span<const double> 
   }
   fit.rms_residual = std::sqrt(ss / double(n));
   fit.points = n;
+  fit.statistics = {ss, n, 2, std::numeric_limits<double>::quiet_NaN()};
+  if (!fit.statistics.exactly_determined()) fit.statistics.r_squared = detail::r_squared(y, ss);
+  // Ordinary least squares: se(s)^2 = s^2/Sxx, se(a)^2 = s^2 (1/n + tm^2/Sxx), the closed form
+  // of s^2 (J^T J)^-1 for J = [1, t] (least_squares_standard_errors); NaN for two points.
+  const double s2 = fit.statistics.residual_variance();
+  fit.slope_standard_error = std::sqrt(s2 / sxx);
+  fit.intercept_standard_error = std::sqrt(s2 * (1.0 / double(n) + tm * tm / sxx));
   fit.data_span = time_range{*std::min_element(t.begin(), t.end()),
                              *std::max_element(t.begin(), t.end()), false};
   return fit;
