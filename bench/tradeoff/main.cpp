@@ -9,10 +9,16 @@
 // the error of E, nu and the peak strength sigma_c is measured against the reference, with
 // the wall time of the test. A program, never a timed test (docs/speed-accuracy.md).
 //
-// Writes OUT/tradeoff.csv (one row per run) and prints a Markdown table.
+// The study is a sweep (examples/common/sweep.hpp): each finished run is committed at once
+// (OUT/sweep_runs.jsonl, and OUT/tradeoff.csv rewritten with every finished run), a SIGINT or
+// SIGTERM abandons the run in progress at its next stop check, keeps the finished ones, marks
+// OUT/tradeoff.json incomplete and exits with status 3, and --resume continues the study
+// (docs/reliability.md, "Benches"). Writes OUT/tradeoff.csv (one row per run),
+// OUT/tradeoff.json and prints a Markdown table.
 #include <lithodem/lithodem.hpp>
 #include "program.hpp"
 #include "program_checks.hpp"
+#include "sweep.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -65,6 +71,10 @@ struct outcome {
 };
 
 using jiang = contact::jiang_bond<>;
+
+// Steps of the loading between two checks for a stop request: a run in progress is abandoned
+// within this many steps of a SIGINT (milliseconds at 500 discs).
+constexpr std::uint64_t steps_between_stop_checks = 200;
 
 template <class Space, class Integrator>
 using scene_of = simulation<Space, detect::cell_grid, jiang, Integrator, damping::local>;
@@ -145,7 +155,7 @@ outcome run_one(const frozen_sample& f, const contact::jiang_bond_params& law, c
     const auto t0 = std::chrono::steady_clock::now();
     const std::uint64_t step0 = sim.step_count();
     lab::uniaxial_compression<scene> test(sim, lab::sample_walls(sim), cp);
-    while (!test.finished()) test.advance(20000);
+    while (!test.advance(steps_between_stop_checks)) sweep::check_stop();
     o.seconds = seconds_since(t0);
     o.steps = sim.step_count() - step0;
     const lab::test_summary sum = test.summary();
@@ -180,11 +190,109 @@ outcome run(const frozen_sample& f, const contact::jiang_bond_params& law, const
   return dispatch_integrator<dim2>(f, law, s);
 }
 
+// A run of the study as a sweep spec: what it is (group, label), the sample (0: the fixed
+// sample of --particles; else the count of its own sample) and its settings.
+nlohmann::json spec_of(const std::string& group, const std::string& label, std::size_t sample,
+                       const settings& s) {
+  nlohmann::json j;
+  j["group"] = group;
+  j["label"] = label;
+  j["sample"] = sample;
+  j["safety"] = s.safety;
+  j["strain_rate"] = s.strain_rate;
+  j["density_scaling"] = s.density_scaling;
+  j["damping"] = s.damping;
+  j["skin_ratio"] = s.skin_ratio;
+  j["integrator"] = s.integrator;
+  j["scalar"] = s.scalar;
+  return j;
+}
+
+settings settings_of(const nlohmann::json& j) {
+  settings s;
+  s.safety = j.at("safety").get<double>();
+  s.strain_rate = j.at("strain_rate").get<double>();
+  s.density_scaling = j.at("density_scaling").get<double>();
+  s.damping = j.at("damping").get<double>();
+  s.skin_ratio = j.at("skin_ratio").get<double>();
+  s.integrator = j.at("integrator").get<std::string>();
+  s.scalar = j.at("scalar").get<std::string>();
+  return s;
+}
+
+nlohmann::json result_of(const outcome& o) {
+  nlohmann::json j;
+  j["particles"] = o.particles;
+  j["ok"] = o.ok;
+  j["E"] = sweep::number(o.E);
+  j["nu"] = sweep::number(o.nu);
+  j["peak"] = sweep::number(o.peak);
+  j["failure"] = o.failure;
+  j["seconds"] = sweep::number(o.seconds);
+  j["steps"] = o.steps;
+  return j;
+}
+
+outcome outcome_of(const nlohmann::json& spec, const nlohmann::json& r) {
+  outcome o;
+  o.group = spec.at("group").get<std::string>();
+  o.label = spec.at("label").get<std::string>();
+  o.s = settings_of(spec);
+  o.particles = r.at("particles").get<std::size_t>();
+  o.ok = r.at("ok").get<bool>();
+  o.E = sweep::to_double(r.at("E"));
+  o.nu = sweep::to_double(r.at("nu"));
+  o.peak = sweep::to_double(r.at("peak"));
+  o.failure = r.at("failure").get<std::string>();
+  o.seconds = sweep::to_double(r.at("seconds"));
+  o.steps = r.at("steps").get<std::uint64_t>();
+  return o;
+}
+
+// The CSV of the finished runs \p all, errors against \p reference; also the Markdown table
+// when \p table is given.
+std::string csv_of(const std::vector<outcome>& all, const outcome& reference, std::string* table) {
+  std::string csv =
+      "group,setting,particles,ok,E_Pa,nu,sigma_c_Pa,err_E,err_nu,err_sigma_c,err_max,wall_s,"
+      "steps,failure\n";
+  if (table)
+    *table = "\n| setting | value | E (GPa) | nu | sigma_c (MPa) | err E | err nu | err sigma_c "
+             "| wall (s) | steps |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& o : all) {
+    const double eE = o.ok ? std::abs(o.E / reference.E - 1) : NAN;
+    const double en = o.ok ? std::abs(o.nu / reference.nu - 1) : NAN;
+    const double es = o.ok ? std::abs(o.peak / reference.peak - 1) : NAN;
+    const double em = o.ok ? std::max({eE, en, es}) : NAN;
+    std::string why = o.failure;
+    std::replace(why.begin(), why.end(), ',', ';');
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "%s,%s,%zu,%d,%.6e,%.6f,%.6e,%.4e,%.4e,%.4e,%.4e,%.3f,%llu,%s\n", o.group.c_str(),
+                  o.label.c_str(), o.particles, o.ok ? 1 : 0, o.E, o.nu, o.peak, eE, en, es, em,
+                  o.seconds, static_cast<unsigned long long>(o.steps), why.c_str());
+    csv += line;
+    if (!table) continue;
+    if (o.ok)
+      std::snprintf(line, sizeof line,
+                    "| %s | %s | %.2f | %.4f | %.2f | %.2f %% | %.2f %% | %.2f %% | %.1f | %llu "
+                    "|\n",
+                    o.group.c_str(), o.label.c_str(), o.E / 1e9, o.nu, o.peak / 1e6, 100 * eE,
+                    100 * en, 100 * es, o.seconds, static_cast<unsigned long long>(o.steps));
+    else
+      std::snprintf(line, sizeof line, "| %s | %s | failed: %s |||||||\n", o.group.c_str(),
+                    o.label.c_str(), why.substr(0, 120).c_str());
+    *table += line;
+  }
+  return csv;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"lithodem speed-accuracy trade: one setting at a time against a converged reference "
                "(uniaxial compression of one frozen bonded sample)"};
+  sweep::context ctx(argc, argv);
   std::size_t particles = 500;
   std::uint64_t seed = 1;
   std::string out = "tradeoff_out";
@@ -192,6 +300,8 @@ int main(int argc, char** argv) {
   double ref_safety = 0.2, ref_rate = 0.5;
   bool quick = false;
   bool overwrite = false;
+  bool resume = false;
+  long long stop_after_runs = 0;
   app.add_option("-n,--particles", particles, "discs of the fixed sample")
       ->check(program::count_in(20, 10000000))
       ->capture_default_str();
@@ -201,6 +311,13 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
+  app.add_flag("--resume", resume,
+               "continue the interrupted study in --out (the same options): finished runs are "
+               "kept, the others run");
+  app.add_option("--stop-after-runs", stop_after_runs,
+                 "test hook: stop as an interrupt does once this many runs are finished")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->group("Test hooks");
   app.add_option("--counts", counts,
                  "other particle counts (each its own sample, same settings as the default run)")
       ->check(program::count_in(20, 10000000))
@@ -212,8 +329,35 @@ int main(int argc, char** argv) {
   app.add_flag("--quick", quick, "a few runs only (smoke test)");
   program::add_version(app, "tradeoff");
 
-  return program::run_main("tradeoff", app, argc, argv, [&]() -> int {
-    program::prepare_output_folder("--out", out, overwrite, false, {"tradeoff.csv"});
+  const int status = program::run_main("tradeoff", app, argc, argv, [&]() -> int {
+    ctx.check_launch();
+    if (ctx.worker()) return 0;  // built without MPI: never
+    if (resume && overwrite)
+      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
+                                 "study in --out, --overwrite replaces it)");
+    if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
+      throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
+                                 (fs::path(out) / sweep::manifest_name).string() +
+                                 "): --resume continues it, --overwrite replaces it, or give a "
+                                 "new folder");
+    program::prepare_output_folder("--out", out, overwrite, resume,
+                                   {"tradeoff.csv", "tradeoff.json", sweep::manifest_name,
+                                    sweep::registry_name});
+    fs::create_directories(out);
+    // The options that define the runs: a resume must give the same.
+    sweep::options physics;
+    physics.add("--particles", static_cast<std::uint64_t>(particles));
+    physics.add("--seed", seed);
+    {
+      std::vector<double> c(counts.begin(), counts.end());
+      physics.add("--counts", c);
+    }
+    physics.add("--reference-safety", ref_safety);
+    physics.add("--reference-rate", ref_rate);
+    physics.add("--quick", quick);
+    ctx.open(out, "tradeoff", physics, resume);
+    ctx.stop_after(static_cast<std::size_t>(stop_after_runs));
+
     const contact::jiang_bond_params law =
         lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0));
     std::printf("preparing the fixed sample: %zu discs, seed %llu\n", particles,
@@ -221,20 +365,20 @@ int main(int argc, char** argv) {
     const frozen_sample f = prepare(particles, seed, law);
     std::printf("sample: %zu particles, %zu bonds, %.1f s\n", f.positions.size(), f.bonds.size(),
                 f.prep_seconds);
+    // From here on SIGINT/SIGTERM abandon the run in progress and keep the finished ones.
+    ctx.share_sample({});
 
     settings ref;
     ref.safety = ref_safety;
     ref.strain_rate = ref_rate;
     const settings dflt;  // what the examples use
-    std::vector<std::pair<std::string, std::vector<std::pair<std::string, settings>>>> groups;
+    std::vector<nlohmann::json> specs;
     auto vary = [&](const std::string& group, auto setter, const auto& values, auto fmt) {
-      std::vector<std::pair<std::string, settings>> g;
       for (const auto& v : values) {
         settings s = dflt;
         setter(s, v);
-        g.emplace_back(fmt(v), s);
+        specs.push_back(spec_of(group, fmt(v), 0, s));
       }
-      groups.emplace_back(group, g);
     };
     auto num = [](double v) {
       char b[32];
@@ -273,14 +417,53 @@ int main(int argc, char** argv) {
       vary(
           "Verlet skin / r_min", [](settings& s, double v) { s.skin_ratio = v; },
           std::vector<double>{0.05, 0.1, 0.3, 0.6, 1.0}, num);
+      for (std::size_t n : counts) specs.push_back(spec_of("particles", "", n, dflt));
     }
+
+    std::size_t started_runs = 0;  // by this process (jobs = 1: one thread at a time)
+    // One run: the fixed sample, or (a "particles" run) a sample of its own.
+    const sweep::run_function run_spec =
+        [&](const nlohmann::json& spec, const fs::path&, const fs::path&) {
+      // The hook abandons every run past its count before it starts, so that a run that ends
+      // at once (a failure at set-up) cannot slip in while the hook's stop is being raised.
+      if (stop_after_runs > 0 && ++started_runs > static_cast<std::size_t>(stop_after_runs))
+        throw sweep::abandoned{};
+      const std::size_t n = spec.at("sample").get<std::size_t>();
+      sweep::run_output r;
+      if (n == 0) {
+        r.result = result_of(run(f, law, settings_of(spec)));
+      } else {
+        const frozen_sample g = prepare(n, seed, law);
+        sweep::check_stop();
+        r.result = result_of(run(g, law, settings_of(spec)));
+      }
+      return r;
+    };
+    const int jobs = 1;  // one run at a time: the wall times are the measurement
 
     std::printf("reference run: safety %g, strain rate %g /s, velocity Verlet, double, damping %g, "
                 "skin %g r_min\n",
                 ref.safety, ref.strain_rate, ref.damping, ref.skin_ratio);
-    outcome reference = run(f, law, ref);
-    reference.group = "reference";
-    reference.label = "reference";
+    std::fflush(stdout);
+    const std::vector<nlohmann::json> ref_specs{spec_of("reference", "reference", 0, ref)};
+    auto stopped = [&](const std::vector<outcome>& finished, const outcome* reference) {
+      if (reference) {
+        std::string table;
+        sweep::write_file_atomic(fs::path(out) / "tradeoff.csv",
+                                 csv_of(finished, *reference, &table));
+        std::printf("%s", table.c_str());
+      }
+      nlohmann::ordered_json j;
+      j["complete"] = false;
+      j["incomplete_reason"] = ctx.stop_message();
+      j["finished_runs"] = ctx.finished_runs();
+      j["runs"] = specs.size() + 1;
+      sweep::write_file_atomic(fs::path(out) / "tradeoff.json", j.dump(2) + "\n");
+      throw program::interrupted(ctx.stop_message());
+    };
+    const auto ref_result = ctx.execute(ref_specs, jobs, run_spec);
+    if (ctx.interrupted() || !ref_result[0]) stopped({}, nullptr);
+    outcome reference = outcome_of(ref_specs[0], *ref_result[0]);
     if (!reference.ok) {
       std::fprintf(stderr, "tradeoff: the reference run failed: %s\n", reference.failure.c_str());
       return 1;
@@ -288,63 +471,46 @@ int main(int argc, char** argv) {
     std::printf("reference: E %.4g GPa, nu %.4f, sigma_c %.4g MPa, %.1f s, %llu steps\n",
                 reference.E / 1e9, reference.nu, reference.peak / 1e6, reference.seconds,
                 static_cast<unsigned long long>(reference.steps));
+    sweep::write_file_atomic(fs::path(out) / "tradeoff.csv",
+                             csv_of({reference}, reference, nullptr));
 
-    std::vector<outcome> all{reference};
-    for (const auto& [group, runs] : groups) {
-      for (const auto& [label, s] : runs) {
-        outcome o = run(f, law, s);
-        o.group = group;
-        o.label = label;
-        std::printf("  %-22s %-16s %s\n", group.c_str(), label.c_str(),
-                    o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
-        std::fflush(stdout);
+    // The finished runs in study order, reference first; "particles" runs are labelled with
+    // the size of their sample.
+    auto finished_of = [&](const std::vector<std::optional<nlohmann::json>>& res) {
+      std::vector<outcome> all{reference};
+      for (std::size_t i = 0; i < res.size(); ++i) {
+        if (!res[i]) continue;
+        outcome o = outcome_of(specs[i], *res[i]);
+        if (o.group == "particles") o.label = std::to_string(o.particles);
         all.push_back(o);
       }
-    }
-    if (!quick) {
-      for (std::size_t n : counts) {
-        const frozen_sample g = prepare(n, seed, law);
-        outcome o = run(g, law, dflt);
-        o.group = "particles";
-        o.label = std::to_string(g.positions.size());
-        std::printf("  %-22s %-16s %s\n", o.group.c_str(), o.label.c_str(),
-                    o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
-        all.push_back(o);
-      }
-    }
+      return all;
+    };
+    const auto on_commit =
+        [&](std::size_t i, const std::vector<std::optional<nlohmann::json>>& res) {
+      const outcome o = outcome_of(specs[i], *res[i]);
+      const std::string label = o.group == "particles" ? std::to_string(o.particles) : o.label;
+      std::printf("  %-22s %-16s %s\n", o.group.c_str(), label.c_str(),
+                  o.ok ? (num(o.seconds) + " s").c_str() : ("failed: " + o.failure).c_str());
+      std::fflush(stdout);
+      sweep::write_file_atomic(fs::path(out) / "tradeoff.csv",
+                               csv_of(finished_of(res), reference, nullptr));
+    };
+    const auto results = ctx.execute(specs, jobs, run_spec, on_commit);
+    const std::vector<outcome> all = finished_of(results);
+    if (ctx.interrupted()) stopped(all, &reference);
 
-    fs::create_directories(out);
-    std::ofstream csv(fs::path(out) / "tradeoff.csv");
-    csv << "group,setting,particles,ok,E_Pa,nu,sigma_c_Pa,err_E,err_nu,err_sigma_c,err_max,wall_s,"
-           "steps,failure\n";
-    std::printf("\n| setting | value | E (GPa) | nu | sigma_c (MPa) | err E | err nu | err sigma_c "
-                "| wall (s) | steps |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-    for (const auto& o : all) {
-      const double eE = o.ok ? std::abs(o.E / reference.E - 1) : NAN;
-      const double en = o.ok ? std::abs(o.nu / reference.nu - 1) : NAN;
-      const double es = o.ok ? std::abs(o.peak / reference.peak - 1) : NAN;
-      const double em = o.ok ? std::max({eE, en, es}) : NAN;
-      std::string why = o.failure;
-      std::replace(why.begin(), why.end(), ',', ';');
-      std::replace(why.begin(), why.end(), '\n', ' ');
-      char line[512];
-      std::snprintf(line, sizeof line,
-                    "%s,%s,%zu,%d,%.6e,%.6f,%.6e,%.4e,%.4e,%.4e,%.4e,%.3f,%llu,%s\n",
-                    o.group.c_str(), o.label.c_str(), o.particles, o.ok ? 1 : 0, o.E, o.nu, o.peak,
-                    eE, en, es, em, o.seconds, static_cast<unsigned long long>(o.steps),
-                    why.c_str());
-      csv << line;
-      if (o.ok)
-        std::printf("| %s | %s | %.2f | %.4f | %.2f | %.2f %% | %.2f %% | %.2f %% | %.1f | %llu "
-                    "|\n",
-                    o.group.c_str(), o.label.c_str(), o.E / 1e9, o.nu, o.peak / 1e6, 100 * eE,
-                    100 * en, 100 * es, o.seconds, static_cast<unsigned long long>(o.steps));
-      else
-        std::printf("| %s | %s | failed: %s |||||||\n", o.group.c_str(), o.label.c_str(),
-                    why.substr(0, 120).c_str());
-    }
+    std::string table;
+    sweep::write_file_atomic(fs::path(out) / "tradeoff.csv", csv_of(all, reference, &table));
+    std::printf("%s", table.c_str());
+    nlohmann::ordered_json j;
+    j["complete"] = true;
+    j["finished_runs"] = ctx.finished_runs();
+    j["runs"] = specs.size() + 1;
+    sweep::write_file_atomic(fs::path(out) / "tradeoff.json", j.dump(2) + "\n");
     std::printf("\nwrote %s\n", (fs::path(out) / "tradeoff.csv").string().c_str());
     return 0;
   });
+  ctx.finish(status);
+  return status;
 }
