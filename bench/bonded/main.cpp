@@ -175,6 +175,7 @@ int main(int argc, char** argv) {
                   test.bonds_at_start() - sim.bond_count(),
                   static_cast<unsigned long long>(state_checksum(sim)),
                   test.finished() ? " (test finished early)" : "");
+      std::fflush(stdout);  // each run's line as it finishes, also into a file
     }
     std::printf("%zu particles, %d run(s), median: %.4g particle-steps/s wall clock, %.4g per CPU "
                 "second\n",

@@ -41,12 +41,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <numbers>
 #include <numeric>
 #include <random>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace {
@@ -505,8 +507,11 @@ int main(int argc, char** argv) {
                          "] x [0, inf) m: pass the box width with --width");
       }
       if (!cfg.write_packing.empty()) {
+        // Through a temporary name, renamed: a kill during the write leaves no cut packing
+        // (the reader cannot tell a cut one from a smaller packing).
+        const std::string tmp = cfg.write_packing + ".tmp";
         io::write_packing(
-            cfg.write_packing, recs,
+            tmp, recs,
             {.velocities = true,
              .comment =
                  "throughput benchmark packing: box width " + io::format_number(cfg.width) +
@@ -517,6 +522,11 @@ int main(int argc, char** argv) {
                  ", friction " + io::format_number(cfg.friction) + ", gravity " +
                  io::format_number(cfg.gravity) + " m/s^2" +
                  (cfg.packing.empty() ? ", seed " + std::to_string(cfg.seed) : std::string())});
+        std::error_code ec;
+        std::filesystem::rename(tmp, cfg.write_packing, ec);
+        if (ec)
+          throw io_error("cannot move '" + tmp + "' to '" + cfg.write_packing +
+                         "': " + ec.message());
         std::printf("packing: written to %s\n", cfg.write_packing.c_str());
       }
       const double prep_seconds = seconds_since(t_prep);
@@ -565,6 +575,7 @@ int main(int argc, char** argv) {
                     k + 1, static_cast<unsigned long long>(cfg.steps), t.seconds, rate, 1e9 / rate,
                     t.cpu_seconds, static_cast<unsigned long long>(t.rebuilds), t.ke_start,
                     t.ke_end, static_cast<unsigned long long>(t.checksum));
+        std::fflush(stdout);  // each run's line as it finishes, also into a file
       }
       const timed_run& t = first;
       std::printf("contacts: per particle %.4f = %.4f particle-particle + %.4f particle-wall (mean "
