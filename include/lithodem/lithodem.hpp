@@ -42,6 +42,7 @@
 #include <lithodem/sample/homogeneity.hpp>
 #include <lithodem/sample/packing.hpp>
 #include <lithodem/sample/psd.hpp>
+#include <lithodem/sample/random.hpp>
 #include <lithodem/sample/undercompaction.hpp>
 
 #include <lithodem/lab/direct_tension.hpp>

@@ -70,9 +70,9 @@ TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not
           "order") {
   // The engine visits pairs in id order: ids that follow space keep a pair's two particles
   // close in memory (docs/performance.md, "Particle order"). Measured on this 600-disc sample
-  // (width 8.5 d_max): a mean step between consecutive ids of 1.17 d_max and a mean id
-  // distance of 14.9 between touching discs (0.025 N); the random placement order gave 3.40 d_max
-  // and 48.1 (0.080 N). The bounds sit between the two.
+  // (width 8.5 d_max): a mean step between consecutive ids of 1.15 d_max and a mean id
+  // distance of 15.8 between touching discs (0.026 N); the random placement order gave 3.40 d_max
+  // and 48.1 (0.080 N) on an earlier realisation. The bounds sit between the two.
   const auto p = small_sample(600);
   const auto& r = shared_sample();
   const auto& x = r.sample.positions;

@@ -1,8 +1,8 @@
 // The loose placement of the multilayer under-compaction (sample/undercompaction.hpp) is the
-// same on every compiler: its random draws are sequenced, so a seed gives one packing. The
-// pinned checksum is the one the placement has given with GCC since the method was written
-// (the samples and the bench checksums rest on it); Clang 14 gave 0xe5edd3accb648cc5 while
-// the two draws of a centre shared one argument list.
+// same on every compiler and standard library: its random draws are sequenced and specified
+// (sample/random.hpp), so a seed gives one packing. The pinned checksum was computed with GCC
+// and libstdc++ and with Clang 14 and libc++ (the same value); tests/portable/ pins a whole
+// under-compaction sample the same way.
 #include <doctest/doctest.h>
 
 #include <lithodem/sample/undercompaction.hpp>
@@ -41,5 +41,5 @@ TEST_CASE("the under-compaction's loose placement is the same on every compiler"
       std::memcpy(bytes, &p[d], sizeof(double));
       for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
     }
-  CHECK(hash == 0x0155a2f8b142c187ull);
+  CHECK(hash == 0xa0c749fbebf31373ull);
 }

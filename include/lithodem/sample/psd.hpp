@@ -20,6 +20,7 @@
 
 #include <lithodem/core/error.hpp>
 #include <lithodem/core/units.hpp>
+#include <lithodem/sample/random.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -27,7 +28,6 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -274,14 +274,15 @@ class psd {
     return c;
   }
 
-  /// n radii (m) with the stratified counts, in random order.
+  /// n radii (m) with the stratified counts, in random order (sample::shuffle: the same order
+  /// with every standard library).
   template <class Rng>
   std::vector<double> sample_radii(std::size_t n, int dim, Rng& rng) const {
     const auto c = counts(n, dim);
     std::vector<double> r;
     r.reserve(n);
     for (std::size_t k = 0; k < c.size(); ++k) r.insert(r.end(), c[k], 0.5 * m_d[k]);
-    std::shuffle(r.begin(), r.end(), rng);
+    sample::shuffle(r.begin(), r.end(), rng);
     return r;
   }
 

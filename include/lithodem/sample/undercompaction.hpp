@@ -37,6 +37,7 @@
 #include <lithodem/sample/equilibrate.hpp>
 #include <lithodem/sample/packing.hpp>
 #include <lithodem/sample/psd.hpp>
+#include <lithodem/sample/random.hpp>
 #include <lithodem/scene/simulation.hpp>
 
 #include <algorithm>
@@ -149,7 +150,6 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
   };
   std::vector<std::size_t> placed;
   rebuild_grid(placed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t k : order) {
     const double r = radii[k];
     bool ok = false;
@@ -158,10 +158,10 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
         h *= 1.1;
         rebuild_grid(placed);
       }
-      // y is drawn before x, the order the samples and their checksums were made with; two
-      // draws in one argument list would leave the order to the compiler.
-      const double uy = u(rng);
-      const double ux = u(rng);
+      // y is drawn before x; two draws in one argument list would leave the order to the
+      // compiler.
+      const double uy = uniform_01(rng);
+      const double ux = uniform_01(rng);
       const Eigen::Vector2d c(x0 + r + ux * (x1 - x0 - 2 * r), y0 + r + uy * (h - 2 * r));
       const int ci = std::clamp(static_cast<int>((c[0] - x0) / (x1 - x0) * nx), 0, nx - 1);
       const int cj = std::clamp(static_cast<int>((c[1] - y0) / cell), 0, ny - 1);
