@@ -29,6 +29,7 @@
 #include <lithodem/io/number_format.hpp>
 #include <lithodem/io/packing_file.hpp>
 #include <lithodem/io/progress.hpp>
+#include <lithodem/sample/random.hpp>
 #include <lithodem/version.hpp>
 #include "program.hpp"
 #include "program_checks.hpp"
@@ -162,13 +163,14 @@ std::vector<io::packing_record> generate(const settings& cfg) {
   if (!(cfg.width > 8 * r_max))
     throw invalid_parameter("--width (m)", cfg.width, "> 4 x the largest diameter");
   std::mt19937_64 rng(cfg.seed);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  // sample::uniform_01, not a std distribution: the same packing from a seed with every
+  // standard library.
   const double band = 2.02 * r_max;
   const double gap = 0.02 * r_min;
   std::vector<io::packing_record> recs(cfg.particles);
   double cursor = 0, base = 0;
   for (std::size_t k = 0; k < cfg.particles; ++k) {
-    const double r = r_min + (r_max - r_min) * uniform(rng);
+    const double r = r_min + (r_max - r_min) * sample::uniform_01(rng);
     if (cursor + 2 * gap + 2 * r > cfg.width) {
       cursor = 0;
       base += band;
@@ -177,7 +179,7 @@ std::vector<io::packing_record> generate(const settings& cfg) {
     rec.id = k;
     rec.radius = r;
     rec.x = cursor + gap + r;
-    rec.y = base + r + (band - 2 * r) * uniform(rng);
+    rec.y = base + r + (band - 2 * r) * sample::uniform_01(rng);
     cursor = rec.x + r;
   }
   const double top = base + band;
