@@ -11,8 +11,10 @@ target_link_libraries(portable_sample_checksum PRIVATE lithodem_dev)
 add_test(NAME portable.sample_checksum COMMAND portable_sample_checksum)
 
 find_program(LITHODEM_CLANGXX NAMES clang++ clang++-14 DOC "clang++ for portable.sample_checksum_*")
-set(_pt_includes
-  "$<JOIN:$<TARGET_PROPERTY:lithodem,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Boost::headers,INTERFACE_INCLUDE_DIRECTORIES>,|>")
+set(_pt_dirs "$<TARGET_PROPERTY:lithodem,INTERFACE_INCLUDE_DIRECTORIES>")
+list(APPEND _pt_dirs "$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
+list(APPEND _pt_dirs "$<TARGET_PROPERTY:Boost::headers,INTERFACE_INCLUDE_DIRECTORIES>")
+set(_pt_includes "$<JOIN:${_pt_dirs},|>")
 foreach(_variant clang libcxx)
   add_test(NAME portable.sample_checksum_${_variant}
     COMMAND ${CMAKE_COMMAND} "-DCXX=${LITHODEM_CLANGXX}" -DVARIANT=${_variant}
