@@ -32,7 +32,7 @@ TEST_CASE("under-compaction fills the sample uniformly and jammed") {
   const auto p = small_sample(600);
   const auto& r = shared_sample();
   REQUIRE(r.sample.size() == 600);
-  CHECK(r.layer_heights.size() == p.layers);
+  CHECK(r.layer_heights.size() == p.layer_count());
   CHECK(r.layer_heights.back() == doctest::Approx(p.height).epsilon(1e-12));
   // Every centre inside the sample. The generation's soft contacts (k_n = 1e8 N/m) let the
   // platen press the lower layers to the paper's porosity with overlaps of a few per cent of
@@ -45,7 +45,7 @@ TEST_CASE("under-compaction fills the sample uniformly and jammed") {
     CHECK(x[1] > 0);
     CHECK(x[1] < p.height);
   }
-  const auto h = sample::measure_homogeneity(r.sample, p.layers, 3, 6);
+  const auto h = sample::measure_homogeneity(r.sample, p.layer_count(), 3, 6);
   MESSAGE("porosity " << h.porosity << ", layer void ratio cov " << h.layers.cov()
                       << ", sub-region cov " << h.cells.cov());
   // The region's porosity from exact areas equals the one from the particle count.
@@ -70,8 +70,8 @@ TEST_CASE("under-compaction numbers the discs along space (rows of a layer), not
           "order") {
   // The engine visits pairs in id order: ids that follow space keep a pair's two particles
   // close in memory (docs/performance.md, "Particle order"). Measured on this 600-disc sample
-  // (width 8.5 d_max): a mean step between consecutive ids of 1.15 d_max and a mean id
-  // distance of 15.8 between touching discs (0.026 N); the random placement order gave 3.40 d_max
+  // (width 8.5 d_max): a mean step between consecutive ids of 1.16 d_max and a mean id
+  // distance of 14.9 between touching discs (0.025 N); the random placement order gave 3.40 d_max
   // and 48.1 (0.080 N) on an earlier realisation. The bounds sit between the two.
   const auto p = small_sample(600);
   const auto& r = shared_sample();

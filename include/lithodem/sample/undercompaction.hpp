@@ -58,18 +58,23 @@ struct undercompaction_params {
   double height = 13.8 * units::cm;           ///< sample height H (m)
   std::size_t particles = 10000;              ///< number of discs
   psd size_distribution = psd::paper_rock();  ///< particle size distribution
-  std::size_t layers = 5;                     ///< number of layers N
-  double undercompaction_bottom = 0.08;       ///< U_1, under-compaction of the bottom layer (-)
-  double undercompaction_top = 0.0;           ///< U_N, under-compaction of the top layer (-)
-  double criterion_exponent = 2.0;            ///< p of the nonlinear criterion (1 = linear)
-  double density = 2700;                      ///< particle density (kg/m^3)
-  double stiffness = 1.0e8;            ///< generation contact stiffness k_n (N/m); k_s = k_n/2
-  double friction = 0.1;               ///< generation friction coefficient (-)
-  double damping = 0.7;                ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;          ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;               ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  std::size_t layers = 5;                     ///< number of layers N (at most; layer_count())
+  /// Thinnest layer, in largest diameters (>= 1): a sample lower than layers x this is built
+  /// in fewer layers (layer_count()). A layer about as thick as two of its largest discs
+  /// cannot hold them stacked at the target solid fraction without overlaps of half a
+  /// radius (docs/samples.md, "Narrow samples").
+  double min_layer_thickness = 3.0;
+  double undercompaction_bottom = 0.08;  ///< U_1, under-compaction of the bottom layer (-)
+  double undercompaction_top = 0.0;      ///< U_N, under-compaction of the top layer (-)
+  double criterion_exponent = 2.0;       ///< p of the nonlinear criterion (1 = linear)
+  double density = 2700;                 ///< particle density (kg/m^3)
+  double stiffness = 1.0e8;              ///< generation contact stiffness k_n (N/m); k_s = k_n/2
+  double friction = 0.1;                 ///< generation friction coefficient (-)
+  double damping = 0.7;                  ///< local damping coefficient during generation (-)
+  double platen_step = 0.005;            ///< platen advance per step / smallest radius (-)
+  double gravity = 9.81;                 ///< gravity during deposition (m/s^2, downwards)
+  double loose_solid_fraction = 0.35;    ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;                ///< random seed (placement and size order)
   rest_criterion rest{
       1e-2, 200,
       400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
@@ -86,6 +91,9 @@ struct undercompaction_params {
     check::in_half_open("undercompaction.undercompaction_bottom", undercompaction_bottom, 0.0, 1.0);
     check::in_half_open("undercompaction.undercompaction_top", undercompaction_top, 0.0, 1.0);
     check::positive("undercompaction.criterion_exponent", criterion_exponent);
+    if (!(min_layer_thickness >= 1.0))
+      throw invalid_parameter("undercompaction.min_layer_thickness", min_layer_thickness,
+                              ">= 1 (largest diameters)");
     check::positive("undercompaction.density", density);
     check::positive("undercompaction.stiffness", stiffness);
     check::non_negative("undercompaction.friction", friction);
@@ -97,8 +105,12 @@ struct undercompaction_params {
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
                                   std::to_string(2.0 * size_distribution.d_max()) + " m)");
-    const double solid =
-        static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
+    // The solid area of the stratified sizes the sample gets (psd::counts).
+    const auto counts = size_distribution.counts(particles, 2);
+    double solid = 0;
+    for (std::size_t k = 0; k < counts.size(); ++k)
+      solid += static_cast<double>(counts[k]) * std::numbers::pi * 0.25 *
+               size_distribution.diameters()[k] * size_distribution.diameters()[k];
     if (!(solid < 0.9 * width * height))
       throw invalid_parameter("undercompaction.particles", static_cast<double>(particles),
                               "a count whose solid area (" + std::to_string(solid) +
@@ -106,10 +118,19 @@ struct undercompaction_params {
                                   std::to_string(width * height) + " m^2)");
   }
 
-  /// Under-compaction U_n of layer n (1-based) under the nonlinear criterion.
+  /// The number of layers the sample is built in: `layers`, or fewer when the sample is
+  /// lower than layers x min_layer_thickness largest diameters (at least 1).
+  std::size_t layer_count() const noexcept {
+    const double fit = std::floor(height / (min_layer_thickness * size_distribution.d_max()));
+    if (!(fit >= 1.0)) return 1;
+    return fit < static_cast<double>(layers) ? static_cast<std::size_t>(fit) : layers;
+  }
+
+  /// Under-compaction U_n of layer n (1-based, of layer_count()) under the nonlinear criterion.
   double undercompaction(std::size_t n) const noexcept {
-    if (layers == 1) return undercompaction_top;
-    const double x = static_cast<double>(n - 1) / static_cast<double>(layers - 1);
+    const std::size_t count = layer_count();
+    if (count == 1) return undercompaction_top;
+    const double x = static_cast<double>(n - 1) / static_cast<double>(count - 1);
     return undercompaction_top +
            (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
   }
@@ -119,24 +140,38 @@ struct undercompaction_params {
 struct undercompaction_result {
   packing<dim2> sample;               ///< the packing, region [0, W] x [0, H]
   std::vector<double> layer_heights;  ///< platen height y_n at which each layer was held (m)
-  std::uint64_t steps = 0;            ///< time steps taken
+  /// Largest overlap (max_overlap_ratio(), floor, side walls and platen included) when each
+  /// layer came to rest under its platen (-).
+  std::vector<double> layer_max_overlap;
+  std::uint64_t steps = 0;  ///< time steps taken
 };
 
 namespace detail {
 
 // Random sequential addition of discs (largest first) in [x0, x1] x [y0, y0 + h] without
-// overlap; the strip grows by 10 % when a disc finds no place after many attempts.
+// overlap, with each other and with the fixed discs (centres fixed_pos, radii fixed_r: the
+// discs of the layers below that reach above y0); the strip grows by 10 % when a disc finds
+// no place after many attempts.
 template <class Rng>
 std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1, double y0,
-                                         double& h, Rng& rng) {
-  std::vector<std::size_t> order(radii.size());
+                                         double& h, Rng& rng,
+                                         const std::vector<Eigen::Vector2d>& fixed_pos = {},
+                                         const std::vector<double>& fixed_r = {}) {
+  if (fixed_pos.size() != fixed_r.size())
+    throw invalid_parameter("place_loose.fixed_r.size", static_cast<double>(fixed_r.size()),
+                            "the size of fixed_pos (" + std::to_string(fixed_pos.size()) + ")");
+  const std::size_t n = radii.size();
+  std::vector<std::size_t> order(n);
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
+  // The fixed discs follow the new ones in pos and radii, placed from the start.
+  radii.insert(radii.end(), fixed_r.begin(), fixed_r.end());
   const double rmax = *std::max_element(radii.begin(), radii.end());
   const double cell = 2.0 * rmax;
   const int nx = std::max(1, static_cast<int>((x1 - x0) / cell));
-  std::vector<Eigen::Vector2d> pos(radii.size(), Eigen::Vector2d::Zero());
+  std::vector<Eigen::Vector2d> pos(n, Eigen::Vector2d::Zero());
+  pos.insert(pos.end(), fixed_pos.begin(), fixed_pos.end());
   std::vector<std::vector<std::size_t>> grid;
   int ny = 0;
   auto rebuild_grid = [&](const std::vector<std::size_t>& placed) {
@@ -149,6 +184,7 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
     }
   };
   std::vector<std::size_t> placed;
+  for (std::size_t k = n; k < radii.size(); ++k) placed.push_back(k);
   rebuild_grid(placed);
   for (std::size_t k : order) {
     const double r = radii[k];
@@ -180,7 +216,29 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
       }
     }
   }
+  pos.resize(n);
   return pos;
+}
+
+// The radii of each layer (m): the sizes stratified over the whole sample (psd::counts of
+// all the particles), dealt to the layers largest first in a snake order (layer 1 to N, then
+// N to 1, ...), so that every layer carries the PSD and the layers' solid areas differ by
+// less than one disc of each size. Stratifying each layer on its own would round the counts
+// of a layer of a few tens of discs: with the paper's 15 sizes, every size expected 0.5 to 1
+// times per layer is rounded up, and a 150-disc sample of 30-disc layers got 9 % more solid
+// area than the PSD gives it (solid fraction 0.914 of the sample instead of 0.84, denser than
+// a random packing of discs can be without overlaps of a third of a radius).
+inline std::vector<std::vector<double>> layer_radii(const psd& d, std::size_t particles,
+                                                    std::size_t layers) {
+  const auto counts = d.counts(particles, 2);
+  std::vector<std::vector<double>> out(layers);
+  std::size_t k = 0;
+  for (std::size_t s = counts.size(); s-- > 0;)
+    for (std::size_t c = 0; c < counts[s]; ++c, ++k) {
+      const std::size_t round = k / layers, at = k % layers;
+      out[round % 2 == 0 ? at : layers - 1 - at].push_back(0.5 * d.diameters()[s]);
+    }
+  return out;
 }
 
 // The order in which the discs of a layer get their ids (and slots): rows of height `row`
@@ -228,27 +286,36 @@ inline undercompaction_result multilayer_undercompaction(
   sim.wall(platen).area = W;
 
   std::mt19937_64 rng(p.seed);
-  // Stratified sizes per layer, so that every layer carries the PSD.
-  std::vector<std::vector<double>> layer_radii(p.layers);
+  const std::vector<std::vector<double>> layer_radii =
+      detail::layer_radii(p.size_distribution, p.particles, p.layer_count());
   double total_solid = 0;
-  for (std::size_t n = 0; n < p.layers; ++n) {
-    const std::size_t count = p.particles / p.layers + (n < p.particles % p.layers ? 1 : 0);
-    layer_radii[n] = p.size_distribution.sample_radii(count, 2, rng);
-    for (double r : layer_radii[n]) total_solid += std::numbers::pi * r * r;
-  }
+  for (const auto& layer : layer_radii)
+    for (double r : layer) total_solid += std::numbers::pi * r * r;
   const double r_min = 0.5 * p.size_distribution.d_min();
   const double r_max = 0.5 * p.size_distribution.d_max();
 
   undercompaction_result out;
   double cum_solid = 0;
   double top = 0;  // current top of the packing (m)
-  for (std::size_t n = 1; n <= p.layers; ++n) {
+  for (std::size_t n = 1; n <= p.layer_count(); ++n) {
     const auto& radii = layer_radii[n - 1];
     double solid = 0;
     for (double r : radii) solid += std::numbers::pi * r * r;
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
-    const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
+    // The discs below that reach above the placement strip's floor (a compacted layer
+    // presses into its platen, so its top discs rise above the layer height).
+    std::vector<vec> below_pos;
+    std::vector<double> below_r;
+    for (std::size_t k = 0; k < sim.particles().size(); ++k) {
+      const vec x = sim.particles().positions()[k];
+      const double r = sim.particles().radii()[k];
+      if (x[1] + r > top) {
+        below_pos.push_back(x);
+        below_r.push_back(r);
+      }
+    }
+    const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng, below_pos, below_r);
     for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max))
       sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
@@ -270,12 +337,15 @@ inline undercompaction_result multilayer_undercompaction(
     const auto rest = equilibrate(sim, p.rest);
     out.steps += rest.steps;
     out.layer_heights.push_back(target);
+    out.layer_max_overlap.push_back(
+        max_overlap_ratio(packing_of(sim, box<dim2>{vec(0, 0), vec(W, target)}, p.density)));
     top = target;
     if (report) {
-      report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layers) +
+      report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layer_count()) +
              " held at y = " + std::to_string(target) +
              " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
-             std::to_string(rest.steps) + " steps to rest");
+             std::to_string(rest.steps) + " steps to rest, largest overlap " +
+             std::to_string(out.layer_max_overlap.back()) + " x the smaller radius");
     }
   }
   out.sample = packing_of(sim, box<dim2>{vec(0, 0), vec(W, H)}, p.density);
