@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 71 headers.
+// 72 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -7817,9 +7817,11 @@ rest_result equilibrate(Sim& sim, const rest_criterion& c = {}) {
 #define LITHODEM_SAMPLE_PACKING_HPP
 
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 namespace lithodem::sample {
@@ -7879,6 +7881,64 @@ packing<Space> packing_of(const Sim& sim, const box<Space>& region, double densi
   return p;
 }
 
+/// The largest overlap of a 2D packing, as a fraction of the smaller radius of the pair: over
+/// every two discs (r_a + r_b - distance) / min(r_a, r_b), and over every disc and each side
+/// of the region (r - distance to the side) / r; 0 when nothing overlaps. A measure of how
+/// far a soft packing is pressed beyond touching (the scene's overlap guard stops a run at
+/// 0.5 by default). Discs are bucketed in cells of the largest diameter, so the cost is
+/// linear in the number of discs.
+inline double max_overlap_ratio(const packing<dim2>& p) {
+  if (p.size() == 0) return 0;
+  const double r_max = *std::max_element(p.radii.begin(), p.radii.end());
+  const auto lo = p.region.lo;
+  const auto ext = p.region.extent();
+  double worst = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double r = p.radii[k];
+    for (int d = 0; d < 2; ++d) {
+      const double x = static_cast<double>(p.positions[k][d]);
+      worst = std::max(worst, (r - (x - static_cast<double>(lo[d]))) / r);
+      worst = std::max(worst, (r - (static_cast<double>(lo[d] + ext[d]) - x)) / r);
+    }
+  }
+  const double cell = 2 * r_max;
+  double x_min = static_cast<double>(p.positions[0][0]),
+         y_min = static_cast<double>(p.positions[0][1]);
+  double x_max = x_min, y_max = y_min;
+  for (const auto& x : p.positions) {
+    x_min = std::min(x_min, static_cast<double>(x[0]));
+    x_max = std::max(x_max, static_cast<double>(x[0]));
+    y_min = std::min(y_min, static_cast<double>(x[1]));
+    y_max = std::max(y_max, static_cast<double>(x[1]));
+  }
+  const std::size_t nx = static_cast<std::size_t>((x_max - x_min) / cell) + 1;
+  const std::size_t ny = static_cast<std::size_t>((y_max - y_min) / cell) + 1;
+  std::vector<std::vector<std::size_t>> grid(nx * ny);
+  auto cell_of = [&](std::size_t k) {
+    const auto i =
+        static_cast<std::size_t>((static_cast<double>(p.positions[k][0]) - x_min) / cell);
+    const auto j =
+        static_cast<std::size_t>((static_cast<double>(p.positions[k][1]) - y_min) / cell);
+    return std::pair<std::size_t, std::size_t>{std::min(i, nx - 1), std::min(j, ny - 1)};
+  };
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const auto [i, j] = cell_of(k);
+    grid[j * nx + i].push_back(k);
+  }
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    const auto [i, j] = cell_of(a);
+    for (std::size_t jj = j > 0 ? j - 1 : 0; jj <= std::min(ny - 1, j + 1); ++jj)
+      for (std::size_t ii = i > 0 ? i - 1 : 0; ii <= std::min(nx - 1, i + 1); ++ii)
+        for (std::size_t b : grid[jj * nx + ii]) {
+          if (b <= a) continue;
+          const double d = static_cast<double>((p.positions[a] - p.positions[b]).norm());
+          const double ov = p.radii[a] + p.radii[b] - d;
+          if (ov > 0) worst = std::max(worst, ov / std::min(p.radii[a], p.radii[b]));
+        }
+  }
+  return worst;
+}
+
 }  // namespace lithodem::sample
 
 #endif
@@ -7933,6 +7993,94 @@ packing<Space> packing_of(const Sim& sim, const box<Space>& region, double densi
 #ifndef LITHODEM_SAMPLE_PSD_HPP
 #define LITHODEM_SAMPLE_PSD_HPP
 
+// ---- begin include/lithodem/sample/random.hpp
+/// \file random.hpp
+/// \brief Random draws whose results the code below specifies: uniform doubles in [0, 1),
+/// bounded integers and a shuffle, so that a seed gives the same sample with any compiler and
+/// any standard library.
+///
+/// The std engines (std::mt19937, std::mt19937_64) are specified bit for bit by the standard;
+/// the std distributions and std::shuffle are not (libstdc++ and libc++ give different
+/// numbers from the same engine). Everything here is written out in terms of the engine's raw
+/// output and integer or exact floating-point arithmetic only:
+///
+/// - the engine's output is taken as 64 bits: one call of a 64-bit engine, or two calls of a
+///   32-bit engine (the first gives the high half);
+/// - uniform_01: the top 53 of those bits times 2^-53, exact in IEEE double (every value is
+///   a multiple of 2^-53 in [0, 1 - 2^-53]);
+/// - uniform_below(n): rejection of the 64-bit values at or above the largest multiple of n,
+///   then the remainder modulo n (no bias, no floating point);
+/// - shuffle: Fisher-Yates from the last element down, element i swapped with
+///   uniform_below(i + 1).
+/// See docs/samples.md, "Random numbers".
+#ifndef LITHODEM_SAMPLE_RANDOM_HPP
+#define LITHODEM_SAMPLE_RANDOM_HPP
+
+#include <cstddef>
+#include <cstdint>
+#include <iterator>
+#include <limits>
+#include <utility>
+
+namespace lithodem::sample {
+
+/// 64 random bits from a std-style engine whose outputs span exactly [0, 2^32 - 1] or
+/// [0, 2^64 - 1] (std::mt19937, std::mt19937_64).
+template <class Rng>
+std::uint64_t random_bits64(Rng& rng) {
+  using result = typename Rng::result_type;
+  static_assert(Rng::min() == 0, "random_bits64: the engine's min() must be 0");
+  static_assert(Rng::max() == std::numeric_limits<std::uint64_t>::max() ||
+                    Rng::max() == std::numeric_limits<std::uint32_t>::max(),
+                "random_bits64: the engine's max() must be 2^32 - 1 or 2^64 - 1 "
+                "(e.g. std::mt19937 or std::mt19937_64)");
+  if constexpr (static_cast<std::uint64_t>(Rng::max()) ==
+                std::numeric_limits<std::uint64_t>::max()) {
+    return static_cast<std::uint64_t>(static_cast<result>(rng()));
+  } else {
+    const auto hi = static_cast<std::uint64_t>(static_cast<result>(rng()));
+    const auto lo = static_cast<std::uint64_t>(static_cast<result>(rng()));
+    return (hi << 32) | lo;
+  }
+}
+
+/// A uniform double in [0, 1): the top 53 of 64 random bits times 2^-53 (exact).
+template <class Rng>
+double uniform_01(Rng& rng) {
+  return static_cast<double>(random_bits64(rng) >> 11) * 0x1.0p-53;
+}
+
+/// A uniform integer in [0, n), n >= 1, without bias: 64-bit values at or above the largest
+/// multiple of n are drawn again (at most half the draws for any n).
+template <class Rng>
+std::uint64_t uniform_below(Rng& rng, std::uint64_t n) {
+  if (n <= 1) return 0;
+  // 2^64 mod n, computed in 64 bits: (2^64 - n) mod n.
+  const std::uint64_t excess = (std::uint64_t{0} - n) % n;
+  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() - excess;  // inclusive
+  std::uint64_t x = random_bits64(rng);
+  while (x > limit) x = random_bits64(rng);
+  return x % n;
+}
+
+/// Fisher-Yates shuffle of [first, last): for i from the last index down to 1, element i is
+/// swapped with element uniform_below(i + 1).
+template <class RandomIt, class Rng>
+void shuffle(RandomIt first, RandomIt last, Rng& rng) {
+  const auto n = static_cast<std::uint64_t>(std::distance(first, last));
+  for (std::uint64_t i = n; i > 1; --i) {
+    const std::uint64_t j = uniform_below(rng, i);
+    if (j != i - 1) {
+      using std::swap;
+      swap(first[static_cast<std::ptrdiff_t>(i - 1)], first[static_cast<std::ptrdiff_t>(j)]);
+    }
+  }
+}
+
+}  // namespace lithodem::sample
+
+#endif  // LITHODEM_SAMPLE_RANDOM_HPP
+// ---- end include/lithodem/sample/random.hpp
 
 #include <algorithm>
 #include <cmath>
@@ -7940,7 +8088,6 @@ packing<Space> packing_of(const Sim& sim, const box<Space>& region, double densi
 #include <limits>
 #include <numbers>
 #include <numeric>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -8187,14 +8334,15 @@ class psd {
     return c;
   }
 
-  /// n radii (m) with the stratified counts, in random order.
+  /// n radii (m) with the stratified counts, in random order (sample::shuffle: the same order
+  /// with every standard library).
   template <class Rng>
   std::vector<double> sample_radii(std::size_t n, int dim, Rng& rng) const {
     const auto c = counts(n, dim);
     std::vector<double> r;
     r.reserve(n);
     for (std::size_t k = 0; k < c.size(); ++k) r.insert(r.end(), c[k], 0.5 * m_d[k]);
-    std::shuffle(r.begin(), r.end(), rng);
+    sample::shuffle(r.begin(), r.end(), rng);
     return r;
   }
 
@@ -8244,18 +8392,23 @@ struct undercompaction_params {
   double height = 13.8 * units::cm;           ///< sample height H (m)
   std::size_t particles = 10000;              ///< number of discs
   psd size_distribution = psd::paper_rock();  ///< particle size distribution
-  std::size_t layers = 5;                     ///< number of layers N
-  double undercompaction_bottom = 0.08;       ///< U_1, under-compaction of the bottom layer (-)
-  double undercompaction_top = 0.0;           ///< U_N, under-compaction of the top layer (-)
-  double criterion_exponent = 2.0;            ///< p of the nonlinear criterion (1 = linear)
-  double density = 2700;                      ///< particle density (kg/m^3)
-  double stiffness = 1.0e8;            ///< generation contact stiffness k_n (N/m); k_s = k_n/2
-  double friction = 0.1;               ///< generation friction coefficient (-)
-  double damping = 0.7;                ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;          ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;               ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  std::size_t layers = 5;                     ///< number of layers N (at most; layer_count())
+  /// Thinnest layer, in largest diameters (>= 1): a sample lower than layers x this is built
+  /// in fewer layers (layer_count()). A layer about as thick as two of its largest discs
+  /// cannot hold them stacked at the target solid fraction without overlaps of half a
+  /// radius (docs/samples.md, "Narrow samples").
+  double min_layer_thickness = 3.0;
+  double undercompaction_bottom = 0.08;  ///< U_1, under-compaction of the bottom layer (-)
+  double undercompaction_top = 0.0;      ///< U_N, under-compaction of the top layer (-)
+  double criterion_exponent = 2.0;       ///< p of the nonlinear criterion (1 = linear)
+  double density = 2700;                 ///< particle density (kg/m^3)
+  double stiffness = 1.0e8;              ///< generation contact stiffness k_n (N/m); k_s = k_n/2
+  double friction = 0.1;                 ///< generation friction coefficient (-)
+  double damping = 0.7;                  ///< local damping coefficient during generation (-)
+  double platen_step = 0.005;            ///< platen advance per step / smallest radius (-)
+  double gravity = 9.81;                 ///< gravity during deposition (m/s^2, downwards)
+  double loose_solid_fraction = 0.35;    ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;                ///< random seed (placement and size order)
   rest_criterion rest{
       1e-2, 200,
       400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
@@ -8272,6 +8425,9 @@ struct undercompaction_params {
     check::in_half_open("undercompaction.undercompaction_bottom", undercompaction_bottom, 0.0, 1.0);
     check::in_half_open("undercompaction.undercompaction_top", undercompaction_top, 0.0, 1.0);
     check::positive("undercompaction.criterion_exponent", criterion_exponent);
+    if (!(min_layer_thickness >= 1.0))
+      throw invalid_parameter("undercompaction.min_layer_thickness", min_layer_thickness,
+                              ">= 1 (largest diameters)");
     check::positive("undercompaction.density", density);
     check::positive("undercompaction.stiffness", stiffness);
     check::non_negative("undercompaction.friction", friction);
@@ -8283,8 +8439,12 @@ struct undercompaction_params {
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
                                   std::to_string(2.0 * size_distribution.d_max()) + " m)");
-    const double solid =
-        static_cast<double>(particles) * size_distribution.mean_particle_measure(2);
+    // The solid area of the stratified sizes the sample gets (psd::counts).
+    const auto counts = size_distribution.counts(particles, 2);
+    double solid = 0;
+    for (std::size_t k = 0; k < counts.size(); ++k)
+      solid += static_cast<double>(counts[k]) * std::numbers::pi * 0.25 *
+               size_distribution.diameters()[k] * size_distribution.diameters()[k];
     if (!(solid < 0.9 * width * height))
       throw invalid_parameter("undercompaction.particles", static_cast<double>(particles),
                               "a count whose solid area (" + std::to_string(solid) +
@@ -8292,10 +8452,19 @@ struct undercompaction_params {
                                   std::to_string(width * height) + " m^2)");
   }
 
-  /// Under-compaction U_n of layer n (1-based) under the nonlinear criterion.
+  /// The number of layers the sample is built in: `layers`, or fewer when the sample is
+  /// lower than layers x min_layer_thickness largest diameters (at least 1).
+  std::size_t layer_count() const noexcept {
+    const double fit = std::floor(height / (min_layer_thickness * size_distribution.d_max()));
+    if (!(fit >= 1.0)) return 1;
+    return fit < static_cast<double>(layers) ? static_cast<std::size_t>(fit) : layers;
+  }
+
+  /// Under-compaction U_n of layer n (1-based, of layer_count()) under the nonlinear criterion.
   double undercompaction(std::size_t n) const noexcept {
-    if (layers == 1) return undercompaction_top;
-    const double x = static_cast<double>(n - 1) / static_cast<double>(layers - 1);
+    const std::size_t count = layer_count();
+    if (count == 1) return undercompaction_top;
+    const double x = static_cast<double>(n - 1) / static_cast<double>(count - 1);
     return undercompaction_top +
            (undercompaction_bottom - undercompaction_top) * std::pow(1.0 - x, criterion_exponent);
   }
@@ -8305,24 +8474,38 @@ struct undercompaction_params {
 struct undercompaction_result {
   packing<dim2> sample;               ///< the packing, region [0, W] x [0, H]
   std::vector<double> layer_heights;  ///< platen height y_n at which each layer was held (m)
-  std::uint64_t steps = 0;            ///< time steps taken
+  /// Largest overlap (max_overlap_ratio(), floor, side walls and platen included) when each
+  /// layer came to rest under its platen (-).
+  std::vector<double> layer_max_overlap;
+  std::uint64_t steps = 0;  ///< time steps taken
 };
 
 namespace detail {
 
 // Random sequential addition of discs (largest first) in [x0, x1] x [y0, y0 + h] without
-// overlap; the strip grows by 10 % when a disc finds no place after many attempts.
+// overlap, with each other and with the fixed discs (centres fixed_pos, radii fixed_r: the
+// discs of the layers below that reach above y0); the strip grows by 10 % when a disc finds
+// no place after many attempts.
 template <class Rng>
 std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, double x1, double y0,
-                                         double& h, Rng& rng) {
-  std::vector<std::size_t> order(radii.size());
+                                         double& h, Rng& rng,
+                                         const std::vector<Eigen::Vector2d>& fixed_pos = {},
+                                         const std::vector<double>& fixed_r = {}) {
+  if (fixed_pos.size() != fixed_r.size())
+    throw invalid_parameter("place_loose.fixed_r.size", static_cast<double>(fixed_r.size()),
+                            "the size of fixed_pos (" + std::to_string(fixed_pos.size()) + ")");
+  const std::size_t n = radii.size();
+  std::vector<std::size_t> order(n);
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
+  // The fixed discs follow the new ones in pos and radii, placed from the start.
+  radii.insert(radii.end(), fixed_r.begin(), fixed_r.end());
   const double rmax = *std::max_element(radii.begin(), radii.end());
   const double cell = 2.0 * rmax;
   const int nx = std::max(1, static_cast<int>((x1 - x0) / cell));
-  std::vector<Eigen::Vector2d> pos(radii.size(), Eigen::Vector2d::Zero());
+  std::vector<Eigen::Vector2d> pos(n, Eigen::Vector2d::Zero());
+  pos.insert(pos.end(), fixed_pos.begin(), fixed_pos.end());
   std::vector<std::vector<std::size_t>> grid;
   int ny = 0;
   auto rebuild_grid = [&](const std::vector<std::size_t>& placed) {
@@ -8335,8 +8518,8 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
     }
   };
   std::vector<std::size_t> placed;
+  for (std::size_t k = n; k < radii.size(); ++k) placed.push_back(k);
   rebuild_grid(placed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t k : order) {
     const double r = radii[k];
     bool ok = false;
@@ -8345,10 +8528,10 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
         h *= 1.1;
         rebuild_grid(placed);
       }
-      // y is drawn before x, the order the samples and their checksums were made with; two
-      // draws in one argument list would leave the order to the compiler.
-      const double uy = u(rng);
-      const double ux = u(rng);
+      // y is drawn before x; two draws in one argument list would leave the order to the
+      // compiler.
+      const double uy = uniform_01(rng);
+      const double ux = uniform_01(rng);
       const Eigen::Vector2d c(x0 + r + ux * (x1 - x0 - 2 * r), y0 + r + uy * (h - 2 * r));
       const int ci = std::clamp(static_cast<int>((c[0] - x0) / (x1 - x0) * nx), 0, nx - 1);
       const int cj = std::clamp(static_cast<int>((c[1] - y0) / cell), 0, ny - 1);
@@ -8367,7 +8550,29 @@ std::vector<Eigen::Vector2d> place_loose(std::vector<double> radii, double x0, d
       }
     }
   }
+  pos.resize(n);
   return pos;
+}
+
+// The radii of each layer (m): the sizes stratified over the whole sample (psd::counts of
+// all the particles), dealt to the layers largest first in a snake order (layer 1 to N, then
+// N to 1, ...), so that every layer carries the PSD and the layers' solid areas differ by
+// less than one disc of each size. Stratifying each layer on its own would round the counts
+// of a layer of a few tens of discs: with the paper's 15 sizes, every size expected 0.5 to 1
+// times per layer is rounded up, and a 150-disc sample of 30-disc layers got 9 % more solid
+// area than the PSD gives it (solid fraction 0.914 of the sample instead of 0.84, denser than
+// a random packing of discs can be without overlaps of a third of a radius).
+inline std::vector<std::vector<double>> layer_radii(const psd& d, std::size_t particles,
+                                                    std::size_t layers) {
+  const auto counts = d.counts(particles, 2);
+  std::vector<std::vector<double>> out(layers);
+  std::size_t k = 0;
+  for (std::size_t s = counts.size(); s-- > 0;)
+    for (std::size_t c = 0; c < counts[s]; ++c, ++k) {
+      const std::size_t round = k / layers, at = k % layers;
+      out[round % 2 == 0 ? at : layers - 1 - at].push_back(0.5 * d.diameters()[s]);
+    }
+  return out;
 }
 
 // The order in which the discs of a layer get their ids (and slots): rows of height `row`
@@ -8415,27 +8620,36 @@ inline undercompaction_result multilayer_undercompaction(
   sim.wall(platen).area = W;
 
   std::mt19937_64 rng(p.seed);
-  // Stratified sizes per layer, so that every layer carries the PSD.
-  std::vector<std::vector<double>> layer_radii(p.layers);
+  const std::vector<std::vector<double>> layer_radii =
+      detail::layer_radii(p.size_distribution, p.particles, p.layer_count());
   double total_solid = 0;
-  for (std::size_t n = 0; n < p.layers; ++n) {
-    const std::size_t count = p.particles / p.layers + (n < p.particles % p.layers ? 1 : 0);
-    layer_radii[n] = p.size_distribution.sample_radii(count, 2, rng);
-    for (double r : layer_radii[n]) total_solid += std::numbers::pi * r * r;
-  }
+  for (const auto& layer : layer_radii)
+    for (double r : layer) total_solid += std::numbers::pi * r * r;
   const double r_min = 0.5 * p.size_distribution.d_min();
   const double r_max = 0.5 * p.size_distribution.d_max();
 
   undercompaction_result out;
   double cum_solid = 0;
   double top = 0;  // current top of the packing (m)
-  for (std::size_t n = 1; n <= p.layers; ++n) {
+  for (std::size_t n = 1; n <= p.layer_count(); ++n) {
     const auto& radii = layer_radii[n - 1];
     double solid = 0;
     for (double r : radii) solid += std::numbers::pi * r * r;
     cum_solid += solid;
     double h = solid / (W * p.loose_solid_fraction);
-    const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng);
+    // The discs below that reach above the placement strip's floor (a compacted layer
+    // presses into its platen, so its top discs rise above the layer height).
+    std::vector<vec> below_pos;
+    std::vector<double> below_r;
+    for (std::size_t k = 0; k < sim.particles().size(); ++k) {
+      const vec x = sim.particles().positions()[k];
+      const double r = sim.particles().radii()[k];
+      if (x[1] + r > top) {
+        below_pos.push_back(x);
+        below_r.push_back(r);
+      }
+    }
+    const auto pos = detail::place_loose(radii, 0.0, W, top, h, rng, below_pos, below_r);
     for (std::size_t k : detail::spatial_order(pos, top, 2.0 * r_max))
       sim.add_particle(pos[k], radii[k], p.density);
     const double target = H * cum_solid / total_solid * (1.0 + p.undercompaction(n));
@@ -8457,12 +8671,15 @@ inline undercompaction_result multilayer_undercompaction(
     const auto rest = equilibrate(sim, p.rest);
     out.steps += rest.steps;
     out.layer_heights.push_back(target);
+    out.layer_max_overlap.push_back(
+        max_overlap_ratio(packing_of(sim, box<dim2>{vec(0, 0), vec(W, target)}, p.density)));
     top = target;
     if (report) {
-      report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layers) +
+      report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layer_count()) +
              " held at y = " + std::to_string(target) +
              " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
-             std::to_string(rest.steps) + " steps to rest");
+             std::to_string(rest.steps) + " steps to rest, largest overlap " +
+             std::to_string(out.layer_max_overlap.back()) + " x the smaller radius");
     }
   }
   out.sample = packing_of(sim, box<dim2>{vec(0, 0), vec(W, H)}, p.density);
