@@ -1,6 +1,6 @@
 # Smoke tests of the DEM weathering programs (included by tests.cmake; label weathering).
 # Each runs a program through run_dem_programs.cmake on a small sample:
-#   weathering_series.smoke   150 discs, t = 0 and 10 ka, the calibrated coefficient set:
+#   weathering_series.smoke   300 discs, t = 0 and 10 ka, the calibrated coefficient set:
 #                             series.csv has the documented columns; E, sigma_c and sigma_t
 #                             fall with t and nu rises, as Eqs. (1)-(4) say; E and sigma_t
 #                             fall by 0.75-1.25 x the analytic fall, sigma_c by 0.25-1.75 x;

@@ -20,7 +20,7 @@ function(expect_less what a b)
 endfunction()
 
 if(CASE STREQUAL "series")
-  run_ok(_out ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 150 --seed 1 --times 0,10 --out s)
+  run_ok(_out ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 300 --seed 1 --times 0,10 --out s)
   file(STRINGS "${WORK_DIR}/s/series.csv" _lines)
   list(LENGTH _lines _n)
   if(NOT _n EQUAL 3)
@@ -45,13 +45,15 @@ if(CASE STREQUAL "series")
   list(GET _r1 3 _nu1)
   expect_less("DEM nu rises from 0 to 10 ka" "${_nu0}" "${_nu1}")
   # The falls against Eqs. (1)-(3): from 0 to 10 ka E falls by 48 %, sigma_t by 47 %,
-  # sigma_c by 33 %. With the calibrated set the DEM follows them: over the sample seeds 1-3 at
-  # 150 discs E falls 0.97-1.02 x and sigma_t 0.98-1.04 x as much, so each must fall by
+  # sigma_c by 33 %. With the calibrated set the DEM follows them: over the sample seeds 1-5 at
+  # 300 discs E falls 0.97-1.02 x and sigma_t 0.95-1.00 x as much, so each must fall by
   # 0.75-1.25 x as much. sigma_c of so small a sample depends on the realisation of the
-  # (chaotic) preparation: 0.31-1.03 x over seeds 1-3 (0.60-1.05 x at 300 discs); the test asks
-  # that it falls, 0.25-1.75 x as much; the quantitative check is the 10,000-disc series
-  # (docs/weathering.md, section 10). CMake has no floating-point arithmetic: the program
-  # writes the ratios (series.json).
+  # (chaotic) preparation: 0.57-1.38 x over seeds 1-5; the test asks that it falls, 0.25-1.75 x
+  # as much; the quantitative check is the 10,000-disc series (docs/weathering.md, section 10).
+  # 150 discs (2 layers, 4 diameters wide) is too small for these ratios: over seeds 1-4 E fell
+  # 0.98-1.30 x, nu reached 1.26 at 10 ka, and at seed 1 a fragment of the 10 ka compression
+  # left the detection domain. CMake has no floating-point arithmetic: the program writes the
+  # ratios (series.json).
   file(READ "${WORK_DIR}/s/series.json" _j)
   foreach(_spec "E|0.75|1.25" "sigma_t|0.75|1.25" "sigma_c|0.25|1.75")
     string(REPLACE "|" ";" _spec "${_spec}")
