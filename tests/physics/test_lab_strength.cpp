@@ -79,8 +79,8 @@ TEST_CASE("unbonded, weakly and strongly bonded samples order their strengths") 
   MESSAGE("peak stress: unbonded " << u.peak.stress / 1e6 << " MPa, weak " << w.peak.stress / 1e6
                                    << " MPa at " << w.peak.strain << ", strong "
                                    << s.peak.stress / 1e6 << " MPa at " << s.peak.strain);
-  // Ordering, with margins far above the scatter of the measurement.
-  CHECK(u.peak.stress < 0.25 * w.peak.stress);
+  // Ordering, with margins far above the scatter of the measurement (the unbonded column's
+  // below, from its slower test: at 5 /s its peak is the inertia of its sides, not a strength).
   CHECK(w.peak.stress < 0.5 * s.peak.stress);
   // At a fixed R_t/R_c the strength is proportional to the bond strength (the paper's
   // Eq. 8, sigma_c = k R_t): a tenfold R_t gives a strength between 5 and 15 times higher
@@ -97,6 +97,8 @@ TEST_CASE("unbonded, weakly and strongly bonded samples order their strengths") 
   const lab::test_summary u_slow = compress(slow_loose, lp);
   MESSAGE("unbonded at 1/s: " << u_slow.peak.stress / 1e6 << " MPa");
   CHECK(u_slow.peak.stress < 0.5 * u.peak.stress);
+  // What is left at 1 /s bounds the column's strength from above: far below the weak rock's.
+  CHECK(u_slow.peak.stress < 0.25 * w.peak.stress);
   // Both bonded samples stopped after the post-peak drop, breaking bonds in tension and in
   // shear-rolling.
   CHECK(s.stopped == lab::stop_reason::post_peak_drop);
