@@ -37,7 +37,12 @@
 #include <unsupported/Eigen/NonLinearOptimization>
 #include <vector>
 
+// The *_single twin of calibrate builds against the generated single header only.
+#ifdef LITHODEM_SINGLE_HEADER
+#include <lithodem.hpp>
+#else
 #include <lithodem/weathering/fitting.hpp>
+#endif
 
 namespace relation_fits {
 
