@@ -37,26 +37,6 @@ namespace lithodem::contact::simd {
 /// True where the two-bond kernel is compiled (x86-64 and any target with SSE2).
 inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
 
-/// The arrays the kernel reads and writes. \tparam ContactState the unbonded contact's state
-/// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
-template <class ContactState, class BondState>
-struct jiang_bonds_2d_view {
-  const Eigen::Vector2d* x = nullptr;      ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;      ///< velocities (m/s)
-  const double* w = nullptr;               ///< angular velocities (rad/s)
-  const double* r = nullptr;               ///< radii (m)
-  const std::uint32_t* si = nullptr;       ///< slot of each bond's lower id
-  const std::uint32_t* sj = nullptr;       ///< slot of each bond's higher id
-  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
-  ContactState* contacts = nullptr;        ///< contact states (in and out)
-  BondState* bonds = nullptr;              ///< bond states (in and out)
-  Eigen::Vector2d* F = nullptr;            ///< force accumulators (N)
-  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;
-  double* T = nullptr;  ///< torque accumulators (N m)
-};
-
 /// The laws' parameters for one step.
 struct jiang_bonds_2d_params {
   double kn = 0;            ///< particle normal stiffness k_n (N/m)
@@ -68,10 +48,7 @@ struct jiang_bonds_2d_params {
   double kn_b = 0;          ///< bond normal stiffness (N/m)
   double ks_b = 0;          ///< bond shear stiffness (N/m)
   double kr_b_per_r2 = 0;   ///< bond rolling stiffness / r_c^2
-  double dt = 0;            ///< time step (s)
-  double guard = 0;         ///< overlap guard ratio
   bool total = false;       ///< the envelope sees the total action (bond + contact part)
-  std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
 };
 
 #if LITHODEM_HAS_SSE2
@@ -79,12 +56,16 @@ struct jiang_bonds_2d_params {
 /// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
 /// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
 /// when it counts as touching; it is called, in bond order, for both bonds of a group the
-/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
-/// view::shared (\p scalar_bond must do the same).
+/// kernel leaves alone and for the last bond of an odd range. \p a is the engine's batch (dt,
+/// the overlap guard and the no-contact marker are read from it). \tparam ContactState the
+/// unbonded contact's state (members shear, rolling), \tparam BondState the bond's
+/// (reference_distance, shear, moment). \tparam Mixed honour a.shared and a.rec
+/// (\p scalar_bond must do the same).
 template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
-inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a,
-                                  const jiang_bonds_2d_params& p, const Envelope& envelope,
-                                  std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
+inline std::size_t jiang_bonds_2d(
+    const kernel::bond_batch<space<2, double>, ContactState, BondState>& a,
+    const jiang_bonds_2d_params& p, const Envelope& envelope, std::size_t begin, std::size_t end,
+    ScalarBond&& scalar_bond) {
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d two = _mm_set1_pd(2.0);
@@ -94,7 +75,7 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
                 lf = _mm_set1_pd(p.limit_factor);
   const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b),
                 krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
-  const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
+  const __m128d dt = _mm_set1_pd(a.dt), guard = _mm_set1_pd(a.guard);
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
   const double* const w = a.w;
@@ -103,7 +84,7 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
   BondState* const bs = a.bonds;
   Eigen::Vector2d* const F = a.F;
   double* const T = a.T;
-  const std::uint32_t none = p.no_contact;
+  const std::uint32_t none = a.no_contact;
   std::size_t touching = 0;
   std::size_t b = begin;
   for (; b + 2 <= end; b += 2) {
@@ -254,8 +235,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
 }
 
 /// The bond kernel of jiang_bond_law<space<2, double>, Shape, Interaction> (its member
-/// bond_kernel): the laws' parameters for the step from the law and its contact part, the
-/// arrays from the engine's batch.
+/// bond_kernel): the laws' parameters for the step from the law and its contact part; the
+/// engine's batch goes to jiang_bonds_2d as it is.
 struct jiang_bonds_2d_kernel {
   /// A contact part with dashpots stays on the scalar path.
   template <class Law>
@@ -268,27 +249,6 @@ struct jiang_bonds_2d_kernel {
       const kernel::bond_batch<space<2, double>, typename Law::contact_state,
                                typename Law::bond_state>& b,
       std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
-    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
-    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
-                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
-                      kernel::pair_record<space<2, double>>::torque_j == 3,
-                  "jiang_bonds_2d_kernel: the pair record layout changed");
-    jiang_bonds_2d_view<typename Law::contact_state, typename Law::bond_state> a;
-    a.x = b.x;
-    a.v = b.v;
-    a.w = b.w;
-    a.r = b.r;
-    a.si = b.si;
-    a.sj = b.sj;
-    a.contact = b.contact;
-    a.contacts = b.contacts;
-    a.bonds = b.bonds;
-    a.F = b.F;
-    a.T = b.T;
-    if constexpr (Mixed) {
-      a.rec = b.rec;
-      a.shared = b.shared;
-    }
     const auto& cl = law.contact_law();
     jiang_bonds_2d_params p;
     p.kn = cl.params().kn;
@@ -300,11 +260,8 @@ struct jiang_bonds_2d_kernel {
     p.kn_b = law.bond_normal_stiffness();
     p.ks_b = law.bond_shear_stiffness();
     p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
-    p.dt = b.dt;
-    p.guard = b.guard;
     p.total = law.envelope_on_total();
-    p.no_contact = b.no_contact;
-    return jiang_bonds_2d<Mixed>(a, p, law.envelope(), begin, end, scalar_bond);
+    return jiang_bonds_2d<Mixed>(b, p, law.envelope(), begin, end, scalar_bond);
   }
 };
 

@@ -40,32 +40,11 @@ namespace lithodem::contact::simd {
 /// True where the two-pair kernel is compiled (x86-64 and any target with SSE2).
 inline constexpr bool has_linear_pairs_2d = LITHODEM_HAS_SSE2 != 0;
 
-/// The arrays the kernel reads and writes, indexed by particle slot (x, v, w, r, F, T) and by
-/// pair (si, sj: slots of the lower and the higher id; shear: the tangential spring, N).
-struct linear_pairs_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each pair's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each pair's higher id
-  double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
-  double* T = nullptr;                 ///< torque accumulators (N m)
-  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
-  /// records afterwards (a particle shared between threads). A pair with such an end writes
-  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
-  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;  ///< pair records (mixed variant)
-};
-
 /// The law's parameters for one step.
 struct linear_pairs_2d_params {
   double kn = 0;     ///< normal stiffness (N/m)
   double ks_dt = 0;  ///< tangential stiffness x time step, k_s dt (N s/m), as the law forms it
   double mu = 0;     ///< friction coefficient (-)
-  double guard = 0;  ///< overlap guard: overlap / smaller radius above it goes to the scalar path
 };
 
 #if LITHODEM_HAS_SSE2
@@ -74,6 +53,15 @@ namespace detail {
 
 // The pieces both two-pair kernels (this file and jiang_bond_simd.hpp) share. Lane k holds
 // pair k of the group: (i0, j0) and (i1, j1).
+
+/// The pair record layout (kernel::pair_record) both kernels write.
+using record_2d = kernel::pair_record<space<2, double>>;
+// store_pair_records writes (f_x, f_y) and (t_i, t_j) with one packed store each, and
+// fills the whole record (an open pair's record is zeros): the record must be exactly
+// f_x, f_y, t_i, t_j.
+static_assert(record_2d::force == 0 && record_2d::torque_i == 2 && record_2d::torque_j == 3 &&
+                  record_2d::stride == 4,
+              "simd::detail::store_pair_records: the pair record layout changed");
 
 /// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
 LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0,
@@ -112,14 +100,14 @@ LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, 
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
-/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
+/// The records of pairs k and k + 1 (kernel::pair_record: f_x, f_y, t_i, t_j) from the lanes.
 LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY,
                                                __m128d TI, __m128d TJ) {
-  double* const q = rec + 4 * k;
-  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
-  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
-  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
-  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+  double* const q = rec + record_2d::stride * k;
+  _mm_storeu_pd(q + record_2d::force, _mm_unpacklo_pd(FX, FY));
+  _mm_storeu_pd(q + record_2d::torque_i, _mm_unpacklo_pd(TI, TJ));
+  _mm_storeu_pd(q + record_2d::stride + record_2d::force, _mm_unpackhi_pd(FX, FY));
+  _mm_storeu_pd(q + record_2d::stride + record_2d::torque_i, _mm_unpackhi_pd(TI, TJ));
 }
 
 }  // namespace detail
@@ -127,22 +115,27 @@ LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m12
 /// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
 /// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
 /// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
-/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
-template <bool Mixed = false, class ScalarPair>
-inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
-                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+/// pair of an odd range. \p a is the engine's batch (its dt is not read: the law's k_s dt is
+/// in \p p). \tparam Mixed honour a.shared and a.rec (\p scalar_pair must do the same).
+template <bool Mixed = false, class State, class ScalarPair>
+inline std::size_t linear_pairs_2d(const kernel::pair_batch<space<2, double>, State>& a,
+                                   const linear_pairs_2d_params& p, std::size_t begin,
+                                   std::size_t end, ScalarPair&& scalar_pair) {
+  // The kernel reads and writes the state as one double, the tangential spring.
+  static_assert(sizeof(State) == sizeof(double) && std::is_standard_layout_v<State>,
+                "linear_pairs_2d: the contact state must be one double (the spring)");
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d kn = _mm_set1_pd(p.kn);
   const __m128d ks_dt = _mm_set1_pd(p.ks_dt);
   const __m128d mu = _mm_set1_pd(p.mu);
-  const __m128d guard = _mm_set1_pd(p.guard);
+  const __m128d guard = _mm_set1_pd(a.guard);
   const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
   const double* const w = a.w;
   const double* const r = a.r;
-  double* const shear = a.shear;
+  double* const shear = reinterpret_cast<double*>(a.states);
   Eigen::Vector2d* const F = a.F;
   double* const T = a.T;
   std::size_t touching = 0;
@@ -250,7 +243,8 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
 }
 
 /// The pair kernel of basic_linear_law<space<2, double>, false> (its member pair_kernel): the
-/// law's parameters for the step from the law, the arrays from the engine's batch.
+/// law's parameters for the step from the law; the engine's batch goes to linear_pairs_2d as it
+/// is.
 struct linear_pairs_2d_kernel {
   /// Dashpots stay on the scalar path.
   template <class Law>
@@ -261,35 +255,11 @@ struct linear_pairs_2d_kernel {
   LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
       const Law& law, const kernel::pair_batch<space<2, double>, typename Law::contact_state>& b,
       std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
-    using state = typename Law::contact_state;
-    // The kernel reads and writes the state as one double, the tangential spring.
-    static_assert(sizeof(state) == sizeof(double) && std::is_standard_layout_v<state>,
-                  "linear_pairs_2d_kernel: the contact state must be one double (the spring)");
-    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
-    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
-                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
-                      kernel::pair_record<space<2, double>>::torque_j == 3,
-                  "linear_pairs_2d_kernel: the pair record layout changed");
-    linear_pairs_2d_view a;
-    a.x = b.x;
-    a.v = b.v;
-    a.w = b.w;
-    a.r = b.r;
-    a.si = b.si;
-    a.sj = b.sj;
-    a.shear = reinterpret_cast<double*>(b.states);
-    a.F = b.F;
-    a.T = b.T;
-    if constexpr (Mixed) {
-      a.rec = b.rec;
-      a.shared = b.shared;
-    }
     linear_pairs_2d_params p;
     p.kn = law.params().kn;
     p.ks_dt = law.params().ks * b.dt;  // the law forms k_s dt v_s as (k_s dt) v_s
     p.mu = law.params().friction;
-    p.guard = b.guard;
-    return linear_pairs_2d<Mixed>(a, p, begin, end, scalar_pair);
+    return linear_pairs_2d<Mixed>(b, p, begin, end, scalar_pair);
   }
 };
 
