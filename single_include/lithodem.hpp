@@ -1996,32 +1996,11 @@ namespace lithodem::contact::simd {
 /// True where the two-pair kernel is compiled (x86-64 and any target with SSE2).
 inline constexpr bool has_linear_pairs_2d = LITHODEM_HAS_SSE2 != 0;
 
-/// The arrays the kernel reads and writes, indexed by particle slot (x, v, w, r, F, T) and by
-/// pair (si, sj: slots of the lower and the higher id; shear: the tangential spring, N).
-struct linear_pairs_2d_view {
-  const Eigen::Vector2d* x = nullptr;  ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;  ///< velocities (m/s)
-  const double* w = nullptr;           ///< angular velocities (rad/s)
-  const double* r = nullptr;           ///< radii (m)
-  const std::uint32_t* si = nullptr;   ///< slot of each pair's lower id
-  const std::uint32_t* sj = nullptr;   ///< slot of each pair's higher id
-  double* shear = nullptr;             ///< tangential spring force on j along t, in and out (N)
-  Eigen::Vector2d* F = nullptr;        ///< force accumulators (N)
-  double* T = nullptr;                 ///< torque accumulators (N m)
-  /// Mixed variant: per particle slot, 1 where the engine gathers the forces from the pair
-  /// records afterwards (a particle shared between threads). A pair with such an end writes
-  /// its record, (f_x, f_y, t_i, t_j) at rec + 4 k: the force on j and the terms added to the
-  /// torques of i and j (zeros for a pair that does not touch), and adds only into the other end.
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;  ///< pair records (mixed variant)
-};
-
 /// The law's parameters for one step.
 struct linear_pairs_2d_params {
   double kn = 0;     ///< normal stiffness (N/m)
   double ks_dt = 0;  ///< tangential stiffness x time step, k_s dt (N s/m), as the law forms it
   double mu = 0;     ///< friction coefficient (-)
-  double guard = 0;  ///< overlap guard: overlap / smaller radius above it goes to the scalar path
 };
 
 #if LITHODEM_HAS_SSE2
@@ -2030,6 +2009,15 @@ namespace detail {
 
 // The pieces both two-pair kernels (this file and jiang_bond_simd.hpp) share. Lane k holds
 // pair k of the group: (i0, j0) and (i1, j1).
+
+/// The pair record layout (kernel::pair_record) both kernels write.
+using record_2d = kernel::pair_record<space<2, double>>;
+// store_pair_records writes (f_x, f_y) and (t_i, t_j) with one packed store each, and
+// fills the whole record (an open pair's record is zeros): the record must be exactly
+// f_x, f_y, t_i, t_j.
+static_assert(record_2d::force == 0 && record_2d::torque_i == 2 && record_2d::torque_j == 3 &&
+                  record_2d::stride == 4,
+              "simd::detail::store_pair_records: the pair record layout changed");
 
 /// X, Y: the components of a[j] - a[i] for both pairs (positions: x_j - x_i).
 LITHODEM_ALWAYS_INLINE void lane_differences(const Eigen::Vector2d* a, std::uint32_t i0,
@@ -2068,14 +2056,14 @@ LITHODEM_ALWAYS_INLINE void add_pair_force(Eigen::Vector2d* F, std::uint32_t i, 
   _mm_storeu_pd(F[i].data(), _mm_sub_pd(_mm_loadu_pd(F[i].data()), f));
 }
 
-/// The records of pairs k and k + 1 (4 doubles each: f_x, f_y, t_i, t_j) from the lanes.
+/// The records of pairs k and k + 1 (kernel::pair_record: f_x, f_y, t_i, t_j) from the lanes.
 LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m128d FX, __m128d FY,
                                                __m128d TI, __m128d TJ) {
-  double* const q = rec + 4 * k;
-  _mm_storeu_pd(q, _mm_unpacklo_pd(FX, FY));
-  _mm_storeu_pd(q + 2, _mm_unpacklo_pd(TI, TJ));
-  _mm_storeu_pd(q + 4, _mm_unpackhi_pd(FX, FY));
-  _mm_storeu_pd(q + 6, _mm_unpackhi_pd(TI, TJ));
+  double* const q = rec + record_2d::stride * k;
+  _mm_storeu_pd(q + record_2d::force, _mm_unpacklo_pd(FX, FY));
+  _mm_storeu_pd(q + record_2d::torque_i, _mm_unpacklo_pd(TI, TJ));
+  _mm_storeu_pd(q + record_2d::stride + record_2d::force, _mm_unpackhi_pd(FX, FY));
+  _mm_storeu_pd(q + record_2d::stride + record_2d::torque_i, _mm_unpackhi_pd(TI, TJ));
 }
 
 }  // namespace detail
@@ -2083,22 +2071,27 @@ LITHODEM_ALWAYS_INLINE void store_pair_records(double* rec, std::size_t k, __m12
 /// Evaluates the candidate pairs [begin, end) and returns how many touch. \p scalar_pair(c)
 /// evaluates pair c on the scalar path and returns 1 when it touches, 0 otherwise; it is
 /// called, in pair order, for both pairs of a group the kernel leaves alone and for the last
-/// pair of an odd range. \tparam Mixed honour view::shared (\p scalar_pair must do the same).
-template <bool Mixed = false, class ScalarPair>
-inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_pairs_2d_params& p,
-                                   std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
+/// pair of an odd range. \p a is the engine's batch (its dt is not read: the law's k_s dt is
+/// in \p p). \tparam Mixed honour a.shared and a.rec (\p scalar_pair must do the same).
+template <bool Mixed = false, class State, class ScalarPair>
+inline std::size_t linear_pairs_2d(const kernel::pair_batch<space<2, double>, State>& a,
+                                   const linear_pairs_2d_params& p, std::size_t begin,
+                                   std::size_t end, ScalarPair&& scalar_pair) {
+  // The kernel reads and writes the state as one double, the tangential spring.
+  static_assert(sizeof(State) == sizeof(double) && std::is_standard_layout_v<State>,
+                "linear_pairs_2d: the contact state must be one double (the spring)");
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d kn = _mm_set1_pd(p.kn);
   const __m128d ks_dt = _mm_set1_pd(p.ks_dt);
   const __m128d mu = _mm_set1_pd(p.mu);
-  const __m128d guard = _mm_set1_pd(p.guard);
+  const __m128d guard = _mm_set1_pd(a.guard);
   const __m128d abs_mask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
   const double* const w = a.w;
   const double* const r = a.r;
-  double* const shear = a.shear;
+  double* const shear = reinterpret_cast<double*>(a.states);
   Eigen::Vector2d* const F = a.F;
   double* const T = a.T;
   std::size_t touching = 0;
@@ -2206,7 +2199,8 @@ inline std::size_t linear_pairs_2d(const linear_pairs_2d_view& a, const linear_p
 }
 
 /// The pair kernel of basic_linear_law<space<2, double>, false> (its member pair_kernel): the
-/// law's parameters for the step from the law, the arrays from the engine's batch.
+/// law's parameters for the step from the law; the engine's batch goes to linear_pairs_2d as it
+/// is.
 struct linear_pairs_2d_kernel {
   /// Dashpots stay on the scalar path.
   template <class Law>
@@ -2217,35 +2211,11 @@ struct linear_pairs_2d_kernel {
   LITHODEM_ALWAYS_INLINE static std::size_t evaluate(
       const Law& law, const kernel::pair_batch<space<2, double>, typename Law::contact_state>& b,
       std::size_t begin, std::size_t end, ScalarPair&& scalar_pair) {
-    using state = typename Law::contact_state;
-    // The kernel reads and writes the state as one double, the tangential spring.
-    static_assert(sizeof(state) == sizeof(double) && std::is_standard_layout_v<state>,
-                  "linear_pairs_2d_kernel: the contact state must be one double (the spring)");
-    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
-    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
-                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
-                      kernel::pair_record<space<2, double>>::torque_j == 3,
-                  "linear_pairs_2d_kernel: the pair record layout changed");
-    linear_pairs_2d_view a;
-    a.x = b.x;
-    a.v = b.v;
-    a.w = b.w;
-    a.r = b.r;
-    a.si = b.si;
-    a.sj = b.sj;
-    a.shear = reinterpret_cast<double*>(b.states);
-    a.F = b.F;
-    a.T = b.T;
-    if constexpr (Mixed) {
-      a.rec = b.rec;
-      a.shared = b.shared;
-    }
     linear_pairs_2d_params p;
     p.kn = law.params().kn;
     p.ks_dt = law.params().ks * b.dt;  // the law forms k_s dt v_s as (k_s dt) v_s
     p.mu = law.params().friction;
-    p.guard = b.guard;
-    return linear_pairs_2d<Mixed>(a, p, begin, end, scalar_pair);
+    return linear_pairs_2d<Mixed>(b, p, begin, end, scalar_pair);
   }
 };
 
@@ -2270,26 +2240,6 @@ namespace lithodem::contact::simd {
 /// True where the two-bond kernel is compiled (x86-64 and any target with SSE2).
 inline constexpr bool has_jiang_bonds_2d = LITHODEM_HAS_SSE2 != 0;
 
-/// The arrays the kernel reads and writes. \tparam ContactState the unbonded contact's state
-/// (members shear, rolling), \tparam BondState the bond's (reference_distance, shear, moment).
-template <class ContactState, class BondState>
-struct jiang_bonds_2d_view {
-  const Eigen::Vector2d* x = nullptr;      ///< positions (m)
-  const Eigen::Vector2d* v = nullptr;      ///< velocities (m/s)
-  const double* w = nullptr;               ///< angular velocities (rad/s)
-  const double* r = nullptr;               ///< radii (m)
-  const std::uint32_t* si = nullptr;       ///< slot of each bond's lower id
-  const std::uint32_t* sj = nullptr;       ///< slot of each bond's higher id
-  const std::uint32_t* contact = nullptr;  ///< each bond's contact-store index, or no_contact
-  ContactState* contacts = nullptr;        ///< contact states (in and out)
-  BondState* bonds = nullptr;              ///< bond states (in and out)
-  Eigen::Vector2d* F = nullptr;            ///< force accumulators (N)
-  /// Mixed variant: as linear_pairs_2d_view::shared and ::rec (records per bond).
-  const std::uint8_t* shared = nullptr;
-  double* rec = nullptr;
-  double* T = nullptr;  ///< torque accumulators (N m)
-};
-
 /// The laws' parameters for one step.
 struct jiang_bonds_2d_params {
   double kn = 0;            ///< particle normal stiffness k_n (N/m)
@@ -2301,10 +2251,7 @@ struct jiang_bonds_2d_params {
   double kn_b = 0;          ///< bond normal stiffness (N/m)
   double ks_b = 0;          ///< bond shear stiffness (N/m)
   double kr_b_per_r2 = 0;   ///< bond rolling stiffness / r_c^2
-  double dt = 0;            ///< time step (s)
-  double guard = 0;         ///< overlap guard ratio
   bool total = false;       ///< the envelope sees the total action (bond + contact part)
-  std::uint32_t no_contact = 0xffffffffu;  ///< the marker of a bond without a contact entry
 };
 
 #if LITHODEM_HAS_SSE2
@@ -2312,12 +2259,16 @@ struct jiang_bonds_2d_params {
 /// Evaluates the bonds [begin, end) and returns how many touch (every bond the kernel keeps:
 /// an intact bond counts). \p scalar_bond(b) evaluates bond b on the scalar path and returns 1
 /// when it counts as touching; it is called, in bond order, for both bonds of a group the
-/// kernel leaves alone and for the last bond of an odd range. \tparam Mixed honour
-/// view::shared (\p scalar_bond must do the same).
+/// kernel leaves alone and for the last bond of an odd range. \p a is the engine's batch (dt,
+/// the overlap guard and the no-contact marker are read from it). \tparam ContactState the
+/// unbonded contact's state (members shear, rolling), \tparam BondState the bond's
+/// (reference_distance, shear, moment). \tparam Mixed honour a.shared and a.rec
+/// (\p scalar_bond must do the same).
 template <bool Mixed = false, class ContactState, class BondState, class Envelope, class ScalarBond>
-inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondState>& a,
-                                  const jiang_bonds_2d_params& p, const Envelope& envelope,
-                                  std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
+inline std::size_t jiang_bonds_2d(
+    const kernel::bond_batch<space<2, double>, ContactState, BondState>& a,
+    const jiang_bonds_2d_params& p, const Envelope& envelope, std::size_t begin, std::size_t end,
+    ScalarBond&& scalar_bond) {
   const __m128d zero = _mm_setzero_pd();
   const __m128d half = _mm_set1_pd(0.5);
   const __m128d two = _mm_set1_pd(2.0);
@@ -2327,7 +2278,7 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
                 lf = _mm_set1_pd(p.limit_factor);
   const __m128d kn_b = _mm_set1_pd(p.kn_b), ks_b = _mm_set1_pd(p.ks_b),
                 krb_r2 = _mm_set1_pd(p.kr_b_per_r2);
-  const __m128d dt = _mm_set1_pd(p.dt), guard = _mm_set1_pd(p.guard);
+  const __m128d dt = _mm_set1_pd(a.dt), guard = _mm_set1_pd(a.guard);
   const Eigen::Vector2d* const x = a.x;
   const Eigen::Vector2d* const v = a.v;
   const double* const w = a.w;
@@ -2336,7 +2287,7 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
   BondState* const bs = a.bonds;
   Eigen::Vector2d* const F = a.F;
   double* const T = a.T;
-  const std::uint32_t none = p.no_contact;
+  const std::uint32_t none = a.no_contact;
   std::size_t touching = 0;
   std::size_t b = begin;
   for (; b + 2 <= end; b += 2) {
@@ -2487,8 +2438,8 @@ inline std::size_t jiang_bonds_2d(const jiang_bonds_2d_view<ContactState, BondSt
 }
 
 /// The bond kernel of jiang_bond_law<space<2, double>, Shape, Interaction> (its member
-/// bond_kernel): the laws' parameters for the step from the law and its contact part, the
-/// arrays from the engine's batch.
+/// bond_kernel): the laws' parameters for the step from the law and its contact part; the
+/// engine's batch goes to jiang_bonds_2d as it is.
 struct jiang_bonds_2d_kernel {
   /// A contact part with dashpots stays on the scalar path.
   template <class Law>
@@ -2501,27 +2452,6 @@ struct jiang_bonds_2d_kernel {
       const kernel::bond_batch<space<2, double>, typename Law::contact_state,
                                typename Law::bond_state>& b,
       std::size_t begin, std::size_t end, ScalarBond&& scalar_bond) {
-    // The records are written as (f_x, f_y, t_i, t_j) at rec + 4 k (store_pair_records).
-    static_assert(kernel::pair_record<space<2, double>>::stride == 4 &&
-                      kernel::pair_record<space<2, double>>::torque_i == 2 &&
-                      kernel::pair_record<space<2, double>>::torque_j == 3,
-                  "jiang_bonds_2d_kernel: the pair record layout changed");
-    jiang_bonds_2d_view<typename Law::contact_state, typename Law::bond_state> a;
-    a.x = b.x;
-    a.v = b.v;
-    a.w = b.w;
-    a.r = b.r;
-    a.si = b.si;
-    a.sj = b.sj;
-    a.contact = b.contact;
-    a.contacts = b.contacts;
-    a.bonds = b.bonds;
-    a.F = b.F;
-    a.T = b.T;
-    if constexpr (Mixed) {
-      a.rec = b.rec;
-      a.shared = b.shared;
-    }
     const auto& cl = law.contact_law();
     jiang_bonds_2d_params p;
     p.kn = cl.params().kn;
@@ -2533,11 +2463,8 @@ struct jiang_bonds_2d_kernel {
     p.kn_b = law.bond_normal_stiffness();
     p.ks_b = law.bond_shear_stiffness();
     p.kr_b_per_r2 = law.bond_rolling_stiffness_per_r2();
-    p.dt = b.dt;
-    p.guard = b.guard;
     p.total = law.envelope_on_total();
-    p.no_contact = b.no_contact;
-    return jiang_bonds_2d<Mixed>(a, p, law.envelope(), begin, end, scalar_bond);
+    return jiang_bonds_2d<Mixed>(b, p, law.envelope(), begin, end, scalar_bond);
   }
 };
 
