@@ -1,6 +1,7 @@
 // VTK output: the .vtp files parse as well-formed XML with an independent minimal parser,
 // declare consistent counts, and their arrays (ASCII and appended binary) hold exactly the
-// scene's values; walls are clipped correctly; .pvd collections list their snapshots.
+// scene's values; walls are clipped correctly; crack files hold the breaks of an event log;
+// .pvd collections list their snapshots.
 #include <doctest/doctest.h>
 #include <lithodem/contact/parallel_bond.hpp>
 #include <lithodem/core/simulation.hpp>
@@ -613,6 +614,85 @@ TEST_CASE("vtk_series and pvd collections list every snapshot with its time") {
   resumed.write(sim);
   CHECK(io::read_pvd(dir / "run_contacts.pvd").size() == 3);
   CHECK_FALSE(fs::exists(dir / "run_particles.pvd.tmp"));
+}
+
+TEST_CASE("cracks: one vertex per break up to the file's step, with step, time and mode") {
+  event_log<dim2> log;
+  auto brk = [&](std::uint64_t step, double x, contact::failure_mode m) {
+    break_event<dim2> e;
+    e.step = step;
+    e.time = 1e-7 * static_cast<double>(step);
+    e.id_i = static_cast<particle_id>(step);
+    e.id_j = static_cast<particle_id>(step + 1);
+    e.position = dim2::vec(x, -2 * x);
+    e.mode = m;
+    e.released_energy = 0.25 * x;
+    log.push(e);
+  };
+  brk(10, 1e-3, contact::failure_mode::tension);
+  brk(10, 2e-3, contact::failure_mode::shear);
+  brk(25, 3e-3, contact::failure_mode::rolling);
+  brk(40, 4e-3, contact::failure_mode::compression);
+  for (const auto enc : {io::vtk_encoding::ascii, io::vtk_encoding::appended_raw}) {
+    const fs::path f = out_dir() / "cracks.vtp";
+    // Up to step 25: the three breaks of steps 10 and 25, not the later one.
+    io::write_cracks_vtp(log, f, 2.5e-6, 25, {enc});
+    const vtp v(f);
+    CHECK(v.cell_kind == "Verts");
+    REQUIRE(v.cells == 3);
+    REQUIRE(v.points == 3);
+    CHECK(v.connectivity() == std::vector<double>{0, 1, 2});
+    CHECK(v.offsets() == std::vector<double>{1, 2, 3});
+    CHECK(v.get("FieldData", "TimeValue", 1) == std::vector<double>{2.5e-6});
+    CHECK(v.get("FieldData", "step", 1) == std::vector<double>{25});
+    CHECK(v.get("CellData", "step", 1) == std::vector<double>{10, 10, 25});
+    CHECK(v.get("CellData", "time", 1) ==
+          std::vector<double>{log.events()[0].time, log.events()[1].time, log.events()[2].time});
+    CHECK(v.get("CellData", "mode", 1) == std::vector<double>{1, 3, 4});
+    CHECK(v.get("CellData", "id_i", 1) == std::vector<double>{10, 10, 25});
+    CHECK(v.get("CellData", "released_energy", 1) ==
+          std::vector<double>{0.25 * 1e-3, 0.25 * 2e-3, 0.25 * 3e-3});
+    CHECK(v.get("Points", "Points", 3) ==
+          std::vector<double>{1e-3, -2e-3, 0, 2e-3, -4e-3, 0, 3e-3, -6e-3, 0});
+    // No breaks yet: an empty, well-formed data set.
+    io::write_cracks_vtp(log, f, 0.0, 5, {enc});
+    const vtp e(f);
+    CHECK(e.cells == 0);
+    CHECK(e.points == 0);
+    // Every break.
+    io::write_cracks_vtp(log, f, 4e-6, 40, {enc});
+    CHECK(vtp(f).cells == 4);
+  }
+}
+
+TEST_CASE("vtk_series of a bonded scene writes a crack series; erase() removes a snapshot") {
+  using scene_b = simulation<dim2, detect::brute_force, contact::parallel_bond,
+                             integrate::velocity_verlet, damping::none, boundary::no_walls>;
+  const fs::path dir = out_dir() / "series_bonded";
+  fs::remove_all(dir);
+  scene_b sim;
+  const double r = 1e-3;
+  sim.add_particle({0, 0}, r, 2500.0);
+  sim.add_particle({2 * r, 0}, r, 2500.0);
+  REQUIRE(sim.install_bonds(1e-9) == 1);
+  sim.set_time_step(1e-7);
+  io::vtk_series series(dir);
+  for (int k = 0; k < 3; ++k) {
+    sim.run(10);
+    series.write(sim);
+  }
+  REQUIRE(io::read_pvd(dir / "cracks.pvd").size() == 3);
+  CHECK(vtp(dir / "cracks_0000000010.vtp").cells == sim.events().size());
+  series.erase(20);
+  for (const char* kind : {"particles", "contacts", "cracks"}) {
+    const auto e = io::read_pvd(dir / (std::string(kind) + ".pvd"));
+    REQUIRE(e.size() == 2);
+    CHECK(e[0].file == std::string(kind) + "_0000000010.vtp");
+    CHECK(e[1].file == std::string(kind) + "_0000000030.vtp");
+    CHECK_FALSE(fs::exists(dir / (std::string(kind) + "_0000000020.vtp")));
+    CHECK(fs::exists(dir / (std::string(kind) + "_0000000030.vtp")));
+  }
+  CHECK_FALSE(fs::exists(dir / "walls.pvd"));
 }
 
 TEST_CASE("pvd_writer escapes file names and stores them relative to its folder") {
