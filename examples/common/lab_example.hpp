@@ -723,8 +723,60 @@ inline std::uint64_t interrupt_hook_step() {
   return end && *end == '\0' ? static_cast<std::uint64_t>(n) : 0;
 }
 
-/// Runs a lab test to its end with a progress line, VTK snapshots, checkpoints and the
-/// results streamed by \p stream. Checks for an interrupt (program::interrupt_requested())
+/// When the VTK snapshots of a running test are taken: spread evenly in axial strain over the
+/// test's actual course, whose end (the post-peak stop) is not known in advance. The strain
+/// axis is cut into bins of width w = record_strain x 2^level; a snapshot is due at the first
+/// record of each new bin. When the strain passes 2 N bins (N = --snapshots), the bin width
+/// doubles and the snapshots that no longer open a bin are erased, so a test that ends at
+/// strain e keeps between N and 2 N snapshots (fewer only when it has fewer records), at
+/// spacings of e / 2N to e / N, besides the first state and the last. The state is a
+/// function of the records alone: a resumed test rebuilds it by replaying the saved curve.
+class snapshot_schedule {
+ public:
+  /// \p target: N (0: none); \p spacing: the record spacing in axial strain (> 0).
+  snapshot_schedule(std::size_t target, double spacing) : m_target(target), m_width(spacing) {}
+
+  /// Offers the record of axial strain \p strain taken at step \p step. Returns whether a
+  /// snapshot is due now; appends to \p erase the steps of snapshots taken earlier that the
+  /// schedule no longer keeps.
+  bool offer(double strain, std::uint64_t step, std::vector<std::uint64_t>& erase) {
+    if (m_target == 0) return false;
+    const double e = std::abs(strain);
+    while (bin(e) > 2 * m_target) {
+      m_width *= 2;
+      std::uint64_t last = 0;
+      std::vector<kept> keep;
+      for (const kept& k : m_kept) {
+        if (bin(k.strain) > last) {
+          last = bin(k.strain);
+          keep.push_back(k);
+        } else {
+          erase.push_back(k.step);
+        }
+      }
+      m_kept = std::move(keep);
+    }
+    if (bin(e) <= (m_kept.empty() ? 0 : bin(m_kept.back().strain))) return false;
+    m_kept.push_back({step, e});
+    return true;
+  }
+  /// Snapshots kept (besides the first state and the last).
+  std::size_t kept_count() const noexcept { return m_kept.size(); }
+
+ private:
+  struct kept {
+    std::uint64_t step;
+    double strain;
+  };
+  std::uint64_t bin(double e) const { return static_cast<std::uint64_t>(std::floor(e / m_width)); }
+  std::size_t m_target;
+  double m_width;
+  std::vector<kept> m_kept;
+};
+
+/// Runs a lab test to its end with a progress line, VTK snapshots (the first state of a new
+/// test, those of snapshot_schedule, the last state), checkpoints and the results streamed
+/// by \p stream. Checks for an interrupt (program::interrupt_requested())
 /// before every step; on one, saves the test to checkpoint_path() and returns false (the test
 /// stopped after a complete step). Returns true when the test finished.
 template <class Sim, class Test>
@@ -737,17 +789,22 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
   // Progress goes to stderr, so that stdout holds the results alone (program | tee works).
   io::progress_meter meter(std::cerr, sim.step_count() + expected, po, sim.step_count());
   const std::uint64_t chunk = 200;
-  const std::size_t vtk_records =
-      o.snapshots > 0
-          ? std::max<std::size_t>(1, static_cast<std::size_t>(max_strain /
-                                                              test.state().params.record_strain) /
-                                         o.snapshots)
-          : 0;
-  std::size_t next_vtk = test.records().size();
+  snapshot_schedule schedule(vtk ? o.snapshots : 0, test.state().params.record_strain);
+  std::vector<std::uint64_t> erase;
+  // A resumed test replays its saved records: the schedule then keeps what the interrupted
+  // run had written (its files, listed in the collections up to the checkpoint).
+  for (const auto& r : test.records()) schedule.offer(r.axial_strain, r.step, erase);
+  erase.clear();
+  std::size_t offered = test.records().size();
+  std::uint64_t last_vtk = std::numeric_limits<std::uint64_t>::max();
+  auto snapshot = [&] {
+    vtk->write(sim);
+    last_vtk = sim.step_count();
+  };
   std::uint64_t since_ckpt = 0;
   std::uint64_t hook = interrupt_hook_step();
   const fs::path ckpt = checkpoint_path(o);
-  if (vtk) vtk->write(sim);
+  if (vtk && o.resume.empty()) snapshot();
   bool stopped_early = false;
   while (!test.finished()) {
     // One step at a time: an interrupt is seen after the step that is running.
@@ -760,12 +817,16 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
       test.advance(1);
       ++since_ckpt;
       if (stream) stream->update();
+      // Records come at most one a step: a due snapshot is the state of its record.
+      for (; offered < test.records().size(); ++offered) {
+        const auto& r = test.records()[offered];
+        const bool due = schedule.offer(r.axial_strain, r.step, erase);
+        for (const std::uint64_t s : erase) vtk->erase(s);
+        erase.clear();
+        if (due) snapshot();
+      }
     }
     if (!o.quiet) meter.update(sim.step_count(), sim.time());
-    if (vtk && vtk_records > 0 && test.records().size() >= next_vtk + vtk_records) {
-      next_vtk = test.records().size();
-      vtk->write(sim);
-    }
     if (program::interrupt_requested() && !test.finished()) {
       stopped_early = true;
       break;
@@ -783,7 +844,7 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
     return false;
   }
   if (!o.quiet) meter.finish(sim.step_count(), sim.time());
-  if (vtk) vtk->write(sim);
+  if (vtk && last_vtk != sim.step_count()) snapshot();
   return true;
 }
 

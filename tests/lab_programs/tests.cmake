@@ -30,6 +30,12 @@
 #                                the default basalt set given as a JSON file gives the same
 #                                test; --weathering-time 27 is refused (status 2) with the
 #                                range; the progress line is on stderr, not on stdout
+#   lab_programs.<name>.snapshots --snapshots 6 on a test that stops after the peak far below
+#                                --max-strain: 3-12 snapshots between the first and the last
+#                                state (the stop); vtk/cracks.pvd at the same times, each crack
+#                                file a PolyData with one vertex per row of bond_breaks.csv up
+#                                to its step; interrupted mid-loading and resumed: the same
+#                                collections, files and crack files as the uninterrupted run
 foreach(_lp IN ITEMS ucs direct_tension)
   if(NOT TARGET ${_lp})
     continue()
@@ -52,6 +58,11 @@ foreach(_lp IN ITEMS ucs direct_tension)
             -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_rock
             -P ${CMAKE_CURRENT_LIST_DIR}/rock.cmake)
   set_tests_properties(lab_programs.${_lp}.rock PROPERTIES LABELS lab_programs TIMEOUT 300)
+  add_test(NAME lab_programs.${_lp}.snapshots
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp}
+            -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/lab_programs/${_lp}_snapshots
+            -P ${CMAKE_CURRENT_LIST_DIR}/snapshots.cmake)
+  set_tests_properties(lab_programs.${_lp}.snapshots PROPERTIES LABELS lab_programs TIMEOUT 300)
   foreach(_mode IN ITEMS interrupt refuse)
     add_test(NAME lab_programs.${_lp}.${_mode}
       COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:${_lp}> -DNAME=${_lp} -DMODE=${_mode}
