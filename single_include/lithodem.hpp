@@ -15638,6 +15638,11 @@ class progress_meter {
 ///   centre, so that cell k is always wall k. Cell data `wall`, `normal`, `velocity`,
 ///   `force` (by the particles on the wall, N), `stress` (Pa, compression positive),
 ///   `contacts`, `displacement` (m), `servo`, `target_stress` (Pa).
+/// - cracks: the broken bonds of an event log, one point and one vertex cell per break at
+///   the bond's contact point; cell data `step`, `time` (s), `mode` (contact::failure_mode:
+///   1 tension, 2 compression, 3 shear, 4 rolling), `id_i`, `id_j`, `released_energy` (J, per
+///   m thickness in 2D). A crack file of a series holds every break up to its time, so the
+///   cracks grow frame by frame beside the particle snapshots.
 /// Every file carries field data `TimeValue` (simulated time, s, which ParaView shows as the
 /// time of a single file) and `step`.
 ///
@@ -16273,6 +16278,45 @@ requires(Sim::has_walls) void write_walls_vtp(
   b.write(path, options.encoding);
 }
 
+/// Writes the breaks of \p log with a step at most \p step (all of them by default) to a .vtp
+/// file: one point and one vertex cell per break (see the file comment for the arrays), field
+/// data `TimeValue` = \p time and `step` = \p step. A log without breaks gives a file of no
+/// points, which ParaView opens as an empty data set.
+/// \throws io_error if the file cannot be written.
+template <class Space>
+void write_cracks_vtp(const event_log<Space>& log, const std::filesystem::path& path, double time,
+                      std::uint64_t step, const vtk_options& options = {}) {
+  detail::vtp_builder b;
+  b.set_time(time, step);
+  std::vector<double> xyz, t, energy;
+  std::vector<std::uint64_t> steps;
+  std::vector<std::uint8_t> mode;
+  std::vector<std::uint32_t> id_i, id_j;
+  std::vector<std::int64_t> conn, offs;
+  for (const auto& e : log.events()) {
+    if (e.step > step) continue;
+    conn.push_back(static_cast<std::int64_t>(steps.size()));
+    offs.push_back(static_cast<std::int64_t>(conn.size()));
+    detail::push3(xyz, e.position);
+    steps.push_back(e.step);
+    t.push_back(e.time);
+    mode.push_back(static_cast<std::uint8_t>(e.mode));
+    id_i.push_back(e.id_i);
+    id_j.push_back(e.id_j);
+    energy.push_back(e.released_energy);
+  }
+  b.set_points(xyz);
+  b.set_cells(detail::vtk_cells::verts, conn, offs);
+  b.cell_data("step", 1, steps);
+  b.cell_data("time", 1, t);
+  b.cell_data("mode", 1, mode);
+  b.cell_data("id_i", 1, id_i);
+  b.cell_data("id_j", 1, id_j);
+  b.cell_data("released_energy", 1, energy);
+  b.set_active("", "", "mode", "");
+  b.write(path, options.encoding);
+}
+
 /// One data set of a .pvd collection.
 struct pvd_entry {
   double time = 0;   ///< simulated time (s)
@@ -16362,6 +16406,13 @@ class pvd_writer {
     write();
     return n - m_entries.size();
   }
+  /// Removes the data sets whose file name (the last part of their path) is \p name, without
+  /// rewriting the collection (write() does). Returns the number removed.
+  std::size_t erase_file(const std::string& name) {
+    return std::erase_if(m_entries, [&](const pvd_entry& e) {
+      return std::filesystem::path(e.file).filename().string() == name;
+    });
+  }
   /// Writes the collection now (to <path>.tmp, then renamed).
   void write() const {
     std::string x =
@@ -16412,12 +16463,14 @@ struct vtk_series_options {
   bool particles = true;  ///< write particles_<step>.vtp and particles.pvd
   bool contacts = true;   ///< write contacts_<step>.vtp and contacts.pvd
   bool walls = true;      ///< write walls_<step>.vtp and walls.pvd (scenes with walls)
+  bool cracks = true;     ///< write cracks_<step>.vtp and cracks.pvd (bonded laws)
   std::string prefix{};   ///< prefix of every file name (e.g. "settle_")
   bool resume = false;    ///< keep the data sets of existing collections (resumed run)
 };
 
 /// Snapshots of a scene in a folder: `<prefix>particles_<step>.vtp`, `<prefix>contacts_...`,
-/// `<prefix>walls_...` (step zero-padded to 10 digits) and one .pvd collection per kind.
+/// `<prefix>walls_...`, `<prefix>cracks_...` (bonded laws: the breaks so far; step zero-padded
+/// to 10 digits) and one .pvd collection per kind.
 class vtk_series {
  public:
   /// Writes into \p dir (created if missing).
@@ -16426,7 +16479,8 @@ class vtk_series {
       : m_dir(std::move(dir)), m_options(std::move(options)),
         m_particles(m_dir / (m_options.prefix + "particles.pvd"), m_options.resume),
         m_contacts(m_dir / (m_options.prefix + "contacts.pvd"), m_options.resume),
-        m_walls(m_dir / (m_options.prefix + "walls.pvd"), m_options.resume) {
+        m_walls(m_dir / (m_options.prefix + "walls.pvd"), m_options.resume),
+        m_cracks(m_dir / (m_options.prefix + "cracks.pvd"), m_options.resume) {
     std::error_code ec;
     std::filesystem::create_directories(m_dir, ec);
     if (ec)
@@ -16437,11 +16491,7 @@ class vtk_series {
   /// Writes one snapshot of \p sim and updates the collections.
   template <class Sim>
   void write(const Sim& sim) {
-    std::string step = std::to_string(sim.step_count());
-    if (step.size() < 10) step.insert(0, 10 - step.size(), '0');
-    const auto name = [&](const char* kind) {
-      return m_dir / (m_options.prefix + kind + "_" + step + ".vtp");
-    };
+    const auto name = [&](const char* kind) { return file_name(kind, sim.step_count()); };
     if (m_options.particles) {
       const auto f = name("particles");
       write_particles_vtp(sim, f, m_options.vtk);
@@ -16459,7 +16509,35 @@ class vtk_series {
         m_walls.add(sim.time(), f);
       }
     }
+    if constexpr (Sim::has_bonds) {
+      if (m_options.cracks) {
+        const auto f = name("cracks");
+        write_cracks_vtp(sim.events(), f, static_cast<double>(sim.time()), sim.step_count(),
+                         m_options.vtk);
+        m_cracks.add(sim.time(), f);
+      }
+    }
     ++m_count;
+  }
+
+  /// Removes the snapshot of step \p step from every collection and deletes its files (a
+  /// schedule that thins its snapshots as a run goes on).
+  /// \throws io_error if a collection cannot be rewritten.
+  void erase(std::uint64_t step) {
+    for (auto [w, kind] : {std::pair{&m_particles, "particles"}, std::pair{&m_contacts, "contacts"},
+                           std::pair{&m_walls, "walls"}, std::pair{&m_cracks, "cracks"}}) {
+      std::error_code ec;
+      const std::filesystem::path f = file_name(kind, step);
+      std::filesystem::remove(f, ec);
+      if (w->erase_file(f.filename().string()) > 0) w->write();
+    }
+  }
+
+  /// The file of kind \p kind ("particles", "contacts", "walls", "cracks") at step \p step.
+  std::filesystem::path file_name(const char* kind, std::uint64_t step) const {
+    std::string s = std::to_string(step);
+    if (s.size() < 10) s.insert(0, 10 - s.size(), '0');
+    return m_dir / (m_options.prefix + kind + "_" + s + ".vtp");
   }
 
   /// Removes the snapshots later than \p time from the collections (resumed run).
@@ -16467,6 +16545,7 @@ class vtk_series {
     if (m_options.particles) m_particles.drop_after(time);
     if (m_options.contacts) m_contacts.drop_after(time);
     if (m_options.walls && std::filesystem::exists(m_walls.path())) m_walls.drop_after(time);
+    if (m_options.cracks && std::filesystem::exists(m_cracks.path())) m_cracks.drop_after(time);
   }
 
   /// Number of snapshots written by this object.
@@ -16477,11 +16556,12 @@ class vtk_series {
   const pvd_writer& particles_collection() const noexcept { return m_particles; }
   const pvd_writer& contacts_collection() const noexcept { return m_contacts; }
   const pvd_writer& walls_collection() const noexcept { return m_walls; }
+  const pvd_writer& cracks_collection() const noexcept { return m_cracks; }
 
  private:
   std::filesystem::path m_dir;
   vtk_series_options m_options;
-  pvd_writer m_particles, m_contacts, m_walls;
+  pvd_writer m_particles, m_contacts, m_walls, m_cracks;
   std::size_t m_count = 0;
 };
 
