@@ -216,7 +216,9 @@ inline void add_options(CLI::App& app, options& o) {
   app.add_option("--threads", o.threads, "threads of the force loop")
       ->check(program::thread_count())
       ->capture_default_str();
-  app.add_option("--snapshots", o.snapshots, "VTK snapshots during the test (0: none)")
+  app.add_option("--snapshots", o.snapshots,
+                 "VTK snapshots spread over the test up to its stop: N to 2N are kept besides the "
+                 "first and last states (0: none; docs/lab-tests.md)")
       ->check(program::count_in(0, 100000))
       ->capture_default_str();
   app.add_option("--checkpoint-every", o.checkpoint_every,
