@@ -467,7 +467,7 @@ int main(int argc, char** argv) {
       physics.add("--strain-rate-tension", tp.strain_rate);
       ctx.open(out, "calibrate", physics, resume);
       ctx.stop_after(static_cast<std::size_t>(stop_after_runs));
-      program::write_config(app, out);
+      if (!resume) program::write_config(app, out);  // a resumed sweep keeps the run's own
       const weathering::macro_micro_coefficients paper = weathering::paper::coefficients();
       const double d50 = paper.d50;  // the study's sample has the paper's PSD (lab::paper_sample)
       std::printf("calibration study around the paper's basalt at t = 0: kn = %.4g N/m, ks/kn = "

@@ -249,7 +249,7 @@ int main(int argc, char** argv) {
                                    {"series.csv", "series.json", "series_details.csv",
                                     "analytic.csv", "fig14.svg", "fig15.svg", "curves", "fig16",
                                     "sample.ckpt*", sweep::manifest_name, sweep::registry_name});
-    program::write_config(app, out);
+    if (!resume) program::write_config(app, out);  // a resumed sweep keeps the run's own
     fs::create_directories(fs::path(out) / "curves");
     fs::create_directories(fs::path(out) / "fig16");
     // The options that define the runs: a resume must give the same.

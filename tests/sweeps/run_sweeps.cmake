@@ -42,7 +42,8 @@ endfunction()
 # Every file of the folder A (the uninterrupted or one-process run) has the same content in B.
 function(same_results a b)
   file(GLOB_RECURSE _files RELATIVE "${WORK_DIR}/${a}" "${WORK_DIR}/${a}/*")
-  list(REMOVE_ITEM _files sample.ckpt sweep.json sweep_runs.jsonl)
+  # config.toml names its own --out (and --load-sample, --jobs): the options, not results.
+  list(REMOVE_ITEM _files sample.ckpt sweep.json sweep_runs.jsonl config.toml)
   list(LENGTH _files _n)
   if(_n LESS 4)
     message(FATAL_ERROR "${a} holds only ${_n} result files")
@@ -76,7 +77,7 @@ function(expect_incomplete file)
   endif()
 endfunction()
 
-set(_series ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 150 --seed 1
+set(_series ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 300 --seed 1
             --times 0,10)
 set(_calib ${CALIBRATE} --quick --path-times 12 --path-rho-factors 0.5,2
            --path-prior ${COEFFICIENTS} --path-chain prior --path-tension)
@@ -87,9 +88,9 @@ if(CASE STREQUAL "series")
   expect_incomplete(part/series.json)
   expect_lines(part/sweep_runs.jsonl 1)
   expect_lines(part/series.csv 1)  # the header: no time has both tests yet
-  run(4 ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 150 --seed 2 --times 0,10
+  run(4 ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 300 --seed 2 --times 0,10
       --out part --resume CONTAINS "--seed: this run gives '2'" "started with '1'")
-  run(4 ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 150 --seed 1 --times 0,12
+  run(4 ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 300 --seed 1 --times 0,12
       --out part --resume CONTAINS "--times: this run gives '0,12'" "started with '0,10'")
   run(2 ${_series} --out part CONTAINS "--resume continues it")
   run(2 ${_series} --out nothing_here --resume CONTAINS "holds no sweep")

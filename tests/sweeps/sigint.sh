@@ -5,7 +5,7 @@
 set -u
 exe=$1 coeff=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
-args=(--rock basalt --coefficients "$coeff" --particles 150 --seed 1 --times 0,1,2,5,10)
+args=(--rock basalt --coefficients "$coeff" --particles 300 --seed 1 --times 0,1,2,5,10)
 fail() { echo "sweeps.sigint: $*" >&2; exit 1; }
 "$exe" "${args[@]}" --out full > full.log 2>&1 || fail "the uninterrupted run failed: $(cat full.log)"
 "$exe" "${args[@]}" --out part > part.log 2>&1 &

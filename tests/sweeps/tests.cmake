@@ -1,6 +1,6 @@
 # Interrupted, restarted and MPI sweeps of weathering_series and calibrate (included by
 # tests/CMakeLists.txt; label sweeps, and mpi for the MPI test; docs/sweeps.md):
-#   sweeps.resume_series     a 150-disc series (2 times, 4 runs) stopped after 1 run and after 3
+#   sweeps.resume_series     a 300-disc series (2 times, 4 runs) stopped after 1 run and after 3
 #                            (the --stop-after-runs hook, exit 3, series.json incomplete), a
 #                            resume with another --seed or --times refused (exit 4, naming the
 #                            option and both values), a registry line cut by a kill dropped; the
