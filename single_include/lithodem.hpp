@@ -6,7 +6,7 @@
 // once each in depth-first order. Edit the headers under include/lithodem/ and run
 // tools/amalgamate to regenerate it; the test single_include.up_to_date fails when it is
 // stale. Needs Eigen 3.4 and Boost 1.74 (headers) on the include path and C++20.
-// 84 headers.
+// 85 headers.
 
 // ---- begin include/lithodem/lithodem.hpp
 /// \file lithodem.hpp
@@ -15790,8 +15790,8 @@ class progress_meter {
 /// Every file carries field data `TimeValue` (simulated time, s, which ParaView shows as the
 /// time of a single file) and `step`.
 ///
-/// A .pvd collection lists (time, file) pairs; pvd_writer rewrites it after every added
-/// snapshot, so the series opens in ParaView while the run is still going or after it was
+/// A .pvd collection lists (time, file) pairs; pvd_writer (io/pvd.hpp) rewrites it after every
+/// added snapshot, so the series opens in ParaView while the run is still going or after it was
 /// killed. vtk_series writes particle, contact and wall snapshots and their three
 /// collections in one call.
 ///
@@ -15800,52 +15800,33 @@ class progress_meter {
 #ifndef LITHODEM_IO_VTK_HPP
 #define LITHODEM_IO_VTK_HPP
 
+// ---- begin include/lithodem/io/pvd.hpp
+/// \file pvd.hpp
+/// \brief ParaView .pvd collections (a time series of VTK files): reading one, and pvd_writer,
+/// which rewrites the collection atomically after every added data set, so that a series opens
+/// while its run is still going or after it was killed. The .vtp files themselves come from
+/// io/vtk.hpp.
+#ifndef LITHODEM_IO_PVD_HPP
+#define LITHODEM_IO_PVD_HPP
+
 
 #include <algorithm>
-#include <bit>
 #include <cerrno>
 #include <cmath>
-#include <cstdint>
+#include <cstddef>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <initializer_list>
 #include <iterator>
-#include <limits>
-#include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
 namespace lithodem::io {
 
-/// How the arrays of a .vtp file are stored.
-enum class vtk_encoding : std::uint8_t {
-  appended_raw,  ///< binary, unencoded, in one AppendedData block (default)
-  ascii,         ///< text inline, shortest exact form
-};
-
-/// Options of the .vtp writers.
-struct vtk_options {
-  vtk_encoding encoding = vtk_encoding::appended_raw;  ///< array storage
-};
-
 namespace detail {
-
-template <class T>
-constexpr const char* vtk_type_name() {
-  if constexpr (std::is_same_v<T, float>) return "Float32";
-  else if constexpr (std::is_same_v<T, double>) return "Float64";
-  else if constexpr (std::is_same_v<T, std::int32_t>) return "Int32";
-  else if constexpr (std::is_same_v<T, std::int64_t>) return "Int64";
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return "UInt8";
-  else if constexpr (std::is_same_v<T, std::uint32_t>) return "UInt32";
-  else if constexpr (std::is_same_v<T, std::uint64_t>) return "UInt64";
-  else static_assert(sizeof(T) == 0, "vtk: unsupported array element type");
-}
 
 inline std::string vtk_errno() { return std::strerror(errno); }
 
@@ -15895,6 +15876,199 @@ inline std::string xml_unescape(std::string_view s) {
     k = semi;
   }
   return out;
+}
+
+}  // namespace detail
+
+/// One data set of a .pvd collection.
+struct pvd_entry {
+  double time = 0;   ///< simulated time (s)
+  std::string file;  ///< file name, relative to the .pvd file's folder (forward slashes)
+  int part = 0;      ///< part number (data sets of one time with different parts form a multiblock)
+};
+
+/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read, a
+/// DataSet element lacks its timestep or file attribute, its timestep is not a finite number
+/// or its part is not an integer.
+inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw io_error("lithodem: cannot open '" + path.string() +
+                   "' for reading: " + detail::vtk_errno());
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.find("type=\"Collection\"") == std::string::npos)
+    throw io_error("lithodem: '" + path.string() + "' is not a VTK collection (.pvd) file");
+  std::vector<pvd_entry> out;
+  std::size_t pos = 0;
+  while ((pos = text.find("<DataSet", pos)) != std::string::npos) {
+    const std::size_t end = text.find("/>", pos);
+    if (end == std::string::npos)
+      throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
+    const std::string_view el(text.data() + pos, end - pos);
+    auto attr = [&](std::string_view name) -> std::optional<std::string> {
+      // Appended piecewise: GCC 12 warns about "..." + std::string (a false
+      // -Wstringop-overflow in the inlined operator+).
+      std::string key(1, ' ');
+      key.append(name).append("=\"");
+      const std::size_t a = el.find(key);
+      if (a == std::string_view::npos) return std::nullopt;
+      const std::size_t b = el.find('"', a + key.size());
+      if (b == std::string_view::npos) return std::nullopt;
+      return detail::xml_unescape(el.substr(a + key.size(), b - a - key.size()));
+    };
+    pvd_entry e;
+    const auto t = attr("timestep");
+    const auto f = attr("file");
+    if (!t || !f || !parse_number<double>(*t))
+      throw io_error("lithodem: '" + path.string() +
+                     "': a DataSet element lacks a numeric timestep or a file");
+    e.time = *parse_number<double>(*t);
+    if (!std::isfinite(e.time))
+      throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
+                     "', it must be a finite number (s)");
+    e.file = *f;
+    if (const auto part = attr("part")) {
+      const auto p = parse_number<int>(*part);
+      if (!p)
+        throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has part '" +
+                       *part + "', it must be an integer");
+      e.part = *p;
+    }
+    out.push_back(std::move(e));
+    pos = end;
+  }
+  return out;
+}
+
+/// Writes a .pvd collection: a time series of VTK files for ParaView.
+class pvd_writer {
+ public:
+  /// A collection at \p path. With \p resume, the data sets already listed in an existing
+  /// file are kept (a resumed run; see drop_after()); otherwise the collection starts empty.
+  explicit pvd_writer(std::filesystem::path path, bool resume = false) : m_path(std::move(path)) {
+    if (resume && std::filesystem::exists(m_path)) m_entries = read_pvd(m_path);
+  }
+
+  /// Adds data set \p dataset (a path as this program sees it) at simulated time \p time and
+  /// rewrites the collection. The file is listed relative to the collection's folder.
+  /// \throws io_error if the collection cannot be written.
+  void add(double time, const std::filesystem::path& dataset, int part = 0) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::absolute(m_path).parent_path().lexically_normal();
+    const fs::path file = fs::absolute(dataset).lexically_normal();
+    fs::path rel = file.lexically_relative(dir);
+    if (rel.empty()) rel = file;
+    m_entries.push_back({time, rel.generic_string(), part});
+    write();
+  }
+  /// Removes the data sets later than \p time (a run resumed from a checkpoint taken then)
+  /// and rewrites the collection. Returns the number removed.
+  std::size_t drop_after(double time) {
+    const auto n = m_entries.size();
+    std::erase_if(m_entries, [&](const pvd_entry& e) { return e.time > time; });
+    write();
+    return n - m_entries.size();
+  }
+  /// Removes the data sets whose file name (the last part of their path) is \p name, without
+  /// rewriting the collection (write() does). Returns the number removed.
+  std::size_t erase_file(const std::string& name) {
+    return std::erase_if(m_entries, [&](const pvd_entry& e) {
+      return std::filesystem::path(e.file).filename().string() == name;
+    });
+  }
+  /// Writes the collection now (to <path>.tmp, then renamed).
+  void write() const {
+    std::string x =
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
+    x += std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
+    x += "\">\n  <Collection>\n";
+    for (const auto& e : m_entries) {
+      x += "    <DataSet timestep=\"";
+      append_number(x, e.time);
+      x += "\" group=\"\" part=\"";
+      append_number(x, e.part);
+      x += "\" file=\"";
+      x += detail::xml_escape(e.file);
+      x += "\"/>\n";
+    }
+    x += "  </Collection>\n</VTKFile>\n";
+    std::filesystem::path tmp = m_path;
+    tmp += ".tmp";
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out)
+        throw io_error("lithodem: cannot open '" + tmp.string() +
+                       "' for writing: " + detail::vtk_errno());
+      out.write(x.data(), static_cast<std::streamsize>(x.size()));
+      out.flush();
+      if (!out)
+        throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, m_path, ec);
+    if (ec)
+      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() +
+                     "': " + ec.message());
+  }
+  /// The data sets listed so far.
+  const std::vector<pvd_entry>& entries() const noexcept { return m_entries; }
+  /// The collection file.
+  const std::filesystem::path& path() const noexcept { return m_path; }
+
+ private:
+  std::filesystem::path m_path;
+  std::vector<pvd_entry> m_entries;
+};
+
+}  // namespace lithodem::io
+
+#endif
+// ---- end include/lithodem/io/pvd.hpp
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace lithodem::io {
+
+/// How the arrays of a .vtp file are stored.
+enum class vtk_encoding : std::uint8_t {
+  appended_raw,  ///< binary, unencoded, in one AppendedData block (default)
+  ascii,         ///< text inline, shortest exact form
+};
+
+/// Options of the .vtp writers.
+struct vtk_options {
+  vtk_encoding encoding = vtk_encoding::appended_raw;  ///< array storage
+};
+
+namespace detail {
+
+template <class T>
+constexpr const char* vtk_type_name() {
+  if constexpr (std::is_same_v<T, float>) return "Float32";
+  else if constexpr (std::is_same_v<T, double>) return "Float64";
+  else if constexpr (std::is_same_v<T, std::int32_t>) return "Int32";
+  else if constexpr (std::is_same_v<T, std::int64_t>) return "Int64";
+  else if constexpr (std::is_same_v<T, std::uint8_t>) return "UInt8";
+  else if constexpr (std::is_same_v<T, std::uint32_t>) return "UInt32";
+  else if constexpr (std::is_same_v<T, std::uint64_t>) return "UInt64";
+  else static_assert(sizeof(T) == 0, "vtk: unsupported array element type");
 }
 
 /// One data array of a .vtp file: its bytes and how to print them.
@@ -16460,146 +16634,6 @@ void write_cracks_vtp(const event_log<Space>& log, const std::filesystem::path& 
   b.set_active("", "", "mode", "");
   b.write(path, options.encoding);
 }
-
-/// One data set of a .pvd collection.
-struct pvd_entry {
-  double time = 0;   ///< simulated time (s)
-  std::string file;  ///< file name, relative to the .pvd file's folder (forward slashes)
-  int part = 0;      ///< part number (data sets of one time with different parts form a multiblock)
-};
-
-/// Reads the data sets of a .pvd collection. \throws io_error if the file cannot be read, a
-/// DataSet element lacks its timestep or file attribute, its timestep is not a finite number
-/// or its part is not an integer.
-inline std::vector<pvd_entry> read_pvd(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw io_error("lithodem: cannot open '" + path.string() +
-                   "' for reading: " + detail::vtk_errno());
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (text.find("type=\"Collection\"") == std::string::npos)
-    throw io_error("lithodem: '" + path.string() + "' is not a VTK collection (.pvd) file");
-  std::vector<pvd_entry> out;
-  std::size_t pos = 0;
-  while ((pos = text.find("<DataSet", pos)) != std::string::npos) {
-    const std::size_t end = text.find("/>", pos);
-    if (end == std::string::npos)
-      throw io_error("lithodem: '" + path.string() + "': unterminated DataSet element");
-    const std::string_view el(text.data() + pos, end - pos);
-    auto attr = [&](std::string_view name) -> std::optional<std::string> {
-      // Appended piecewise: GCC 12 warns about "..." + std::string (a false
-      // -Wstringop-overflow in the inlined operator+).
-      std::string key(1, ' ');
-      key.append(name).append("=\"");
-      const std::size_t a = el.find(key);
-      if (a == std::string_view::npos) return std::nullopt;
-      const std::size_t b = el.find('"', a + key.size());
-      if (b == std::string_view::npos) return std::nullopt;
-      return detail::xml_unescape(el.substr(a + key.size(), b - a - key.size()));
-    };
-    pvd_entry e;
-    const auto t = attr("timestep");
-    const auto f = attr("file");
-    if (!t || !f || !parse_number<double>(*t))
-      throw io_error("lithodem: '" + path.string() +
-                     "': a DataSet element lacks a numeric timestep or a file");
-    e.time = *parse_number<double>(*t);
-    if (!std::isfinite(e.time))
-      throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has timestep '" + *t +
-                     "', it must be a finite number (s)");
-    e.file = *f;
-    if (const auto part = attr("part")) {
-      const auto p = parse_number<int>(*part);
-      if (!p)
-        throw io_error("lithodem: '" + path.string() + "': DataSet '" + *f + "' has part '" +
-                       *part + "', it must be an integer");
-      e.part = *p;
-    }
-    out.push_back(std::move(e));
-    pos = end;
-  }
-  return out;
-}
-
-/// Writes a .pvd collection: a time series of VTK files for ParaView.
-class pvd_writer {
- public:
-  /// A collection at \p path. With \p resume, the data sets already listed in an existing
-  /// file are kept (a resumed run; see drop_after()); otherwise the collection starts empty.
-  explicit pvd_writer(std::filesystem::path path, bool resume = false) : m_path(std::move(path)) {
-    if (resume && std::filesystem::exists(m_path)) m_entries = read_pvd(m_path);
-  }
-
-  /// Adds data set \p dataset (a path as this program sees it) at simulated time \p time and
-  /// rewrites the collection. The file is listed relative to the collection's folder.
-  /// \throws io_error if the collection cannot be written.
-  void add(double time, const std::filesystem::path& dataset, int part = 0) {
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::absolute(m_path).parent_path().lexically_normal();
-    const fs::path file = fs::absolute(dataset).lexically_normal();
-    fs::path rel = file.lexically_relative(dir);
-    if (rel.empty()) rel = file;
-    m_entries.push_back({time, rel.generic_string(), part});
-    write();
-  }
-  /// Removes the data sets later than \p time (a run resumed from a checkpoint taken then)
-  /// and rewrites the collection. Returns the number removed.
-  std::size_t drop_after(double time) {
-    const auto n = m_entries.size();
-    std::erase_if(m_entries, [&](const pvd_entry& e) { return e.time > time; });
-    write();
-    return n - m_entries.size();
-  }
-  /// Removes the data sets whose file name (the last part of their path) is \p name, without
-  /// rewriting the collection (write() does). Returns the number removed.
-  std::size_t erase_file(const std::string& name) {
-    return std::erase_if(m_entries, [&](const pvd_entry& e) {
-      return std::filesystem::path(e.file).filename().string() == name;
-    });
-  }
-  /// Writes the collection now (to <path>.tmp, then renamed).
-  void write() const {
-    std::string x =
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"";
-    x += std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
-    x += "\">\n  <Collection>\n";
-    for (const auto& e : m_entries) {
-      x += "    <DataSet timestep=\"";
-      append_number(x, e.time);
-      x += "\" group=\"\" part=\"";
-      append_number(x, e.part);
-      x += "\" file=\"";
-      x += detail::xml_escape(e.file);
-      x += "\"/>\n";
-    }
-    x += "  </Collection>\n</VTKFile>\n";
-    std::filesystem::path tmp = m_path;
-    tmp += ".tmp";
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out)
-        throw io_error("lithodem: cannot open '" + tmp.string() +
-                       "' for writing: " + detail::vtk_errno());
-      out.write(x.data(), static_cast<std::streamsize>(x.size()));
-      out.flush();
-      if (!out)
-        throw io_error("lithodem: writing '" + tmp.string() + "' failed: " + detail::vtk_errno());
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, m_path, ec);
-    if (ec)
-      throw io_error("lithodem: cannot move '" + tmp.string() + "' to '" + m_path.string() +
-                     "': " + ec.message());
-  }
-  /// The data sets listed so far.
-  const std::vector<pvd_entry>& entries() const noexcept { return m_entries; }
-  /// The collection file.
-  const std::filesystem::path& path() const noexcept { return m_path; }
-
- private:
-  std::filesystem::path m_path;
-  std::vector<pvd_entry> m_entries;
-};
 
 /// What vtk_series writes.
 struct vtk_series_options {
