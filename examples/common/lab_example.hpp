@@ -10,6 +10,7 @@
 #include "lithodem_include.hpp"
 #include "program.hpp"
 #include "program_checks.hpp"
+#include "resume_check.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -554,17 +555,6 @@ inline const std::vector<std::string>& running_option_names() {
   return n;
 }
 
-/// The value of option \p name on the parsed command line: what was given (several values
-/// joined by spaces), else the default ("" for an option without one, e.g. --kn).
-inline std::string option_value(const CLI::App& app, const std::string& name) {
-  const CLI::Option* opt = app.get_option_no_throw(name);
-  if (!opt) return {};
-  if (opt->count() == 0) return opt->get_default_str();
-  std::string v;
-  for (const std::string& r : opt->results()) v += (v.empty() ? "" : " ") + r;
-  return v;
-}
-
 /// The command line of a test as saved with its checkpoint: every defining, sample and
 /// running option with its value, and whether it was given.
 inline std::string options_note(const options& o) {
@@ -575,20 +565,11 @@ inline std::string options_note(const options& o) {
     for (const std::string& n : *group) {
       const CLI::Option* opt = o.app->get_option_no_throw(n);
       if (!opt) continue;
-      j["options"][n] = {{"value", option_value(*o.app, n)}, {"given", opt->count() > 0}};
+      j["options"][n] = {{"value", program::given_or_default(*o.app, n)},
+                         {"given", opt->count() > 0}};
     }
   }
   return j.dump();
-}
-
-/// Two option values that are the same: equal text, or numbers of equal value ("5" and "5.0").
-inline bool same_option_value(const std::string& a, const std::string& b) {
-  if (a == b) return true;
-  char* ea = nullptr;
-  char* eb = nullptr;
-  const double x = std::strtod(a.c_str(), &ea);
-  const double y = std::strtod(b.c_str(), &eb);
-  return !a.empty() && !b.empty() && *ea == '\0' && *eb == '\0' && x == y;
 }
 
 /// Checks the options of a resume against those saved with the checkpoint (\p note):
@@ -615,9 +596,9 @@ inline void check_resume(const options& o, const std::string& note) {
   auto check = [&](const std::string& n, bool only_if_given) {
     const CLI::Option* opt = o.app->get_option_no_throw(n);
     if (!opt || (only_if_given && opt->count() == 0)) return;
-    const std::string now = option_value(*o.app, n);
+    const std::string now = program::given_or_default(*o.app, n);
     const std::string was = so.contains(n) ? so[n].value("value", std::string{}) : std::string{};
-    if (!same_option_value(now, was))
+    if (!program::same_value(now, was))
       throw program::resume_refused(
           n + " is " + shown(now) + " in this run but " + shown(was) + " in the saved run '" +
           o.resume + "': a resume continues the saved physics and loading (" +
@@ -629,9 +610,9 @@ inline void check_resume(const options& o, const std::string& note) {
   std::string changed;
   for (const std::string& n : running_option_names()) {
     if (!o.app->get_option_no_throw(n)) continue;
-    const std::string now = option_value(*o.app, n);
+    const std::string now = program::given_or_default(*o.app, n);
     const std::string was = so.contains(n) ? so[n].value("value", std::string{}) : std::string{};
-    if (!same_option_value(now, was))
+    if (!program::same_value(now, was))
       changed +=
           (changed.empty() ? "" : ", ") + n + " " + shown(now) + " (saved run: " + shown(was) + ")";
   }
@@ -715,16 +696,6 @@ class result_stream {
   std::size_t m_events = 0;
 };
 
-/// The step at which the test hook LITHODEM_INTERRUPT_AT_STEP (environment) raises SIGINT,
-/// 0 when unset: the tests interrupt a run at a known step with it.
-inline std::uint64_t interrupt_hook_step() {
-  const char* v = std::getenv("LITHODEM_INTERRUPT_AT_STEP");
-  if (!v || !*v) return 0;
-  char* end = nullptr;
-  const unsigned long long n = std::strtoull(v, &end, 10);
-  return end && *end == '\0' ? static_cast<std::uint64_t>(n) : 0;
-}
-
 /// When the VTK snapshots of a running test are taken: spread evenly in axial strain over the
 /// test's actual course, whose end (the post-peak stop) is not known in advance. The strain
 /// axis is cut into bins of width w = record_strain x 2^level; a snapshot is due at the first
@@ -804,7 +775,7 @@ bool run_test(Sim& sim, Test& test, const options& o, io::vtk_series* vtk, doubl
     last_vtk = sim.step_count();
   };
   std::uint64_t since_ckpt = 0;
-  std::uint64_t hook = interrupt_hook_step();
+  std::uint64_t hook = program::interrupt_hook_step();
   const fs::path ckpt = checkpoint_path(o);
   if (vtk && o.resume.empty()) snapshot();
   bool stopped_early = false;
