@@ -1,5 +1,6 @@
 # Runs one smoke case of dem_programs.cmake. -DCASE=series|calibrate -DWORK_DIR=...
 # series: -DSERIES=... -DCOEFFICIENTS=...; calibrate: -DCALIBRATE=... -DPARAMS=... -DCOEFFICIENTS=...
+include("${CMAKE_CURRENT_LIST_DIR}/../support/coefficients_to_json.cmake")
 cmake_minimum_required(VERSION 3.21)
 file(REMOVE_RECURSE "${WORK_DIR}")
 file(MAKE_DIRECTORY "${WORK_DIR}")
@@ -83,17 +84,7 @@ if(CASE STREQUAL "series")
   endforeach()
   # The same coefficient set as JSON (what weathering_params and the lab programs read too):
   # the same series.
-  file(STRINGS "${COEFFICIENTS}" _lines REGEX "^[a-z_0-9]+ = ")
-  set(_json "{}")
-  foreach(_l IN LISTS _lines)
-    string(REGEX MATCH "^([a-z_0-9]+) = (.*)$" _m "${_l}")
-    if(CMAKE_MATCH_1 STREQUAL "name")
-      string(JSON _json SET "${_json}" name "\"${CMAKE_MATCH_2}\"")
-    else()
-      string(JSON _json SET "${_json}" "${CMAKE_MATCH_1}" "${CMAKE_MATCH_2}")
-    endif()
-  endforeach()
-  file(WRITE "${WORK_DIR}/set.json" "${_json}\n")
+  coefficients_to_json("${COEFFICIENTS}" "${WORK_DIR}/set.json")
   run_ok(_out3 ${SERIES} --rock basalt --coefficients ${WORK_DIR}/set.json --times 0,10
          --load-sample s/sample.ckpt --out s3)
   execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files "${WORK_DIR}/s/series.csv" "${WORK_DIR}/s3/series.csv"
