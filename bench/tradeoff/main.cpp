@@ -311,13 +311,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
-  app.add_flag("--resume", resume,
-               "continue the interrupted study in --out (the same options): finished runs are "
-               "kept, the others run");
-  app.add_option("--stop-after-runs", stop_after_runs,
-                 "test hook: stop as an interrupt does once this many runs are finished")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
-      ->group("Test hooks");
+  sweep::add_resume_options(app, resume, stop_after_runs, "study");
   app.add_option("--counts", counts,
                  "other particle counts (each its own sample, same settings as the default run)")
       ->check(program::count_in(20, 10000000))
@@ -332,14 +326,8 @@ int main(int argc, char** argv) {
   const int status = program::run_main("tradeoff", app, argc, argv, [&]() -> int {
     ctx.check_launch();
     if (ctx.worker()) return 0;  // built without MPI: never
-    if (resume && overwrite)
-      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
-                                 "study in --out, --overwrite replaces it)");
-    if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
-      throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
-                                 (fs::path(out) / sweep::manifest_name).string() +
-                                 "): --resume continues it, --overwrite replaces it, or give a "
-                                 "new folder");
+    sweep::refuse_resume_and_overwrite(resume, overwrite, "study");
+    sweep::refuse_unclaimed_sweep(out, resume, overwrite);
     program::prepare_output_folder("--out", out, overwrite, resume,
                                    {"tradeoff.csv", "tradeoff.json", sweep::manifest_name,
                                     sweep::registry_name});

@@ -219,13 +219,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
-  app.add_flag("--resume", resume,
-               "continue the interrupted study in --out (the same options): finished runs are "
-               "kept, the others run");
-  app.add_option("--stop-after-runs", stop_after_runs,
-                 "test hook: stop as an interrupt does once this many runs are finished")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
-      ->group("Test hooks");
+  sweep::add_resume_options(app, resume, stop_after_runs, "study");
   app.add_option("--name", name,
                  "name of the coefficient set (default: lithodem-<N>discs-seed<S>)");
   app.add_option("--load-sample", load_sample, "use this saved sample instead of preparing one")
@@ -340,9 +334,7 @@ int main(int argc, char** argv) {
   const int status = program::run_main("calibrate", app, argc, argv, [&]() -> int {
     ctx.check_launch();
     if (ctx.worker()) return ctx.serve(run_one);
-    if (resume && overwrite)
-      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
-                                 "study in --out, --overwrite replaces it)");
+    sweep::refuse_resume_and_overwrite(resume, overwrite, "study");
     if (quick) {
       if (app.count("--particles") == 0) particles = 100;
       // ks/kn up to 0.7 only: at 100 discs a ks/kn = 1 sample may fail inside the E window
@@ -433,11 +425,7 @@ int main(int argc, char** argv) {
               "--load-sample = '" + load_sample + "' lies in --out = '" + out +
               "', which --overwrite clears: give another --out or move the sample");
       }
-      if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
-        throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
-                                   (fs::path(out) / sweep::manifest_name).string() +
-                                   "): --resume continues it, --overwrite replaces it, or give "
-                                   "a new folder");
+      sweep::refuse_unclaimed_sweep(out, resume, overwrite);
       program::prepare_output_folder("--out", out, overwrite, resume,
                                      {"coefficients.txt", "fit_report.json", "study.csv",
                                       "calibration.svg", "sample.ckpt*", sweep::manifest_name,

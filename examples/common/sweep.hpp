@@ -15,7 +15,9 @@
 #define LITHODEM_EXAMPLES_SWEEP_HPP
 
 #include "program.hpp"
+#include "program_checks.hpp"
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -151,6 +153,36 @@ class options {
 inline constexpr const char* manifest_name = "sweep.json";
 /// Name of the registry of finished runs in the output folder.
 inline constexpr const char* registry_name = "sweep_runs.jsonl";
+
+/// Adds --resume and the --stop-after-runs test hook, the same in every sweep program;
+/// \p what names the sweep in the help ("sweep", "study").
+inline void add_resume_options(CLI::App& app, bool& resume, long long& stop_after_runs,
+                               const std::string& what) {
+  app.add_flag("--resume", resume,
+               "continue the interrupted " + what +
+                   " in --out (the same options): finished runs are kept, the others run");
+  app.add_option("--stop-after-runs", stop_after_runs,
+                 "test hook: stop as an interrupt does once this many runs are finished")
+      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
+      ->group("Test hooks");
+}
+
+/// Refuses --resume together with --overwrite. \throws program::usage_error.
+inline void refuse_resume_and_overwrite(bool resume, bool overwrite, const std::string& what) {
+  if (resume && overwrite)
+    throw program::usage_error("--resume and --overwrite: give one (--resume continues the " +
+                               what + " in --out, --overwrite replaces it)");
+}
+
+/// Refuses an --out that holds a sweep (its manifest) when neither --resume nor --overwrite
+/// says what to do with it. \throws program::usage_error.
+inline void refuse_unclaimed_sweep(const std::string& out, bool resume, bool overwrite) {
+  if (!resume && !overwrite && fs::exists(fs::path(out) / manifest_name))
+    throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
+                               (fs::path(out) / manifest_name).string() +
+                               "): --resume continues it, --overwrite replaces it, or give a "
+                               "new folder");
+}
 
 /// Writes the manifest of \p program with \p opts into \p out (atomically).
 inline void write_manifest(const fs::path& out, std::string_view program, const options& opts) {

@@ -138,13 +138,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder (a new one, or see --overwrite)")
       ->capture_default_str();
   app.add_flag("--overwrite", overwrite, "replace the results of an earlier run in --out");
-  app.add_flag("--resume", resume,
-               "continue the interrupted sweep in --out (the same options): finished runs are "
-               "kept, the others run");
-  app.add_option("--stop-after-runs", stop_after_runs,
-                 "test hook: stop as an interrupt does once this many runs are finished")
-      ->check(program::count_in(0, std::numeric_limits<long long>::max()))
-      ->group("Test hooks");
+  sweep::add_resume_options(app, resume, stop_after_runs, "sweep");
   app.add_option("--times", times, "weathering times (ka), comma separated")
       ->delimiter(',')
       ->check(program::non_empty())
@@ -207,9 +201,7 @@ int main(int argc, char** argv) {
     ctx.check_launch();
     if (ctx.worker()) return ctx.serve(run);
     const auto t_start = std::chrono::steady_clock::now();
-    if (resume && overwrite)
-      throw program::usage_error("--resume and --overwrite: give one (--resume continues the "
-                                 "sweep in --out, --overwrite replaces it)");
+    sweep::refuse_resume_and_overwrite(resume, overwrite, "sweep");
     if (coefficients != "paper") program::check_input_file("--coefficients", coefficients);
     if (!load_sample.empty()) {
       program::check_input_file("--load-sample", load_sample);
@@ -240,11 +232,7 @@ int main(int argc, char** argv) {
         throw program::usage_error(std::string("--times: ") + e.what());
       }
     }
-    if (!resume && !overwrite && fs::exists(fs::path(out) / sweep::manifest_name))
-      throw program::usage_error("--out = '" + out + "' already holds the results of a run (" +
-                                 (fs::path(out) / sweep::manifest_name).string() +
-                                 "): --resume continues it, --overwrite replaces it, or give a "
-                                 "new folder");
+    sweep::refuse_unclaimed_sweep(out, resume, overwrite);
     program::prepare_output_folder("--out", out, overwrite, resume,
                                    {"series.csv", "series.json", "series_details.csv",
                                     "analytic.csv", "fig14.svg", "fig15.svg", "curves", "fig16",
