@@ -11,7 +11,7 @@ endforeach()
 # The benches share the example programs' boundary with the shell (examples/common/program.hpp:
 # exit statuses, --version, option checks).
 find_package(nlohmann_json 3 REQUIRED)
-foreach(_bench IN ITEMS bonded features throughput tradeoff)
+foreach(_bench IN ITEMS bonded features sample_prep throughput tradeoff)
   if(TARGET ${_bench})
     target_include_directories(${_bench} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
     target_link_libraries(${_bench} PRIVATE nlohmann_json::nlohmann_json)

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 using namespace lithodem;
 
@@ -51,10 +52,22 @@ TEST_CASE("under-compaction fills the sample uniformly and jammed") {
   // The region's porosity from exact areas equals the one from the particle count.
   CHECK(h.porosity == doctest::Approx(r.sample.porosity()).epsilon(2e-3));
   // Bounds: layers of ~120 discs differ by sampling noise and the wall effect at the top
-  // and bottom strips; 8 % on the void ratio is a loose but meaningful uniformity bound
-  // (a gravity-deposited column without under-compaction shows a clear trend above it).
-  CHECK(h.layers.cov() < 0.08);
+  // and bottom strips, 0.02-0.12 from seed to seed (docs/samples.md, "Preparation time"), so
+  // the uniformity bound is on the mean over seeds 1-4: 8 % on the void ratio is a loose but
+  // meaningful bound (a gravity-deposited column without under-compaction shows a clear
+  // trend above it); each seed within 12 %.
   CHECK(h.cells.cov() < 0.25);
+  double mean_layer_cov = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    auto ps = p;
+    ps.seed = seed;
+    const auto rs = seed == 1 ? r : sample::multilayer_undercompaction(ps);
+    const double cov = sample::measure_homogeneity(rs.sample, p.layer_count(), 3, 6).layers.cov();
+    MESSAGE("seed " << seed << ": layer void ratio cov " << cov);
+    CHECK(cov < 0.12);
+    mean_layer_cov += 0.25 * cov;
+  }
+  CHECK(mean_layer_cov < 0.08);
   // Jammed: mean coordination of the generated packing above 3 (isostatic for frictional
   // discs is between 3 and 4).
   std::size_t contacts = 0;
@@ -166,4 +179,57 @@ TEST_CASE("the lab rock sample is consolidated to 529 kPa within 1 %, bonded, an
   // 2000): looser bounds than for the 600-disc generated packing above.
   CHECK(h.layers.cov() < 0.15);
   CHECK(h.cells.cov() < 0.25);
+}
+
+TEST_CASE("the fast preparation keeps the quality of the slow one (docs/samples.md, 'Preparation "
+          "time')") {
+  // The defaults (100 g deposition, platen at 0.01 r_min per step, pressure matching at 10 x
+  // stage 1's stress to 30 % and a mechanical ratio of 1e-2) against the slow path they
+  // replaced (1 g, 0.005, 1 x, 10 % and 1e-3): the same
+  // consolidation target and at-rest criterion, and the bounds of the issue that asked for
+  // the speed-up: porosity within 0.01, bonds per disc within 5 %, layer CoV <= 0.15, cell
+  // CoV <= 0.25, both platens within 1 % of 529 kPa. 1000 discs, seeds 1 and 2.
+  using scene = simulation<dim2, detect::cell_grid, contact::jiang_bond<>,
+                           integrate::velocity_verlet, damping::local>;
+  struct quality {
+    double top, bottom, ratio, porosity, layer_cov, cell_cov, bonds_per_disc;
+  };
+  auto prepare = [](const lab::rock_sample_params& rp) {
+    scene sim(lab::jiang_bond_params_from(lab::paper_basalt_micro(0.0)), damping::local{0.7});
+    const sample::consolidation_result c = lab::prepare_rock_sample(sim, rp);
+    const auto h = sample::measure_homogeneity(
+        sample::packing_of(sim, lab::sample_region(sim, c.walls), rp.generation.density), 5, 3, 6);
+    return quality{c.top_stress,
+                   c.bottom_stress,
+                   c.mechanical_ratio,
+                   h.porosity,
+                   h.layers.cov(),
+                   h.cells.cov(),
+                   2.0 * static_cast<double>(c.bonds) /
+                       static_cast<double>(sim.particles().size())};
+  };
+  for (std::uint64_t seed : {1u, 2u}) {
+    lab::rock_sample_params fast;
+    fast.generation = lab::paper_sample(1000, seed);
+    lab::rock_sample_params slow = fast;
+    slow.generation.gravity = 9.81;
+    slow.generation.platen_step = 0.005;
+    slow.consolidation.match_fraction = 1.0;
+    slow.consolidation.match_tolerance = 0.1;
+    slow.consolidation.match_mechanical_ratio = 1e-3;
+    const quality f = prepare(fast), s = prepare(slow);
+    MESSAGE("seed " << seed << ": porosity " << f.porosity << " / " << s.porosity
+                    << " (fast / slow), bonds per disc " << f.bonds_per_disc << " / "
+                    << s.bonds_per_disc << ", layer cov " << f.layer_cov << " / " << s.layer_cov
+                    << ", cell cov " << f.cell_cov << " / " << s.cell_cov);
+    for (const quality& q : {f, s}) {
+      CHECK(q.top == doctest::Approx(529e3).epsilon(0.01));
+      CHECK(q.bottom == doctest::Approx(529e3).epsilon(0.01));
+      CHECK(q.ratio < 1e-3);
+      CHECK(q.layer_cov <= 0.15);
+      CHECK(q.cell_cov <= 0.25);
+    }
+    CHECK(std::abs(f.porosity - s.porosity) <= 0.01);
+    CHECK(f.bonds_per_disc == doctest::Approx(s.bonds_per_disc).epsilon(0.05));
+  }
 }

@@ -18,7 +18,7 @@
 
 namespace {
 
-constexpr std::uint64_t pinned = 0xe9c5714cac8a5185ull;
+constexpr std::uint64_t pinned = 0x35a28e62813b6779ull;
 
 std::uint64_t fnv1a(std::uint64_t hash, double v) {
   unsigned char bytes[sizeof(double)];

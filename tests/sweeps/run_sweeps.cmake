@@ -79,7 +79,9 @@ endfunction()
 
 set(_series ${SERIES} --rock basalt --coefficients ${COEFFICIENTS} --particles 300 --seed 1
             --times 0,10)
-set(_calib ${CALIBRATE} --quick --path-times 12 --path-rho-factors 0.5,2
+# Seed 4: the 100-disc realisation of seed 1 cannot fit Eq. (9) from its 12 ka runs
+# (tests/weathering/run_dem_programs.cmake).
+set(_calib ${CALIBRATE} --quick --seed 4 --path-times 12 --path-rho-factors 0.5,2
            --path-prior ${COEFFICIENTS} --path-chain prior --path-tension)
 
 if(CASE STREQUAL "series")

@@ -52,12 +52,14 @@ struct rock_sample_params {
   /// (coordination ~3.2, docs/samples.md).
   double bond_gap_ratio = 0.01;
 
-  /// The consolidation defaults of a lab sample: sample::consolidation_params with a 10 %
-  /// pressure match (many times faster than 1 % and the same final state within the
-  /// consolidation's own 0.5 %, docs/samples.md).
+  /// The consolidation defaults of a lab sample: sample::consolidation_params with a 30 %
+  /// pressure match at a mechanical ratio of 1e-2 (many times faster than 1 % at 1e-3 near
+  /// jamming; the consolidation stages set the final state to their own 0.5 % and 1e-3
+  /// anyway, docs/samples.md, "Preparation time").
   static sample::consolidation_params defaults() {
     sample::consolidation_params c;
-    c.match_tolerance = 0.1;
+    c.match_tolerance = 0.3;
+    c.match_mechanical_ratio = 1e-2;
     return c;
   }
   /// \throws invalid_parameter naming the bad field.

@@ -43,6 +43,16 @@ struct consolidation_params {
   /// set the final stress to `tolerance` anyway; a looser match (0.1) is many times faster
   /// near jamming (stress/k_n ~ 1e-6), where the walls creep to their target.
   double match_tolerance = 0.01;
+  /// The matched stress over stage 1's target, in [1, 1e4]: the packing is handed over at
+  /// this multiple of stage 1's stress and stage 1 unloads the rest with the real contacts.
+  /// Near jamming the generation's low-friction packing rearranges under its walls, and
+  /// matching it at stage 1's own stress (1) takes 5-10 times the steps of matching at 10 x
+  /// (docs/samples.md, "Preparation time").
+  double match_fraction = 10.0;
+  /// Mechanical ratio below which the matched packing counts as at rest, (0, 1). Stage 1
+  /// brings the handed-over packing to rest with the real contacts anyway (below
+  /// `mechanical_ratio`), so the match may end earlier (lab::rock_sample_params: 1e-2).
+  double match_mechanical_ratio = 1e-3;
   undercompaction_params generation;  ///< the generation scene (stiffness, friction, damping)
   double time_step_safety = 0.5;      ///< time step / critical-step estimate
   double bond_gap_tolerance = 0.0;    ///< bonds at pairs with gap <= this (m)
@@ -62,6 +72,8 @@ struct consolidation_params {
     check::positive("consolidation.mechanical_ratio", mechanical_ratio);
     check::in_closed("consolidation.isotropic_fraction", isotropic_fraction, 1e-6, 1.0);
     check::in_open("consolidation.match_tolerance", match_tolerance, 0.0, 1.0);
+    check::in_closed("consolidation.match_fraction", match_fraction, 1.0, 1e4);
+    check::in_open("consolidation.match_mechanical_ratio", match_mechanical_ratio, 0.0, 1.0);
   }
 };
 
@@ -119,9 +131,10 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   const packing<typename Sim::space_type> q =
       c.match_pressure
           ? compress_isotropic(p,
-                               c.isotropic_fraction * c.vertical_stress * c.generation.stiffness /
-                                   kn_real,
-                               c.generation, 1e-3, c.max_steps, c.match_tolerance, report)
+                               c.match_fraction * c.isotropic_fraction * c.vertical_stress *
+                                   c.generation.stiffness / kn_real,
+                               c.generation, c.match_mechanical_ratio, c.max_steps,
+                               c.match_tolerance, report)
           : p;
   add_to(sim, q);
   const double W = q.region.extent()[0], H = q.region.extent()[1];

@@ -71,10 +71,18 @@ struct undercompaction_params {
   double stiffness = 1.0e8;              ///< generation contact stiffness k_n (N/m); k_s = k_n/2
   double friction = 0.1;                 ///< generation friction coefficient (-)
   double damping = 0.7;                  ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;            ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;                 ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;    ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;                ///< random seed (placement and size order)
+  double platen_step = 0.01;             ///< platen advance per step / smallest radius (-)
+  /// Gravity during deposition (m/s^2, downwards): 100 g. It only has to bring each loose
+  /// layer down into a contact network under its platen; per step, g x 100 is the same as
+  /// scaling the masses by 100 (dt x 10) in this quasi-static phase, and a layer held looser
+  /// than jamming comes to rest in about 10 times fewer steps than under 1 g
+  /// (docs/samples.md, "Preparation time").
+  double gravity = 100 * 9.81;
+  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  /// Threads of the generation scenes (the layers and the pressure matching); the results
+  /// are bit-identical for every count (docs/performance.md, "Threads").
+  int threads = 1;
   rest_criterion rest{
       1e-2, 200,
       400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
@@ -101,6 +109,7 @@ struct undercompaction_params {
     check::in_open("undercompaction.platen_step", platen_step, 0.0, 0.5);
     check::non_negative("undercompaction.gravity", gravity);
     check::in_open("undercompaction.loose_solid_fraction", loose_solid_fraction, 0.0, 0.55);
+    if (threads < 1) throw invalid_parameter("undercompaction.threads", threads, ">= 1");
     if (2.0 * size_distribution.d_max() >= width)
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
@@ -276,6 +285,7 @@ inline undercompaction_result multilayer_undercompaction(
   lp.friction = p.friction;
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{p.damping});
+  sim.set_threads(p.threads);
   const double W = p.width, H = p.height;
   sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));   // floor
   sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));   // left
@@ -359,6 +369,7 @@ inline undercompaction_result multilayer_undercompaction(
       report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layer_count()) +
              " held at y = " + std::to_string(target) +
              " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
+             std::to_string(layer_steps) + " steps of platen travel, " +
              std::to_string(rest.steps) + " steps to rest, largest overlap " +
              std::to_string(out.layer_max_overlap.back()) + " x the smaller radius");
     }
@@ -391,6 +402,7 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
   lp.friction = gen.friction;
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{gen.damping});
+  sim.set_threads(gen.threads);
   add_to(sim, p);
   const vec lo = p.region.lo, hi = p.region.hi;
   const std::size_t walls[4] = {sim.add_wall(scene::wall_type::plane(lo, vec(0, 1))),
@@ -440,6 +452,9 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
                   "(consolidation.match_tolerance)");
     }
   }
+  if (report)
+    report("pressure matching: " + std::to_string(steps) + " steps to " + std::to_string(stress) +
+           " Pa");
   const box<dim2> region{vec(sim.wall(walls[2]).point[0], sim.wall(walls[0]).point[1]),
                          vec(sim.wall(walls[3]).point[0], sim.wall(walls[1]).point[1])};
   return packing_of(sim, region, p.density);
