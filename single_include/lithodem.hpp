@@ -8828,10 +8828,18 @@ struct undercompaction_params {
   double stiffness = 1.0e8;              ///< generation contact stiffness k_n (N/m); k_s = k_n/2
   double friction = 0.1;                 ///< generation friction coefficient (-)
   double damping = 0.7;                  ///< local damping coefficient during generation (-)
-  double platen_step = 0.005;            ///< platen advance per step / smallest radius (-)
-  double gravity = 9.81;                 ///< gravity during deposition (m/s^2, downwards)
-  double loose_solid_fraction = 0.35;    ///< solid fraction of the placed loose strip (-)
-  std::uint64_t seed = 1;                ///< random seed (placement and size order)
+  double platen_step = 0.01;             ///< platen advance per step / smallest radius (-)
+  /// Gravity during deposition (m/s^2, downwards): 100 g. It only has to bring each loose
+  /// layer down into a contact network under its platen; per step, g x 100 is the same as
+  /// scaling the masses by 100 (dt x 10) in this quasi-static phase, and a layer held looser
+  /// than jamming comes to rest in about 10 times fewer steps than under 1 g
+  /// (docs/samples.md, "Preparation time").
+  double gravity = 100 * 9.81;
+  double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
+  std::uint64_t seed = 1;              ///< random seed (placement and size order)
+  /// Threads of the generation scenes (the layers and the pressure matching); the results
+  /// are bit-identical for every count (docs/performance.md, "Threads").
+  int threads = 1;
   rest_criterion rest{
       1e-2, 200,
       400000};  ///< when a compacted layer is at rest (the layers above disturb it anyway)
@@ -8858,6 +8866,7 @@ struct undercompaction_params {
     check::in_open("undercompaction.platen_step", platen_step, 0.0, 0.5);
     check::non_negative("undercompaction.gravity", gravity);
     check::in_open("undercompaction.loose_solid_fraction", loose_solid_fraction, 0.0, 0.55);
+    if (threads < 1) throw invalid_parameter("undercompaction.threads", threads, ">= 1");
     if (2.0 * size_distribution.d_max() >= width)
       throw invalid_parameter("undercompaction.width", width,
                               "> 2 x the largest particle diameter (" +
@@ -9033,6 +9042,7 @@ inline undercompaction_result multilayer_undercompaction(
   lp.friction = p.friction;
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{p.damping});
+  sim.set_threads(p.threads);
   const double W = p.width, H = p.height;
   sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(0, 1)));   // floor
   sim.add_wall(scene::wall_type::plane(vec(0, 0), vec(1, 0)));   // left
@@ -9116,6 +9126,7 @@ inline undercompaction_result multilayer_undercompaction(
       report("undercompaction: layer " + std::to_string(n) + "/" + std::to_string(p.layer_count()) +
              " held at y = " + std::to_string(target) +
              " m (U = " + std::to_string(p.undercompaction(n)) + "), " +
+             std::to_string(layer_steps) + " steps of platen travel, " +
              std::to_string(rest.steps) + " steps to rest, largest overlap " +
              std::to_string(out.layer_max_overlap.back()) + " x the smaller radius");
     }
@@ -9148,6 +9159,7 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
   lp.friction = gen.friction;
   lp.normal_damping = 0.1;
   scene sim(lp, integrate::local_damping{gen.damping});
+  sim.set_threads(gen.threads);
   add_to(sim, p);
   const vec lo = p.region.lo, hi = p.region.hi;
   const std::size_t walls[4] = {sim.add_wall(scene::wall_type::plane(lo, vec(0, 1))),
@@ -9197,6 +9209,9 @@ inline packing<dim2> compress_isotropic(const packing<dim2>& p, double stress,
                   "(consolidation.match_tolerance)");
     }
   }
+  if (report)
+    report("pressure matching: " + std::to_string(steps) + " steps to " + std::to_string(stress) +
+           " Pa");
   const box<dim2> region{vec(sim.wall(walls[2]).point[0], sim.wall(walls[0]).point[1]),
                          vec(sim.wall(walls[3]).point[0], sim.wall(walls[1]).point[1])};
   return packing_of(sim, region, p.density);
@@ -9229,6 +9244,16 @@ struct consolidation_params {
   /// set the final stress to `tolerance` anyway; a looser match (0.1) is many times faster
   /// near jamming (stress/k_n ~ 1e-6), where the walls creep to their target.
   double match_tolerance = 0.01;
+  /// The matched stress over stage 1's target, in [1, 1e4]: the packing is handed over at
+  /// this multiple of stage 1's stress and stage 1 unloads the rest with the real contacts.
+  /// Near jamming the generation's low-friction packing rearranges under its walls, and
+  /// matching it at stage 1's own stress (1) takes 5-10 times the steps of matching at 10 x
+  /// (docs/samples.md, "Preparation time").
+  double match_fraction = 10.0;
+  /// Mechanical ratio below which the matched packing counts as at rest, (0, 1). Stage 1
+  /// brings the handed-over packing to rest with the real contacts anyway (below
+  /// `mechanical_ratio`), so the match may end earlier (lab::rock_sample_params: 1e-2).
+  double match_mechanical_ratio = 1e-3;
   undercompaction_params generation;  ///< the generation scene (stiffness, friction, damping)
   double time_step_safety = 0.5;      ///< time step / critical-step estimate
   double bond_gap_tolerance = 0.0;    ///< bonds at pairs with gap <= this (m)
@@ -9248,6 +9273,8 @@ struct consolidation_params {
     check::positive("consolidation.mechanical_ratio", mechanical_ratio);
     check::in_closed("consolidation.isotropic_fraction", isotropic_fraction, 1e-6, 1.0);
     check::in_open("consolidation.match_tolerance", match_tolerance, 0.0, 1.0);
+    check::in_closed("consolidation.match_fraction", match_fraction, 1.0, 1e4);
+    check::in_open("consolidation.match_mechanical_ratio", match_mechanical_ratio, 0.0, 1.0);
   }
 };
 
@@ -9305,9 +9332,10 @@ consolidation_result consolidate(Sim& sim, const packing<typename Sim::space_typ
   const packing<typename Sim::space_type> q =
       c.match_pressure
           ? compress_isotropic(p,
-                               c.isotropic_fraction * c.vertical_stress * c.generation.stiffness /
-                                   kn_real,
-                               c.generation, 1e-3, c.max_steps, c.match_tolerance, report)
+                               c.match_fraction * c.isotropic_fraction * c.vertical_stress *
+                                   c.generation.stiffness / kn_real,
+                               c.generation, c.match_mechanical_ratio, c.max_steps,
+                               c.match_tolerance, report)
           : p;
   add_to(sim, q);
   const double W = q.region.extent()[0], H = q.region.extent()[1];
@@ -14748,12 +14776,14 @@ struct rock_sample_params {
   /// (coordination ~3.2, docs/samples.md).
   double bond_gap_ratio = 0.01;
 
-  /// The consolidation defaults of a lab sample: sample::consolidation_params with a 10 %
-  /// pressure match (many times faster than 1 % and the same final state within the
-  /// consolidation's own 0.5 %, docs/samples.md).
+  /// The consolidation defaults of a lab sample: sample::consolidation_params with a 30 %
+  /// pressure match at a mechanical ratio of 1e-2 (many times faster than 1 % at 1e-3 near
+  /// jamming; the consolidation stages set the final state to their own 0.5 % and 1e-3
+  /// anyway, docs/samples.md, "Preparation time").
   static sample::consolidation_params defaults() {
     sample::consolidation_params c;
-    c.match_tolerance = 0.1;
+    c.match_tolerance = 0.3;
+    c.match_mechanical_ratio = 1e-2;
     return c;
   }
   /// \throws invalid_parameter naming the bad field.
