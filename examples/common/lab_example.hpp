@@ -92,6 +92,19 @@ inline fs::path find_shipped_set(const std::string& file) {
                  "--coefficients paper or FILE)");
 }
 
+/// The shipped set for \p rock fitted at the sample size nearest \p particles (in ratio).
+/// \throws std::logic_error when lithodem ships none for the rock.
+inline const shipped_set& nearest_shipped_set(const std::string& rock, std::size_t particles) {
+  const shipped_set* best = nullptr;
+  const auto distance = [&](const shipped_set& s) {
+    return std::abs(std::log(double(particles) / double(s.particles)));
+  };
+  for (const shipped_set& s : shipped_sets())
+    if (rock == s.rock && (!best || distance(s) < distance(*best))) best = &s;
+  if (!best) throw std::logic_error("lab_example: no shipped coefficient set for " + rock);
+  return *best;
+}
+
 using examples::read_coefficient_file;
 
 /// The coefficient set a run uses and where it came from.
@@ -306,13 +319,7 @@ inline void choose_coefficients(options& o, double strain_rate, bool tension) {
     c.set = weathering::paper::coefficients();
     c.source = "paper";
   } else if (o.coefficients == "lithodem") {
-    const shipped_set* best = nullptr;
-    for (const shipped_set& s : shipped_sets()) {
-      if (o.rock != s.rock) continue;
-      const double d = std::abs(std::log(double(n) / double(s.particles)));
-      if (!best || d < std::abs(std::log(double(n) / double(best->particles)))) best = &s;
-    }
-    if (!best) throw std::logic_error("lab_example: no shipped coefficient set for " + o.rock);
+    const shipped_set* best = &nearest_shipped_set(o.rock, n);
     const fs::path path = find_shipped_set(best->file);
     c.set = read_coefficient_file(path.string());
     c.source = path.string();

@@ -52,14 +52,6 @@ struct row {
   double ucs_s = 0, dt_s = 0;
 };
 
-std::string time_tag(double t_ka) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", t_ka);
-  return std::string("t") + b + "ka";
-}
-
-double nan_if(bool ok, double v) { return ok ? v : std::numeric_limits<double>::quiet_NaN(); }
-
 /// A test's summary and wall time, for the progress lines.
 struct summary_view {
   lab::test_summary s;
@@ -168,14 +160,9 @@ int main(int argc, char** argv) {
   const sweep::run_function run =
       [&](const nlohmann::json& spec, const fs::path& sample, const fs::path& scratch) {
     const bool compression = spec.at("test") == "ucs";
-    const weathering::jiang_micro_parameters m = micro_from_json(spec.at("micro"));
-    test_outcome o = compression ? run_compression(sample, m, cp) : run_tension(sample, m, tp);
     const std::string tag = time_tag(spec.at("t_ka").get<double>());
     const std::string test = compression ? "ucs_" : "tension_";
-    sweep::run_output r;
-    r.result["summary"] = summary_to_json(o.summary);
-    r.result["seconds"] = sweep::number(o.seconds);
-    r.result["particles"] = o.particles;
+    auto [o, r] = run_spec(spec, sample, scratch, cp, tp, "curves/" + test + tag + ".csv");
     if (compression && spec.at("fig15").get<bool>()) {
       nlohmann::json c;
       for (const auto& rec : o.records) {
@@ -186,8 +173,6 @@ int main(int argc, char** argv) {
       }
       r.result["curve"] = c;
     }
-    lab::write_records_csv(scratch / "curve.csv", o.records, o.summary.bonds_at_start);
-    r.files.emplace_back("curves/" + test + tag + ".csv", sweep::read_file(scratch / "curve.csv"));
     const std::string who = spec.at("fig16").get<std::string>();
     if (!who.empty()) {
       lab::write_failure_figure_svg(*o.sim, scratch / "fig16.svg", o.first_event);

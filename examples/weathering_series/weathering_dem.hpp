@@ -38,6 +38,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace weathering_dem {
@@ -83,17 +84,18 @@ inline weathering::unweathered_rock rock_by_name(const std::string& name, double
 
 /// Prepares the bonded sample of \p particles discs (the paper's PSD and aspect ratio,
 /// lab::paper_sample) with micro-parameters \p m and saves it to \p path. Returns the
-/// preparation time (s).
+/// preparation time (s). The preparation's steps (\p verbose) and the line that describes the
+/// sample go to \p log.
 inline double prepare_sample(std::size_t particles, std::uint64_t seed,
                              const weathering::jiang_micro_parameters& m, const fs::path& path,
-                             bool verbose) {
+                             bool verbose, std::ostream& log = std::cout) {
   const auto t0 = std::chrono::steady_clock::now();
   scene sim(lab::jiang_bond_params_from(m), damping::local{local_damping});
   lab::rock_sample_params rp;
   rp.generation = lab::paper_sample(particles, seed);
   rp.generation.density = m.density;
   auto say = [&](const std::string& s) {
-    if (verbose) std::cout << "  " << s << '\n' << std::flush;
+    if (verbose) log << "  " << s << '\n' << std::flush;
   };
   const sample::consolidation_result c = lab::prepare_rock_sample(sim, rp, say);
   // Saved under a temporary name and renamed: a kill leaves no half sample that a restarted
@@ -106,10 +108,10 @@ inline double prepare_sample(std::size_t particles, std::uint64_t seed,
     throw io_error("cannot move '" + tmp.string() + "' to '" + path.string() +
                    "': " + ec.message());
   const double s = seconds_since(t0);
-  std::cout << "sample: " << sim.particles().size() << " discs, " << c.bonds << " bonds, "
-            << units::to_mm(c.width) << " mm x " << units::to_mm(c.height) << " mm, prepared in "
-            << s << " s, saved to " << path.string() << '\n'
-            << std::flush;
+  log << "sample: " << sim.particles().size() << " discs, " << c.bonds << " bonds, "
+      << units::to_mm(c.width) << " mm x " << units::to_mm(c.height) << " mm, prepared in " << s
+      << " s, saved to " << path.string() << '\n'
+      << std::flush;
   return s;
 }
 
@@ -236,6 +238,39 @@ inline test_outcome run_tension(const fs::path& sample, const weathering::jiang_
   r.first_event = test.first_loading_event();
   r.seconds = seconds_since(t0);
   return r;
+}
+
+/// Runs the test that a sweep's run spec names ("test": "ucs" or "tension"; "micro": the
+/// micro-parameters, micro_to_json()) on the saved sample \p sample, and gives the test with
+/// what the sweep's registry keeps of it (summary, seconds, particles) and its curve
+/// (lab::write_records_csv, through \p scratch) as the file \p curve of the output folder.
+inline std::pair<test_outcome, sweep::run_output> run_spec(
+    const nlohmann::json& spec, const fs::path& sample, const fs::path& scratch,
+    const lab::compression_params& cp, const lab::tension_params& tp, const std::string& curve) {
+  const bool compression = spec.at("test") == "ucs";
+  const weathering::jiang_micro_parameters m = micro_from_json(spec.at("micro"));
+  std::pair<test_outcome, sweep::run_output> p;
+  p.first = compression ? run_compression(sample, m, cp) : run_tension(sample, m, tp);
+  const test_outcome& o = p.first;
+  sweep::run_output& r = p.second;
+  r.result["summary"] = summary_to_json(o.summary);
+  r.result["seconds"] = sweep::number(o.seconds);
+  r.result["particles"] = o.particles;
+  lab::write_records_csv(scratch / "curve.csv", o.records, o.summary.bonds_at_start);
+  r.files.emplace_back(curve, sweep::read_file(scratch / "curve.csv"));
+  return p;
+}
+
+/// The tag of a weathering time in file names: "t0.1ka".
+inline std::string time_tag(double t_ka) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", t_ka);
+  return std::string("t") + b + "ka";
+}
+
+/// \p v, or NaN where the test could not measure it (\p ok false: no elastic window).
+inline double nan_if(bool ok, double v) {
+  return ok ? v : std::numeric_limits<double>::quiet_NaN();
 }
 
 /// Relative error (a - b) / b.
