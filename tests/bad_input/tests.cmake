@@ -5,7 +5,7 @@
 #   bad_input.overwrite  a second run into the same --out is refused (status 2); with
 #                        --overwrite the earlier run's snapshots are gone (settle_packing, 12 discs)
 set(_bi_programs "")
-foreach(_p IN ITEMS ucs direct_tension settle_packing weathering_series calibrate contact_law_swap
+foreach(_p IN ITEMS ucs direct_tension settle_packing weathering_series validate calibrate contact_law_swap
                     weathering_params bonded features throughput tradeoff)
   if(TARGET ${_p})
     list(APPEND _bi_programs "${_p}=$<TARGET_FILE:${_p}>")

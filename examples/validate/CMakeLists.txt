@@ -1,0 +1,2 @@
+lithodem_add_example(validate main.cpp)
+lithodem_example_mpi(validate)
