@@ -84,8 +84,8 @@ def main():
             ax.set_ylabel(label)
             ax.legend(fontsize=8)
             ax.grid(alpha=0.3)
-        n = len({(r["seed"]) for r in rr})
-        fig.suptitle(f"{rock}: validation on seeds {', '.join(map(str, seeds))} ({n} samples)")
+        word = "seed" if len(seeds) == 1 else "seeds"
+        fig.suptitle(f"{rock}: out-of-sample validation, {word} {', '.join(map(str, seeds))}")
         fig.tight_layout()
         for ext in ("png", "svg"):
             fig.savefig(f"{prefix}_{rock}.{ext}", dpi=120)
