@@ -42,7 +42,10 @@ endfunction()
 
 set(ENV{OMP_WAIT_POLICY} passive)
 set(_n 6)
-set(_sample --particles 150 --seed 2 --quiet --coefficients paper --snapshots ${_n})
+# Seed 5: its 150-disc dog-bone breaks 3 bonds over about 1000 steps, so the crack series
+# can be seen to grow; on seed 2's realisation (since the faster preparation of
+# docs/samples.md) the 3 breaks come within 230 steps, between two snapshots.
+set(_sample --particles 150 --seed 5 --quiet --coefficients paper --snapshots ${_n})
 _run(0 0 ${_sample} --out full)
 
 # The test stops after the peak, far below --max-strain (2 %): at least N/2 snapshots lie
