@@ -35,6 +35,7 @@
 #include <cstdio>
 #include <ctime>
 #include <limits>
+#include <optional>
 #include <string>
 
 namespace {
@@ -55,8 +56,8 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   int threads = 1;
   std::string save;
-  double gravity = -1, platen_step = -1, loose = -1, match_tol = -1, layer_rest = -1,
-         match_fraction = -1, u_bottom = -1, match_ratio = -1;
+  // Unset: the library's defaults; a value given is checked by the parameters' validate().
+  std::optional<double> gravity, platen_step, match_fraction, match_tol, match_ratio;
   CLI::App app{"sample_prep: wall time, steps and quality of the paper's bonded rock sample"};
   app.add_option("--particles", particles, "discs of the sample (the paper: 10000)")
       ->check(program::count_in(50, 10000000))
@@ -70,12 +71,9 @@ int main(int argc, char** argv) {
   app.add_option("--save", save, "save the prepared sample (checkpoint) to FILE");
   app.add_option("--gravity", gravity, "gravity of the deposition (m/s^2; default: the library's)");
   app.add_option("--platen-step", platen_step, "platen advance per step / smallest radius");
-  app.add_option("--loose-fraction", loose, "solid fraction of the placed loose strip");
-  app.add_option("--match-tolerance", match_tol, "pressure matching tolerance");
-  app.add_option("--match-ratio", match_ratio, "mechanical ratio that ends the pressure matching");
-  app.add_option("--layer-rest", layer_rest, "mechanical ratio at which a layer is at rest");
   app.add_option("--match-fraction", match_fraction, "pressure matching stress / stage 1 stress");
-  app.add_option("--undercompaction-bottom", u_bottom, "under-compaction U_1 of the bottom layer");
+  app.add_option("--match-tolerance", match_tol, "pressure matching tolerance (relative)");
+  app.add_option("--match-ratio", match_ratio, "mechanical ratio that ends the pressure matching");
   program::add_version(app, "sample_prep");
 
   return program::run_main("sample_prep", app, argc, argv, [&]() -> int {
@@ -86,14 +84,12 @@ int main(int argc, char** argv) {
     rp.generation = lab::paper_sample(particles, seed);
     rp.generation.density = micro.density;
     rp.generation.threads = threads;
-    if (gravity >= 0) rp.generation.gravity = gravity;
-    if (platen_step > 0) rp.generation.platen_step = platen_step;
-    if (loose > 0) rp.generation.loose_solid_fraction = loose;
-    if (match_tol > 0) rp.consolidation.match_tolerance = match_tol;
-    if (match_fraction > 0) rp.consolidation.match_fraction = match_fraction;
-    if (layer_rest > 0) rp.generation.rest.mechanical_ratio = layer_rest;
-    if (match_ratio > 0) rp.consolidation.match_mechanical_ratio = match_ratio;
-    if (u_bottom >= 0) rp.generation.undercompaction_bottom = u_bottom;
+    rp.generation.gravity = gravity.value_or(rp.generation.gravity);
+    rp.generation.platen_step = platen_step.value_or(rp.generation.platen_step);
+    rp.consolidation.match_fraction = match_fraction.value_or(rp.consolidation.match_fraction);
+    rp.consolidation.match_tolerance = match_tol.value_or(rp.consolidation.match_tolerance);
+    rp.consolidation.match_mechanical_ratio =
+        match_ratio.value_or(rp.consolidation.match_mechanical_ratio);
     sim.set_threads(threads);
     const auto t0 = clock_type::now();
     const std::clock_t c0 = std::clock();

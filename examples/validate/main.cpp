@@ -542,17 +542,8 @@ int main(int argc, char** argv) {
     std::vector<run_row> rows;
     std::vector<phase> phases;
     for (const rock_setup& r : rocks) {
-      std::ostringstream an;
-      an << "time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa\n";
-      an.precision(10);
-      const double t_hi = std::min(units::to_ka(r.chain->supported_range().hi),
-                                   *std::max_element(r.times.begin(), r.times.end()));
-      for (int i = 0; i <= 240; ++i) {
-        const double tk = t_hi * i / 240.0;
-        const weathering::macro_properties m = r.chain->macro(units::from_ka(tk));
-        an << tk << ',' << m.E << ',' << m.nu << ',' << m.sigma_c << ',' << m.sigma_t << '\n';
-      }
-      sweep::write_file_atomic(fs::path(out) / ("analytic_" + r.name + ".csv"), an.str());
+      sweep::write_file_atomic(fs::path(out) / ("analytic_" + r.name + ".csv"),
+                               analytic_csv(*r.chain, r.times));
       std::cout << r.name << ": coefficient set '" << r.coeffs.name << "' (" << r.source << "), "
                 << r.times.size() << " times, " << seeds.size() << " seeds, compression at "
                 << r.rate_ucs << " /s, tension at " << r.rate_tension << " /s\n";

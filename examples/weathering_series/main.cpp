@@ -364,18 +364,7 @@ int main(int argc, char** argv) {
       }
     }
 
-    {
-      std::ofstream an(fs::path(out) / "analytic.csv");
-      an << "time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa\n";
-      an.precision(10);
-      const double t_hi = std::min(units::to_ka(chain.supported_range().hi),
-                                   *std::max_element(times.begin(), times.end()));
-      for (int i = 0; i <= 240; ++i) {
-        const double tk = t_hi * i / 240.0;
-        const weathering::macro_properties m = chain.macro(units::from_ka(tk));
-        an << tk << ',' << m.E << ',' << m.nu << ',' << m.sigma_c << ',' << m.sigma_t << '\n';
-      }
-    }
+    sweep::write_file_atomic(fs::path(out) / "analytic.csv", analytic_csv(chain, times));
 
     std::printf("\n%7s | %9s %9s %7s | %7s %7s %7s | %9s %9s %7s | %9s %9s %7s\n", "t (ka)",
                 "E DEM", "E Eq.3", "err", "nu DEM", "Eq.4", "err", "sc DEM", "sc Eq.1", "err",

@@ -261,6 +261,23 @@ inline std::pair<test_outcome, sweep::run_output> run_spec(
   return p;
 }
 
+/// Eqs. (1)-(4) of \p chain on a grid of 241 times from 0 to the last of \p times_ka (within
+/// the chain's range) as CSV (time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa): the curves of Fig. 14.
+template <class Chain>
+std::string analytic_csv(const Chain& chain, const std::vector<double>& times_ka) {
+  std::ostringstream an;
+  an << "time_ka,E_Pa,nu,sigma_c_Pa,sigma_t_Pa\n";
+  an.precision(10);
+  const double t_hi = std::min(units::to_ka(chain.supported_range().hi),
+                               *std::max_element(times_ka.begin(), times_ka.end()));
+  for (int i = 0; i <= 240; ++i) {
+    const double tk = t_hi * i / 240.0;
+    const weathering::macro_properties m = chain.macro(units::from_ka(tk));
+    an << tk << ',' << m.E << ',' << m.nu << ',' << m.sigma_c << ',' << m.sigma_t << '\n';
+  }
+  return an.str();
+}
+
 /// The tag of a weathering time in file names: "t0.1ka".
 inline std::string time_tag(double t_ka) {
   char b[32];
