@@ -8838,7 +8838,7 @@ struct undercompaction_params {
   double loose_solid_fraction = 0.35;  ///< solid fraction of the placed loose strip (-)
   std::uint64_t seed = 1;              ///< random seed (placement and size order)
   /// Threads of the generation scenes (the layers and the pressure matching); the results
-  /// are bit-identical for every count (docs/performance.md, "Threads").
+  /// are bit-identical for every count (docs/performance.md, "Thread scaling").
   int threads = 1;
   rest_criterion rest{
       1e-2, 200,
